@@ -1,0 +1,38 @@
+# forceest — the two commands of the README are `make repro` and `make test`.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.forceest-installed
+
+.PHONY: setup repro test test-fast lint bench smoke paper clean
+
+setup: $(STAMP)
+
+$(STAMP): environment/requirements.lock pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r environment/requirements.lock
+	$(PY) -m pip install -q --no-deps -e .
+	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
+	touch $@
+
+## Fresh clone → every result and the book (dvc repro on the committed defaults).
+repro: setup
+	test -d .dvc || $(VENV)/bin/dvc init -q --no-scm
+	PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/dvc repro
+
+## Fresh clone → all tests, the end-to-end smoke pipeline and the browser check included.
+test: setup
+	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m pytest -q
+
+## Unit tests only (no pipeline, no book).
+test-fast: setup
+	$(PY) -m pytest -q -m "not slow"
+
+lint: setup
+	$(VENV)/bin/ruff check src tests benchmarks
+
+bench: setup
+	$(PY) benchmarks/run.py
+
+clean:
+	rm -rf data models results book/_build book/generated

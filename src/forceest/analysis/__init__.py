@@ -1,0 +1,1 @@
+"""Analyses that explain the Si's noise: transient, PID homing, ablations."""

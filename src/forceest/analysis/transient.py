@@ -1,0 +1,80 @@
+"""Transient and PID-homing analyses (FACTS §1 claims 5 and 6), from recordings.
+
+Both work on any recording with ``t``, ``tau1`` (and ``tau_cmd1``/``q1``), simulated or real.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from forceest.data.schema import Recording
+
+
+@dataclass(frozen=True)
+class TransientResult:
+    """Response of the measured effort of one joint to a torque step."""
+
+    hold_torque: float  #: mean measured effort before the step [N·m]
+    step: float  #: size of the commanded step [N·m]
+    time_constant: float  #: fitted first-order time constant [s]
+    t95: float  #: time from the step to 95 % of it, from the fit (3 τ) [s]
+    t95_samples: float  #: first sample at or past 95 % of the step (noisy) [s]
+    noise_std: float  #: std of the measured effort before the step [N·m]
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def transient_response(rec: Recording, joint: int = 1) -> TransientResult:
+    """Fit τ(t) = τ0 + A·(1 − exp(−(t − t_s)/T)) to the measured effort after the step."""
+    t = rec.frame["t"].to_numpy()
+    tau = rec.frame[f"tau{joint}"].to_numpy()
+    t_step = float(rec.meta.get("step_time", 0.03))
+    step = float(rec.meta.get("step", 0.1))
+    before, after = t < t_step - 1e-9, t >= t_step - 1e-9
+    tau0 = float(tau[before].mean())
+    noise = float(tau[before].std()) if before.sum() > 1 else 0.0
+    ta, ya = t[after] - t_step, tau[after] - tau0
+    grid = np.geomspace(1e-4, 0.2, 400)
+    sse = [np.sum((ya - step * (1 - np.exp(-ta / T))) ** 2) for T in grid]
+    T = float(grid[int(np.argmin(sse))])
+    reached = np.flatnonzero(ya >= 0.95 * step)
+    first = float(ta[reached[0]]) if len(reached) else float("nan")
+    return TransientResult(tau0, step, T, 3 * T, first, noise)
+
+
+@dataclass(frozen=True)
+class HomingResult:
+    """Response of the measured effort to a homing (position) command of one joint."""
+
+    initial_torque: float  #: mean effort before the command [N·m]
+    final_torque: float  #: mean effort over the last 10 % of the record [N·m]
+    overshoot: float  #: largest |τ − final| after the command [N·m]
+    excursion: float  #: max − min of the effort after the command [N·m]
+    settle_time: float  #: time from the command until τ stays within the band [s]
+    band: float  #: settling band: max(10 % of the overshoot, 3 × pre-command noise std) [N·m]
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def homing_response(rec: Recording, joint: int = 1) -> HomingResult:
+    """Overshoot and settling of the measured effort after the homing command."""
+    t = rec.frame["t"].to_numpy()
+    tau = rec.frame[f"tau{joint}"].to_numpy()
+    t_cmd = float(rec.meta.get("command_time", 0.1))
+    before, after = t < t_cmd - 1e-9, t >= t_cmd - 1e-9
+    n_end = max(3, int(0.1 * len(t)))
+    final = float(tau[-n_end:].mean())
+    dev = np.abs(tau[after] - final)
+    overshoot = float(dev.max())
+    noise = float(tau[before].std()) if before.sum() > 1 else 0.0
+    band = max(0.1 * overshoot, 3 * noise)
+    outside = np.flatnonzero(dev > band)
+    ta = t[after] - t_cmd
+    settle = float(ta[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(ta) else (
+        0.0 if not len(outside) else float(ta[-1]))
+    return HomingResult(float(tau[before].mean()), final, overshoot,
+                        float(tau[after].max() - tau[after].min()), settle, band)

@@ -1,0 +1,207 @@
+"""Typed configuration: every key of ``params.yaml`` is documented once, here, and validated.
+
+Load with :func:`load_params`; unknown keys and wrong types fail with the key's dotted name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_type_hints
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A bad ``params.yaml`` value: names the file and the dotted key."""
+
+
+@dataclass
+class SimParams:
+    """Simulated recordings (the default data source)."""
+
+    freespace_s: float = 300.0  #: free-space teleoperation per robot [s] (paper: ~3000)
+    contact_s: float = 150.0  #: contact set per robot [s] (paper: 150)
+    episode_s: float = 60.0  #: free-space episode length [s]
+    transient_s: float = 0.3  #: transient experiment length [s]
+    pid_step_s: float = 0.6  #: homing experiment length [s]
+    gravity_feedforward: bool = False  #: ablation: gravity feed-forward in the PID (paper: off)
+    pwm_ripple: bool = True  #: ablation: PWM current ripple on the Si (paper: on)
+
+
+@dataclass
+class DataParams:
+    """Where the recordings come from and how they are prepared."""
+
+    source: str = "sim"  #: "sim" (simulate) or "files" (ingest the recordings listed below)
+    freespace: dict = field(default_factory=dict)  #: robot → recording path (source: files)
+    contact: dict = field(default_factory=dict)  #: robot → recording path (source: files)
+    rate_hz: float = 200.0  #: rate after down-sampling [Hz]
+    split: list = field(default_factory=lambda: [0.8, 0.1, 0.1])  #: train/val/test fractions
+    window: int = 1000  #: LSTM training window [samples] (5 s at 200 Hz)
+
+
+@dataclass
+class LSTMParams:
+    """The per-joint LSTM (FACTS §2)."""
+
+    hidden: int = 128  #: LSTM hidden size
+    head: int = 64  #: width of the linear head
+    epochs: int = 60  #: maximum epochs (paper: 1000)
+    batch: int = 32764  #: windows per batch, capped by the data (paper: 32,764 → full batch)
+    lr: float = 1e-3  #: Adam learning rate
+    val_every: int = 5  #: validate every N epochs
+    patience: int = 4  #: early stop after N validations without improvement
+    plateau_patience: int = 2  #: reduce-on-plateau patience, in validations
+    max_torque: list | None = None  #: per-joint Tanh scale; null = from training data
+    threads: int = 2  #: CPU threads for torch
+
+
+@dataclass
+class BaselineParams:
+    """The three baselines."""
+
+    bias_velocity_threshold: float = 0.02  #: |q̇| below which a sample counts as still [rad/s]
+    vs_index: str = "flat"  #: FAISS index: "flat" (exact) or "ivf" (approximate)
+    vs_nlist: int = 256  #: IVF cells (ivf only)
+    vs_nprobe: int = 8  #: IVF cells searched (ivf only)
+    vs_k: int = 1  #: neighbours averaged
+
+
+@dataclass
+class ForceParams:
+    """τ residual → tip force."""
+
+    damping: float = 1e-4  #: damped least-squares λ² for ill-conditioned J
+    cond_threshold: float = 1e3  #: condition number above which damping is applied
+    frame: str = "sensor"  #: evaluate in the "sensor" frame (as the paper) or "base"
+
+
+@dataclass
+class FilterParams:
+    """Causal post-filter."""
+
+    k: int = 30  #: simple moving average window [samples] (paper: 30)
+
+
+@dataclass
+class Params:
+    """The whole ``params.yaml``."""
+
+    seed: int = 0  #: one seed for simulation, splits and training
+    robots: list = field(default_factory=lambda: ["classic", "si"])  #: arms to process
+    variant: str = "default"  #: name shown in the book (default, smoke, paper)
+    sim: SimParams = field(default_factory=SimParams)
+    data: DataParams = field(default_factory=DataParams)
+    lstm: LSTMParams = field(default_factory=LSTMParams)
+    baselines: BaselineParams = field(default_factory=BaselineParams)
+    forces: ForceParams = field(default_factory=ForceParams)
+    filter: FilterParams = field(default_factory=FilterParams)
+
+
+def _build(cls, values: Any, where: str, path: str):
+    if not isinstance(values, dict):
+        raise ConfigError(f"{path}: {where or 'top level'}: expected a mapping, got {values!r}")
+    hints = get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(values) - names
+    if unknown:
+        key = f"{where}.{sorted(unknown)[0]}".lstrip(".")
+        raise ConfigError(f"{path}: {key}: unknown key; expected one of {sorted(names)}")
+    kwargs = {}
+    for name, value in values.items():
+        key = f"{where}.{name}".lstrip(".")
+        hint = hints[name]
+        if dataclasses.is_dataclass(hint):
+            kwargs[name] = _build(hint, value, key, path)
+            continue
+        kwargs[name] = _check(hint, value, key, path)
+    return cls(**kwargs)
+
+
+def _check(hint, value, key: str, path: str):
+    text = str(hint)
+    if hint is bool:
+        ok = isinstance(value, bool)
+    elif hint is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif hint is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        value = float(value) if ok else value
+    elif hint is str:
+        ok = isinstance(value, str)
+    elif "list" in text:
+        ok = isinstance(value, list) or (value is None and "None" in text)
+    elif "dict" in text:
+        ok = isinstance(value, dict)
+    else:
+        ok = True
+    if not ok:
+        raise ConfigError(f"{path}: {key}: expected {text.replace('typing.', '')}, got {value!r}")
+    return value
+
+
+def validate(p: Params, path: str = "params.yaml") -> Params:
+    """Range checks that types alone cannot express."""
+    from forceest.robots import ROBOTS
+
+    def bad(key, expected, got):
+        raise ConfigError(f"{path}: {key}: expected {expected}, got {got!r}")
+
+    for r in p.robots:
+        if r not in ROBOTS:
+            bad("robots", f"a list drawn from {ROBOTS}", p.robots)
+    for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s"):
+        if not getattr(p.sim, key) > 0:
+            bad(f"sim.{key}", "a positive duration in seconds", getattr(p.sim, key))
+    if p.data.source not in ("sim", "files"):
+        bad("data.source", "'sim' or 'files'", p.data.source)
+    if len(p.data.split) != 3 or abs(sum(p.data.split) - 1) > 1e-9 or min(p.data.split) <= 0:
+        bad("data.split", "three positive fractions summing to 1", p.data.split)
+    if not 0 < p.data.rate_hz <= 1000:
+        bad("data.rate_hz", "a rate in (0, 1000] Hz", p.data.rate_hz)
+    for key in ("hidden", "head", "epochs", "batch", "val_every", "patience"):
+        if getattr(p.lstm, key) < 1:
+            bad(f"lstm.{key}", "a positive integer", getattr(p.lstm, key))
+    if p.lstm.max_torque is not None and len(p.lstm.max_torque) != 6:
+        bad("lstm.max_torque", "six positive numbers or null", p.lstm.max_torque)
+    if p.baselines.vs_index not in ("flat", "ivf"):
+        bad("baselines.vs_index", "'flat' or 'ivf'", p.baselines.vs_index)
+    if p.filter.k < 1:
+        bad("filter.k", "a window of at least 1 sample", p.filter.k)
+    if p.forces.frame not in ("sensor", "base"):
+        bad("forces.frame", "'sensor' or 'base'", p.forces.frame)
+    return p
+
+
+def load_params(path: str | Path = "params.yaml") -> Params:
+    """Read, type-check and range-check ``params.yaml``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: expected a params.yaml file (not found)")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    return validate(_build(Params, raw, "", str(path)), str(path))
+
+
+def params_from_dict(raw: dict, path: str = "<dict>") -> Params:
+    """Build validated params from a mapping (used by notebooks and tests)."""
+    return validate(_build(Params, raw, "", path), path)
+
+
+def field_docs(cls) -> list[tuple[str, str, str]]:
+    """(key, default, doc) for each field of a params class, from the ``#:`` comments."""
+    import inspect
+
+    src = inspect.getsource(cls).splitlines()
+    docs = {}
+    for line in src:
+        s = line.strip()
+        if "#:" in s and ":" in s.split("#:")[0]:
+            name = s.split(":")[0].strip()
+            docs[name] = s.split("#:", 1)[1].strip()
+    return [(f.name, repr(f.default) if f.default is not dataclasses.MISSING else "…",
+             docs.get(f.name, "")) for f in dataclasses.fields(cls)]

@@ -1,0 +1,1 @@
+"""Recordings: the canonical schema, readers (Parquet, CSV, rosbag), preprocessing."""

@@ -1,0 +1,226 @@
+"""The canonical recording: one table at one rate, plus metadata, stored as Parquet.
+
+Columns (units; frames):
+
+=====================  ============================================================  ========
+column                 meaning                                                       required
+=====================  ============================================================  ========
+``t``                  time since the start of the recording [s], strictly rising   yes
+``episode``            integer id of a continuous segment (a bag, a sim episode)     yes
+``q1..q6``             measured joint positions [rad; q3 in m]                      yes
+``qd1..qd6``           measured joint velocities [rad/s; qd3 in m/s]                yes
+``tau1..tau6``         measured joint effort as the drive reports it [N·m; tau3 N]  yes
+``qsp1..qsp6``         position setpoints of the PID [rad; m]                        no
+``tau_cmd1..6``        commanded effort [N·m; N]                                     no
+``Fx Fy Fz Tx Ty Tz``  F/T sensor wrench on the sensor, sensor frame [N; N·m]        no
+``J11..J66``           6×6 spatial Jacobian, row-major (dVRK ``spatial/jacobian``)   no
+``gt_tau_ext1..6``     sim only: Jᵀ·F, joint effort the contact adds [N·m; N]         no
+``gt_tau_free1..6``    sim only: motor effort minus gt_tau_ext (no noise) [N·m; N]   no
+``gt_Fx gt_Fy gt_Fz``  sim only: true force of the tip on the environment, base [N] no
+=====================  ============================================================  ========
+
+Metadata (``meta``): ``schema``, ``robot`` (classic|si), ``source`` (sim|real), ``kind``
+(freespace|contact|transient|pid_step|…), ``rate_hz``, ``seed``, ``params_hash``,
+``sensor_to_base`` (4×4 homogeneous transform, or null), ``notes``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+SCHEMA = "forceest.recording/1"
+JOINTS = tuple(range(1, 7))
+Q = [f"q{j}" for j in JOINTS]
+QD = [f"qd{j}" for j in JOINTS]
+TAU = [f"tau{j}" for j in JOINTS]
+QSP = [f"qsp{j}" for j in JOINTS]
+TAU_CMD = [f"tau_cmd{j}" for j in JOINTS]
+WRENCH = ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz"]
+JAC = [f"J{r}{c}" for r in JOINTS for c in JOINTS]
+GT_TAU_EXT = [f"gt_tau_ext{j}" for j in JOINTS]
+GT_TAU_FREE = [f"gt_tau_free{j}" for j in JOINTS]
+GT_F = ["gt_Fx", "gt_Fy", "gt_Fz"]
+REQUIRED = ["t", "episode", *Q, *QD, *TAU]
+OPTIONAL_GROUPS = {"qsp": QSP, "tau_cmd": TAU_CMD, "wrench": WRENCH, "jacobian": JAC,
+                   "gt_tau_ext": GT_TAU_EXT, "gt_tau_free": GT_TAU_FREE, "gt_force": GT_F}
+META_KEY = b"forceest"
+ROBOTS = ("classic", "si")
+SOURCES = ("sim", "real")
+
+
+class RecordingError(ValueError):
+    """Bad input: names the file, the field and what was expected."""
+
+    def __init__(self, where: str | os.PathLike | None, fld: str, expected: str):
+        self.where, self.field, self.expected = str(where or "<recording>"), fld, expected
+        super().__init__(f"{self.where}: field {fld!r}: {expected}")
+
+
+@dataclass
+class Recording:
+    """A validated recording: ``frame`` holds the columns above, ``meta`` the metadata."""
+
+    frame: pd.DataFrame
+    meta: dict = field(default_factory=dict)
+
+    def has(self, group: str) -> bool:
+        """Whether an optional column group (see ``OPTIONAL_GROUPS``) is present."""
+        return all(c in self.frame.columns for c in OPTIONAL_GROUPS[group])
+
+    def array(self, columns: list[str]) -> np.ndarray:
+        """The named columns as a float64 array (n, len(columns))."""
+        return self.frame[columns].to_numpy(dtype=np.float64)
+
+    @property
+    def rate_hz(self) -> float:
+        return float(self.meta["rate_hz"])
+
+    @property
+    def robot(self) -> str:
+        return str(self.meta["robot"])
+
+    @property
+    def sensor_to_base(self) -> np.ndarray | None:
+        t = self.meta.get("sensor_to_base")
+        return None if t is None else np.asarray(t, dtype=float)
+
+    def jacobians(self) -> np.ndarray:
+        """Recorded spatial Jacobians (n, 6, 6)."""
+        return self.array(JAC).reshape(-1, 6, 6)
+
+
+def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recording:
+    """Check the schema; raise :class:`RecordingError` naming the first bad field."""
+    df, meta = rec.frame, rec.meta
+    if len(df) == 0:
+        raise RecordingError(where, "t", "at least one row (the recording is empty)")
+    for col in REQUIRED:
+        if col not in df.columns:
+            raise RecordingError(where, col, "a column of this name (missing)")
+    for group, cols in OPTIONAL_GROUPS.items():
+        present = [c for c in cols if c in df.columns]
+        if present and len(present) != len(cols):
+            missing = [c for c in cols if c not in df.columns]
+            raise RecordingError(where, missing[0], f"all columns of group {group!r} or none")
+    for col in df.columns:
+        if not pd.api.types.is_numeric_dtype(df[col]):
+            raise RecordingError(where, col, f"numeric values (got dtype {df[col].dtype})")
+    numeric = [c for c in df.columns if c not in OPTIONAL_GROUPS["wrench"]]
+    bad = df[numeric].isna().any()
+    if bad.any():
+        col = bad[bad].index[0]
+        row = int(np.flatnonzero(df[col].isna().to_numpy())[0])
+        raise RecordingError(where, col, f"finite numbers (NaN at row {row})")
+    finite = np.isfinite(df[numeric].to_numpy(dtype=float))
+    if not finite.all():
+        r, c = np.argwhere(~finite)[0]
+        raise RecordingError(where, numeric[c], f"finite numbers (inf at row {r})")
+    t = df["t"].to_numpy(dtype=float)
+    dt = np.diff(t)
+    if (dt <= 0).any():
+        i = int(np.flatnonzero(dt <= 0)[0])
+        what = "duplicated" if dt[i] == 0 else "decreasing"
+        raise RecordingError(where, "t", f"strictly increasing time ({what} at row {i + 1}: "
+                             f"{t[i]!r} then {t[i + 1]!r})")
+    robot = meta.get("robot")
+    if robot not in ROBOTS:
+        raise RecordingError(where, "meta.robot", f"one of {ROBOTS} (got {robot!r})")
+    if meta.get("source") not in SOURCES:
+        raise RecordingError(where, "meta.source", f"one of {SOURCES} (got {meta.get('source')!r})")
+    rate = meta.get("rate_hz")
+    if not isinstance(rate, (int, float)) or not rate > 0:
+        raise RecordingError(where, "meta.rate_hz", f"a positive sampling rate in Hz (got {rate!r})")
+    if len(t) > 2:
+        same_ep = np.diff(df["episode"].to_numpy()) == 0
+        if same_ep.any():
+            median = float(np.median(dt[same_ep]))
+            if abs(median * rate - 1.0) > 0.05:
+                raise RecordingError(where, "t", f"samples every 1/rate_hz = {1 / rate:.6g} s "
+                                     f"(median step is {median:.6g} s)")
+    s2b = meta.get("sensor_to_base")
+    if s2b is not None and np.asarray(s2b, dtype=float).shape != (4, 4):
+        raise RecordingError(where, "meta.sensor_to_base", "a 4×4 homogeneous transform")
+    meta.setdefault("schema", SCHEMA)
+    return rec
+
+
+def _jsonable(meta: dict) -> dict:
+    def conv(x):
+        if isinstance(x, np.ndarray):
+            return x.tolist()
+        if isinstance(x, np.generic):
+            return x.item()
+        if isinstance(x, dict):
+            return {k: conv(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [conv(v) for v in x]
+        return x
+
+    return conv(meta)
+
+
+def atomic_path(path: str | os.PathLike):
+    """A temporary sibling of ``path`` to write to; rename it onto ``path`` when complete."""
+    path = Path(path)
+    if not path.parent.exists():
+        raise RecordingError(path, "out", f"an existing folder ({path.parent} does not exist)")
+    if path.is_dir():
+        raise RecordingError(path, "out", "a file path, not a folder")
+    if not os.access(path.parent, os.W_OK):
+        raise RecordingError(path, "out", f"a writable folder ({path.parent} is not writable)")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise RecordingError(path, "out", f"a writable folder ({path.parent}: {exc.strerror})") from None
+
+    os.close(fd)
+    return Path(tmp)
+
+
+def write_parquet(rec: Recording, path: str | os.PathLike) -> Path:
+    """Validate and write ``rec`` atomically (temp file + rename); return the path."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    validate(rec, path)
+    table = pa.Table.from_pandas(rec.frame, preserve_index=False)
+    meta = dict(table.schema.metadata or {})
+    meta[META_KEY] = json.dumps(_jsonable(rec.meta), sort_keys=True).encode()
+    table = table.replace_schema_metadata(meta)
+    tmp = atomic_path(path)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def read_parquet(path: str | os.PathLike) -> Recording:
+    """Read and validate a canonical Parquet recording."""
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(path, "path", "an existing Parquet file")
+    if path.stat().st_size == 0:
+        raise RecordingError(path, "t", "a non-empty Parquet file (the file is empty)")
+    try:
+        table = pq.read_table(path)
+    except Exception as exc:  # pyarrow raises several types for corrupt files
+        raise RecordingError(path, "path", f"a readable Parquet file ({exc})") from None
+    raw = (table.schema.metadata or {}).get(META_KEY)
+    if raw is None:
+        raise RecordingError(path, "meta", "forceest metadata (robot, source, rate_hz); "
+                             "convert other files with `forceest ingest`")
+    meta = json.loads(raw)
+    return validate(Recording(table.to_pandas(), meta), path)

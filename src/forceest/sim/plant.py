@@ -1,0 +1,195 @@
+"""Closed-loop PSM simulation at the 1 kHz servo rate, batched over independent episodes.
+
+One servo period, for every episode at once:
+
+1. **Sense** (what the drive reports at t_k): quantized encoder position, its finite difference
+   low-passed as the velocity estimate, the measured effort = current-loop state + PWM ripple
+   sampled at t_k + current-sense noise, quantized by the ADC.
+2. **Control**: PID on (setpoint − measured), optional gravity feed-forward, optional joints in
+   torque mode, saturation. Table III gains.
+3. **Physics**: ``substeps`` semi-implicit Euler steps of Pinocchio's ABA with friction, the
+   current loop as a first-order lag toward the command, and the contact force at the tip.
+
+PWM ripple is a current ripple at the switching frequency: the sampled current sees it, the
+mechanics averages it out over one period, so it enters the measurement only. High gains act
+on the quantized, differentiated encoder signal and do move the arm: that noise is physical.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from forceest.robots.psm import PSM
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Switches and rates of the simulator; the two ablation switches default to the paper's Si."""
+
+    gravity_feedforward: bool = False  #: add g(q) to the PID output (the paper's Si had none)
+    pwm_ripple: bool = True  #: PWM current ripple on arms with PWM amplifiers
+    substeps: int = 2  #: physics steps per 1 kHz servo period
+    servo_rate: float = 1000.0  #: servo and recording rate [Hz]
+
+
+class Contact:
+    """A stiff shaft held by the tool tip: a bilateral spring–damper to an anchor point.
+
+    ``anchor`` [m] in the base frame; stiffness [N/m]; damping [N·s/m]. The force returned is the
+    force *on the tip* (the tip pushes the shaft with the opposite force).
+    """
+
+    def __init__(self, anchor: np.ndarray, stiffness: float = 4000.0, damping: float = 5.0):
+        self.anchor = np.asarray(anchor, dtype=float)  # (E, 3)
+        self.stiffness = stiffness
+        self.damping = damping
+
+    def force_on_tip(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return -self.stiffness * (p - self.anchor) - self.damping * v
+
+
+def _triangle(phase: np.ndarray) -> np.ndarray:
+    """Unit triangle wave of a phase in cycles, in [−1, 1]."""
+    frac = phase - np.floor(phase)
+    return 4.0 * np.abs(frac - 0.5) - 1.0
+
+
+class ClosedLoop:
+    """A batch of ``n_env`` independent arms of one robot under PID control.
+
+    The arms start at rest at the PD equilibrium of the setpoint ``q0`` (sagged by g/Kp).
+    State persists between :meth:`run` calls, so an experiment can settle, then record.
+    ``rngs`` gives one generator per episode, so an episode's noise does not depend on the batch.
+    """
+
+    def __init__(self, robot: PSM, q0: np.ndarray, rngs: list[np.random.Generator],
+                 options: SimOptions = SimOptions()):
+        self.robot, self.options, self.rngs = robot, options, rngs
+        s = robot.spec
+        self.n_env = len(rngs)
+        q0 = np.broadcast_to(np.asarray(q0, dtype=float), (self.n_env, 6)).copy()
+        if not robot.within_limits(q0).all():
+            raise ValueError(f"q0: initial configuration outside the {robot.name} joint limits")
+        # Start at rest at the PD equilibrium of the setpoint q0: the sag q0 − q = g(q)/Kp.
+        inv_kp = np.divide(1.0, s.kp, out=np.zeros(6), where=np.asarray(s.kp) > 0)
+        q_rest = q0.copy()
+        for _ in range(3):
+            q_rest = q0 - np.stack([robot.gravity(q) for q in q_rest]) * inv_kp
+        self.dt = 1.0 / options.servo_rate
+        self.h = self.dt / options.substeps
+        self.kp, self.kd, self.ki = (np.asarray(x) for x in (s.kp, s.kd, s.ki))
+        self.limit = np.asarray(s.effort_limit)
+        self.res = np.asarray(s.encoder_resolution)
+        self.adc_step = 2.0 * np.asarray(s.effort_scale) / 2**s.adc_bits
+        self.alpha_v = 1.0 - np.exp(-2 * np.pi * s.velocity_cutoff * self.dt)
+        self.beta_i = 1.0 - np.exp(-self.h / s.current_tau)
+        ripple_on = options.pwm_ripple and s.ripple_frequency > 0
+        self.ripple = np.asarray(s.ripple_amplitude) if ripple_on else np.zeros(6)
+        self.phase = np.array([r.uniform(0, 1, 6) for r in rngs])  # ripple phase [cycles]
+        self.q = q_rest
+        self.v = np.zeros((self.n_env, 6))
+        self.q_enc = self._quantize(q_rest)
+        self.v_est = np.zeros((self.n_env, 6))
+        self.current = np.stack([robot.gravity(q) for q in q_rest])
+        self.integral = np.zeros((self.n_env, 6))
+        self.t = 0.0
+        self.datas = [robot.model.createData() for _ in range(self.n_env)]
+
+    def _quantize(self, q: np.ndarray) -> np.ndarray:
+        return np.round(q / self.res) * self.res
+
+    def _tip(self, e: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tip position (3,) and translational tip Jacobian (3, 6) in base axes."""
+        model, data = self.robot.model, self.datas[e]
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        jac = pin.getFrameJacobian(model, data, self.robot.tool_frame,
+                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return data.oMf[self.robot.tool_frame].translation.copy(), jac[:3].copy()
+
+    def run(self, qsp: np.ndarray, qdsp: np.ndarray | None = None, tau_ff: np.ndarray | None = None,
+            torque_mode: np.ndarray | None = None, contact: Contact | None = None,
+            record: bool = True) -> dict[str, np.ndarray]:
+        """Advance ``T`` servo periods with setpoints ``qsp`` (E, T, 6); return the record.
+
+        ``qdsp`` velocity setpoints (default 0), ``tau_ff`` feed-forward effort, ``torque_mode``
+        a (6,) mask of joints driven by ``tau_ff`` alone (PID off). The record holds arrays
+        (E, T, …) sampled at each period start: t, q, qd, tau, qsp, tau_cmd, and the ground
+        truth gt_tau_ext, gt_tau_free (motor effort minus contact part) and gt_force (tip on
+        the environment, base frame) when ``contact`` is given.
+        """
+        robot, spec, E = self.robot, self.robot.spec, self.n_env
+        qsp = np.asarray(qsp, dtype=float)
+        if qsp.ndim != 3 or qsp.shape[0] != E or qsp.shape[2] != 6:
+            raise ValueError(f"qsp: expected setpoints of shape ({E}, T, 6), got {qsp.shape}")
+        outside = ~robot.within_limits(qsp)
+        if outside.any():
+            e, k = np.argwhere(outside)[0]
+            j = int(np.flatnonzero((qsp[e, k] < robot.lower) | (qsp[e, k] > robot.upper))[0])
+            raise ValueError(f"setpoint: joint {j + 1} = {qsp[e, k, j]:.4g} at sample {k} is "
+                             f"outside the {robot.name} limits [{robot.lower[j]:.4g}, "
+                             f"{robot.upper[j]:.4g}]")
+        T = qsp.shape[1]
+        qdsp = np.zeros_like(qsp) if qdsp is None else np.asarray(qdsp, dtype=float)
+        tau_ff = np.zeros_like(qsp) if tau_ff is None else np.asarray(tau_ff, dtype=float)
+        mode = np.zeros(6, bool) if torque_mode is None else np.asarray(torque_mode, bool)
+        noise = np.stack([r.standard_normal((T, 6)) for r in self.rngs], axis=1)  # (T, E, 6)
+        jitter = np.stack([r.standard_normal((T, 6)) for r in self.rngs], axis=1)
+        noise *= np.asarray(spec.sense_noise)
+        names = ("t", "q", "qd", "tau", "qsp", "tau_cmd", "gt_tau_ext", "gt_tau_free", "gt_force")
+        out = {k: np.zeros((E, T) if k == "t" else (E, T, 3 if k == "gt_force" else 6))
+               for k in names} if record else {}
+        f_tip = np.zeros((E, 3))
+        tau_env = np.zeros((E, 6))
+        jac = np.zeros((E, 3, 6))
+        p_tip = np.zeros((E, 3))
+        aba, model = pin.aba, robot.model
+        f_pwm = spec.ripple_frequency
+        for k in range(T):
+            # 1. sense
+            q_enc = self._quantize(self.q)
+            self.v_est += self.alpha_v * ((q_enc - self.q_enc) / self.dt - self.v_est)
+            self.q_enc = q_enc
+            self.phase += f_pwm * self.dt + 0.05 * jitter[k]
+            measured = self.current + self.ripple * _triangle(self.phase) + noise[k]
+            measured = np.round(measured / self.adc_step) * self.adc_step
+            if contact is not None:
+                for e in range(E):
+                    p_tip[e], jac[e] = self._tip(e, self.q[e])
+                v_tip = np.einsum("eij,ej->ei", jac, self.v)
+                f_tip = contact.force_on_tip(p_tip, v_tip)
+                tau_env = np.einsum("eij,ei->ej", jac, f_tip)
+            # 2. control
+            err = qsp[:, k] - q_enc
+            self.integral += err * self.dt
+            cmd = self.kp * err + self.kd * (qdsp[:, k] - self.v_est) + self.ki * self.integral
+            if self.options.gravity_feedforward:
+                cmd += np.stack([robot.gravity(q) for q in q_enc])
+            cmd = np.where(mode, 0.0, cmd) + tau_ff[:, k]
+            cmd = np.clip(cmd, -self.limit, self.limit)
+            if record:
+                out["t"][:, k] = self.t
+                out["q"][:, k], out["qd"][:, k], out["tau"][:, k] = q_enc, self.v_est, measured
+                out["qsp"][:, k], out["tau_cmd"][:, k] = qsp[:, k], cmd
+                out["gt_tau_ext"][:, k] = -tau_env  # effort the motors add against the contact
+                out["gt_tau_free"][:, k] = self.current + tau_env
+                out["gt_force"][:, k] = -f_tip
+            # 3. physics
+            for s in range(self.options.substeps):
+                self.current += self.beta_i * (cmd - self.current)
+                if contact is not None and s > 0:
+                    for e in range(E):
+                        p_tip[e], jac[e] = self._tip(e, self.q[e])
+                    v_tip = np.einsum("eij,ej->ei", jac, self.v)
+                    tau_env = np.einsum("eij,ei->ej", jac, contact.force_on_tip(p_tip, v_tip))
+                net = self.current - robot.friction(self.v) + tau_env
+                acc = np.empty((E, 6))
+                for e in range(E):
+                    acc[e] = aba(model, self.datas[e], self.q[e], self.v[e], net[e])
+                self.v += acc * self.h
+                self.q += self.v * self.h
+            self.t += self.dt
+        return out

@@ -1,0 +1,122 @@
+"""Physics of the PSM models: kinematics, Jacobians, gravity, dynamics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from forceest.robots import PSM
+from forceest.sim.trajectories import WORKSPACE_HIGH, WORKSPACE_LOW
+
+
+def _random_q(robot: PSM, n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return rng.uniform(WORKSPACE_LOW, WORKSPACE_HIGH, size=(n, 6))
+
+
+def test_forward_kinematics_matches_mdh_chain(robot):
+    """FK from Pinocchio equals an independent product of MDH transforms and the tool rotation."""
+    from forceest.robots.params import TOOL_ROTATION
+
+    for q in _random_q(robot, 5):
+        T = np.eye(4)
+        for row, qi in zip(robot.spec.mdh, q, strict=True):
+            theta = row.theta + (qi if row.kind == "R" else 0.0)
+            d = row.d + (qi if row.kind == "P" else 0.0)
+            ca, sa, ct, st = np.cos(row.alpha), np.sin(row.alpha), np.cos(theta), np.sin(theta)
+            T = T @ np.array([[ct, -st, 0, row.a],
+                              [st * ca, ct * ca, -sa, -sa * d],
+                              [st * sa, ct * sa, ca, ca * d],
+                              [0, 0, 0, 1]])
+        tool = np.eye(4)
+        tool[:3, :3] = TOOL_ROTATION
+        np.testing.assert_allclose(robot.fk(q), T @ tool, atol=1e-12)
+
+
+def test_insertion_moves_tip_along_shaft(robot):
+    q = robot.home.copy()
+    p0 = robot.tip_position(q)
+    q[2] += 0.05
+    p1 = robot.tip_position(q)
+    assert np.linalg.norm(p1 - p0) == pytest.approx(0.05, abs=1e-12)
+    assert np.linalg.norm(p1) > np.linalg.norm(p0)  # away from the RCM at the base origin
+
+
+def test_jacobians_match_finite_differences(robot):
+    h = 1e-7
+    for q in _random_q(robot, 4, seed=1):
+        T0 = robot.fk(q)
+        J_tip, J_sp, J_body = robot.tip_jacobian(q), robot.spatial_jacobian(q), robot.body_jacobian(q)
+        for j in range(6):
+            dq = np.zeros(6)
+            dq[j] = h
+            T1 = robot.fk(q + dq)
+            v = (T1[:3, 3] - T0[:3, 3]) / h
+            w = pin.log3(T1[:3, :3] @ T0[:3, :3].T) / h
+            np.testing.assert_allclose(J_tip[:3, j], v, atol=1e-5)
+            np.testing.assert_allclose(J_tip[3:, j], w, atol=1e-5)
+            # spatial (dVRK): linear part is the velocity of the point at the base origin
+            np.testing.assert_allclose(J_sp[:3, j], v - np.cross(w, T0[:3, 3]), atol=1e-5)
+            np.testing.assert_allclose(J_sp[3:, j], w, atol=1e-5)
+            R = T0[:3, :3]
+            np.testing.assert_allclose(J_body[:3, j], R.T @ v, atol=1e-5)
+
+
+def test_transpose_jacobian_equals_plant_torque_under_tip_force(robot):
+    """Jᵀ·F from the tip Jacobian equals the joint torque of an external force in RNEA."""
+    rng = np.random.default_rng(2)
+    model, data = robot.model, robot.model.createData()
+    for q in _random_q(robot, 4, seed=3):
+        force = rng.normal(0, 10, 3)  # force on the tip, base axes [N]
+        pin.framesForwardKinematics(model, data, q)
+        frame = model.frames[robot.tool_frame]
+        joint = frame.parentJoint
+        oMi = data.oMi[joint]
+        p_tip = data.oMf[robot.tool_frame].translation
+        # the same force as a wrench about the joint-6 origin, in joint-6 axes
+        f_local = oMi.rotation.T @ force
+        m_local = oMi.rotation.T @ np.cross(p_tip - oMi.translation, force)
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        fext[joint] = pin.Force(f_local, m_local)
+        zero = np.zeros(6)
+        tau_ext = pin.rnea(model, data, q, zero, zero, fext) - robot.gravity(q)
+        # RNEA gives the motor torque that balances the force: −Jᵀ·F
+        np.testing.assert_allclose(-tau_ext, robot.tip_jacobian(q)[:3].T @ force, atol=1e-9)
+
+
+def test_si_gravity_at_home_is_the_papers_holding_torque(si):
+    assert si.gravity(si.home)[0] == pytest.approx(-1.47, abs=1e-6)
+
+
+def test_classic_is_counterbalanced_but_not_exactly(classic):
+    g_home = classic.gravity(classic.home)
+    assert np.abs(g_home[[0, 1]]).max() < 1e-6
+    G = np.array([classic.gravity(q) for q in _random_q(classic, 400, seed=4)])
+    assert np.abs(G[:, :2]).max() < 0.3
+    assert np.abs(G[:, :2]).max() > 0.02  # imbalance away from home: not identically zero
+
+
+def test_si_carries_much_more_gravity_than_classic(classic, si):
+    qs = _random_q(si, 200, seed=5)
+    g_si = np.array([si.gravity(q) for q in qs])[:, :2]
+    g_cl = np.array([classic.gravity(q) for q in qs])[:, :2]
+    assert np.abs(g_si).mean() > 10 * np.abs(g_cl).mean()
+
+
+def test_inverse_and_forward_dynamics_are_inverse(robot):
+    rng = np.random.default_rng(6)
+    for q in _random_q(robot, 3, seed=7):
+        v, a = rng.normal(0, 0.5, 6), rng.normal(0, 1.0, 6)
+        tau = robot.inverse_dynamics(q, v, a)
+        np.testing.assert_allclose(robot.forward_dynamics(q, v, tau), a, atol=1e-8)
+        M = robot.mass_matrix(q)
+        assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+def test_friction_opposes_motion_and_uses_identified_values(si):
+    v = np.array([1.0, -1.0, 0.1, 0.5, -0.5, 0.2])
+    f = si.friction(v)
+    assert np.all(np.sign(f) == np.sign(v))
+    # far above the Stribeck velocity: Coulomb + viscous (FACTS §4, Si yaw 0.753 + 3.83·v)
+    assert f[0] == pytest.approx(0.753 + 3.83, rel=1e-6)

@@ -1,0 +1,134 @@
+"""The closed-loop simulator and its recorded experiments."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from forceest.analysis.transient import homing_response, transient_response
+from forceest.data import schema as S
+from forceest.robots import PSM
+from forceest.sim import ClosedLoop, SimOptions, simulate
+
+
+def _conservative(robot: PSM) -> PSM:
+    spec = dataclasses.replace(robot.spec, coulomb=(0.0,) * 6, viscous=(0.0,) * 6,
+                               kp=(0.0,) * 6, kd=(0.0,) * 6)
+    return PSM(spec)
+
+
+def _energy_drift(robot: PSM, substeps: int) -> tuple[float, float]:
+    q0 = np.array([0.3, -0.2, 0.12, 0.5, 0.3, -0.2])
+    sim = ClosedLoop(robot, q0, [np.random.default_rng(0)],
+                     SimOptions(pwm_ripple=False, substeps=substeps))
+    sim.current[:] = 0.0
+    sim.v[:] = [0.4, -0.3, 0.02, 1.0, -0.8, 0.6]
+    e0 = robot.energy(sim.q[0], sim.v[0])
+    kinetic0 = e0 - robot.energy(sim.q[0], np.zeros(6))
+    sim.run(np.tile(q0, (1, 300, 1)), torque_mode=np.ones(6, bool))
+    assert abs(sim.q[0] - q0).max() > 0.05  # it really moved
+    return abs(robot.energy(sim.q[0], sim.v[0]) - e0), kinetic0
+
+
+@pytest.mark.parametrize("name", ["classic", "si"])
+def test_energy_is_conserved_without_friction_and_control(name):
+    """No friction, no control, no motor torque: energy is constant up to the integrator's
+    first-order error, which shrinks with the step."""
+    robot = _conservative(PSM.from_name(name))
+    coarse, kinetic0 = _energy_drift(robot, substeps=2)
+    fine, _ = _energy_drift(robot, substeps=20)
+    assert coarse < 0.05 * kinetic0  # the default 2 kHz physics
+    assert fine < coarse / 5
+    assert fine < 0.01 * kinetic0
+
+
+def test_transient_classic_slow_si_fast():
+    cl = transient_response(simulate("classic", "transient", 0.3, seed=0))
+    si = transient_response(simulate("si", "transient", 0.3, seed=0))
+    assert 0.020 <= cl.t95 <= 0.040
+    assert si.t95 <= 0.012
+    assert si.hold_torque == pytest.approx(-1.47, abs=0.15)  # gravity held at home
+    assert abs(cl.hold_torque) < 0.05  # counterbalanced
+
+
+def test_homing_si_overshoots_classic_barely_moves():
+    si = homing_response(simulate("si", "pid_step", 0.6, seed=0))
+    cl = homing_response(simulate("classic", "pid_step", 0.6, seed=0))
+    assert 1.0 <= si.overshoot <= 2.0
+    assert 0.1 <= si.settle_time <= 0.3
+    assert cl.excursion < si.excursion / 3
+
+
+def test_freespace_has_no_external_force(freespace_si):
+    f = freespace_si.frame
+    assert np.all(f[S.GT_F].to_numpy() == 0.0)
+    assert np.all(f[S.GT_TAU_EXT].to_numpy() == 0.0)
+    # the measured effort is the free-space torque plus sensing noise only
+    resid = f[S.TAU].to_numpy() - f[S.GT_TAU_FREE].to_numpy()
+    assert np.abs(resid[:, 0]).std() < 0.2
+    assert not freespace_si.has("wrench")
+
+
+def test_freespace_is_seeded_and_deterministic():
+    a = simulate("classic", "freespace", 3.0, seed=11).frame
+    b = simulate("classic", "freespace", 3.0, seed=11).frame
+    c = simulate("classic", "freespace", 3.0, seed=12).frame
+    pd.testing.assert_frame_equal(a, b)
+    assert not np.allclose(a[S.Q].to_numpy(), c[S.Q].to_numpy())
+
+
+def test_freespace_moves_at_operator_speeds_inside_limits(freespace_si, si):
+    q = freespace_si.array(S.Q)
+    qd = freespace_si.array(S.QD)
+    assert si.within_limits(freespace_si.array(S.QSP)).all()
+    assert 0.2 < np.abs(qd[:, :2]).max() < 3.0  # rad/s, a human hand on the MTM
+    assert q[:, 0].max() - q[:, 0].min() > 0.3  # covers the workspace, not a point
+
+
+def test_contact_sensor_reads_the_tip_force(contact_si):
+    rec = contact_si
+    f = rec.frame
+    pose = np.asarray(rec.meta["sensor_to_base_true"])
+    f_base = f[S.GT_F].to_numpy()
+    f_sensor = f[["Fx", "Fy", "Fz"]].to_numpy()
+    err = f_sensor - f_base @ pose[:3, :3]
+    assert np.abs(err).std(axis=0).max() < 0.05  # ATI noise and resolution only
+    ranges = f_base.max(0) - f_base.min(0)
+    assert ranges.max() > 15.0  # real pushes, tens of newtons
+    calibrated = rec.sensor_to_base
+    angle = np.arccos((np.trace(calibrated[:3, :3].T @ pose[:3, :3]) - 1) / 2)
+    assert 0 < np.rad2deg(angle) < 0.5
+
+
+def test_contact_ground_truth_is_consistent(contact_si, si):
+    f = contact_si.frame.iloc[::500]
+    for _, row in f.iterrows():
+        q = row[S.Q].to_numpy(dtype=float)
+        J = si.tip_jacobian(q)[:3]
+        tau = J.T @ row[S.GT_F].to_numpy(dtype=float)
+        np.testing.assert_allclose(row[S.GT_TAU_EXT].to_numpy(dtype=float), tau, atol=0.05)
+    rec_j = contact_si.jacobians()[0]
+    np.testing.assert_allclose(rec_j, si.spatial_jacobian(contact_si.array(S.Q)[0]), atol=1e-12)
+
+
+def test_si_effort_is_noisier_than_classic_in_free_space():
+    stats = {}
+    for name in ("classic", "si"):
+        f = simulate(name, "freespace", 4.0, seed=1).frame
+        resid = f[S.TAU].to_numpy() - f[S.GT_TAU_FREE].to_numpy()
+        stats[name] = resid[:, 0].std()
+    assert stats["si"] > 3 * stats["classic"]
+
+
+def test_ablation_switches_change_the_physics():
+    base = simulate("si", "freespace", 2.0, seed=2)
+    no_ripple = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(pwm_ripple=False))
+    gff = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
+    noise = lambda r: (r.array(S.TAU) - r.array(S.GT_TAU_FREE))[:, 0].std()  # noqa: E731
+    assert noise(no_ripple) < 0.7 * noise(base)
+    err = lambda r: np.abs(r.array(S.QSP) - r.array(S.Q))[:, 1].mean()  # noqa: E731
+    assert err(gff) < 0.5 * err(base)  # gravity no longer held by the PID error
+    assert base.meta["params_hash"] != gff.meta["params_hash"]
