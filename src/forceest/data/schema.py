@@ -112,7 +112,7 @@ def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recordin
     for col in df.columns:
         if not pd.api.types.is_numeric_dtype(df[col]):
             raise RecordingError(where, col, f"numeric values (got dtype {df[col].dtype})")
-    numeric = [c for c in df.columns if c not in OPTIONAL_GROUPS["wrench"]]
+    numeric = list(df.columns)
     bad = df[numeric].isna().any()
     if bad.any():
         col = bad[bad].index[0]
@@ -129,6 +129,9 @@ def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recordin
         what = "duplicated" if dt[i] == 0 else "decreasing"
         raise RecordingError(where, "t", f"strictly increasing time ({what} at row {i + 1}: "
                              f"{t[i]!r} then {t[i + 1]!r})")
+    ep = df["episode"].to_numpy()
+    if len(ep) > 1 and int((np.diff(ep) != 0).sum()) + 1 != len(np.unique(ep)):
+        raise RecordingError(where, "episode", "each episode as one contiguous block of rows")
     robot = meta.get("robot")
     if robot not in ROBOTS:
         raise RecordingError(where, "meta.robot", f"one of {ROBOTS} (got {robot!r})")

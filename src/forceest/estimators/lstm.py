@@ -1,0 +1,204 @@
+"""One LSTM per joint (FACTS §2): (q, q̇) of all six joints → free-space effort of one joint.
+
+Network: LSTM(12 → hidden, one layer) → Linear(hidden → head) → ReLU → Linear(head → 1)
+→ Tanh × max_torque. Inputs are z-scored with the training mean/std (buffers of the
+module, so a checkpoint is self-contained; the authors feed raw values).
+Training: non-overlapping windows, MSE on every step, Adam, reduce-on-plateau, validation
+every ``val_every`` epochs on whole validation episodes run statefully, early stopping,
+best checkpoint kept. Checkpoints: ``joint{j}.pt`` state_dicts + ``config.json``, loaded
+with ``torch.load(weights_only=True)``.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from forceest.data import schema as S
+from forceest.data.preprocess import max_torque as torque_scale
+from forceest.data.preprocess import windows
+from forceest.data.schema import Recording
+from forceest.estimators.base import TorqueEstimator
+
+
+def device() -> torch.device:
+    """CUDA when present, CPU otherwise."""
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+class JointLSTM(nn.Module):
+    """The per-joint network; forward takes (B, T, 12) and returns (B, T) effort."""
+
+    def __init__(self, hidden: int = 128, head: int = 64, max_torque: float = 1.0,
+                 x_mean: np.ndarray | None = None, x_std: np.ndarray | None = None):
+        super().__init__()
+        self.lstm = nn.LSTM(12, hidden, num_layers=1, batch_first=True)
+        self.head = nn.Sequential(nn.Linear(hidden, head), nn.ReLU(), nn.Linear(head, 1))
+        self.register_buffer("x_mean", torch.as_tensor(np.zeros(12) if x_mean is None else x_mean,
+                                                       dtype=torch.float32))
+        self.register_buffer("x_std", torch.as_tensor(np.ones(12) if x_std is None else x_std,
+                                                      dtype=torch.float32))
+        self.register_buffer("max_torque", torch.tensor(float(max_torque)))
+
+    def forward(self, x: torch.Tensor, state=None):
+        z = (x - self.x_mean) / self.x_std
+        out, state = self.lstm(z, state)
+        return torch.tanh(self.head(out).squeeze(-1)) * self.max_torque, state
+
+
+@dataclass
+class TrainLog:
+    """What training one joint did: epochs, validation curve, time, best validation RMSE."""
+
+    joint: int
+    epochs_run: int = 0
+    seconds: float = 0.0
+    best_val_rmse: float = float("nan")
+    best_epoch: int = 0
+    val_curve: list = field(default_factory=list)  #: (epoch, val RMSE [N·m | N], lr)
+    train_curve: list = field(default_factory=list)  #: (epoch, train RMSE)
+
+
+class LSTMEstimator(TorqueEstimator):
+    """Six JointLSTMs; see the module docstring."""
+
+    name, label = "lstm", "NN (LSTM)"
+
+    def __init__(self, hidden: int = 128, head: int = 64, epochs: int = 60, batch: int = 8,
+                 lr: float = 1e-3, val_every: int = 5, patience: int = 4, plateau_patience: int = 2,
+                 window: int = 1000, max_torque: list | None = None, seed: int = 0, threads: int = 2,
+                 progress: bool = True):
+        self.hp = dict(hidden=hidden, head=head, epochs=epochs, batch=batch, lr=lr,
+                       val_every=val_every, patience=patience, plateau_patience=plateau_patience,
+                       window=window, seed=seed)
+        self.max_torque_param = max_torque
+        self.threads, self.progress = threads, progress
+        self.nets: list[JointLSTM] = []
+        self.logs: list[TrainLog] = []
+        self.max_torque = np.ones(6)
+
+    # --- training -------------------------------------------------------------------------
+    def fit(self, train: Recording, val: Recording | None = None) -> LSTMEstimator:
+        torch.set_num_threads(self.threads)
+        hp = self.hp
+        X, Y = windows(train, hp["window"])
+        x_all = train.array(S.Q + S.QD)
+        mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
+        self.max_torque = (np.asarray(self.max_torque_param, dtype=float)
+                           if self.max_torque_param is not None else torque_scale(train))
+        self.nets, self.logs = [], []
+        for j in range(6):
+            net, log = self._fit_joint(j, X, Y[:, :, j], val, mean, std)
+            self.nets.append(net)
+            self.logs.append(log)
+        return self
+
+    def _fit_joint(self, j: int, X: np.ndarray, Y: np.ndarray, val: Recording | None,
+                   mean: np.ndarray, std: np.ndarray) -> tuple[JointLSTM, TrainLog]:
+        from tqdm.auto import tqdm
+
+        hp, dev = self.hp, device()
+        torch.manual_seed(hp["seed"] * 100 + j)
+        gen = np.random.default_rng([hp["seed"], j])
+        scale = float(self.max_torque[j])
+        net = JointLSTM(hp["hidden"], hp["head"], scale, mean, std).to(dev)
+        opt = torch.optim.Adam(net.parameters(), lr=hp["lr"])
+        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5,
+                                                           patience=hp["plateau_patience"])
+        xt = torch.as_tensor(X, device=dev)
+        yt = torch.as_tensor(Y, device=dev) / scale  # loss on a unit scale per joint
+        n, bs = len(X), min(hp["batch"], len(X))
+        log = TrainLog(joint=j + 1)
+        best, best_state, since = float("inf"), copy.deepcopy(net.state_dict()), 0
+        t0 = time.perf_counter()
+        bar = tqdm(range(1, hp["epochs"] + 1), desc=f"joint {j + 1}", disable=not self.progress,
+                   leave=False)
+        for epoch in bar:
+            net.train()
+            perm = gen.permutation(n)
+            total = 0.0
+            for s in range(0, n, bs):
+                idx = torch.as_tensor(perm[s:s + bs], device=dev)
+                pred, _ = net(xt[idx])
+                loss = torch.mean((pred / scale - yt[idx]) ** 2)
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                total += float(loss.detach()) * len(idx)
+            train_rmse = float(np.sqrt(total / n)) * scale
+            log.train_curve.append((epoch, train_rmse))
+            log.epochs_run = epoch
+            if epoch % hp["val_every"] == 0 or epoch == hp["epochs"]:
+                v = self._val_rmse(net, j, val) if val is not None else train_rmse
+                sched.step(v)
+                log.val_curve.append((epoch, v, opt.param_groups[0]["lr"]))
+                bar.set_postfix(val_rmse=f"{v:.4f}")
+                if v < best - 1e-9:
+                    best, best_state, since, log.best_epoch = v, copy.deepcopy(net.state_dict()), 0, epoch
+                else:
+                    since += 1
+                    if since >= hp["patience"]:
+                        break
+        net.load_state_dict(best_state)
+        net.eval()
+        log.seconds, log.best_val_rmse = time.perf_counter() - t0, best
+        return net.cpu(), log
+
+    @torch.no_grad()
+    def _val_rmse(self, net: JointLSTM, j: int, val: Recording) -> float:
+        net.eval()
+        pred = self._predict_joint(net, val)
+        return float(np.sqrt(np.mean((pred - val.array([S.TAU[j]])[:, 0]) ** 2)))
+
+    # --- prediction -----------------------------------------------------------------------
+    @torch.no_grad()
+    def _predict_joint(self, net: JointLSTM, rec: Recording) -> np.ndarray:
+        """Run statefully over each episode from a zero state (causal)."""
+        dev = next(net.parameters()).device
+        out = np.empty(len(rec.frame))
+        pos = 0
+        for _, g in rec.frame.groupby("episode", sort=False):
+            x = torch.from_numpy(np.array(g[S.Q + S.QD], dtype=np.float32)).to(dev)[None]
+            y, _ = net(x)
+            out[pos:pos + len(g)] = y[0].cpu().numpy()
+            pos += len(g)
+        return out
+
+    def predict_torque(self, rec: Recording) -> np.ndarray:
+        if not self.nets:
+            raise RuntimeError("lstm: fit or load the estimator before predicting")
+        return np.column_stack([self._predict_joint(net, rec) for net in self.nets])
+
+    # --- persistence ----------------------------------------------------------------------
+    def save(self, folder: Path) -> None:
+        folder = Path(folder)
+        self._write_json(folder, {"name": self.name, "hp": self.hp,
+                                  "max_torque": self.max_torque.tolist(),
+                                  "logs": [asdict(lg) for lg in self.logs]})
+        for j, net in enumerate(self.nets):
+            torch.save(net.state_dict(), folder / f"joint{j + 1}.pt")
+
+    @classmethod
+    def load(cls, folder: Path) -> LSTMEstimator:
+        folder = Path(folder)
+        cfg = cls._read_json(folder)
+        hp = cfg["hp"]
+        est = cls(**hp, progress=False)
+        est.max_torque = np.asarray(cfg["max_torque"])
+        est.logs = [TrainLog(**lg) for lg in cfg.get("logs", [])]
+        for j in range(6):
+            path = folder / f"joint{j + 1}.pt"
+            if not path.is_file():
+                raise FileNotFoundError(f"{path}: expected the joint-{j + 1} checkpoint (not found)")
+            state = torch.load(path, map_location="cpu", weights_only=True)
+            net = JointLSTM(hp["hidden"], hp["head"], est.max_torque[j])
+            net.load_state_dict(state)
+            net.eval()
+            est.nets.append(net)
+        return est

@@ -1,0 +1,43 @@
+"""Error metrics in the shape of the paper's Table II."""
+
+from __future__ import annotations
+
+import numpy as np
+
+AXES = ("Fx", "Fy", "Fz")
+
+
+def rmse(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Per-axis root-mean-square error (n, 3) → (3,) [N]."""
+    d = np.asarray(estimate, dtype=float) - np.asarray(truth, dtype=float)
+    return np.sqrt(np.mean(d**2, axis=0))
+
+
+def force_range(truth: np.ndarray) -> np.ndarray:
+    """Per-axis range (max − min) of the ground-truth force [N]."""
+    truth = np.asarray(truth, dtype=float)
+    return truth.max(axis=0) - truth.min(axis=0)
+
+
+def pct_of_range(err: np.ndarray, rng: np.ndarray) -> np.ndarray:
+    """RMSE as a percentage of the range."""
+    return 100.0 * np.asarray(err) / np.asarray(rng)
+
+
+def bootstrap_rmse_ci(estimate: np.ndarray, truth: np.ndarray, block: int = 200, n_boot: int = 200,
+                      seed: int = 0, level: float = 0.95) -> np.ndarray:
+    """Moving-block bootstrap CI of the per-axis RMSE: (2, 3) lower/upper [N].
+
+    Blocks of ``block`` samples keep the autocorrelation of the error (1 s at 200 Hz).
+    """
+    d2 = (np.asarray(estimate, dtype=float) - np.asarray(truth, dtype=float)) ** 2
+    n = len(d2)
+    block = max(1, min(block, n))
+    rng = np.random.default_rng(seed)
+    n_blocks = int(np.ceil(n / block))
+    starts = rng.integers(0, n - block + 1, size=(n_boot, n_blocks))
+    c = np.concatenate([np.zeros((1, d2.shape[1])), np.cumsum(d2, axis=0)])
+    sums = (c[starts + block] - c[starts]).sum(axis=1)
+    boots = np.sqrt(sums / (n_blocks * block))
+    a = (1 - level) / 2
+    return np.quantile(boots, [a, 1 - a], axis=0)

@@ -1,0 +1,203 @@
+"""The pipeline's stages as functions: the notebooks and the CLI call these.
+
+Layout of the files they read and write (all under the repository root by default):
+
+- ``data/raw/{robot}_{kind}.parquet``      recordings (simulated or ingested), 1 kHz
+- ``data/prepared/{robot}/{train,val,test,contact}.parquet``  at ``data.rate_hz``
+- ``models/{robot}/{estimator}/``          fitted estimators (JSON + arrays / state_dicts)
+- ``results/estimates/{robot}.parquet``     forces of every method on the contact set
+- ``results/filtered/{robot}.parquet``      the same after the causal SMA
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from forceest import io
+from forceest.config import Params
+from forceest.data import preprocess as P
+from forceest.data import schema as S
+from forceest.estimators import ESTIMATORS, BiasCompensation, LSTMEstimator, MeasuredOnly, VectorSearch
+from forceest.filters import sma, sma_delay
+from forceest.forces import tip_forces, to_sensor_frame
+
+KINDS_FOR_PIPELINE = ("freespace", "contact", "transient", "pid_step")
+METHODS = tuple(ESTIMATORS)
+
+
+def raw_path(root: Path, robot: str, kind: str) -> Path:
+    return Path(root) / "data" / "raw" / f"{robot}_{kind}.parquet"
+
+
+# --- simulate / ingest ------------------------------------------------------------------------
+
+def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
+    """Record the four simulated datasets of one robot."""
+    from forceest.sim import SimConfig, SimOptions, simulate
+
+    opts = SimOptions(gravity_feedforward=params.sim.gravity_feedforward,
+                      pwm_ripple=params.sim.pwm_ripple)
+    cfg = SimConfig(episode_s=params.sim.episode_s)
+    durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
+                 "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
+    out = []
+    for i, kind in enumerate(KINDS_FOR_PIPELINE):
+        rec = simulate(robot, kind, durations[kind], seed=params.seed * 10 + i, options=opts, config=cfg)
+        path = raw_path(root, robot, kind)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        out.append(S.write_parquet(rec, path))
+    return out
+
+
+def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
+    """Copy a lab's own recordings (any supported format) into data/raw as canonical Parquet."""
+    from forceest.data.readers import read_any
+
+    out = []
+    for kind, table in (("freespace", params.data.freespace), ("contact", params.data.contact)):
+        spec = table.get(robot)
+        if spec is None:
+            raise S.RecordingError("params.yaml", f"data.{kind}.{robot}",
+                                   "a recording path or {path, format, …} for data.source: files")
+        spec = {"path": spec} if isinstance(spec, str) else dict(spec)
+        path = spec.pop("path")
+        fmt = spec.pop("format", "parquet")
+        s2b = spec.pop("sensor_to_base", None)
+        rec = read_any(path, fmt, robot=robot, sensor_to_base=s2b, **spec)
+        rec.meta["kind"] = kind
+        dest = raw_path(root, robot, kind)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        out.append(S.write_parquet(rec, dest))
+    return out
+
+
+# --- prepare ----------------------------------------------------------------------------------
+
+def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
+    """Resample free-space and contact data; split free space 80/10/10 in contiguous blocks."""
+    out_dir = Path(root) / "data" / "prepared" / robot
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fs = P.resample(S.read_parquet(raw_path(root, robot, "freespace")), params.data.rate_hz)
+    ct = P.resample(S.read_parquet(raw_path(root, robot, "contact")), params.data.rate_hz)
+    if not ct.has("wrench"):
+        raise S.RecordingError(raw_path(root, robot, "contact"), "Fx",
+                               "F/T sensor columns Fx..Tz in the contact recording (the ground truth)")
+    parts = P.split(fs, tuple(params.data.split), params.data.window)
+    summary = {}
+    for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), ("contact", ct)):
+        S.write_parquet(rec, out_dir / f"{name}.parquet")
+        summary[name] = {"rows": len(rec.frame), "seconds": len(rec.frame) / rec.rate_hz}
+    return summary
+
+
+def load_prepared(root: Path, robot: str, name: str) -> S.Recording:
+    return S.read_parquet(Path(root) / "data" / "prepared" / robot / f"{name}.parquet")
+
+
+# --- train ------------------------------------------------------------------------------------
+
+def make_estimators(params: Params, progress: bool = True) -> dict:
+    b, lp = params.baselines, params.lstm
+    return {
+        "measured_only": MeasuredOnly(),
+        "bias": BiasCompensation(b.bias_velocity_threshold),
+        "vector_search": VectorSearch(b.vs_index, b.vs_k, b.vs_nlist, b.vs_nprobe, params.seed),
+        "lstm": LSTMEstimator(lp.hidden, lp.head, lp.epochs, lp.batch, lp.lr, lp.val_every, lp.patience,
+                              lp.plateau_patience, params.data.window, lp.max_torque, params.seed,
+                              lp.threads, progress),
+    }
+
+
+def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_dir: Path,
+                   progress: bool = True) -> dict:
+    """Fit every estimator on free-space data and save it under ``model_dir``."""
+    import time
+
+    model_dir = Path(model_dir)
+    summary = {}
+    for name, est in make_estimators(params, progress).items():
+        t0 = time.perf_counter()
+        est.fit(train, val)
+        summary[name] = {"fit_seconds": time.perf_counter() - t0}
+        est.save(model_dir / name)
+    return summary
+
+
+def train_robot(params: Params, robot: str, root: Path = Path("."), progress: bool = True) -> dict:
+    train = load_prepared(root, robot, "train")
+    val = load_prepared(root, robot, "val")
+    return fit_estimators(params, train, val, Path(root) / "models" / robot, progress)
+
+
+def load_estimators(model_dir: Path) -> dict:
+    model_dir = Path(model_dir)
+    found = {n: ESTIMATORS[n].load(model_dir / n) for n in METHODS if (model_dir / n).is_dir()}
+    if not found:
+        raise FileNotFoundError(f"{model_dir}: expected estimator folders {list(METHODS)} (none found)")
+    return found
+
+
+# --- estimate ---------------------------------------------------------------------------------
+
+def estimate_forces(params: Params, rec: S.Recording, estimators: dict) -> tuple[pd.DataFrame, dict]:
+    """Forces of every method on ``rec`` (in the sensor frame when asked and known).
+
+    Columns: t, episode, truth_F{x,y,z} (the F/T sensor, when recorded), gt_F{x,y,z}
+    (simulator truth, sim only), and {method}_F{x,y,z}.
+    """
+    frame_name = params.forces.frame
+    s2b = rec.sensor_to_base
+    if frame_name == "sensor" and s2b is None:
+        frame_name = "base"
+    out = {"t": rec.frame["t"].to_numpy(), "episode": rec.frame["episode"].to_numpy()}
+
+    def in_frame(f_base: np.ndarray) -> np.ndarray:
+        return to_sensor_frame(f_base, s2b) if frame_name == "sensor" else f_base
+
+    if rec.has("wrench"):
+        f_sensor = rec.array(["Fx", "Fy", "Fz"])
+        truth = f_sensor if frame_name == "sensor" else f_sensor @ s2b[:3, :3].T
+        out.update({f"truth_{a}": truth[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
+    if rec.has("gt_force"):
+        gt = in_frame(rec.array(S.GT_F))
+        out.update({f"gt_{a}": gt[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
+    for name, est in estimators.items():
+        force = in_frame(tip_forces(rec, est.predict_torque(rec), damping=params.forces.damping,
+                                    cond_threshold=params.forces.cond_threshold))
+        out.update({f"{name}_{a}": force[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
+    meta = {"robot": rec.robot, "source": rec.meta.get("source"), "frame": frame_name,
+            "rate_hz": rec.rate_hz, "methods": list(estimators)}
+    return pd.DataFrame(out), meta
+
+
+def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
+    rec = load_prepared(root, robot, "contact")
+    frame, meta = estimate_forces(params, rec, load_estimators(Path(root) / "models" / robot))
+    return io.write_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet", frame, meta)
+
+
+# --- filter -----------------------------------------------------------------------------------
+
+def filter_frame(frame: pd.DataFrame, meta: dict, k: int) -> tuple[pd.DataFrame, dict]:
+    """Add {method}_sma_F{x,y,z}: the causal SMA of each method's force, per episode."""
+    out = frame.copy()
+    for m in meta["methods"]:
+        cols = [f"{m}_{a}" for a in ("Fx", "Fy", "Fz")]
+        filtered = sma(frame[cols].to_numpy(), k, frame["episode"].to_numpy())
+        for i, a in enumerate(("Fx", "Fy", "Fz")):
+            out[f"{m}_sma_{a}"] = filtered[:, i]
+    return out, dict(meta, sma_k=k, sma_delay_s=sma_delay(k, meta["rate_hz"]))
+
+
+def filter_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
+    frame, meta = io.read_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet")
+    frame, meta = filter_frame(frame, meta, params.filter.k)
+    return io.write_frame(Path(root) / "results" / "filtered" / f"{robot}.parquet", frame, meta)
+
+
+def params_summary(params: Params) -> dict:
+    return asdict(params)
