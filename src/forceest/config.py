@@ -26,6 +26,7 @@ class SimParams:
     episode_s: float = 60.0  #: free-space episode length [s]
     transient_s: float = 0.3  #: transient experiment length [s]
     pid_step_s: float = 0.6  #: homing experiment length [s]
+    ablation_s: float = 20.0  #: free-space length of each Si noise-ablation variant [s]
     gravity_feedforward: bool = False  #: ablation: gravity feed-forward in the PID (paper: off)
     pwm_ripple: bool = True  #: ablation: PWM current ripple on the Si (paper: on)
 
@@ -152,7 +153,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     for r in p.robots:
         if r not in ROBOTS:
             bad("robots", f"a list drawn from {ROBOTS}", p.robots)
-    for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s"):
+    for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s", "ablation_s"):
         if not getattr(p.sim, key) > 0:
             bad(f"sim.{key}", "a positive duration in seconds", getattr(p.sim, key))
     if p.data.source not in ("sim", "files"):

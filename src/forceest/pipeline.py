@@ -201,3 +201,73 @@ def filter_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
 
 def params_summary(params: Params) -> dict:
     return asdict(params)
+
+
+# --- analysis (transient, homing, ablation) ----------------------------------------------------
+
+def analysis_stage(params: Params, root: Path = Path(".")) -> dict:
+    """Claims 5–7: transient, PID homing and the Si noise ablation; Figs 5–7."""
+    from forceest.analysis.ablation import run_ablation
+    from forceest.analysis.transient import homing_response, transient_response
+    from forceest.report import figures, tables
+
+    root = Path(root)
+    fig_dir = root / "results" / "figures"
+    out: dict = {"transient": {}, "homing": {}}
+    tr_recs, hm_recs = {}, {}
+    for robot in params.robots:
+        tr_recs[robot] = S.read_parquet(raw_path(root, robot, "transient"))
+        hm_recs[robot] = S.read_parquet(raw_path(root, robot, "pid_step"))
+        out["transient"][robot] = transient_response(tr_recs[robot]).as_dict()
+        out["homing"][robot] = homing_response(hm_recs[robot]).as_dict()
+    out["ablation"] = run_ablation(params.sim.ablation_s, params.seed)
+    figures.fig_transient(tr_recs, out["transient"], fig_dir / "fig5_transient")
+    figures.fig_pid_position(hm_recs, out["homing"], fig_dir / "fig6_pid_position")
+    figures.fig_pid_structure(tables.table3(), out["ablation"], fig_dir / "fig7_pid_structure")
+    io.write_json(root / "results" / "analysis.json", out)
+    return out
+
+
+# --- report -----------------------------------------------------------------------------------
+
+def report_stage(params: Params, root: Path = Path(".")) -> dict:
+    """Tables I–III, Figs 1–4, metrics.json and paper_comparison.csv."""
+    import json
+
+    from forceest.report import figures, tables
+    from forceest.robots import PSM
+
+    root = Path(root)
+    res, tab, fig = root / "results", root / "results" / "tables", root / "results" / "figures"
+    frames, metas = {}, {}
+    for robot in params.robots:
+        frames[robot], metas[robot] = io.read_frame(res / "filtered" / f"{robot}.parquet")
+    analysis = json.loads((res / "analysis.json").read_text())
+    t1, t2, t3 = tables.table1(frames), tables.table2(frames), tables.table3()
+    src = {r: m.get("source") for r, m in metas.items()}
+    tag = "simulated" if all(s == "sim" for s in src.values()) else "real"
+    tables.write_table(t1, tab / "table1_filter", f"LSTM RMSE [N] before/after SMA k={params.filter.k} ({tag})")
+    tables.write_table(t2, tab / "table2_benchmark", f"RMSE [N] per method, range [N], % of range ({tag})")
+    tables.write_table(t3, tab / "table3_pid_gains", "PID gains, Classic / Si", floatfmt=".3g")
+    claim_rows = tables.claims(t1, t2, analysis, frames)
+    io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, claim_rows))
+    io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_rows))
+    # figures 1–4
+    robots = {r: PSM.from_name(r) for r in params.robots}
+    contact_q, anchors = {}, {}
+    for r in params.robots:
+        meta = S.read_parquet(raw_path(root, r, "contact")).meta
+        first = load_prepared(root, r, "contact").array(S.Q)[0]
+        contact_q[r] = first
+        if "anchor" in meta:
+            anchors[r] = meta["anchor"]
+    source = "sim" if tag == "simulated" else "real"
+    figures.fig_setup(robots, contact_q, anchors, source, fig / "fig1_setup")
+    logs = {r: json.loads((root / "models" / r / "lstm" / "config.json").read_text())["logs"]
+            for r in params.robots}
+    figures.fig_lstm(logs, source, fig / "fig2_lstm")
+    main = "si" if "si" in frames else params.robots[0]
+    figures.fig_filter(frames[main], metas[main], fig / "fig3_filter")
+    for r in params.robots:
+        figures.fig_methods(frames[r], metas[r], fig / f"fig4_methods_{r}")
+    return {"table1": t1, "table2": t2, "claims": claim_rows}

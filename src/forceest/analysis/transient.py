@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import pandas as pd
 
 from forceest.data.schema import Recording
 
@@ -21,16 +22,24 @@ class TransientResult:
     time_constant: float  #: fitted first-order time constant [s]
     t95: float  #: time from the step to 95 % of it, from the fit (3 τ) [s]
     t95_samples: float  #: first sample at or past 95 % of the step (noisy) [s]
-    noise_std: float  #: std of the measured effort before the step [N·m]
+    noise_std: float  #: std of the trial-averaged effort before the step [N·m]
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
+def mean_trial(rec: Recording, column: str) -> tuple[np.ndarray, np.ndarray]:
+    """Time since the start of each episode (trial) and the column averaged over trials."""
+    f = rec.frame
+    rel = f["t"] - f.groupby("episode")["t"].transform("first")
+    g = pd.DataFrame({"rel": np.round(rel.to_numpy(), 6), "v": f[column].to_numpy()}).groupby("rel")["v"]
+    mean = g.mean()
+    return mean.index.to_numpy(), mean.to_numpy()
+
+
 def transient_response(rec: Recording, joint: int = 1) -> TransientResult:
-    """Fit τ(t) = τ0 + A·(1 − exp(−(t − t_s)/T)) to the measured effort after the step."""
-    t = rec.frame["t"].to_numpy()
-    tau = rec.frame[f"tau{joint}"].to_numpy()
+    """Average the trials, then fit τ(t) = τ0 + A·(1 − exp(−(t − t_s)/T)) to the measured effort after the step."""
+    t, tau = mean_trial(rec, f"tau{joint}")
     t_step = float(rec.meta.get("step_time", 0.03))
     step = float(rec.meta.get("step", 0.1))
     before, after = t < t_step - 1e-9, t >= t_step - 1e-9
@@ -53,7 +62,7 @@ class HomingResult:
     final_torque: float  #: mean effort over the last 10 % of the record [N·m]
     overshoot: float  #: largest |τ − final| after the command [N·m]
     excursion: float  #: max − min of the effort after the command [N·m]
-    settle_time: float  #: time from the command until τ stays within the band [s]
+    settle_time: float  #: time from the command until τ (3-sample mean) stays within the band [s]
     band: float  #: settling band: max(10 % of the overshoot, 3 × pre-command noise std) [N·m]
 
     def as_dict(self) -> dict:
@@ -72,7 +81,9 @@ def homing_response(rec: Recording, joint: int = 1) -> HomingResult:
     overshoot = float(dev.max())
     noise = float(tau[before].std()) if before.sum() > 1 else 0.0
     band = max(0.1 * overshoot, 3 * noise)
-    outside = np.flatnonzero(dev > band)
+    # settling is judged on a 3-sample running mean, so one noisy sample does not restart it
+    smooth = np.abs(np.convolve(tau[after] - final, np.ones(3) / 3, mode="same"))
+    outside = np.flatnonzero(smooth > band)
     ta = t[after] - t_cmd
     settle = float(ta[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(ta) else (
         0.0 if not len(outside) else float(ta[-1]))

@@ -48,6 +48,7 @@ class SimConfig:
     settle_s: float = 1.0  #: unrecorded settling before each experiment [s]
     transient_step: float = 0.1  #: torque step [N·m] (FACTS §1 claim 5)
     transient_time: float = 0.03  #: step time [s] (claim 5)
+    transient_repeats: int = 16  #: trials of the step experiment, averaged by the analysis
     homing_offset: float = 0.0035  #: joint-1 distance from home before homing [rad] (calibrated)
     homing_time: float = 0.1  #: homing command time [s] (claim 6)
     experiment_rate: float = 100.0  #: logging rate of the two experiments [Hz] (claims 5–6)
@@ -184,24 +185,29 @@ def _decimate(frame: pd.DataFrame, factor: int) -> pd.DataFrame:
 
 def transient(robot: PSM, duration: float, seed: int, options: SimOptions = SimOptions(),
               config: SimConfig = SimConfig()) -> S.Recording:
-    """Joint 1 in torque mode at home: hold, then a 0.1 N·m step at 30 ms; logged at 100 Hz."""
+    """Joint 1 in torque mode at home: hold, then a 0.1 N·m step at 30 ms; logged at 100 Hz.
+
+    ``transient_repeats`` independent trials (one episode each, own noise), as one would
+    repeat a step on the bench to average the measurement noise out.
+    """
     rate = options.servo_rate
-    sim = ClosedLoop(robot, robot.home, _rngs(seed, "transient", 1), options)
+    n = config.transient_repeats
+    sim = ClosedLoop(robot, robot.home, _rngs(seed, "transient", n), options)
     n_settle = int(config.settle_s * rate)
-    pre = sim.run(np.tile(robot.home, (1, n_settle, 1)))
-    hold = float(pre["tau_cmd"][0, -int(0.2 * rate):, 0].mean())  # PID effort holding home
+    pre = sim.run(np.tile(robot.home, (n, n_settle, 1)))
+    hold = pre["tau_cmd"][:, -int(0.2 * rate):, 0].mean(axis=1)  # PID effort holding home
     T = int(round(duration * rate))
     t = np.arange(T) / rate
-    ff = np.zeros((1, T, 6))
-    ff[0, :, 0] = hold + config.transient_step * (t >= config.transient_time - 1e-9)
+    ff = np.zeros((n, T, 6))
+    ff[:, :, 0] = hold[:, None] + config.transient_step * (t >= config.transient_time - 1e-9)
     mode = np.array([True, False, False, False, False, False])
-    out = sim.run(np.tile(robot.home, (1, T, 1)), tau_ff=ff, torque_mode=mode)
+    out = sim.run(np.tile(robot.home, (n, T, 1)), tau_ff=ff, torque_mode=mode)
     out["t"] = out["t"] - out["t"][:, :1]
     factor = int(round(rate / config.experiment_rate))
-    frame = _decimate(_frame(out, [0], [0.0], contact=False), factor)
+    frame = _decimate(_frame(out, list(range(n)), [e * T / rate for e in range(n)], contact=False), factor)
     meta = _meta(robot, "transient", duration, seed, options, config, config.experiment_rate,
                  joint=1, step_time=config.transient_time, step=config.transient_step,
-                 hold_torque=hold)
+                 hold_torque=float(hold.mean()), trial_length_s=T / rate)
     return S.Recording(frame, meta)
 
 

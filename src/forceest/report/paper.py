@@ -1,0 +1,46 @@
+"""The paper's published numbers (FACTS §1), kept as data to compare against, never as results.
+
+Which of them the simulator was calibrated against, and which are out-of-sample checks:
+``ROLE`` says it for every group, and the book prints it.
+"""
+
+from __future__ import annotations
+
+#: Table I — dVRK-Si tip-force RMSE [N], LSTM before / after SMA k = 30.
+TABLE1 = {"pre-filtered": (3.27, 3.02, 1.76), "post-filtered": (2.47, 2.41, 1.60)}
+
+#: Table II — RMSE [N] per method, range [N], NN RMSE as % of range.
+TABLE2_COLUMNS = ("measured_only", "bias", "vector_search", "lstm", "range", "pct_of_range")
+TABLE2 = {
+    "Fx Cls": (3.11, 1.42, 1.29, 1.08, 38.09, 2.83),
+    "Fy Cls": (3.93, 1.57, 1.43, 0.90, 35.44, 2.54),
+    "Fz Cls": (1.25, 1.52, 1.49, 0.89, 20.22, 4.40),
+    "Ave Cls": (2.76, 1.50, 1.40, 0.96, 31.25, 3.07),
+    "Fx Si": (13.73, 11.88, 9.68, 2.47, 36.33, 6.80),
+    "Fy Si": (24.52, 11.20, 9.67, 2.41, 32.39, 7.44),
+    "Fz Si": (15.56, 3.0, 2.94, 1.60, 55.69, 2.87),
+    "Ave Si": (17.94, 8.69, 7.43, 2.16, 41.47, 5.21),
+}
+
+#: Table III — PID gains, Classic / Si (joints 1–3).
+TABLE3 = {"classic": {"kp": (120, 120, 6000), "kd": (5, 5, 200)},
+          "si": {"kp": (600, 600, 6000), "kd": (30, 30, 200)}}
+
+#: Claim 5 and 6 numbers.
+TRANSIENT = {"classic_settle_s": 0.030, "si_settle_s": 0.010, "si_hold_nm": -1.47, "classic_hold_nm": 0.0}
+HOMING = {"si_overshoot_nm": 1.5, "si_settle_s": 0.2}
+SMA_REDUCTION_PCT = (24.0, 21.0, 10.0)
+
+ROLE = {
+    "table2_range": "calibration (operator stroke depth per robot)",
+    "table2_rmse": "out-of-sample check (never used to tune simulator or estimators)",
+    "table1": "out-of-sample check",
+    "transient": "calibration (current-loop time constants, Si gravity at home)",
+    "homing": "calibration (homing offset, Stribeck velocity of joints 1–3)",
+    "table3": "input (the simulator's PID gains)",
+    "claims_1_4": "out-of-sample check",
+    "claim_7": "out-of-sample check (ablation)",
+}
+
+ROWS = tuple(TABLE2)
+ROBOT_TAG = {"classic": "Cls", "si": "Si"}
