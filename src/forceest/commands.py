@@ -70,7 +70,7 @@ def cmd_ingest(args) -> int:
 def cmd_train(args) -> int:
     from forceest.data import preprocess as P
     from forceest.data.schema import read_parquet
-    from forceest.pipeline import fit_estimators
+    from forceest.pipeline import fit_estimators, split_fractions
 
     params = _params(args.params)
     rec = read_parquet(args.freespace)
@@ -80,7 +80,7 @@ def cmd_train(args) -> int:
     if out.exists() and any(out.iterdir()) and not args.force:
         raise ValueError(f"--out: {out} exists and is not empty (pass --force to overwrite)")
     rec = P.resample(rec, params.data.rate_hz)
-    parts = P.split(rec, tuple(params.data.split), params.data.window)
+    parts = P.split(rec, split_fractions(params), params.data.window)
     summary = fit_estimators(params, parts.train, parts.val, out, progress=not args.quiet)
     (out / "prepare.json").write_text(json.dumps({"rate_hz": params.data.rate_hz, "robot": rec.robot,
                                                   "source": rec.meta.get("source")}, indent=2))

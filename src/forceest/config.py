@@ -39,7 +39,8 @@ class DataParams:
     freespace: dict = field(default_factory=dict)  #: robot → recording path (source: files)
     contact: dict = field(default_factory=dict)  #: robot → recording path (source: files)
     rate_hz: float = 200.0  #: rate after down-sampling [Hz]
-    split: list = field(default_factory=lambda: [0.8, 0.1, 0.1])  #: train/val/test fractions
+    val_frac: float = 0.1  #: validation fraction of free space (train = 1 − val − test)
+    test_frac: float = 0.1  #: held-out test fraction of free space
     window: int = 1000  #: LSTM training window [samples] (5 s at 200 Hz)
 
 
@@ -55,8 +56,7 @@ class LSTMParams:
     val_every: int = 5  #: validate every N epochs
     patience: int = 4  #: early stop after N validations without improvement
     plateau_patience: int = 2  #: reduce-on-plateau patience, in validations
-    max_torque: list | None = None  #: per-joint Tanh scale; null = from training data
-    threads: int = 2  #: CPU threads for torch
+    threads: int = 2  #: CPU threads for torch (the Tanh scale max_torque comes from the training data)
 
 
 @dataclass
@@ -158,15 +158,13 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
             bad(f"sim.{key}", "a positive duration in seconds", getattr(p.sim, key))
     if p.data.source not in ("sim", "files"):
         bad("data.source", "'sim' or 'files'", p.data.source)
-    if len(p.data.split) != 3 or abs(sum(p.data.split) - 1) > 1e-9 or min(p.data.split) <= 0:
-        bad("data.split", "three positive fractions summing to 1", p.data.split)
+    if not (0 < p.data.val_frac < 0.5 and 0 < p.data.test_frac < 0.5):
+        bad("data.val_frac / data.test_frac", "fractions in (0, 0.5)", (p.data.val_frac, p.data.test_frac))
     if not 0 < p.data.rate_hz <= 1000:
         bad("data.rate_hz", "a rate in (0, 1000] Hz", p.data.rate_hz)
     for key in ("hidden", "head", "epochs", "batch", "val_every", "patience"):
         if getattr(p.lstm, key) < 1:
             bad(f"lstm.{key}", "a positive integer", getattr(p.lstm, key))
-    if p.lstm.max_torque is not None and len(p.lstm.max_torque) != 6:
-        bad("lstm.max_torque", "six positive numbers or null", p.lstm.max_torque)
     if p.baselines.vs_index not in ("flat", "ivf"):
         bad("baselines.vs_index", "'flat' or 'ivf'", p.baselines.vs_index)
     if p.filter.k < 1:
@@ -191,6 +189,22 @@ def load_params(path: str | Path = "params.yaml") -> Params:
 def params_from_dict(raw: dict, path: str = "<dict>") -> Params:
     """Build validated params from a mapping (used by notebooks and tests)."""
     return validate(_build(Params, raw, "", path), path)
+
+
+def from_flat(flat: dict[str, Any], path: str = "<notebook parameters>") -> Params:
+    """Params from dotted keys (``{"sim.freespace_s": 300}``); the rest keep their defaults.
+
+    The notebooks receive their values from ``dvc.yaml`` as papermill parameters and build
+    their params with this, so DVC sees exactly which keys each stage uses.
+    """
+    nested: dict = {}
+    for key, value in flat.items():
+        node = nested
+        *heads, last = key.split(".")
+        for h in heads:
+            node = node.setdefault(h, {})
+        node[last] = value
+    return validate(_build(Params, nested, "", path), path)
 
 
 def field_docs(cls) -> list[tuple[str, str, str]]:

@@ -72,6 +72,18 @@ def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Pat
         dest = raw_path(root, robot, kind)
         dest.parent.mkdir(parents=True, exist_ok=True)
         out.append(S.write_parquet(rec, dest))
+    out += _simulate_experiments(params, robot, root)  # transient and homing stay simulated
+    return out
+
+
+def _simulate_experiments(params: Params, robot: str, root: Path) -> list[Path]:
+    from forceest.sim import SimOptions, simulate
+
+    opts = SimOptions(gravity_feedforward=params.sim.gravity_feedforward, pwm_ripple=params.sim.pwm_ripple)
+    out = []
+    for kind, dur in (("transient", params.sim.transient_s), ("pid_step", params.sim.pid_step_s)):
+        rec = simulate(robot, kind, dur, seed=params.seed * 10 + KINDS_FOR_PIPELINE.index(kind), options=opts)
+        out.append(S.write_parquet(rec, raw_path(root, robot, kind)))
     return out
 
 
@@ -86,12 +98,17 @@ def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
     if not ct.has("wrench"):
         raise S.RecordingError(raw_path(root, robot, "contact"), "Fx",
                                "F/T sensor columns Fx..Tz in the contact recording (the ground truth)")
-    parts = P.split(fs, tuple(params.data.split), params.data.window)
+    parts = P.split(fs, split_fractions(params), params.data.window)
     summary = {}
     for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), ("contact", ct)):
         S.write_parquet(rec, out_dir / f"{name}.parquet")
         summary[name] = {"rows": len(rec.frame), "seconds": len(rec.frame) / rec.rate_hz}
     return summary
+
+
+def split_fractions(params: Params) -> tuple[float, float, float]:
+    d = params.data
+    return (1.0 - d.val_frac - d.test_frac, d.val_frac, d.test_frac)
 
 
 def load_prepared(root: Path, robot: str, name: str) -> S.Recording:
@@ -107,7 +124,7 @@ def make_estimators(params: Params, progress: bool = True) -> dict:
         "bias": BiasCompensation(b.bias_velocity_threshold),
         "vector_search": VectorSearch(b.vs_index, b.vs_k, b.vs_nlist, b.vs_nprobe, params.seed),
         "lstm": LSTMEstimator(lp.hidden, lp.head, lp.epochs, lp.batch, lp.lr, lp.val_every, lp.patience,
-                              lp.plateau_patience, params.data.window, lp.max_torque, params.seed,
+                              lp.plateau_patience, params.data.window, None, params.seed,
                               lp.threads, progress),
     }
 

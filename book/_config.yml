@@ -1,0 +1,41 @@
+# Jupyter Book v1 (Sphinx): builds offline. Notebooks are shown as executed by the pipeline.
+title: "forceest — force estimation on the dVRK Classic and Si, reproduced"
+author: the forceest contributors
+copyright: "2026"
+only_build_toc_files: true
+execute:
+  execute_notebooks: "off"
+parse:
+  myst_enable_extensions:
+    - dollarmath
+    - amsmath
+    - colon_fence
+    - deflist
+sphinx:
+  extra_extensions:
+    - sphinx-mathjax-offline
+  config:
+    html_show_copyright: false
+    html_last_updated_fmt: ""
+    nb_render_markdown_format: myst
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    html_theme_options:
+      use_download_button: false
+      use_fullscreen_button: false
+      use_repository_button: false
+      use_issues_button: false
+      use_edit_page_button: false
+      launch_buttons: {}
+html:
+  use_issues_button: false
+  use_repository_button: false
+  use_edit_page_button: false
+  use_multitoc_numbering: false
+launch_buttons:
+  notebook_interface: ""
+  binderhub_url: ""
+  colab_url: ""
+  thebe: false
+latex:
+  latex_documents:
+    targetname: book.tex

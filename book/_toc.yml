@@ -1,0 +1,18 @@
+format: jb-book
+root: intro
+parts:
+  - caption: The reproduction
+    chapters:
+      - file: generated/reproduced
+      - file: generated/robots
+      - file: generated/data
+      - file: generated/methods
+      - file: generated/results
+      - file: generated/error_analysis
+      - file: generated/comparison
+      - file: generated/own_data
+  - caption: The pipeline's notebooks, as executed
+    chapters:
+      - file: generated/notebooks/index
+        sections:
+          - glob: generated/notebooks/*_*

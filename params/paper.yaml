@@ -1,0 +1,13 @@
+# Paper variant: the paper's protocol sizes (FACTS §1): 50 min free space and 2.5 min contact
+# per robot, 1000 epochs, batch 32,764 windows (= one full batch). Hours on 2 CPU cores.
+variant: paper
+seed: 0
+robots: [classic, si]
+sim: {freespace_s: 3000, contact_s: 150, episode_s: 60, transient_s: 0.3, pid_step_s: 0.6, ablation_s: 60,
+      gravity_feedforward: false, pwm_ripple: true}
+data: {source: sim, freespace: {}, contact: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 1000}
+lstm: {hidden: 128, head: 64, epochs: 1000, batch: 32764, lr: 0.001, val_every: 5, patience: 20,
+       plateau_patience: 4, threads: 2}
+baselines: {bias_velocity_threshold: 0.02, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
+forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
+filter: {k: 30}

@@ -1,0 +1,198 @@
+"""Build the Jupyter Book from the pipeline's results: ``python -m forceest.book build``.
+
+1. ``book/generated/`` is made anew: figures, tables and executed notebooks are copied in,
+   and every chapter template in ``book/templates/`` is rendered with the computed numbers.
+2. ``jupyter-book build book`` renders it (no notebook is executed again; no network).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from forceest.config import (BaselineParams, DataParams, FilterParams, ForceParams, LSTMParams, SimParams,
+                             field_docs, load_params)
+
+FIGURES = {
+    "fig1_setup": ("report", "robots"),
+    "fig2_lstm": ("report", "lstm.*, data.window"),
+    "fig3_filter": ("report", "filter.k"),
+    "fig4_methods_classic": ("report", "lstm.*, baselines.*, forces.*, filter.k"),
+    "fig4_methods_si": ("report", "lstm.*, baselines.*, forces.*, filter.k"),
+    "fig5_transient": ("analysis", "seed, sim.transient_s"),
+    "fig6_pid_position": ("analysis", "seed, sim.pid_step_s"),
+    "fig7_pid_structure": ("analysis", "seed, sim.ablation_s"),
+}
+TABLES = {"table1_filter": ("report", "filter.k, lstm.*"),
+          "table2_benchmark": ("report", "lstm.*, baselines.*, forces.*, filter.k"),
+          "table3_pid_gains": ("report", "(robot specification)")}
+
+
+def _md(df: pd.DataFrame, floatfmt: str = ".2f") -> str:
+    return df.to_markdown(index=False, floatfmt=floatfmt)
+
+
+class Context:
+    """Everything the chapter templates can use."""
+
+    def __init__(self, root: Path, params):
+        self.root, self.params = root, params
+        res = root / "results"
+        self.metrics = json.loads((res / "metrics.json").read_text())
+        self.analysis = json.loads((res / "analysis.json").read_text())
+        self.comparison = pd.read_csv(res / "paper_comparison.csv")
+        self.t1 = pd.read_csv(res / "tables" / "table1_filter.csv")
+        self.t2 = pd.read_csv(res / "tables" / "table2_benchmark.csv")
+        self.t3 = pd.read_csv(res / "tables" / "table3_pid_gains.csv")
+        sources = set()
+        for r in params.robots:
+            meta = json.loads(_parquet_meta(root / "data" / "raw" / f"{r}_contact.parquet"))
+            sources.add(meta.get("source"))
+        self.simulated = sources == {"sim"}
+        self.source_label = ("SIMULATED (forceest PSM simulator, Pinocchio)" if self.simulated
+                             else "REAL recordings" if sources == {"real"} else "MIXED simulated and real")
+
+    def fig(self, name: str, caption: str) -> str:
+        stage, keys = FIGURES[name]
+        return (f"```{{figure}} figures/{name}.png\n:name: {name}\n:width: 100%\n\n"
+                f"**{self.source_label} data.** {caption} *Made by stage `{stage}` "
+                f"(notebook `{_notebook(stage)}`) from `{keys}`; regenerate just it with "
+                f"`dvc repro {stage}`; the plotted numbers are in "
+                f"{{download}}`{name}.csv <figures/{name}.csv>`.*\n```\n")
+
+    def table(self, name: str, caption: str, floatfmt: str = ".2f") -> str:
+        stage, keys = TABLES[name]
+        df = {"table1_filter": self.t1, "table2_benchmark": self.t2, "table3_pid_gains": self.t3}[name]
+        return (f":::{{table}} {caption} ({self.source_label} data; stage `{stage}` from `{keys}`; "
+                f"`dvc repro {stage}`; {{download}}`CSV <tables/{name}.csv>`)\n:name: {name}\n\n"
+                f"{_md(df, floatfmt)}\n:::\n")
+
+    def paper_table2(self) -> str:
+        from forceest.report import paper
+
+        df = pd.DataFrame([{"row": k, **dict(zip(paper.TABLE2_COLUMNS, v, strict=True))}
+                           for k, v in paper.TABLE2.items()])
+        return _md(df)
+
+    def comparison_md(self, part: str) -> str:
+        df = self.comparison
+        if part == "claims":
+            df = df[df["item"].str.startswith("Claim")][["item", "ours", "verdict", "role"]]
+        else:
+            df = df[~df["item"].str.startswith("Claim")].copy()
+            df["ours"] = df["ours"].astype(float)
+            df = df[["item", "paper", "ours", "ratio", "role"]]
+        return _md(df)
+
+    def claim_counts(self) -> str:
+        c = self.comparison[self.comparison["item"].str.startswith("Claim")]["verdict"].value_counts()
+        return ", ".join(f"{n} {v}" for v, n in c.items())
+
+    def robot_params(self) -> str:
+        from forceest.robots import calibrated_spec
+        from forceest.robots.params import SOURCES
+
+        cl, si = calibrated_spec("classic"), calibrated_spec("si")
+        rows = []
+        for f in dataclasses.fields(cl):
+            if f.name in ("params", "name"):
+                continue
+            rows.append({"parameter": f.name, "Classic": _short(getattr(cl, f.name)),
+                         "Si": _short(getattr(si, f.name)), "source": SOURCES.get(f.name, "")})
+        return _md(pd.DataFrame(rows))
+
+    def config_docs(self) -> str:
+        rows = []
+        for prefix, cls in (("sim", SimParams), ("data", DataParams), ("lstm", LSTMParams),
+                            ("baselines", BaselineParams), ("forces", ForceParams), ("filter", FilterParams)):
+            for key, _default, doc in field_docs(cls):
+                value = getattr(getattr(self.params, prefix), key)
+                rows.append({"key": f"{prefix}.{key}", "value": _short(value), "meaning": doc})
+        return _md(pd.DataFrame(rows))
+
+
+def _short(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (tuple, list)):
+        if v and dataclasses.is_dataclass(v[0]):
+            return "; ".join(_short(x) for x in v)
+        return "[" + ", ".join(_short(x) for x in v) + "]"
+    if dataclasses.is_dataclass(v):
+        return ", ".join(f"{f.name}={_short(getattr(v, f.name))}" for f in dataclasses.fields(v))
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {_short(x)}" for k, x in v.items()) + "}" if v else "—"
+    return str(v)
+
+
+def _notebook(stage: str) -> str:
+    return {"report": "07_report.ipynb", "analysis": "06_analysis.ipynb"}.get(stage, "")
+
+
+def _parquet_meta(path: Path) -> str:
+    import pyarrow.parquet as pq
+
+    return (pq.read_schema(path).metadata or {}).get(b"forceest", b"{}").decode()
+
+
+def render(root: Path, params_file: Path) -> Path:
+    """Copy results into book/generated and render the chapter templates."""
+    from jinja2 import Environment, FileSystemLoader, StrictUndefined
+
+    root = Path(root)
+    book = root / "book"
+    gen = book / "generated"
+    if gen.exists():
+        shutil.rmtree(gen)
+    (gen / "notebooks").mkdir(parents=True)
+    shutil.copytree(root / "results" / "figures", gen / "figures")
+    shutil.copytree(root / "results" / "tables", gen / "tables")
+    shutil.copy(root / "results" / "paper_comparison.csv", gen / "tables" / "paper_comparison.csv")
+    for nb in sorted((root / "results" / "notebooks").glob("*.ipynb")):
+        shutil.copy(nb, gen / "notebooks" / nb.name)
+    ctx = Context(root, load_params(params_file))
+    env = Environment(loader=FileSystemLoader(book / "templates"), undefined=StrictUndefined,
+                      keep_trailing_newline=True)
+    for tpl in sorted((book / "templates").glob("*.md")):
+        text = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
+        dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
+        dest.write_text(text)
+    return gen
+
+
+def build(root: Path = Path("."), params_file: Path = Path("params.yaml")) -> Path:
+    render(root, params_file)
+    book = Path(root) / "book"
+    cmd = [str(Path(sys.executable).with_name("jupyter-book")), "build", str(book), "--quiet"]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        sys.stderr.write(result.stdout[-4000:] + result.stderr[-4000:])
+        raise SystemExit(f"book: jupyter-book build failed ({result.returncode})")
+    out = book / "_build" / "html"
+    if not (out / "index.html").is_file():
+        raise SystemExit(f"book: {out}/index.html was not produced")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m forceest.book")
+    ap.add_argument("action", choices=["build", "render"])
+    ap.add_argument("--root", default=".")
+    ap.add_argument("--params", default="params.yaml")
+    args = ap.parse_args(argv)
+    if args.action == "render":
+        print(render(Path(args.root), Path(args.params)))
+    else:
+        print(build(Path(args.root), Path(args.params)))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
