@@ -17,8 +17,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest.config import (BaselineParams, DataParams, FilterParams, ForceParams, LSTMParams, SimParams,
-                             field_docs, load_params)
+from forceest.config import (
+    BaselineParams,
+    DataParams,
+    FilterParams,
+    ForceParams,
+    LSTMParams,
+    SimParams,
+    field_docs,
+    load_params,
+)
 
 FIGURES = {
     "fig1_setup": ("report", "robots"),
@@ -84,15 +92,16 @@ class Context:
     def comparison_md(self, part: str) -> str:
         df = self.comparison
         if part == "claims":
-            df = df[df["item"].str.startswith("Claim")][["item", "ours", "verdict", "role"]]
+            df = df[df["verdict"].notna() & (df["verdict"] != "")][["item", "ours", "verdict", "role"]]
         else:
-            df = df[~df["item"].str.startswith("Claim")].copy()
+            df = df[df["paper"].notna()].copy()
             df["ours"] = df["ours"].astype(float)
             df = df[["item", "paper", "ours", "ratio", "role"]]
         return _md(df)
 
     def claim_counts(self) -> str:
-        c = self.comparison[self.comparison["item"].str.startswith("Claim")]["verdict"].value_counts()
+        v = self.comparison["verdict"]
+        c = v[v.notna() & (v != "")].value_counts()
         return ", ".join(f"{n} {v}" for v, n in c.items())
 
     def robot_params(self) -> str:

@@ -267,7 +267,7 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     tables.write_table(t2, tab / "table2_benchmark", f"RMSE [N] per method, range [N], % of range ({tag})")
     tables.write_table(t3, tab / "table3_pid_gains", "PID gains, Classic / Si", floatfmt=".3g")
     claim_rows = tables.claims(t1, t2, analysis, frames)
-    io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, claim_rows))
+    io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, claim_rows, analysis))
     io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_rows))
     # figures 1–4
     robots = {r: PSM.from_name(r) for r in params.robots}

@@ -158,9 +158,17 @@ def claims(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict, results: dict[str
     return out
 
 
-def paper_comparison(t1: pd.DataFrame, t2: pd.DataFrame, claim_rows: list[dict]) -> pd.DataFrame:
+def paper_comparison(t1: pd.DataFrame, t2: pd.DataFrame, claim_rows: list[dict],
+                     analysis: dict | None = None) -> pd.DataFrame:
     """Every number of the paper beside ours with their ratio, then every claim's verdict."""
+    from forceest.robots import spec_for
+
     rows = []
+
+    def num(item, pv, ours, role):
+        ratio = None if ours is None or pv == 0 else ours / pv
+        rows.append({"item": item, "paper": pv, "ours": ours, "ratio": ratio, "verdict": "", "role": role})
+
     for name, values in paper.TABLE2.items():
         r = _row(t2, name)
         for col, pv in zip(paper.TABLE2_COLUMNS, values, strict=True):
@@ -175,6 +183,29 @@ def paper_comparison(t1: pd.DataFrame, t2: pd.DataFrame, claim_rows: list[dict])
             rows.append({"item": f"Table I {label} {axis}", "paper": pv, "ours": ours,
                          "ratio": None if ours is None else ours / pv, "verdict": "",
                          "role": paper.ROLE["table1"]})
+    for robot, gains in paper.TABLE3.items():
+        spec = spec_for(robot)
+        for j in range(3):
+            num(f"Table III {robot} joint {j + 1} P", gains["kp"][j], float(spec.kp[j]), paper.ROLE["table3"])
+            num(f"Table III {robot} joint {j + 1} D", gains["kd"][j], float(spec.kd[j]), paper.ROLE["table3"])
+    red = t1[(t1["robot"] == "si") & (t1["row"] == "reduction %")]
+    for axis, pv in zip(AXES, paper.SMA_REDUCTION_PCT, strict=True):
+        num(f"Claim 4 SMA reduction {axis} [%]", pv, None if red.empty else float(red[axis].iloc[0]),
+            paper.ROLE["table1"])
+    tr, hm = (analysis or {}).get("transient", {}), (analysis or {}).get("homing", {})
+    get = lambda d, r, k: float(d[r][k]) if r in d else None  # noqa: E731
+    num("Claim 5 Classic time to steady state [s]", paper.TRANSIENT["classic_settle_s"], get(tr, "classic", "t95"),
+        paper.ROLE["transient"])
+    num("Claim 5 Si time to steady state [s]", paper.TRANSIENT["si_settle_s"], get(tr, "si", "t95"),
+        paper.ROLE["transient"])
+    num("Claim 5 Si holding torque at home [N·m]", paper.TRANSIENT["si_hold_nm"], get(tr, "si", "hold_torque"),
+        paper.ROLE["transient"])
+    num("Claim 5 Classic holding torque at home [N·m]", paper.TRANSIENT["classic_hold_nm"],
+        get(tr, "classic", "hold_torque"), paper.ROLE["transient"])
+    num("Claim 6 Si homing overshoot [N·m]", paper.HOMING["si_overshoot_nm"], get(hm, "si", "overshoot"),
+        paper.ROLE["homing"])
+    num("Claim 6 Si homing settling time [s]", paper.HOMING["si_settle_s"], get(hm, "si", "settle_time"),
+        paper.ROLE["homing"])
     for c in claim_rows:
         rows.append({"item": f"Claim {c['claim']}: {c['statement']}", "paper": None, "ours": c["ours"],
                      "ratio": None, "verdict": c["verdict"], "role": c["role"]})

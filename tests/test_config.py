@@ -1,0 +1,44 @@
+"""params.yaml loading: typed, documented, validated, with named errors."""
+
+from __future__ import annotations
+
+import pytest
+
+from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
+
+
+def test_committed_params_files_load():
+    for path in ("params.yaml", "params/smoke.yaml", "params/paper.yaml"):
+        p = load_params(path)
+        assert p.robots == ["classic", "si"]
+    assert load_params("params/paper.yaml").lstm.epochs == 1000
+
+
+@pytest.mark.parametrize("text, key", [
+    ("sim: {freespace_s: -1}", "sim.freespace_s"),
+    ("lstm: {epochs: 'ten'}", "lstm.epochs"),
+    ("lstm: {hiden: 3}", "lstm.hiden"),
+    ("robots: [ecm]", "robots"),
+    ("filter: {k: 0}", "filter.k"),
+    ("data: {source: ftp}", "data.source"),
+])
+def test_bad_values_name_the_key(tmp_path, text, key):
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        load_params(path)
+
+
+def test_every_key_is_documented():
+    from forceest import config
+
+    for cls in (config.SimParams, config.DataParams, config.LSTMParams, config.BaselineParams,
+                config.ForceParams, config.FilterParams):
+        for key, _default, doc in field_docs(cls):
+            assert doc, f"{cls.__name__}.{key} has no #: doc"
+
+
+def test_from_flat_overrides_only_the_given_keys():
+    p = from_flat({"sim.freespace_s": 12.0, "lstm.hidden": 7})
+    assert p.sim.freespace_s == 12.0 and p.lstm.hidden == 7
+    assert p.sim.contact_s == Params().sim.contact_s

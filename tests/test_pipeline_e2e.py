@@ -1,0 +1,194 @@
+"""End to end: the smoke variant with real `dvc repro` in a copy of the repo, then the book in Chromium."""
+
+from __future__ import annotations
+
+import http.server
+import json
+import os
+import re
+import shutil
+import socketserver
+import subprocess
+import sys
+import threading
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pandas as pd
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+#: Chromium's own background services (component updater, clock, sign-in): they ignore the
+#: --disable-* flags when a proxy is set, and no page of the book names them.
+CHROMIUM_SERVICES = {"update.googleapis.com", "clients2.google.com", "accounts.google.com",
+                     "redirector.gvt1.com", "clientservices.googleapis.com"}
+pytestmark = pytest.mark.slow
+
+TABLES = ("table1_filter", "table2_benchmark", "table3_pid_gains")
+FIGURES = ("fig1_setup", "fig2_lstm", "fig3_filter", "fig4_methods_classic", "fig4_methods_si", "fig5_transient",
+           "fig6_pid_position", "fig7_pid_structure")
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    return env
+
+
+def _run(cmd: list[str], cwd: Path, timeout: int = 900) -> str:
+    r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, env=_env(), timeout=timeout)
+    assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    return r.stdout + r.stderr
+
+
+@pytest.fixture(scope="module")
+def smoke_repo(tmp_path_factory) -> Path:
+    """A copy of the working tree (what git would commit) running the smoke variant."""
+    dest = tmp_path_factory.mktemp("repo")
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=REPO,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        src = REPO / f
+        if src.is_file():
+            (dest / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / f)
+    shutil.copy(dest / "params" / "smoke.yaml", dest / "params.yaml")
+    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    out = _run(["dvc", "repro"], dest)
+    (dest / "first_repro.log").write_text(out)
+    return dest
+
+
+def test_repro_makes_every_declared_output(smoke_repo):
+    res = smoke_repo / "results"
+    for t in TABLES:
+        for ext in (".csv", ".md", ".tex"):
+            assert (res / "tables" / f"{t}{ext}").stat().st_size > 0
+    for f in FIGURES:
+        for ext in (".png", ".svg", ".csv"):
+            assert (res / "figures" / f"{f}{ext}").stat().st_size > 0
+    t2 = pd.read_csv(res / "tables" / "table2_benchmark.csv")
+    assert list(t2.columns) == ["row", "measured_only", "bias", "vector_search", "lstm", "range", "pct_of_range"]
+    assert list(t2["row"]) == ["Fx Cls", "Fy Cls", "Fz Cls", "Ave Cls", "Fx Si", "Fy Si", "Fz Si", "Ave Si"]
+    assert t2.drop(columns="row").notna().all().all()
+    comp = pd.read_csv(res / "paper_comparison.csv")
+    claims = comp[comp["verdict"].notna()]
+    assert set(claims["verdict"]) <= {"holds", "does not hold"} and len(claims) >= 10
+    # every number of the paper: Table II (48), Table I (6), Table III (12), claims 4–6 (9)
+    assert (comp["paper"].notna() & comp["ours"].notna()).sum() == 75
+    metrics = json.loads((res / "metrics.json").read_text())
+    assert "Ave_Si" in metrics["table2"] and metrics["claims"]
+    assert (smoke_repo / "book" / "_build" / "html" / "index.html").is_file()
+
+
+def test_second_repro_does_nothing_and_dvc_reads_metrics(smoke_repo):
+    out = _run(["dvc", "repro"], smoke_repo)
+    assert "Running stage" not in out
+    shown = _run(["dvc", "metrics", "show"], smoke_repo)
+    assert "results/metrics.json" in shown and "Ave_Si" in shown
+
+
+def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
+    params = smoke_repo / "params.yaml"
+    text = params.read_text()
+    params.write_text(re.sub(r"filter: \{k: 30\}", "filter: {k: 10}", text))
+    try:
+        out = _run(["dvc", "repro"], smoke_repo)
+    finally:
+        params.write_text(text)
+    ran = set(re.findall(r"Running stage '([^']+)'", out))
+    assert ran == {"filter@classic", "filter@si", "report", "book"}, ran
+    _run(["dvc", "repro"], smoke_repo)  # back to k = 30 for the book test
+
+
+# --- the book in a real browser -------------------------------------------------------------------
+
+class _Log(http.server.SimpleHTTPRequestHandler):
+    requests: list = []
+
+    def log_message(self, *args):  # quiet
+        pass
+
+    def send_response(self, code, message=None):
+        type(self).requests.append((unquote(urlparse(self.path).path), code))
+        super().send_response(code, message)
+
+
+class _Proxy(http.server.BaseHTTPRequestHandler):
+    """Anything Chromium tries to fetch from outside localhost arrives here, is logged and refused."""
+
+    seen: list = []
+
+    def log_message(self, *args):
+        pass
+
+    def _refuse(self):
+        type(self).seen.append(self.path)
+        self.send_response(403)
+        self.end_headers()
+
+    do_GET = do_POST = do_HEAD = do_CONNECT = _refuse
+
+
+def _serve(handler, directory: Path | None = None):
+    h = handler if directory is None else (lambda *a, **k: handler(*a, directory=str(directory), **k))
+    srv = socketserver.ThreadingTCPServer(("127.0.0.1", 0), h)
+    srv.daemon_threads = True
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    return srv
+
+
+def test_book_renders_in_headless_chromium(smoke_repo, tmp_path):
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
+    html = smoke_repo / "book" / "_build" / "html"
+    _Log.requests, _Proxy.seen = [], []
+    site, proxy = _serve(_Log, html), _serve(_Proxy)
+    base = f"http://127.0.0.1:{site.server_address[1]}"
+    pages = sorted(p.relative_to(html).as_posix() for p in html.rglob("*.html")
+                   if not p.name.startswith(("genindex", "search")) and "_static" not in p.parts)
+    assert len(pages) >= 15
+    math_pages = 0
+    try:
+        for page in pages:
+            r = subprocess.run(
+                [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 f"--user-data-dir={tmp_path / 'profile'}", f"--proxy-server=http://127.0.0.1:{proxy.server_address[1]}",
+                 "--virtual-time-budget=15000", "--dump-dom", f"{base}/{page}"],
+                capture_output=True, text=True, timeout=120)
+            dom = r.stdout
+            assert "</html>" in dom, f"{page}: no DOM ({r.stderr[-500:]})"
+            source = (html / page).read_text()
+            if re.search(r'class="math', source):
+                math_pages += 1
+                assert "<mjx-container" in dom, f"{page}: math was not rendered by MathJax"
+            for src in re.findall(r'<img[^>]+src="([^"]+)"', source):
+                if src.startswith("data:"):
+                    continue
+                target = (html / page).parent / unquote(src.split("#")[0].split("?")[0])
+                assert target.resolve().is_file(), f"{page}: figure {src} is missing"
+            for href in re.findall(r'href="([^"#?]+)(?:[#?][^"]*)?"', source):
+                if re.match(r"^[a-z]+:", href):
+                    continue
+                target = ((html / page).parent / unquote(href)).resolve()
+                assert target.exists(), f"{page}: broken local link {href}"
+    finally:
+        site.shutdown()
+        proxy.shutdown()
+    assert math_pages >= 2
+    # Chromium asks for /favicon.ico on its own; every other request comes from the pages
+    failed = [(p, c) for p, c in _Log.requests if c >= 400 and p != "/favicon.ico"]
+    assert not failed, f"requests that failed: {failed[:10]}"
+    images = [p for p, c in _Log.requests if p.endswith(".png") and c == 200]
+    assert any("fig4_methods_si" in p for p in images) and any("fig5_transient" in p for p in images)
+    hosts = {urlparse(u if "://" in u else f"https://{u}").hostname for u in _Proxy.seen}
+    assert hosts <= CHROMIUM_SERVICES, f"requests left localhost: {sorted(hosts - CHROMIUM_SERVICES)}"
+    # and no page asks for anything outside: no absolute URL in a loading attribute or CSS url()
+    for f in html.rglob("*"):
+        if f.suffix in (".html", ".css"):
+            text = f.read_text(errors="ignore")
+            loads = re.findall(r'<(?:script|img|link|iframe|source)[^>]+(?:src|href)="(https?://[^"]+)"', text)
+            loads += re.findall(r"url\(['\"]?(https?://[^)'\"]+)", text)
+            assert not loads, f"{f.relative_to(html)} loads {loads[:3]}"
