@@ -90,6 +90,8 @@ def test_second_repro_does_nothing_and_dvc_reads_metrics(smoke_repo):
 
 def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
     params = smoke_repo / "params.yaml"
+    table2 = smoke_repo / "results" / "tables" / "table2_benchmark.csv"
+    before = table2.read_text()
     text = params.read_text()
     params.write_text(re.sub(r"filter: \{k: 30\}", "filter: {k: 10}", text))
     try:
@@ -98,7 +100,9 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
         params.write_text(text)
     ran = set(re.findall(r"Running stage '([^']+)'", out))
     assert ran == {"filter@classic", "filter@si", "report", "book"}, ran
-    _run(["dvc", "repro"], smoke_repo)  # back to k = 30 for the book test
+    assert table2.read_text() != before  # k changed the NN column
+    _run(["dvc", "repro"], smoke_repo)  # back to k = 30
+    assert table2.read_text() == before  # same params and seed → the same table, byte for byte
 
 
 # --- the book in a real browser -------------------------------------------------------------------

@@ -1,0 +1,175 @@
+"""forceest benchmarks: a table of figures, medians over repeats, ratios against a baseline run in
+the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
+
+1. simulator speed: batched episodes vs one episode at a time, × real time on one core;
+2. LSTM training per joint (default network) and the validation RMSE it reaches;
+3. streaming step latency for all six joints (stacked NumPy cells vs six torch calls);
+4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the issue asks
+os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+
+def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), times
+
+
+def bench_simulator(quick: bool) -> list[tuple]:
+    from forceest.robots import PSM
+    from forceest.sim import SimConfig, simulate
+
+    si = PSM.from_name("si")
+    dur = 120.0 if quick else 480.0
+    batched, _ = _median_time(lambda: simulate(si, "freespace", dur, 0, config=SimConfig(episode_s=30.0, batch=16)),
+                              1 if quick else 3)
+    single, _ = _median_time(lambda: simulate(si, "freespace", 30.0, 0, config=SimConfig(episode_s=30.0, batch=1)),
+                             1 if quick else 3)
+    rt_batched, rt_single = dur / batched, 30.0 / single
+    return [("simulator, 1 kHz free space, 16 episodes batched", f"{rt_batched:.0f}× real time",
+             f"50 min of data in {3000 / rt_batched:.0f} s"),
+            ("simulator, one episode at a time (baseline)", f"{rt_single:.1f}× real time",
+             f"batched / single = {rt_batched / rt_single:.1f}×")]
+
+
+def bench_training(quick: bool) -> list[tuple]:
+    import torch
+
+    from forceest.config import Params
+    from forceest.data import schema as S
+    from forceest.data.preprocess import max_torque, resample, split, windows
+    from forceest.estimators.lstm import LSTMEstimator
+    from forceest.sim import simulate
+
+    torch.set_num_threads(2)
+    p = Params()
+    rec = resample(simulate("si", "freespace", 120.0 if quick else p.sim.freespace_s, 0), p.data.rate_hz)
+    parts = split(rec, (0.8, 0.1, 0.1), p.data.window)
+    est = LSTMEstimator(p.lstm.hidden, p.lstm.head, 10 if quick else p.lstm.epochs, p.lstm.batch, p.lstm.lr,
+                        p.lstm.val_every, p.lstm.patience, p.lstm.plateau_patience, p.data.window, progress=False)
+    X, Y = windows(parts.train, p.data.window)
+    x_all = parts.train.array(S.Q + S.QD)
+    est.max_torque = max_torque(parts.train)
+    rows = []
+    for j in range(6):
+        _, log = est._fit_joint(j, X, Y[:, :, j], parts.val, x_all.mean(0), x_all.std(0) + 1e-6)
+        unit = "N" if j == 2 else "N·m"
+        rows.append((f"LSTM training, Si joint {j + 1} ({len(X)} windows × {p.data.window}, 2 threads)",
+                     f"{log.seconds:.1f} s / {log.epochs_run} epochs",
+                     f"best val RMSE {log.best_val_rmse:.3f} {unit} (epoch {log.best_epoch})"))
+    return rows
+
+
+def bench_streaming(quick: bool) -> list[tuple]:
+    import torch
+
+    from forceest.estimators.lstm import LSTMEstimator
+    from forceest.robots import PSM
+    from forceest.streaming import ForceEstimator
+
+    torch.set_num_threads(1)
+    si = PSM.from_name("si")
+    est = LSTMEstimator(progress=False)
+    from forceest.estimators.lstm import JointLSTM
+
+    est.nets = [JointLSTM().eval() for _ in range(6)]
+    online = ForceEstimator(est, robot=si)
+    rng = np.random.default_rng(0)
+    n = 2000 if quick else 10000
+    q, qd, tau = rng.normal(0, 0.2, (n, 6)), rng.normal(0, 0.2, (n, 6)), rng.normal(0, 1, (n, 6))
+    J = si.spatial_jacobian(si.home)
+    lat = []
+    for i in range(n):
+        t0 = time.perf_counter()
+        online.step(q[i], qd[i], tau[i], J)
+        lat.append(time.perf_counter() - t0)
+    lat_t = []
+    states = [None] * 6
+    with torch.no_grad():
+        for i in range(n // 4):
+            x = torch.as_tensor(np.concatenate([q[i], qd[i]]), dtype=torch.float32)[None, None]
+            t0 = time.perf_counter()
+            for j, net in enumerate(est.nets):
+                _, states[j] = net(x, states[j])
+            lat_t.append(time.perf_counter() - t0)
+    med, p99 = np.median(lat) * 1e3, np.percentile(lat, 99) * 1e3
+    med_t = np.median(lat_t) * 1e3
+    return [("streaming step, 6 joints + J⁻ᵀ (NumPy stacked cells, 1 thread)", f"median {med:.3f} ms",
+             f"p99 {p99:.3f} ms"),
+            ("streaming baseline: six torch LSTM calls, no force", f"median {med_t:.3f} ms",
+             f"NumPy path is {med_t / med:.1f}× faster")]
+
+
+def bench_vector_search(quick: bool) -> list[tuple]:
+    import faiss
+
+    faiss.omp_set_num_threads(1)
+    rng = np.random.default_rng(0)
+    n, m = (120_000, 6_000) if quick else (600_000, 30_000)
+    base = rng.normal(size=(n, 12)).astype(np.float32)
+    queries = rng.normal(size=(m, 12)).astype(np.float32)
+
+    def numpy_brute():
+        norms = (base**2).sum(1)
+        out = np.empty(m, dtype=np.int64)
+        for s in range(0, m, 1000):
+            qb = queries[s:s + 1000]
+            d = norms[None, :] - 2 * qb @ base.T
+            out[s:s + 1000] = d.argmin(1)
+        return out
+
+    flat = faiss.IndexFlatL2(12)
+    flat.add(base)
+    ivf = faiss.IndexIVFFlat(faiss.IndexFlatL2(12), 12, 1024)
+    ivf.train(base[:100_000])
+    ivf.add(base)
+    ivf.nprobe = 16
+    reps = 1 if quick else 3
+    t_np, _ = _median_time(numpy_brute, reps)
+    t_flat, _ = _median_time(lambda: flat.search(queries, 1), reps)
+    t_ivf, _ = _median_time(lambda: ivf.search(queries, 1), reps)
+    exact = flat.search(queries, 1)[1][:, 0]
+    recall = float((ivf.search(queries, 1)[1][:, 0] == exact).mean())
+    agree = float((numpy_brute() == exact).mean())
+    return [(f"vector search, NumPy brute force ({n // 1000}k × 12, {m // 1000}k queries, 1 thread)",
+             f"{m / t_np:,.0f} queries/s", "baseline"),
+            ("vector search, FAISS IndexFlatL2 (exact)", f"{m / t_flat:,.0f} queries/s",
+             f"{t_np / t_flat:.1f}× NumPy; same neighbour {100 * agree:.2f} %"),
+            ("vector search, FAISS IVF1024 nprobe 16 (approx.)", f"{m / t_ivf:,.0f} queries/s",
+             f"{t_np / t_ivf:.1f}× NumPy; recall@1 {100 * recall:.1f} %")]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
+    ap.add_argument("--only", choices=["sim", "train", "stream", "vs"], default=None)
+    args = ap.parse_args()
+    parts = {"sim": bench_simulator, "train": bench_training, "stream": bench_streaming, "vs": bench_vector_search}
+    rows = []
+    for key, fn in parts.items():
+        if args.only in (None, key):
+            rows += fn(args.quick)
+    w0 = max(len(r[0]) for r in rows)
+    w1 = max(len(r[1]) for r in rows)
+    print(f"| {'benchmark'.ljust(w0)} | {'figure'.ljust(w1)} | note |")
+    print(f"|{'-' * (w0 + 2)}|{'-' * (w1 + 2)}|------|")
+    for a, b, c in rows:
+        print(f"| {a.ljust(w0)} | {b.ljust(w1)} | {c} |")
+
+
+if __name__ == "__main__":
+    main()
