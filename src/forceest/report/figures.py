@@ -227,7 +227,7 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
     a0.text(0.47, 0.2, "measured effort τ = current × kt (+ ripple, noise)", ha="center", fontsize=7)
     lines = [f"j{int(r.joint)}: P {r['P classic']:g} / {r['P si']:g}, D {r['D classic']:g} / {r['D si']:g}"
              for _, r in gains.head(3).iterrows()]
-    a0.text(0.02, 0.95, "Classic / Si gains — " + "; ".join(lines), fontsize=6.5, va="top")
+    a0.text(0.02, 0.98, "Classic / Si gains:\n" + "\n".join(lines), fontsize=6.5, va="top")
     names = list(ablation)
     vals = [ablation[n]["force_noise"] for n in names]
     a1.barh(names, vals, color=["tab:red" if n.startswith("si") else "tab:blue" for n in names])

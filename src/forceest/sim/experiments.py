@@ -69,7 +69,7 @@ def _rngs(seed: int, kind: str, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng([seed, tag, i]) for i in range(n)]
 
 
-def _frame(out: dict, episode_ids, t0s, contact: bool) -> pd.DataFrame:
+def _frame(out: dict, episode_ids, t0s) -> pd.DataFrame:
     parts = []
     for e, (ep, t0) in enumerate(zip(episode_ids, t0s, strict=True)):
         cols = {"t": out["t"][e] - out["t"][e, 0] + t0, "episode": np.full(out["t"].shape[1], ep)}
@@ -113,7 +113,7 @@ def freespace(robot: PSM, duration: float, seed: int, options: SimOptions = SimO
             sim = ClosedLoop(robot, np.stack([sps[i].q[0] for i in ids]),
                              [rngs[i] for i in ids], options)
             out = sim.run(np.stack([sps[i].q for i in ids]), np.stack([sps[i].qd for i in ids]))
-            frames.append(_frame(out, ids, [t0s[i] for i in ids], contact=False))
+            frames.append(_frame(out, ids, [t0s[i] for i in ids]))
     frame = pd.concat(frames).sort_values("t", kind="stable").reset_index(drop=True)
     return S.Recording(frame, _meta(robot, "freespace", duration, seed, options, config, rate))
 
@@ -152,7 +152,7 @@ def contact(robot: PSM, duration: float, seed: int, options: SimOptions = SimOpt
     sp = traj.strokes_to_joints(robot, q_c, delta, rate)
     shaft = Contact(anchor[None], config.shaft_stiffness, config.shaft_damping)
     out = sim.run(sp.q[None], sp.qd[None], contact=shaft)
-    frame = _frame(out, [0], [0.0], contact=True)
+    frame = _frame(out, [0], [0.0])
     # F/T sensor: force of the tip on the shaft, in the sensor frame, about the sensor origin.
     sens = config.sensor
     pose = sensor_pose(robot, anchor, sens)
@@ -204,7 +204,7 @@ def transient(robot: PSM, duration: float, seed: int, options: SimOptions = SimO
     out = sim.run(np.tile(robot.home, (n, T, 1)), tau_ff=ff, torque_mode=mode)
     out["t"] = out["t"] - out["t"][:, :1]
     factor = int(round(rate / config.experiment_rate))
-    frame = _decimate(_frame(out, list(range(n)), [e * T / rate for e in range(n)], contact=False), factor)
+    frame = _decimate(_frame(out, list(range(n)), [e * T / rate for e in range(n)]), factor)
     meta = _meta(robot, "transient", duration, seed, options, config, config.experiment_rate,
                  joint=1, step_time=config.transient_time, step=config.transient_step,
                  hold_torque=float(hold.mean()), trial_length_s=T / rate)
@@ -226,7 +226,7 @@ def pid_step(robot: PSM, duration: float, seed: int, options: SimOptions = SimOp
     out = sim.run(qsp)
     out["t"] = out["t"] - out["t"][:, :1]
     factor = int(round(rate / config.experiment_rate))
-    frame = _decimate(_frame(out, [0], [0.0], contact=False), factor)
+    frame = _decimate(_frame(out, [0], [0.0]), factor)
     meta = _meta(robot, "pid_step", duration, seed, options, config, config.experiment_rate,
                  joint=1, command_time=config.homing_time, offset=config.homing_offset)
     return S.Recording(frame, meta)
