@@ -42,3 +42,12 @@ def test_from_flat_overrides_only_the_given_keys():
     p = from_flat({"sim.freespace_s": 12.0, "lstm.hidden": 7})
     assert p.sim.freespace_s == 12.0 and p.lstm.hidden == 7
     assert p.sim.contact_s == Params().sim.contact_s
+
+
+def test_book_tables_escape_pipes_in_cells():
+    import pandas as pd
+
+    from forceest.book import _md
+
+    text = _md(pd.DataFrame({"a": ["x | y"], "b": [1.0]}))
+    assert text.splitlines()[-1].count("|") - text.splitlines()[-1].count("\\|") == 3  # 3 separators

@@ -44,6 +44,8 @@ TABLES = {"table1_filter": ("report", "filter.k, lstm.*"),
 
 
 def _md(df: pd.DataFrame, floatfmt: str = ".2f") -> str:
+    """A Markdown table; a '|' inside a cell is escaped so it cannot split the row."""
+    df = df.apply(lambda col: col.map(lambda v: v.replace("|", "\\|") if isinstance(v, str) else v))
     return df.to_markdown(index=False, floatfmt=floatfmt)
 
 

@@ -122,7 +122,7 @@ def claims(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict, results: dict[str
             paper.ROLE["claims_1_4"])
         frame = results["si"]
         worst = max(float(np.abs(frame[f"{m}_Fx"] - frame["truth_Fx"]).max()) for m in BASELINES)
-        add("3b", "baseline errors on the Si reach 30–40 N on x", f"max |error| {worst:.1f} N",
+        add("3b", "baseline errors on the Si reach 30–40 N on x", f"largest absolute error {worst:.1f} N",
             worst >= 30.0, paper.ROLE["claims_1_4"])
     t1si = t1[(t1["robot"] == "si") & (t1["row"] == "reduction %")]
     if not t1si.empty:
