@@ -11,6 +11,8 @@ stages:
         -p transient_s ${sim.transient_s} -p pid_step_s ${sim.pid_step_s}
         -y "{gravity_feedforward: ${sim.gravity_feedforward}, pwm_ripple: ${sim.pwm_ripple}}"
       deps:
+      - src/forceest/pipeline.py
+      - src/forceest/config.py
       - notebooks/01_data.ipynb
       - src/forceest/sim
       - src/forceest/robots
@@ -43,6 +45,8 @@ stages:
         -p robot ${item} -p rate_hz ${data.rate_hz} -p val_frac ${data.val_frac} -p test_frac ${data.test_frac}
         -p window ${data.window}
       deps:
+      - src/forceest/pipeline.py
+      - src/forceest/config.py
       - notebooks/02_prepare.ipynb
       - src/forceest/data
       - data/raw/${item}_freespace.parquet
@@ -69,6 +73,8 @@ stages:
         -p bias_velocity_threshold ${baselines.bias_velocity_threshold} -p vs_index ${baselines.vs_index}
         -p vs_nlist ${baselines.vs_nlist} -p vs_nprobe ${baselines.vs_nprobe} -p vs_k ${baselines.vs_k}
       deps:
+      - src/forceest/pipeline.py
+      - src/forceest/config.py
       - notebooks/03_train.ipynb
       - src/forceest/estimators
       - data/prepared/${item}
@@ -90,6 +96,8 @@ stages:
         -p robot ${item} -p damping ${forces.damping} -p cond_threshold ${forces.cond_threshold}
         -p frame ${forces.frame}
       deps:
+      - src/forceest/pipeline.py
+      - src/forceest/config.py
       - notebooks/04_estimate.ipynb
       - src/forceest/forces.py
       - data/prepared/${item}
@@ -108,6 +116,8 @@ stages:
         mkdir -p results/notebooks && papermill -k python3 --no-progress-bar notebooks/05_filter.ipynb results/notebooks/05_filter_${item}.ipynb
         -p robot ${item} -p k ${filter.k}
       deps:
+      - src/forceest/pipeline.py
+      - src/forceest/config.py
       - notebooks/05_filter.ipynb
       - src/forceest/filters.py
       - results/estimates/${item}.parquet
@@ -123,6 +133,8 @@ stages:
       mkdir -p results/notebooks && papermill -k python3 --no-progress-bar notebooks/06_analysis.ipynb results/notebooks/06_analysis.ipynb
       -p seed ${seed} -p ablation_s ${sim.ablation_s}
     deps:
+    - src/forceest/pipeline.py
+    - src/forceest/config.py
     - notebooks/06_analysis.ipynb
     - src/forceest/analysis
     - src/forceest/report/figures.py
@@ -159,6 +171,8 @@ stages:
       mkdir -p results/notebooks && papermill -k python3 --no-progress-bar notebooks/07_report.ipynb results/notebooks/07_report.ipynb
       -p k ${filter.k}
     deps:
+    - src/forceest/pipeline.py
+    - src/forceest/config.py
     - notebooks/07_report.ipynb
     - src/forceest/report
     - results/filtered

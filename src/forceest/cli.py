@@ -7,7 +7,6 @@ file and field; outputs are written atomically, so a failed run leaves no file b
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -108,10 +107,6 @@ def main(argv: list[str] | None = None) -> int:
     except (RecordingError, ConfigError, ValueError, FileNotFoundError) as exc:
         print(f"forceest {args.command}: error: {exc}", file=sys.stderr)
         return 2
-
-
-def _json(obj) -> str:
-    return json.dumps(obj, indent=2, sort_keys=True, default=float)
 
 
 if __name__ == "__main__":  # pragma: no cover

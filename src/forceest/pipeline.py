@@ -11,7 +11,6 @@ Layout of the files they read and write (all under the repository root by defaul
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -214,10 +213,6 @@ def filter_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     frame, meta = io.read_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet")
     frame, meta = filter_frame(frame, meta, params.filter.k)
     return io.write_frame(Path(root) / "results" / "filtered" / f"{robot}.parquet", frame, meta)
-
-
-def params_summary(params: Params) -> dict:
-    return asdict(params)
 
 
 # --- analysis (transient, homing, ablation) ----------------------------------------------------
