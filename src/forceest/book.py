@@ -27,6 +27,7 @@ from forceest.config import (
     field_docs,
     load_params,
 )
+from forceest.data import schema as S
 
 FIGURES = {
     "fig1_setup": ("report", "robots"),
@@ -63,7 +64,7 @@ class Context:
         self.t3 = pd.read_csv(res / "tables" / "table3_pid_gains.csv")
         sources = set()
         for r in params.robots:
-            meta = json.loads(_parquet_meta(root / "data" / "raw" / f"{r}_contact.parquet"))
+            meta = S.read_meta(root / "data" / "raw" / f"{r}_contact.parquet")
             sources.add(meta.get("source"))
         self.simulated = sources == {"sim"}
         self.source_label = ("SIMULATED (forceest PSM simulator, Pinocchio)" if self.simulated
@@ -145,12 +146,6 @@ def _short(v) -> str:
 
 def _notebook(stage: str) -> str:
     return {"report": "07_report.ipynb", "analysis": "06_analysis.ipynb"}.get(stage, "")
-
-
-def _parquet_meta(path: Path) -> str:
-    import pyarrow.parquet as pq
-
-    return (pq.read_schema(path).metadata or {}).get(b"forceest", b"{}").decode()
 
 
 def render(root: Path, params_file: Path) -> Path:

@@ -34,22 +34,23 @@ def raw_path(root: Path, robot: str, kind: str) -> Path:
 
 # --- simulate / ingest ------------------------------------------------------------------------
 
-def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
-    """Record the four simulated datasets of one robot."""
+def _record(params: Params, robot: str, kind: str, root: Path) -> Path:
+    """Simulate one recording of the pipeline (seed = 10·seed + index of the kind) into data/raw."""
     from forceest.sim import SimConfig, SimOptions, simulate
 
-    opts = SimOptions(gravity_feedforward=params.sim.gravity_feedforward,
-                      pwm_ripple=params.sim.pwm_ripple)
-    cfg = SimConfig(episode_s=params.sim.episode_s)
+    opts = SimOptions(gravity_feedforward=params.sim.gravity_feedforward, pwm_ripple=params.sim.pwm_ripple)
     durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
                  "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
-    out = []
-    for i, kind in enumerate(KINDS_FOR_PIPELINE):
-        rec = simulate(robot, kind, durations[kind], seed=params.seed * 10 + i, options=opts, config=cfg)
-        path = raw_path(root, robot, kind)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        out.append(S.write_parquet(rec, path))
-    return out
+    rec = simulate(robot, kind, durations[kind], seed=params.seed * 10 + KINDS_FOR_PIPELINE.index(kind),
+                   options=opts, config=SimConfig(episode_s=params.sim.episode_s))
+    path = raw_path(root, robot, kind)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return S.write_parquet(rec, path)
+
+
+def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
+    """Record the four simulated datasets of one robot."""
+    return [_record(params, robot, kind, Path(root)) for kind in KINDS_FOR_PIPELINE]
 
 
 def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
@@ -71,18 +72,7 @@ def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Pat
         dest = raw_path(root, robot, kind)
         dest.parent.mkdir(parents=True, exist_ok=True)
         out.append(S.write_parquet(rec, dest))
-    out += _simulate_experiments(params, robot, root)  # transient and homing stay simulated
-    return out
-
-
-def _simulate_experiments(params: Params, robot: str, root: Path) -> list[Path]:
-    from forceest.sim import SimOptions, simulate
-
-    opts = SimOptions(gravity_feedforward=params.sim.gravity_feedforward, pwm_ripple=params.sim.pwm_ripple)
-    out = []
-    for kind, dur in (("transient", params.sim.transient_s), ("pid_step", params.sim.pid_step_s)):
-        rec = simulate(robot, kind, dur, seed=params.seed * 10 + KINDS_FOR_PIPELINE.index(kind), options=opts)
-        out.append(S.write_parquet(rec, raw_path(root, robot, kind)))
+    out += [_record(params, robot, kind, Path(root)) for kind in ("transient", "pid_step")]  # stay simulated
     return out
 
 
@@ -268,9 +258,9 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     robots = {r: PSM.from_name(r) for r in params.robots}
     contact_q, anchors = {}, {}
     for r in params.robots:
-        meta = S.read_parquet(raw_path(root, r, "contact")).meta
-        first = load_prepared(root, r, "contact").array(S.Q)[0]
-        contact_q[r] = first
+        path = raw_path(root, r, "contact")
+        meta = S.read_meta(path)
+        contact_q[r] = pd.read_parquet(path, columns=S.Q).iloc[0].to_numpy()  # only the pose
         if "anchor" in meta:
             anchors[r] = meta["anchor"]
     source = "sim" if tag == "simulated" else "real"

@@ -28,18 +28,6 @@ DEFAULT_TOPICS = {
 }
 
 
-def _check_time(t: np.ndarray, where, fld: str = "t") -> None:
-    if len(t) == 0:
-        raise S.RecordingError(where, fld, "at least one sample (the stream is empty)")
-    if not np.isfinite(t).all():
-        raise S.RecordingError(where, fld, f"finite times (NaN at row {int(np.argmax(~np.isfinite(t)))})")
-    dt = np.diff(t)
-    if (dt <= 0).any():
-        i = int(np.flatnonzero(dt <= 0)[0])
-        what = "duplicated" if dt[i] == 0 else "decreasing"
-        raise S.RecordingError(where, fld, f"strictly increasing time ({what} at row {i + 1})")
-
-
 def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robot: str, where,
              jacobian: tuple[np.ndarray, np.ndarray] | None = None,
              wrench: tuple[np.ndarray, np.ndarray] | None = None,
@@ -47,7 +35,7 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
              source: str = "real", kind: str = "recording", extra: dict | None = None) -> S.Recording:
     """Synchronise streams on the joint clock and build a validated recording."""
     t = np.asarray(t, dtype=float)
-    _check_time(t, where)
+    S.check_time(t, where)
     for name, arr in (("q", q), ("qd", qd), ("tau", tau)):
         arr = np.asarray(arr)
         if arr.ndim != 2 or arr.shape != (len(t), 6):
@@ -56,7 +44,7 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
     cols: dict[str, np.ndarray] = {}
     if jacobian is not None:
         tj, J = (np.asarray(x, dtype=float) for x in jacobian)
-        _check_time(tj, where, "jacobian.t")
+        S.check_time(tj, where, "jacobian.t")
         if J.ndim != 2 or J.shape[1] != 36:
             raise S.RecordingError(where, "jacobian", f"36 entries per sample (a 6×6 matrix), "
                                    f"got {J.shape[1] if J.ndim == 2 else J.shape}")
@@ -66,7 +54,7 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
         cols.update({c: Jt[:, i] for i, c in enumerate(S.JAC)})
     if wrench is not None:
         tw, W = (np.asarray(x, dtype=float) for x in wrench)
-        _check_time(tw, where, "wrench.t")
+        S.check_time(tw, where, "wrench.t")
         if W.ndim != 2 or W.shape[1] != 6:
             raise S.RecordingError(where, "wrench", "6 values per sample (Fx Fy Fz Tx Ty Tz)")
         keep &= (t >= tw[0]) & (t <= tw[-1])

@@ -96,6 +96,20 @@ class Recording:
         return self.array(JAC).reshape(-1, 6, 6)
 
 
+def check_time(t: np.ndarray, where, fld: str = "t") -> None:
+    """A time stream must be non-empty, finite and strictly increasing; else name the row."""
+    if len(t) == 0:
+        raise RecordingError(where, fld, "at least one sample (the stream is empty)")
+    if not np.isfinite(t).all():
+        raise RecordingError(where, fld, f"finite times (NaN at row {int(np.argmax(~np.isfinite(t)))})")
+    dt = np.diff(t)
+    if (dt <= 0).any():
+        i = int(np.flatnonzero(dt <= 0)[0])
+        what = "duplicated" if dt[i] == 0 else "decreasing"
+        raise RecordingError(where, fld, f"strictly increasing time ({what} at row {i + 1}: "
+                             f"{t[i]!r} then {t[i + 1]!r})")
+
+
 def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recording:
     """Check the schema; raise :class:`RecordingError` naming the first bad field."""
     df, meta = rec.frame, rec.meta
@@ -123,12 +137,8 @@ def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recordin
         r, c = np.argwhere(~finite)[0]
         raise RecordingError(where, numeric[c], f"finite numbers (inf at row {r})")
     t = df["t"].to_numpy(dtype=float)
+    check_time(t, where)
     dt = np.diff(t)
-    if (dt <= 0).any():
-        i = int(np.flatnonzero(dt <= 0)[0])
-        what = "duplicated" if dt[i] == 0 else "decreasing"
-        raise RecordingError(where, "t", f"strictly increasing time ({what} at row {i + 1}: "
-                             f"{t[i]!r} then {t[i + 1]!r})")
     ep = df["episode"].to_numpy()
     if len(ep) > 1 and int((np.diff(ep) != 0).sum()) + 1 != len(np.unique(ep)):
         raise RecordingError(where, "episode", "each episode as one contiguous block of rows")
@@ -189,23 +199,17 @@ def atomic_path(path: str | os.PathLike):
 
 def write_parquet(rec: Recording, path: str | os.PathLike) -> Path:
     """Validate and write ``rec`` atomically (temp file + rename); return the path."""
-    import pyarrow as pa
+    from forceest.io import write_frame
+
+    validate(rec, path)
+    return write_frame(path, rec.frame, _jsonable(rec.meta))
+
+
+def read_meta(path: str | os.PathLike) -> dict:
+    """Only the forceest metadata of a Parquet file (reads the schema, not the data)."""
     import pyarrow.parquet as pq
 
-    path = Path(path)
-    validate(rec, path)
-    table = pa.Table.from_pandas(rec.frame, preserve_index=False)
-    meta = dict(table.schema.metadata or {})
-    meta[META_KEY] = json.dumps(_jsonable(rec.meta), sort_keys=True).encode()
-    table = table.replace_schema_metadata(meta)
-    tmp = atomic_path(path)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    return json.loads((pq.read_schema(path).metadata or {}).get(META_KEY, b"{}"))
 
 
 def read_parquet(path: str | os.PathLike) -> Recording:
