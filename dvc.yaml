@@ -1,4 +1,4 @@
-# forceest pipeline: data → prepare → train → estimate → filter (per robot) → analysis → report → book.
+# forceest pipeline: data → prepare → train → estimate → filter (per robot) → analysis, sensitivity → report → book.
 # Every stage runs a thin notebook with papermill; the values come from params.yaml.
 stages:
   data:
@@ -70,7 +70,7 @@ stages:
         -p hidden ${lstm.hidden} -p head ${lstm.head} -p epochs ${lstm.epochs} -p batch ${lstm.batch}
         -p lr ${lstm.lr} -p val_every ${lstm.val_every} -p patience ${lstm.patience}
         -p plateau_patience ${lstm.plateau_patience} -p threads ${lstm.threads}
-        -p bias_velocity_threshold ${baselines.bias_velocity_threshold} -p vs_index ${baselines.vs_index}
+        -p bias_velocity_threshold ${baselines.bias_velocity_threshold} -p bias_noise_multiple ${baselines.bias_noise_multiple} -p vs_index ${baselines.vs_index}
         -p vs_nlist ${baselines.vs_nlist} -p vs_nprobe ${baselines.vs_nprobe} -p vs_k ${baselines.vs_k}
       deps:
       - src/forceest/pipeline.py
@@ -166,26 +166,70 @@ stages:
     - results/figures/fig7_pid_structure.csv:
         cache: false
 
+  sensitivity:
+    foreach: ${robots}
+    do:
+      cmd: >-
+        mkdir -p results/notebooks && papermill -k python3 --no-progress-bar notebooks/08_sensitivity.ipynb results/notebooks/08_sensitivity_${item}.ipynb
+        -p robot ${item}
+      deps:
+      - src/forceest/pipeline.py
+      - src/forceest/config.py
+      - notebooks/08_sensitivity.ipynb
+      - src/forceest/analysis/sensitivity.py
+      - src/forceest/report/claims.py
+      - src/forceest/sim
+      - src/forceest/robots
+      - src/forceest/data
+      - src/forceest/estimators
+      - src/forceest/forces.py
+      - src/forceest/filters.py
+      - src/forceest/metrics.py
+      params:
+      - seed
+      - robots
+      - sensitivity
+      - sim.episode_s
+      - data
+      - lstm
+      - baselines
+      - forces
+      - filter.k
+      outs:
+      - results/sensitivity/${item}.csv
+      - results/notebooks/08_sensitivity_${item}.ipynb:
+          cache: false
+
   report:
     cmd: >-
       mkdir -p results/notebooks && papermill -k python3 --no-progress-bar notebooks/07_report.ipynb results/notebooks/07_report.ipynb
-      -p k ${filter.k}
+      -p k ${filter.k} -p seed ${seed}
     deps:
     - src/forceest/pipeline.py
     - src/forceest/config.py
     - notebooks/07_report.ipynb
     - src/forceest/report
+    - src/forceest/analysis/sensitivity.py
+    - src/forceest/metrics.py
+    - src/forceest/io.py
+    - src/forceest/robots
     - results/filtered
     - results/analysis.json
+    - results/sensitivity
     - models
-    - data/prepared
+    - data/raw
     params:
     - robots
+    - seed
     - filter.k
     outs:
     - results/tables
     - results/paper_comparison.csv:
         cache: false
+    - results/claims.csv:
+        cache: false
+    - results/figures/fig8_sensitivity.png
+    - results/figures/fig8_sensitivity.svg
     - results/figures/fig1_setup.png
     - results/figures/fig1_setup.svg
     - results/figures/fig2_lstm.png
@@ -217,6 +261,8 @@ stages:
     - results/figures/fig4_methods_si.csv:
         cache: false
         x: t
+    - results/figures/fig8_sensitivity.csv:
+        cache: false
 
   book:
     cmd: python -m forceest.book build
@@ -228,13 +274,24 @@ stages:
     - src/forceest/book.py
     - results/tables
     - results/paper_comparison.csv
+    - results/claims.csv
     - results/metrics.json
     - results/analysis.json
     - results/figures
     - results/notebooks
+    - models
+    - data/raw
     params:
     - variant
     - robots
+    - seed
+    - sim
+    - data
+    - lstm
+    - baselines
+    - forces
+    - filter
+    - sensitivity
     outs:
     - book/_build/html:
         cache: false

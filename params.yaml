@@ -32,7 +32,8 @@ lstm:
   plateau_patience: 2
   threads: 2
 baselines:
-  bias_velocity_threshold: 0.02
+  bias_velocity_threshold: 0.0   # 0: near-static = all |qd_j| < bias_noise_multiple x velocity-noise std
+  bias_noise_multiple: 3.0
   vs_index: flat
   vs_nlist: 256
   vs_nprobe: 8
@@ -43,3 +44,13 @@ forces:
   frame: sensor
 filter:
   k: 30
+sensitivity:              # one factor at a time, at smaller sizes than the main run (the book says so)
+  freespace_s: 60         # free space per level [s] (the base of the sweep)
+  contact_s: 30           # contact set per level [s]
+  epochs: 10              # LSTM epochs at the base level
+  si_friction: [0.25, 1.0, 2.0]        # x identified Si Coulomb friction, joints 1-3
+  sense_noise: [0.5, 1.0, 2.0]         # x current-sense noise
+  contact_speed: [0.25, 1.0, 4.0]      # x operator stroke rate in contact (0.25 ~ quasi-static)
+  ft_calibration_deg: [0.0, 0.25, 2.0] # sensor-to-base calibration error [deg]
+  freespace_min: [1.0, 5.0, 20.0]      # free-space data [min], same number of gradient steps
+  epochs_x: [0.5, 1.0, 4.0]            # x the sweep's epochs

@@ -8,6 +8,16 @@ sim: {freespace_s: 3000, contact_s: 150, episode_s: 60, transient_s: 0.3, pid_st
 data: {source: sim, freespace: {}, contact: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 1000}
 lstm: {hidden: 128, head: 64, epochs: 1000, batch: 32764, lr: 0.001, val_every: 5, patience: 20,
        plateau_patience: 4, threads: 2}
-baselines: {bias_velocity_threshold: 0.02, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
+baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
+sensitivity:
+  freespace_s: 300
+  contact_s: 150
+  epochs: 60
+  si_friction: [0.25, 0.5, 1.0, 2.0]
+  sense_noise: [0.5, 1.0, 2.0]
+  contact_speed: [0.25, 1.0, 4.0]
+  ft_calibration_deg: [0.0, 0.25, 1.0, 2.0]
+  freespace_min: [5.0, 15.0, 50.0]
+  epochs_x: [0.5, 1.0, 2.0, 4.0]

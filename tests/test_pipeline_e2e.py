@@ -24,9 +24,9 @@ CHROMIUM_SERVICES = {"update.googleapis.com", "clients2.google.com", "accounts.g
                      "redirector.gvt1.com", "clientservices.googleapis.com"}
 pytestmark = pytest.mark.slow
 
-TABLES = ("table1_filter", "table2_benchmark", "table3_pid_gains")
+TABLES = ("table1_filter", "table2_benchmark", "table3_pid_gains", "table2_extended_wide")
 FIGURES = ("fig1_setup", "fig2_lstm", "fig3_filter", "fig4_methods_classic", "fig4_methods_si", "fig5_transient",
-           "fig6_pid_position", "fig7_pid_structure")
+           "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity")
 
 
 def _env() -> dict:
@@ -72,10 +72,27 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert list(t2["row"]) == ["Fx Cls", "Fy Cls", "Fz Cls", "Ave Cls", "Fx Si", "Fy Si", "Fz Si", "Ave Si"]
     assert t2.drop(columns="row").notna().all().all()
     comp = pd.read_csv(res / "paper_comparison.csv")
-    claims = comp[comp["verdict"].notna()]
-    assert set(claims["verdict"]) <= {"holds", "does not hold"} and len(claims) >= 10
-    # every number of the paper: Table II (48), Table I (6), Table III (12), claims 4–6 (9)
-    assert (comp["paper"].notna() & comp["ours"].notna()).sum() == 75
+    # every number of the paper we measure: Table II (48), Table I (6), claims 4–6 (9); Table III is an input
+    assert (comp["paper"].notna() & comp["ours"].notna()).sum() == 63
+    assert not comp["item"].str.startswith("Table III").any()
+    claims = pd.read_csv(res / "claims.csv")
+    assert set(claims["verdict"]) <= {"holds", "does not hold"} and len(claims) >= 20
+    assert set(claims["role"]) == {"calibration", "out_of_sample"}
+    assert claims["reason"].str.len().min() > 10 and claims["tolerance"].notna().all()
+    rmse_claims = claims[claims["id"].str.match(r"^[1-4]")]
+    assert rmse_claims.drop(index=rmse_claims.index[rmse_claims["id"] == "3b"])["ci_low"].notna().all()
+    # Table II is the paper's protocol: the Classic NN cell is the unfiltered NN of the extended table
+    ext = pd.read_csv(res / "tables" / "table2_extended.csv")
+    cell = ext[(ext["row"] == "Ave Cls") & (ext["method"] == "lstm") & ~ext["filtered"]]
+    assert cell["protocol"].item() == "paper"
+    assert abs(cell["rmse"].item() - t2.loc[t2["row"] == "Ave Cls", "lstm"].item()) < 1e-9
+    si_cell = ext[(ext["row"] == "Ave Si") & (ext["method"] == "lstm") & ext["filtered"]]
+    assert abs(si_cell["rmse"].item() - t2.loc[t2["row"] == "Ave Si", "lstm"].item()) < 1e-9
+    assert {"oracle", "vector_search_scaled"} <= set(ext["method"])
+    sens = pd.read_csv(res / "tables" / "sensitivity.csv")
+    assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min",
+            "epochs_x"} == set(sens["factor"])
+    assert sens["rmse"].notna().all() and set(sens["robot"]) == {"classic", "si"}
     metrics = json.loads((res / "metrics.json").read_text())
     assert "Ave_Si" in metrics["table2"] and metrics["claims"]
     assert (smoke_repo / "book" / "_build" / "html" / "index.html").is_file()

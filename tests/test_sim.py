@@ -54,12 +54,27 @@ def test_transient_classic_slow_si_fast():
     assert abs(cl.hold_torque) < 0.05  # counterbalanced
 
 
-def test_homing_si_overshoots_classic_barely_moves():
+def test_homing_si_returns_home_and_overshoots_classic_barely_moves():
+    rec = simulate("si", "pid_step", 0.8, seed=0)
     si = homing_response(simulate("si", "pid_step", 0.6, seed=0))
     cl = homing_response(simulate("classic", "pid_step", 0.6, seed=0))
+    t, q1 = rec.frame["t"].to_numpy(), rec.frame["q1"].to_numpy()
+    start = abs(q1[t < rec.meta["command_time"]].mean())  # distance from home (0) at the command
+    after = abs(q1[t >= rec.meta["command_time"] + 0.5 - 1e-9]).max()
+    assert start > 0.003
+    assert after <= 0.1 * start  # home within 10 % of the starting offset 0.5 s after the command
     assert 1.0 <= si.overshoot <= 2.0
-    assert 0.1 <= si.settle_time <= 0.3
+    assert si.settle_time <= 0.3
     assert cl.excursion < si.excursion / 3
+
+
+def test_p_d_loop_without_integral_cannot_reach_home():
+    """Without integral action the Si stops g/Kp short of home: the cause the integral gain removes."""
+    spec = PSM.from_name("si").spec
+    rec = simulate(PSM(dataclasses.replace(spec, ki=(0.0,) * 6)), "pid_step", 0.6, seed=0)
+    q1_end = rec.frame["q1"].to_numpy()[-5:].mean()
+    sag = abs(PSM.from_name("si").gravity(np.array(spec.home))[0]) / spec.kp[0]
+    assert q1_end > 0.8 * sag  # still at least ~the gravity sag away from home
 
 
 def test_freespace_has_no_external_force(freespace_si):
@@ -130,5 +145,8 @@ def test_ablation_switches_change_the_physics():
     noise = lambda r: (r.array(S.TAU) - r.array(S.GT_TAU_FREE))[:, 0].std()  # noqa: E731
     assert noise(no_ripple) < 0.7 * noise(base)
     err = lambda r: np.abs(r.array(S.QSP) - r.array(S.Q))[:, 1].mean()  # noqa: E731
-    assert err(gff) < 0.5 * err(base)  # gravity no longer held by the PID error
+    pd_only = PSM(dataclasses.replace(PSM.from_name("si").spec, ki=(0.0,) * 6))
+    base_pd = simulate(pd_only, "freespace", 2.0, seed=2)
+    gff_pd = simulate(pd_only, "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
+    assert err(gff_pd) < 0.5 * err(base_pd)  # gravity no longer held by the P-D error
     assert base.meta["params_hash"] != gff.meta["params_hash"]

@@ -38,9 +38,11 @@ FIGURES = {
     "fig5_transient": ("analysis", "seed, sim.transient_s"),
     "fig6_pid_position": ("analysis", "seed, sim.pid_step_s"),
     "fig7_pid_structure": ("analysis", "seed, sim.ablation_s"),
+    "fig8_sensitivity": ("report", "sensitivity.*, seed (stages sensitivity@classic, sensitivity@si)"),
 }
 TABLES = {"table1_filter": ("report", "filter.k, lstm.*"),
           "table2_benchmark": ("report", "lstm.*, baselines.*, forces.*, filter.k"),
+          "table2_extended_wide": ("report", "lstm.*, baselines.*, forces.*, filter.k"),
           "table3_pid_gains": ("report", "(robot specification)")}
 
 
@@ -62,6 +64,11 @@ class Context:
         self.t1 = pd.read_csv(res / "tables" / "table1_filter.csv")
         self.t2 = pd.read_csv(res / "tables" / "table2_benchmark.csv")
         self.t3 = pd.read_csv(res / "tables" / "table3_pid_gains.csv")
+        self.t2x = pd.read_csv(res / "tables" / "table2_extended_wide.csv")
+        self.t2x_long = pd.read_csv(res / "tables" / "table2_extended.csv")
+        self.claims = pd.read_csv(res / "claims.csv")
+        self.headline = self.metrics["headline"]
+        self.sens = pd.read_csv(res / "tables" / "sensitivity_reading.csv")
         sources = set()
         for r in params.robots:
             meta = S.read_meta(root / "data" / "raw" / f"{r}_contact.parquet")
@@ -80,7 +87,8 @@ class Context:
 
     def table(self, name: str, caption: str, floatfmt: str = ".2f") -> str:
         stage, keys = TABLES[name]
-        df = {"table1_filter": self.t1, "table2_benchmark": self.t2, "table3_pid_gains": self.t3}[name]
+        df = {"table1_filter": self.t1, "table2_benchmark": self.t2, "table3_pid_gains": self.t3,
+              "table2_extended_wide": self.t2x}[name]
         return (f":::{{table}} {caption} ({self.source_label} data; stage `{stage}` from `{keys}`; "
                 f"`dvc repro {stage}`; {{download}}`CSV <tables/{name}.csv>`)\n:name: {name}\n\n"
                 f"{_md(df, floatfmt)}\n:::\n")
@@ -92,20 +100,63 @@ class Context:
                            for k, v in paper.TABLE2.items()])
         return _md(df)
 
-    def comparison_md(self, part: str) -> str:
-        df = self.comparison
-        if part == "claims":
-            df = df[df["verdict"].notna() & (df["verdict"] != "")][["item", "ours", "verdict", "role"]]
-        else:
-            df = df[df["paper"].notna()].copy()
-            df["ours"] = df["ours"].astype(float)
-            df = df[["item", "paper", "ours", "ratio", "role"]]
-        return _md(df)
+    def comparison_md(self, part: str = "numbers") -> str:
+        df = self.comparison[self.comparison["paper"].notna()].copy()
+        df["ours"] = df["ours"].astype(float)
+        return _md(df[["item", "paper", "ours", "ratio", "role"]])
 
-    def claim_counts(self) -> str:
-        v = self.comparison["verdict"]
-        c = v[v.notna() & (v != "")].value_counts()
-        return ", ".join(f"{n} {v}" for v, n in c.items())
+    def headline_text(self) -> str:
+        h = self.headline
+        return (f"{h['out_of_sample_hold']} of {h['out_of_sample_total']} out-of-sample claims hold; "
+                f"{h['calibration_reached']} of {h['calibration_total']} calibration targets reached")
+
+    def claims_md(self, role: str) -> str:
+        df = self.claims[self.claims["role"] == role].copy()
+        df["95 % CI"] = [("—" if pd.isna(lo) else f"[{lo:.3g}, {hi:.3g}]")
+                         for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
+        cols = ["id", "text", "paper", "ours_text", "tolerance", "verdict", "95 % CI", "robust", "reason"]
+        return _md(df[cols].rename(columns={"ours_text": "ours"}))
+
+    def bias_summary(self) -> str:
+        parts = []
+        for r in self.params.robots:
+            cfg = json.loads((self.root / "models" / r / "bias" / "config.json").read_text())
+            warn = f" — warning: {'; '.join(cfg['warnings'])}" if cfg["warnings"] else ""
+            parts.append(f"{r}: {cfg['n_still']} samples at {cfg['n_poses']} poses{warn}")
+        return "; ".join(parts)
+
+    def oracle_ratios(self) -> str:
+        df = self.t2x_long
+        df = df[df["row"].str.startswith("Ave") & (df["protocol"] == "paper")]
+        return "; ".join(f"{r['row']} {r['method']} {r['ratio_to_oracle']:.0f}×" for _, r in df.iterrows()
+                         if pd.notna(r["ratio_to_oracle"]))
+
+    def sensitivity_md(self) -> str:
+        return _md(self.sens)
+
+    def sensitivity_text(self) -> str:
+        """The computed reading of the sweep: which factors reproduce the paper's ordering and magnitude."""
+        s = self.sens
+        ordering = s[s["ordering"]]
+        close = s[(s["median_ratio_to_paper"] >= 0.5) & (s["median_ratio_to_paper"] <= 2.0)]
+        lines = []
+        if ordering.empty:
+            lines.append("**No level of any factor reproduces the paper's ordering** (NN best on both robots and "
+                         "the Si baselines 2–4× worse than the NN) at the sweep's sizes.")
+        else:
+            lines.append("The paper's ordering holds at: " + ", ".join(
+                f"`{r.factor}` = {r.level:g}" for r in ordering.itertuples()) + ".")
+        nn_si = s[s["nn_best_si"]] if "nn_best_si" in s else s.iloc[0:0]
+        lines.append("The NN is the best method on the Si at: " + (", ".join(
+            f"`{r.factor}` = {r.level:g}" for r in nn_si.itertuples()) or "no level") + ".")
+        lines.append("Magnitudes within a factor 2 of the paper (median over the eight Ave-row cells) at: " + (", ".join(
+            f"`{r.factor}` = {r.level:g} ({r.median_ratio_to_paper:.2f}×)" for r in close.itertuples()) or "no level")
+            + ".")
+        for factor, grp in s.groupby("factor", sort=False):
+            lo, hi = grp["median_ratio_to_paper"].min(), grp["median_ratio_to_paper"].max()
+            lines.append(f"`{factor}` moves the median ratio to the paper between {lo:.2f}× and {hi:.2f}×"
+                         f"{'' if 'si_vs_over_nn' not in grp else f', the Si vector-search/NN ratio between {grp.si_vs_over_nn.min():.2f}× and {grp.si_vs_over_nn.max():.2f}×'}.")
+        return "\n\n".join(f"- {x}" for x in lines)
 
     def robot_params(self) -> str:
         from forceest.robots import calibrated_spec
@@ -161,6 +212,7 @@ def render(root: Path, params_file: Path) -> Path:
     shutil.copytree(root / "results" / "figures", gen / "figures")
     shutil.copytree(root / "results" / "tables", gen / "tables")
     shutil.copy(root / "results" / "paper_comparison.csv", gen / "tables" / "paper_comparison.csv")
+    shutil.copy(root / "results" / "claims.csv", gen / "tables" / "claims.csv")
     for nb in sorted((root / "results" / "notebooks").glob("*.ipynb")):
         shutil.copy(nb, gen / "notebooks" / nb.name)
     ctx = Context(root, load_params(params_file))

@@ -63,7 +63,8 @@ class LSTMParams:
 class BaselineParams:
     """The three baselines."""
 
-    bias_velocity_threshold: float = 0.02  #: |q̇| below which a sample counts as still [rad/s]
+    bias_velocity_threshold: float = 0.0  #: fixed |q̇| threshold [rad/s; m/s]; 0 = the noise rule below
+    bias_noise_multiple: float = 3.0  #: near-static = all |q̇_j| < this × the velocity-noise std of joint j
     vs_index: str = "flat"  #: FAISS index: "flat" (exact) or "ivf" (approximate)
     vs_nlist: int = 256  #: IVF cells (ivf only)
     vs_nprobe: int = 8  #: IVF cells searched (ivf only)
@@ -87,6 +88,21 @@ class FilterParams:
 
 
 @dataclass
+class SensitivityParams:
+    """The sensitivity sweep (``results/sensitivity``): one factor at a time, smaller sizes."""
+
+    freespace_s: float = 60.0  #: the sweep's free-space data per level [s] (main pipeline: sim.freespace_s)
+    contact_s: float = 30.0  #: the sweep's contact set per level [s]
+    epochs: int = 10  #: the sweep's LSTM epochs at the base level
+    si_friction: list = field(default_factory=lambda: [0.25, 1.0, 2.0])  #: × Si Coulomb friction (joints 1–3)
+    sense_noise: list = field(default_factory=lambda: [0.5, 1.0, 2.0])  #: × current-sense noise
+    contact_speed: list = field(default_factory=lambda: [0.25, 1.0, 4.0])  #: × operator stroke rate in contact
+    ft_calibration_deg: list = field(default_factory=lambda: [0.0, 0.25, 2.0])  #: sensor-frame calibration error [deg]
+    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 20.0])  #: free-space data [min], equal gradient steps
+    epochs_x: list = field(default_factory=lambda: [0.5, 1.0, 4.0])  #: × the sweep's LSTM epochs
+
+
+@dataclass
 class Params:
     """The whole ``params.yaml``."""
 
@@ -99,6 +115,7 @@ class Params:
     baselines: BaselineParams = field(default_factory=BaselineParams)
     forces: ForceParams = field(default_factory=ForceParams)
     filter: FilterParams = field(default_factory=FilterParams)
+    sensitivity: SensitivityParams = field(default_factory=SensitivityParams)
 
 
 def _build(cls, values: Any, where: str, path: str):
@@ -169,6 +186,16 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
         bad("baselines.vs_index", "'flat' or 'ivf'", p.baselines.vs_index)
     if p.filter.k < 1:
         bad("filter.k", "a window of at least 1 sample", p.filter.k)
+    sp = p.sensitivity
+    if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1):
+        bad("sensitivity.freespace_s / contact_s / epochs", "positive sizes", (sp.freespace_s, sp.contact_s, sp.epochs))
+    for key in ("si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min", "epochs_x"):
+        levels = getattr(sp, key)
+        if not levels or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0 for v in levels):
+            bad(f"sensitivity.{key}", "a non-empty list of non-negative numbers", levels)
+    if p.baselines.bias_velocity_threshold < 0 or not p.baselines.bias_noise_multiple > 0:
+        bad("baselines.bias_velocity_threshold / bias_noise_multiple", "a threshold ≥ 0 and a multiple > 0",
+            (p.baselines.bias_velocity_threshold, p.baselines.bias_noise_multiple))
     if p.forces.frame not in ("sensor", "base"):
         bad("forces.frame", "'sensor' or 'base'", p.forces.frame)
     return p

@@ -41,3 +41,31 @@ def bootstrap_rmse_ci(estimate: np.ndarray, truth: np.ndarray, block: int = 200,
     boots = np.sqrt(sums / (n_blocks * block))
     a = (1 - level) / 2
     return np.quantile(boots, [a, 1 - a], axis=0)
+
+
+def block_starts(n: int, block: int = 200, n_boot: int = 500, seed: int = 0) -> np.ndarray:
+    """Start indices (n_boot, ceil(n/block)) of a circular moving-block bootstrap of ``n`` samples.
+
+    Blocks wrap around the end, so every sample is drawn equally often (no edge effect). Shared by every method of one recording, so the replicates are paired: a difference or
+    ratio of two methods' RMSE is bootstrapped on the same resampled time blocks.
+    """
+    block = max(1, min(block, n))
+    rng = np.random.default_rng(seed)
+    return rng.integers(0, n, size=(n_boot, int(np.ceil(n / block))))
+
+
+def bootstrap_mean_square(d2: np.ndarray, starts: np.ndarray, block: int = 200) -> np.ndarray:
+    """Mean of ``d2`` (n, k) over each replicate of :func:`block_starts`: (n_boot, k)."""
+    d2 = np.asarray(d2, dtype=float).reshape(len(d2), -1)
+    block = max(1, min(block, len(d2)))
+    d2 = np.concatenate([d2, d2[:block]])  # circular: a block may wrap past the end
+    c = np.concatenate([np.zeros((1, d2.shape[1])), np.cumsum(d2, axis=0)])
+    sums = (c[starts + block] - c[starts]).sum(axis=1)
+    return sums / (starts.shape[1] * block)
+
+
+def interval(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Percentile interval of bootstrap replicates."""
+    a = (1 - level) / 2
+    lo, hi = np.quantile(np.asarray(samples, dtype=float), [a, 1 - a])
+    return float(lo), float(hi)

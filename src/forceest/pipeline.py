@@ -20,12 +20,22 @@ from forceest import io
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
-from forceest.estimators import ESTIMATORS, BiasCompensation, LSTMEstimator, MeasuredOnly, VectorSearch
+from forceest.estimators import (
+    ESTIMATORS,
+    EXTRA_ESTIMATORS,
+    BiasCompensation,
+    LSTMEstimator,
+    MeasuredOnly,
+    Oracle,
+    ScaledVectorSearch,
+    VectorSearch,
+)
 from forceest.filters import sma, sma_delay
 from forceest.forces import tip_forces, to_sensor_frame
 
 KINDS_FOR_PIPELINE = ("freespace", "contact", "transient", "pid_step")
-METHODS = tuple(ESTIMATORS)
+METHODS = tuple(ESTIMATORS)  #: the paper's four methods
+ALL_ESTIMATORS = {**ESTIMATORS, **EXTRA_ESTIMATORS}
 
 
 def raw_path(root: Path, robot: str, kind: str) -> Path:
@@ -110,8 +120,9 @@ def make_estimators(params: Params, progress: bool = True) -> dict:
     b, lp = params.baselines, params.lstm
     return {
         "measured_only": MeasuredOnly(),
-        "bias": BiasCompensation(b.bias_velocity_threshold),
+        "bias": BiasCompensation(b.bias_velocity_threshold, b.bias_noise_multiple),
         "vector_search": VectorSearch(b.vs_index, b.vs_k, b.vs_nlist, b.vs_nprobe, params.seed),
+        "vector_search_scaled": ScaledVectorSearch(b.vs_index, b.vs_k, b.vs_nlist, b.vs_nprobe, params.seed),
         "lstm": LSTMEstimator(lp.hidden, lp.head, lp.epochs, lp.batch, lp.lr, lp.val_every, lp.patience,
                               lp.plateau_patience, params.data.window, None, params.seed,
                               lp.threads, progress),
@@ -123,12 +134,20 @@ def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_d
     """Fit every estimator on free-space data and save it under ``model_dir``."""
     import time
 
+    import sys
+
     model_dir = Path(model_dir)
-    summary = {}
+    summary: dict = {"warnings": []}
     for name, est in make_estimators(params, progress).items():
         t0 = time.perf_counter()
         est.fit(train, val)
         summary[name] = {"fit_seconds": time.perf_counter() - t0}
+        for line in getattr(est, "warnings", []):
+            print(f"warning: {line}", file=sys.stderr)
+            summary["warnings"].append(line)
+        if isinstance(est, BiasCompensation):
+            summary[name].update(n_still=est.n_still, n_poses=est.n_poses,
+                                 thresholds=est.thresholds.tolist())
         est.save(model_dir / name)
     return summary
 
@@ -141,7 +160,7 @@ def train_robot(params: Params, robot: str, root: Path = Path("."), progress: bo
 
 def load_estimators(model_dir: Path) -> dict:
     model_dir = Path(model_dir)
-    found = {n: ESTIMATORS[n].load(model_dir / n) for n in METHODS if (model_dir / n).is_dir()}
+    found = {n: cls.load(model_dir / n) for n, cls in ALL_ESTIMATORS.items() if (model_dir / n).is_dir()}
     if not found:
         raise FileNotFoundError(f"{model_dir}: expected estimator folders {list(METHODS)} (none found)")
     return found
@@ -166,11 +185,19 @@ def estimate_forces(params: Params, rec: S.Recording, estimators: dict) -> tuple
 
     if rec.has("wrench"):
         f_sensor = rec.array(["Fx", "Fy", "Fz"])
-        truth = f_sensor if frame_name == "sensor" else f_sensor @ s2b[:3, :3].T
+        if frame_name == "sensor":
+            truth = f_sensor
+        elif s2b is not None:
+            truth = f_sensor @ np.asarray(s2b, dtype=float)[:3, :3].T
+        else:  # no sensor-to-base transform: the sensor axes are taken as the base axes
+            truth, frame_name = f_sensor, "base (sensor axes assumed aligned: no sensor_to_base)"
         out.update({f"truth_{a}": truth[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
     if rec.has("gt_force"):
         gt = in_frame(rec.array(S.GT_F))
         out.update({f"gt_{a}": gt[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
+    estimators = dict(estimators)
+    if rec.has("gt_tau_free") and "oracle" not in estimators:
+        estimators["oracle"] = Oracle()  # the simulator's noise floor (sim recordings only)
     for name, est in estimators.items():
         force = in_frame(tip_forces(rec, est.predict_torque(rec), damping=params.forces.damping,
                                     cond_threshold=params.forces.cond_threshold))
@@ -222,12 +249,21 @@ def analysis_stage(params: Params, root: Path = Path(".")) -> dict:
         hm_recs[robot] = S.read_parquet(raw_path(root, robot, "pid_step"))
         out["transient"][robot] = transient_response(tr_recs[robot]).as_dict()
         out["homing"][robot] = homing_response(hm_recs[robot]).as_dict()
-    out["ablation"] = run_ablation(params.sim.ablation_s, params.seed)
+    out["ablation"], out["ablation_effects"] = run_ablation(params.sim.ablation_s, params.seed)
     figures.fig_transient(tr_recs, out["transient"], fig_dir / "fig5_transient")
     figures.fig_pid_position(hm_recs, out["homing"], fig_dir / "fig6_pid_position")
     figures.fig_pid_structure(tables.table3(), out["ablation"], fig_dir / "fig7_pid_structure")
     io.write_json(root / "results" / "analysis.json", out)
     return out
+
+
+# --- sensitivity (why our Table II differs) ----------------------------------------------------
+
+def sensitivity_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
+    """The one-factor-at-a-time sweep of one robot → results/sensitivity/{robot}.csv."""
+    from forceest.analysis import sensitivity
+
+    return io.write_csv(Path(root) / "results" / "sensitivity" / f"{robot}.csv", sensitivity.run(params, robot))
 
 
 # --- report -----------------------------------------------------------------------------------
@@ -236,7 +272,7 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     """Tables I–III, Figs 1–4, metrics.json and paper_comparison.csv."""
     import json
 
-    from forceest.report import figures, tables
+    from forceest.report import claims, figures, tables
     from forceest.robots import PSM
 
     root = Path(root)
@@ -246,14 +282,27 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
         frames[robot], metas[robot] = io.read_frame(res / "filtered" / f"{robot}.parquet")
     analysis = json.loads((res / "analysis.json").read_text())
     t1, t2, t3 = tables.table1(frames), tables.table2(frames), tables.table3()
+    ext = tables.table2_extended(frames, params.seed)
     src = {r: m.get("source") for r, m in metas.items()}
     tag = "simulated" if all(s == "sim" for s in src.values()) else "real"
     tables.write_table(t1, tab / "table1_filter", f"LSTM RMSE [N] before/after SMA k={params.filter.k} ({tag})")
     tables.write_table(t2, tab / "table2_benchmark", f"RMSE [N] per method, range [N], % of range ({tag})")
     tables.write_table(t3, tab / "table3_pid_gains", "PID gains, Classic / Si", floatfmt=".3g")
-    claim_rows = tables.claims(t1, t2, analysis, frames)
-    io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, claim_rows, analysis))
-    io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_rows))
+    io.write_csv(tab / "table2_extended.csv", ext)
+    tables.write_table(tables.table2_extended_wide(ext), tab / "table2_extended_wide",
+                       f"RMSE [N] of every method, unfiltered and after the SMA ({tag})")
+    claim_list = claims.rmse_claims(frames, params.seed) + claims.experiment_claims(analysis)
+    io.write_csv(res / "claims.csv", claims.claims_frame(claim_list))
+    io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, analysis))
+    io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list))
+    # the sensitivity sweep: one table, its computed reading, its figure
+    from forceest.report import sensitivity as sens
+
+    sweep = pd.concat([pd.read_csv(res / "sensitivity" / f"{r}.csv") for r in params.robots], ignore_index=True)
+    io.write_csv(tab / "sensitivity.csv", sweep[["factor", "level", "robot", "method", "axis", "rmse",
+                                                  "contact_speed_rad_s", "meaning"]])
+    io.write_csv(tab / "sensitivity_reading.csv", sens.reading(sweep))
+    sens.fig_sensitivity(sweep, "sim", fig / "fig8_sensitivity")
     # figures 1–4
     robots = {r: PSM.from_name(r) for r in params.robots}
     contact_q, anchors = {}, {}
@@ -272,4 +321,4 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     figures.fig_filter(frames[main], metas[main], fig / "fig3_filter")
     for r in params.robots:
         figures.fig_methods(frames[r], metas[r], fig / f"fig4_methods_{r}")
-    return {"table1": t1, "table2": t2, "claims": claim_rows}
+    return {"table1": t1, "table2": t2, "claims": claim_list}

@@ -19,9 +19,10 @@ class TransientResult:
 
     hold_torque: float  #: mean measured effort before the step [N·m]
     step: float  #: size of the commanded step [N·m]
+    amplitude: float  #: fitted amplitude of the measured response [N·m] (≈ step if it is reached)
     time_constant: float  #: fitted first-order time constant [s]
-    t95: float  #: time from the step to 95 % of it, from the fit (3 τ) [s]
-    t95_samples: float  #: first sample at or past 95 % of the step (noisy) [s]
+    t95: float  #: time from the step to 95 % of the fitted amplitude (3 T) [s]
+    t95_samples: float  #: first sample at or past 95 % of the fitted amplitude (noisy) [s]
     noise_std: float  #: std of the trial-averaged effort before the step [N·m]
 
     def as_dict(self) -> dict:
@@ -38,7 +39,11 @@ def mean_trial(rec: Recording, column: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def transient_response(rec: Recording, joint: int = 1) -> TransientResult:
-    """Average the trials, then fit τ(t) = τ0 + A·(1 − exp(−(t − t_s)/T)) to the measured effort after the step."""
+    """Average the trials, then fit τ(t) = τ0 + A·(1 − exp(−(t − t_s)/T)) to the measured effort after the step.
+
+    Both A and T are fitted (A in closed form for each T on a grid), so the fit shows whether the
+    response reaches the commanded step rather than assuming it does.
+    """
     t, tau = mean_trial(rec, f"tau{joint}")
     t_step = float(rec.meta.get("step_time", 0.03))
     step = float(rec.meta.get("step", 0.1))
@@ -47,11 +52,17 @@ def transient_response(rec: Recording, joint: int = 1) -> TransientResult:
     noise = float(tau[before].std()) if before.sum() > 1 else 0.0
     ta, ya = t[after] - t_step, tau[after] - tau0
     grid = np.geomspace(1e-4, 0.2, 400)
-    sse = [np.sum((ya - step * (1 - np.exp(-ta / T))) ** 2) for T in grid]
-    T = float(grid[int(np.argmin(sse))])
-    reached = np.flatnonzero(ya >= 0.95 * step)
+    best = (np.inf, step, grid[0])
+    for T in grid:
+        basis = 1 - np.exp(-ta / T)
+        amp = float(basis @ ya / (basis @ basis))
+        sse = float(np.sum((ya - amp * basis) ** 2))
+        if sse < best[0]:
+            best = (sse, amp, float(T))
+    _, amp, T = best
+    reached = np.flatnonzero(ya >= 0.95 * amp)
     first = float(ta[reached[0]]) if len(reached) else float("nan")
-    return TransientResult(tau0, step, T, 3 * T, first, noise)
+    return TransientResult(tau0, step, amp, T, 3 * T, first, noise)
 
 
 @dataclass(frozen=True)

@@ -31,13 +31,39 @@ TRANSIENT = {"classic_settle_s": 0.030, "si_settle_s": 0.010, "si_hold_nm": -1.4
 HOMING = {"si_overshoot_nm": 1.5, "si_settle_s": 0.2}
 SMA_REDUCTION_PCT = (24.0, 21.0, 10.0)
 
+#: The paper's protocol for Table II: the causal SMA is applied to the Si NN only (the paper's
+#: Si NN row equals its Table I post-filtered row; it says nothing of filtering the Classic NN
+#: or any baseline, FACTS §2b). Our other choices are in table2_extended, never in Table II.
+SMA_IN_TABLE2 = {"classic": (), "si": ("lstm",)}
+
+#: How each claim part is checked: (kind, value, one-line reason). Kinds:
+#: ``order`` — a difference must have the paper's sign (value: unused);
+#: ``interval`` — ours must lie in [lo, hi]; ``relative`` — within ±value × the paper's number;
+#: ``absolute`` — within ±value of it; ``below`` — ours ≤ value.
+TOLERANCE = {
+    "1a": ("order", 0.0, "an ordering claim: the NN's RMSE must be below the best baseline's"),
+    "1b": ("order", 0.0, "an ordering claim: vector search's RMSE must be below the other baselines'"),
+    "2a": ("interval", (2.0, 3.0), "the paper states the interval 2–3×"),
+    "2b_cls": ("interval", (2.54, 4.40), "'~3.07 %': the spread of the paper's own per-axis values (Fx–Fz) around that Ave"),
+    "2b_si": ("interval", (2.87, 7.44), "'~5.21 %': the spread of the paper's own per-axis values (Fx–Fz) around that Ave"),
+    "3a": ("interval", (2.0, 4.0), "the paper states the interval 2–4×"),
+    "3b": ("interval", (30.0, 40.0), "the paper states the interval 30–40 N"),
+    "4": ("relative", 0.5, "one recording's filter gain, no CI in the paper: within ±50 % of each stated reduction is the same effect"),
+    "5a": ("absolute", 0.010, "±1 sample at the paper's 100 Hz logging rate"),
+    "5b": ("absolute", 0.1, "±0.1 N·m, the size of the torque step the same figure shows"),
+    "6_overshoot": ("relative", 0.25, "'~1.5 N·m' read off a figure: ±25 %"),
+    "6_settle": ("absolute", 0.05, "'~0.2 s' read off a figure logged at 100 Hz: ±5 samples"),
+    "6_classic": ("below", 1 / 3, "'barely moves': the Classic's effort excursion at most a third of the Si's"),
+    "7": ("order", 0.0, "an ordering claim: the favoured cause must lower the Si's force-noise floor more than PWM ripple"),
+}
+
 ROLE = {
     "table2_range": "calibration (operator stroke depth per robot)",
     "table2_rmse": "out-of-sample check (never used to tune simulator or estimators)",
     "table1": "out-of-sample check",
     "transient": "calibration (current-loop time constants, Si gravity at home)",
     "homing": "calibration (homing offset, Stribeck velocity of joints 1–3)",
-    "table3": "input (the simulator's PID gains)",
+    "table3": "input (the simulator's PID gains; not a comparison)",
     "claims_1_4": "out-of-sample check",
     "claim_7": "out-of-sample check (ablation)",
 }

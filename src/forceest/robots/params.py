@@ -156,6 +156,12 @@ def classic_spec() -> PSMSpec:
 #: (FACTS §1 claim 5). psm.py recomputes and checks it; this is the value it converges to.
 SI_GRAVITY_TARGET_J1 = -1.47
 
+#: Integral gain of the Si joints 1–2 [N·m/(rad·s)]. Without it a P-D loop with no gravity
+#: feed-forward stops g/Kp + Coulomb/Kp ≈ 3.3 mrad short of home (the homing figure returns
+#: home). dVRK's PID has an integral term; Table III gives none, so the value is calibrated:
+#: the smallest round gain that brings joint 1 home within 0.5 s (FACTS §1 claim 6).
+SI_KI = 1000.0
+
 
 def si_spec() -> PSMSpec:
     """The dVRK-Si PSM: no counterbalance, PWM amplifiers, five-fold gains."""
@@ -180,7 +186,7 @@ def si_spec() -> PSMSpec:
         stribeck_velocity=(0.001, 0.001, 0.003, 0.01, 0.01, 0.01),
         kp=(600.0, 600.0, 6000.0, *WRIST_KP),
         kd=(30.0, 30.0, 200.0, *WRIST_KD),
-        ki=(0.0,) * 6,
+        ki=(SI_KI, SI_KI, 0.0, 0.0, 0.0, 0.0),
         effort_limit=(34.0, 34.0, 80.0, 0.66, 0.5, 0.4),
         effort_scale=(17.08, 17.08, 40.91, 0.33, 0.25, 0.20),
         current_tau=0.003,
@@ -211,7 +217,9 @@ SOURCES: dict[str, str] = {
     "inferred (larger, for a stable 2 kHz integration of its tiny inertia)",
     "kp": "joints 1–3 FACTS §1 Table III; wrist inferred",
     "kd": "joints 1–3 FACTS §1 Table III; wrist inferred",
-    "ki": "Table III lists none (0)",
+    "ki": "Classic: none (Table III lists no integral gain). Si joints 1–2: calibrated so the "
+    "homing run returns home within 0.5 s (claim 6); a P-D loop without gravity feed-forward stops "
+    "3.3 mrad short",
     "effort_limit": "inferred (2 × ftmax)",
     "effort_scale": "FACTS §3 (ftmax); Si wrist: Classic values",
     "current_tau": "calibrated (transient: Classic ~30 ms, Si ~10 ms, FACTS §1 claim 5)",

@@ -43,13 +43,15 @@ class SimConfig:
     #: ranges (Table II "range" column; the RMSE columns are never used to calibrate)
     contact_depth: dict = field(default_factory=lambda: {"classic": (0.0088, 0.005),
                                                          "si": (0.006, 0.011)})
+    stroke_speed: float = 1.0  #: operator stroke rate in contact, × the default 1.2–3 s strokes
     shaft_stiffness: float = 4000.0  #: shaft + sensor mount stiffness [N/m] (inferred)
     shaft_damping: float = 5.0  #: [N·s/m] (inferred)
     settle_s: float = 1.0  #: unrecorded settling before each experiment [s]
     transient_step: float = 0.1  #: torque step [N·m] (FACTS §1 claim 5)
     transient_time: float = 0.03  #: step time [s] (claim 5)
     transient_repeats: int = 16  #: trials of the step experiment, averaged by the analysis
-    homing_offset: float = 0.0035  #: joint-1 distance from home before homing [rad] (calibrated)
+    homing_offset: float = 0.0045  #: joint-1 distance from home before homing [rad] (calibrated)
+    homing_settle_s: float = 3.0  #: settling before homing, long enough for the Si integrator [s]
     homing_time: float = 0.1  #: homing command time [s] (claim 6)
     experiment_rate: float = 100.0  #: logging rate of the two experiments [Hz] (claims 5–6)
     sensor: SensorSpec = field(default_factory=SensorSpec)
@@ -148,7 +150,7 @@ def contact(robot: PSM, duration: float, seed: int, options: SimOptions = SimOpt
     sim.run(np.tile(q_c, (1, n_settle, 1)), record=False)
     anchor = robot.tip_position(sim.q[0])  # the shaft is mounted where the tip rests
     delta = traj.contact_strokes(duration, rate, rng, config.contact_depth[robot.name],
-                                 robot.model.gravity.linear)
+                                 robot.model.gravity.linear, config.stroke_speed)
     sp = traj.strokes_to_joints(robot, q_c, delta, rate)
     shaft = Contact(anchor[None], config.shaft_stiffness, config.shaft_damping)
     out = sim.run(sp.q[None], sp.qd[None], contact=shaft)
@@ -218,7 +220,7 @@ def pid_step(robot: PSM, duration: float, seed: int, options: SimOptions = SimOp
     start = robot.home.copy()
     start[0] += config.homing_offset
     sim = ClosedLoop(robot, start, _rngs(seed, "pid_step", 1), options)
-    sim.run(np.tile(start, (1, int(config.settle_s * rate), 1)), record=False)
+    sim.run(np.tile(start, (1, int(config.homing_settle_s * rate), 1)), record=False)
     T = int(round(duration * rate))
     t = np.arange(T) / rate
     qsp = np.tile(start, (1, T, 1))

@@ -73,8 +73,12 @@ class ClosedLoop:
         q0 = np.broadcast_to(np.asarray(q0, dtype=float), (self.n_env, 6)).copy()
         if not robot.within_limits(q0).all():
             raise ValueError(f"q0: initial configuration outside the {robot.name} joint limits")
-        # Start at rest at the PD equilibrium of the setpoint q0: the sag q0 − q = g(q)/Kp.
-        inv_kp = np.divide(1.0, s.kp, out=np.zeros(6), where=np.asarray(s.kp) > 0)
+        # Start at rest at the controller's equilibrium for the setpoint q0: a P-D joint sags by
+        # q0 − q = g(q)/Kp; a joint with integral action holds q0 with Ki·∫e = g(q0).
+        # With gravity feed-forward neither: the feed-forward carries g(q) and the arm rests at q0.
+        ki = np.asarray(s.ki, dtype=float) * (not options.gravity_feedforward)
+        sags = (np.asarray(s.kp) > 0) & (ki == 0) & (not options.gravity_feedforward)
+        inv_kp = np.divide(1.0, s.kp, out=np.zeros(6), where=sags)
         q_rest = q0.copy()
         for _ in range(3):
             q_rest = q0 - np.stack([robot.gravity(q) for q in q_rest]) * inv_kp
@@ -94,7 +98,7 @@ class ClosedLoop:
         self.q_enc = self._quantize(q_rest)
         self.v_est = np.zeros((self.n_env, 6))
         self.current = np.stack([robot.gravity(q) for q in q_rest])
-        self.integral = np.zeros((self.n_env, 6))
+        self.integral = np.divide(self.current, ki, out=np.zeros((self.n_env, 6)), where=ki > 0)
         self.t = 0.0
         self.datas = [robot.model.createData() for _ in range(self.n_env)]
 

@@ -73,21 +73,21 @@ def push_directions(gravity: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def contact_strokes(duration: float, rate: float, rng: np.random.Generator,
-                    depth: tuple[float, float], gravity: np.ndarray) -> np.ndarray:
+                    depth: tuple[float, float], gravity: np.ndarray, speed: float = 1.0) -> np.ndarray:
     """Tip displacement command δ(t) (T, 3) [m]: strokes of push or pull with rests between.
 
     Each stroke picks a direction (top or a side), push (+) or pull (−), a peak depth in
     [0.35, 1]·``depth`` (``depth`` = (sides, top) [m]) and a 1.2–3 s raised-cosine profile;
-    rests last 0.3–1 s.
+    rests last 0.3–1 s; ``speed`` divides both durations (the same random draws at any speed).
     """
     named = push_directions(gravity)
     dirs = list(named.values())
     depths = [depth[1] if name == "top" else depth[0] for name in named]
     T = int(round(duration * rate))
     delta = np.zeros((T, 3))
-    k = int(rate * rng.uniform(0.3, 0.8))
+    k = int(rate * rng.uniform(0.3, 0.8) / speed)
     while k < T:
-        n = int(rate * rng.uniform(1.2, 3.0))
+        n = max(2, int(rate * rng.uniform(1.2, 3.0) / speed))
         i = rng.integers(len(dirs))
         d = dirs[i] * (1.0 if rng.random() < 0.6 else -1.0)
         peak = depths[i] * rng.uniform(0.35, 1.0)
@@ -97,7 +97,7 @@ def contact_strokes(duration: float, rate: float, rng: np.random.Generator,
         prof = 0.5 * (1 - np.cos(2 * np.pi * np.arange(n) / n))
         seg = slice(k, min(k + n, T))
         delta[seg] += peak * prof[: seg.stop - seg.start, None] * d
-        k += n + int(rate * rng.uniform(0.3, 1.0))
+        k += n + int(rate * rng.uniform(0.3, 1.0) / speed)
     return delta
 
 

@@ -1,0 +1,154 @@
+"""Why our Table II differs from the paper's: vary one inferred quantity or protocol choice at a time.
+
+For one robot, every factor of :data:`FACTORS` is swept over its levels (``params.sensitivity``)
+with everything else at the sweep's base: a smaller free-space set and training budget than
+the main pipeline (``sensitivity.freespace_s``, ``contact_s``, ``epochs``), so the sweep fits in
+minutes. Each level simulates what it changes, fits the paper's four methods (and the oracle
+noise floor), and scores them on its contact set exactly as Table II does. One row per
+(factor, level, method, axis) of ``results/sensitivity/{robot}.csv``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pandas as pd
+
+from forceest.config import Params
+from forceest.data import preprocess as P
+from forceest.data import schema as S
+from forceest.metrics import AXES, rmse
+from forceest.robots import PSM
+from forceest.sim import SimConfig, SimOptions, simulate
+from forceest.sim.experiments import SensorSpec
+
+#: factor → (what it scales, the robots it applies to, its base level)
+FACTORS = {
+    "si_friction": ("Coulomb friction of the Si joints 1–3, × the identified value", ("si",), 1.0),
+    "sense_noise": ("current-sense noise, × the inferred value", ("classic", "si"), 1.0),
+    "contact_speed": ("operator stroke rate in contact, × the default (0.25 ≈ quasi-static)", ("classic", "si"), 1.0),
+    "ft_calibration_deg": ("error of the sensor-to-base calibration [deg]", ("classic", "si"), 0.25),
+    "freespace_min": ("free-space training data [min], same number of gradient steps", ("classic", "si"), None),
+    "epochs_x": ("LSTM training budget, × the sweep's epochs", ("classic", "si"), 1.0),
+}
+METHODS = ("measured_only", "bias", "vector_search", "lstm", "oracle")
+
+
+def _robot(name: str, friction: float = 1.0, noise: float = 1.0) -> PSM:
+    spec = PSM.from_name(name).spec
+    coulomb = np.asarray(spec.coulomb, dtype=float)
+    coulomb[:3] *= friction
+    return PSM(dataclasses.replace(spec, coulomb=tuple(coulomb),
+                                   sense_noise=tuple(np.asarray(spec.sense_noise) * noise)))
+
+
+class _Run:
+    """One robot's sweep: caches the base-level data and fitted estimators shared by factors."""
+
+    def __init__(self, params: Params, robot: str):
+        self.params, self.robot = params, robot
+        self.sp = params.sensitivity
+        self.seed = params.seed
+        self._base_fit = None
+        self._base_contact = None
+        self._base_fs = None
+
+    # --- data ---------------------------------------------------------------------------
+    def freespace(self, psm: PSM, seconds: float) -> S.Recording:
+        cfg = SimConfig(episode_s=min(self.params.sim.episode_s, seconds))
+        return P.resample(simulate(psm, "freespace", seconds, seed=self.seed * 10 + 100, config=cfg),
+                          self.params.data.rate_hz)
+
+    def contact(self, psm: PSM, speed: float = 1.0, calib_deg: float = 0.25) -> S.Recording:
+        cfg = SimConfig(stroke_speed=speed, sensor=SensorSpec(calibration_error_deg=calib_deg))
+        return P.resample(simulate(psm, "contact", self.sp.contact_s, seed=self.seed * 10 + 101, config=cfg),
+                          self.params.data.rate_hz)
+
+    # --- fit + score ----------------------------------------------------------------------
+    def fit(self, fs: S.Recording, epochs: int) -> dict:
+        from forceest.pipeline import make_estimators, split_fractions
+
+        p = dataclasses.replace(self.params, lstm=dataclasses.replace(self.params.lstm, epochs=max(1, epochs)))
+        parts = P.split(fs, split_fractions(p), p.data.window)
+        ests = {k: v for k, v in make_estimators(p, progress=False).items() if k in METHODS}
+        for est in ests.values():
+            est.fit(parts.train, parts.val)
+        return ests
+
+    def base_freespace(self) -> S.Recording:
+        if self._base_fs is None:
+            self._base_fs = self.freespace(_robot(self.robot), self.sp.freespace_s)
+        return self._base_fs
+
+    def base_fit(self) -> dict:
+        if self._base_fit is None:
+            self._base_fit = self.fit(self.base_freespace(), self.sp.epochs)
+        return self._base_fit
+
+    def score(self, ests: dict, ct: S.Recording) -> list[dict]:
+        from forceest.filters import sma
+        from forceest.pipeline import estimate_forces
+        from forceest.report.claims import protocol_column
+
+        frame, _ = estimate_forces(self.params, ct, ests)
+        truth = frame[[f"truth_{a}" for a in AXES]].to_numpy()
+        speed = float(np.median(np.abs(ct.array(S.QD[:3])), axis=0).max())
+        rows = []
+        for m in METHODS:
+            est = frame[[f"{m}_{a}" for a in AXES]].to_numpy()
+            if protocol_column(self.robot, m).endswith("_sma"):
+                est = sma(est, self.params.filter.k, frame["episode"].to_numpy())
+            err = rmse(est, truth)
+            for axis, v in zip((*AXES, "Ave"), (*err, float(np.mean(err))), strict=True):
+                rows.append({"method": m, "axis": axis, "rmse": float(v), "contact_speed_rad_s": speed})
+        return rows
+
+    # --- one level ------------------------------------------------------------------------
+    def level(self, factor: str, level: float) -> list[dict]:
+        sp, base = self.sp, FACTORS[factor][2]
+        if factor in ("si_friction", "sense_noise"):
+            kw = {"friction" if factor == "si_friction" else "noise": level}
+            psm = _robot(self.robot, **kw)
+            if level == base:
+                return self.score(self.base_fit(), self.base_contact())
+            return self.score(self.fit(self.freespace(psm, sp.freespace_s), sp.epochs), self.contact(psm))
+        if factor == "contact_speed":
+            ct = self.base_contact() if level == base else self.contact(_robot(self.robot), speed=level)
+            return self.score(self.base_fit(), ct)
+        if factor == "ft_calibration_deg":
+            ct = self.base_contact() if level == base else self.contact(_robot(self.robot), calib_deg=level)
+            return self.score(self.base_fit(), ct)
+        if factor == "freespace_min":
+            seconds = 60.0 * level
+            if abs(seconds - sp.freespace_s) < 1e-3:
+                return self.score(self.base_fit(), self.base_contact())
+            # the same number of gradient steps as the base (at least one epoch): fewer epochs, more data
+            epochs = max(1, int(round(sp.epochs * sp.freespace_s / seconds)))
+            return self.score(self.fit(self.freespace(_robot(self.robot), seconds), epochs), self.base_contact())
+        if factor == "epochs_x":
+            if level == base:
+                return self.score(self.base_fit(), self.base_contact())
+            return self.score(self.fit(self.base_freespace(), int(round(sp.epochs * level))), self.base_contact())
+        raise ValueError(f"sensitivity: unknown factor {factor!r}; expected one of {list(FACTORS)}")
+
+    def base_contact(self) -> S.Recording:
+        if self._base_contact is None:
+            self._base_contact = self.contact(_robot(self.robot))
+        return self._base_contact
+
+
+def run(params: Params, robot: str) -> pd.DataFrame:
+    """Every factor that applies to ``robot`` at every level: the sensitivity rows."""
+    run_ = _Run(params, robot)
+    rows = []
+    for factor, (meaning, robots, _) in FACTORS.items():
+        if robot not in robots:
+            continue
+        for level in getattr(params.sensitivity, factor):
+            t0 = time.perf_counter()
+            for r in run_.level(factor, float(level)):
+                rows.append({"factor": factor, "level": float(level), "robot": robot, **r, "meaning": meaning})
+            print(f"sensitivity {robot} {factor}={level:g}: {time.perf_counter() - t0:.1f} s")
+    return pd.DataFrame(rows)

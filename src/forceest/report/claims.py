@@ -1,0 +1,221 @@
+"""The paper's claims (FACTS §1), one row per claim part, checked on our numbers by code.
+
+Every row carries its role (``calibration`` or ``out_of_sample``), the paper's value, ours, the
+tolerance from :data:`forceest.report.paper.TOLERANCE` with its reason, the verdict, and where
+ours is an RMSE comparison the 95 % moving-block bootstrap interval of ours (paired across
+methods of one recording) and whether the verdict is the same at both ends of that interval
+(``robust``: the difference the claim relies on is significant at that level).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+from forceest.metrics import AXES, bootstrap_mean_square, block_starts, force_range, interval
+from forceest.report import paper
+
+BASELINES = ("measured_only", "bias", "vector_search")
+CALIBRATION, OUT_OF_SAMPLE = "calibration", "out_of_sample"
+BLOCK = 200  #: bootstrap block [samples]: 1 s at 200 Hz keeps the error's autocorrelation
+N_BOOT = 500
+
+
+@dataclass
+class Claim:
+    """One checked claim part (a row of ``results/claims.csv``)."""
+
+    id: str
+    text: str
+    role: str
+    paper: str
+    ours: float
+    ours_text: str
+    tolerance: str
+    reason: str
+    verdict: str
+    ci_low: float | None = None
+    ci_high: float | None = None
+    robust: str = "n/a"
+
+
+def _xyz(frame: pd.DataFrame, prefix: str) -> np.ndarray:
+    return frame[[f"{prefix}_{a}" for a in AXES]].to_numpy()
+
+
+class Replicates:
+    """Paired bootstrap replicates of per-axis RMSE for every method column of one robot's frame."""
+
+    def __init__(self, frame: pd.DataFrame, seed: int = 0, n_boot: int = N_BOOT, block: int = BLOCK):
+        self.frame, self.block = frame, block
+        self.truth = _xyz(frame, "truth")
+        self.starts = block_starts(len(frame), block, n_boot, seed)
+        self._cache: dict[str, np.ndarray] = {}
+
+    def rmse(self, col: str) -> np.ndarray:
+        """(n_boot, 3) replicate RMSE of the column prefix ``col`` (e.g. ``lstm_sma``)."""
+        if col not in self._cache:
+            d2 = (_xyz(self.frame, col) - self.truth) ** 2
+            self._cache[col] = np.sqrt(bootstrap_mean_square(d2, self.starts, self.block))
+        return self._cache[col]
+
+    def ave(self, col: str) -> np.ndarray:
+        return self.rmse(col).mean(axis=1)
+
+
+def protocol_column(robot: str, method: str) -> str:
+    """The frame column prefix Table II uses for a method on a robot (paper's SMA protocol)."""
+    return f"{method}_sma" if method in paper.SMA_IN_TABLE2.get(robot, ()) else method
+
+
+def _check(kind: str, value, ours: float, target: float | None) -> bool:
+    if kind == "order":
+        return ours > 0
+    if kind == "interval":
+        return value[0] <= ours <= value[1]
+    if kind == "relative":
+        return abs(ours - target) <= value * abs(target)
+    if kind == "absolute":
+        return abs(ours - target) <= value
+    if kind == "below":
+        return ours <= value
+    raise ValueError(f"tolerance kind {kind!r}")
+
+
+def _tol_text(kind: str, value, target: float | None) -> str:
+    if kind == "order":
+        return "difference > 0"
+    if kind == "interval":
+        return f"[{value[0]:g}, {value[1]:g}]"
+    if kind == "relative":
+        return f"±{100 * value:g} % of {target:g}"
+    if kind == "absolute":
+        return f"±{value:g} of {target:g}"
+    return f"≤ {value:.3g}"
+
+
+def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: float, ours_text: str,
+           target: float | None = None, reps: np.ndarray | None = None) -> Claim:
+    kind, value, reason = paper.TOLERANCE[tol_key]
+    ok = _check(kind, value, ours, target)
+    c = Claim(cid, text, role, paper_text, float(ours), ours_text, _tol_text(kind, value, target), reason,
+              "holds" if ok else "does not hold")
+    if reps is not None:
+        lo, hi = interval(reps)
+        c.ci_low, c.ci_high = lo, hi
+        c.robust = "yes" if _check(kind, value, lo, target) == _check(kind, value, hi, target) == ok else "no"
+    return c
+
+
+def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
+    """Claims 1–4: the RMSE comparisons on the contact sets (out of sample)."""
+    out: list[Claim] = []
+    reps = {r: Replicates(f, seed) for r, f in frames.items()}
+    ave = {r: {m: float(np.mean(np.sqrt(np.mean((_xyz(f, protocol_column(r, m)) - _xyz(f, "truth")) ** 2, axis=0))))
+               for m in (*BASELINES, "lstm")} for r, f in frames.items()}
+    rep_ave = {r: {m: reps[r].ave(protocol_column(r, m)) for m in (*BASELINES, "lstm")} for r in frames}
+    tags = {r: paper.ROBOT_TAG[r] for r in frames}
+    for r in frames:
+        a, ra = ave[r], rep_ave[r]
+        best = min(BASELINES, key=a.get)
+        rep_best = np.min(np.stack([ra[m] for m in BASELINES]), axis=0)
+        out.append(_claim(f"1a_{r}", "1a", f"the NN beats every baseline on the {tags[r]} (Ave row)",
+                          OUT_OF_SAMPLE, "NN below the best baseline", a[best] - a["lstm"],
+                          f"NN {a['lstm']:.2f} N vs best baseline ({best}) {a[best]:.2f} N",
+                          reps=rep_best - ra["lstm"]))
+        others = min(a["bias"], a["measured_only"])
+        out.append(_claim(f"1b_{r}", "1b", f"vector search is the best baseline on the {tags[r]} (Ave row)",
+                          OUT_OF_SAMPLE, "VS below bias and measured only", others - a["vector_search"],
+                          f"VS {a['vector_search']:.2f}, bias {a['bias']:.2f}, measured only "
+                          f"{a['measured_only']:.2f} N",
+                          reps=np.minimum(ra["bias"], ra["measured_only"]) - ra["vector_search"]))
+    if "classic" in frames and "si" in frames:
+        ratio = ave["si"]["lstm"] / ave["classic"]["lstm"]
+        out.append(_claim("2a", "2a", "Si NN RMSE is 2–3× the Classic's (Ave rows)", OUT_OF_SAMPLE, "2–3×",
+                          ratio, f"{ratio:.2f}× ({ave['si']['lstm']:.2f} / {ave['classic']['lstm']:.2f} N)",
+                          reps=rep_ave["si"]["lstm"] / rep_ave["classic"]["lstm"]))
+    for r, target in (("classic", 3.07), ("si", 5.21)):
+        if r not in frames:
+            continue
+        rng = float(np.mean(force_range(_xyz(frames[r], "truth"))))
+        pct = 100 * ave[r]["lstm"] / rng
+        out.append(_claim(f"2b_{r}", f"2b_{'cls' if r == 'classic' else 'si'}",
+                          f"NN error ≈ {target} % of the force range on the {tags[r]}", OUT_OF_SAMPLE,
+                          f"{target} %", pct, f"{pct:.2f} % (NN {ave[r]['lstm']:.2f} N of range {rng:.1f} N)",
+                          reps=100 * rep_ave[r]["lstm"] / rng))
+    if "si" in frames:
+        a, ra = ave["si"], rep_ave["si"]
+        for m, ptext in (("bias", "4.0× (8.69 / 2.16)"), ("vector_search", "3.4× (7.43 / 2.16)")):
+            ratio = a[m] / a["lstm"]
+            out.append(_claim(f"3a_{m}", "3a", f"on the Si the NN is 2–4× better than {m}", OUT_OF_SAMPLE,
+                              ptext, ratio, f"{ratio:.2f}×", reps=ra[m] / ra["lstm"]))
+        f = frames["si"]
+        worst = {m: float(np.abs(f[f"{m}_Fx"] - f["truth_Fx"]).max()) for m in BASELINES}
+        m = max(worst, key=worst.get)
+        out.append(_claim("3b", "3b", "baseline errors on the Si reach 30–40 N on x", OUT_OF_SAMPLE, "30–40 N",
+                          worst[m], f"largest |error| on Fx {worst[m]:.1f} N ({m})"))
+        rep_pre, rep_post = reps["si"].rmse("lstm"), reps["si"].rmse("lstm_sma")
+        pre = np.sqrt(np.mean((_xyz(f, "lstm") - _xyz(f, "truth")) ** 2, axis=0))
+        post = np.sqrt(np.mean((_xyz(f, "lstm_sma") - _xyz(f, "truth")) ** 2, axis=0))
+        for i, (axis, target) in enumerate(zip(AXES, paper.SMA_REDUCTION_PCT, strict=True)):
+            red = 100 * (pre[i] - post[i]) / pre[i]
+            out.append(_claim(f"4_{axis}", "4", f"SMA k=30 lowers the Si NN RMSE on {axis} by {target:g} %",
+                              OUT_OF_SAMPLE, f"{target:g} %", red, f"{red:.1f} %", target=target,
+                              reps=100 * (rep_pre[:, i] - rep_post[:, i]) / rep_pre[:, i]))
+    return out
+
+
+def experiment_claims(analysis: dict) -> list[Claim]:
+    """Claims 5–6 (calibration targets) and claim 7 (the ablation, out of sample)."""
+    out: list[Claim] = []
+    tr, hm = analysis.get("transient", {}), analysis.get("homing", {})
+    for r, target in (("classic", paper.TRANSIENT["classic_settle_s"]), ("si", paper.TRANSIENT["si_settle_s"])):
+        if r in tr:
+            v = tr[r]["t95"]
+            out.append(_claim(f"5a_{r}", "5a", f"transient: the {r} reaches steady state in ~{1e3 * target:.0f} ms",
+                              CALIBRATION, f"~{1e3 * target:.0f} ms", v, f"{1e3 * v:.1f} ms (95 % of the fitted "
+                              f"amplitude {tr[r]['amplitude']:.3f} N·m)", target=target))
+    for r, target in (("si", paper.TRANSIENT["si_hold_nm"]), ("classic", paper.TRANSIENT["classic_hold_nm"])):
+        if r in tr:
+            v = tr[r]["hold_torque"]
+            out.append(_claim(f"5b_{r}", "5b", f"the {r} holds ~{target:g} N·m at home", CALIBRATION,
+                              f"{target:g} N·m", v, f"{v:.3f} N·m", target=target))
+    if "si" in hm:
+        s = hm["si"]
+        out.append(_claim("6_overshoot", "6_overshoot", "homing: the Si's effort overshoots by ~1.5 N·m",
+                          CALIBRATION, "~1.5 N·m", s["overshoot"], f"{s['overshoot']:.2f} N·m",
+                          target=paper.HOMING["si_overshoot_nm"]))
+        out.append(_claim("6_settle", "6_settle", "homing: the Si's effort settles in ~0.2 s", CALIBRATION,
+                          "~0.2 s", s["settle_time"], f"{s['settle_time']:.2f} s", target=paper.HOMING["si_settle_s"]))
+        if "classic" in hm:
+            ratio = hm["classic"]["excursion"] / s["excursion"]
+            out.append(_claim("6_classic", "6_classic", "homing: the Classic barely moves its torque", CALIBRATION,
+                              "barely moves", ratio, f"Classic excursion {hm['classic']['excursion']:.2f} vs Si "
+                              f"{s['excursion']:.2f} N·m ({ratio:.2f}×)"))
+    ab = analysis.get("ablation_effects")
+    if ab:
+        favoured = max(("classic_gains", "gravity_ff"), key=lambda k: ab[k]["reduction"])
+        diff = ab[favoured]["reduction"] - ab["no_ripple"]["reduction"]
+        reps = np.asarray(ab[favoured]["replicates"]) - np.asarray(ab["no_ripple"]["replicates"])
+        out.append(_claim("7", "7", "the Si's extra noise comes more from no gravity compensation with high gains "
+                          "than from PWM ripple (one factor at a time)", OUT_OF_SAMPLE, "gains/gravity > ripple",
+                          diff, f"force-noise floor lowered by {ab['classic_gains']['reduction']:.3f} N (Classic gains "
+                          f"alone), {ab['gravity_ff']['reduction']:.3f} N (gravity feed-forward alone), "
+                          f"{ab['no_ripple']['reduction']:.3f} N (ripple off alone), {ab['all']['reduction']:.3f} N "
+                          "(all three)", reps=reps))
+    return out
+
+
+def claims_frame(claims: list[Claim]) -> pd.DataFrame:
+    return pd.DataFrame([asdict(c) for c in claims])
+
+
+def headline(claims: list[Claim]) -> dict:
+    """Counts a reader can check: out-of-sample claims held, calibration targets reached."""
+    oos = [c for c in claims if c.role == OUT_OF_SAMPLE]
+    cal = [c for c in claims if c.role == CALIBRATION]
+    return {"out_of_sample_hold": sum(c.verdict == "holds" for c in oos), "out_of_sample_total": len(oos),
+            "out_of_sample_robust": sum(c.robust == "yes" for c in oos),
+            "calibration_reached": sum(c.verdict == "holds" for c in cal), "calibration_total": len(cal)}

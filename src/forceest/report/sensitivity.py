@@ -1,0 +1,106 @@
+"""The sensitivity sweep's table, figure and computed reading (which factors reproduce the paper)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from forceest.report import paper
+
+PAPER_METHODS = ("measured_only", "bias", "vector_search", "lstm")
+
+
+def paper_ave(robot: str) -> dict[str, float]:
+    """The paper's Ave-row RMSE per method for a robot [N]."""
+    values = paper.TABLE2[f"Ave {paper.ROBOT_TAG[robot]}"]
+    return dict(zip(paper.TABLE2_COLUMNS[:4], values[:4], strict=True))
+
+
+def _ave(df: pd.DataFrame) -> pd.DataFrame:
+    return df[df["axis"] == "Ave"].pivot_table(index=["factor", "level", "robot"], columns="method",
+                                               values="rmse").reset_index()
+
+
+def _base_rows(ave: pd.DataFrame, robot: str) -> pd.Series | None:
+    """The robot's base-level row (the level shared by every factor: take the first factor's base)."""
+    from forceest.analysis.sensitivity import FACTORS
+
+    for factor, (_, robots, base) in FACTORS.items():
+        if robot in robots and base is not None:
+            hit = ave[(ave["factor"] == factor) & (ave["level"] == base) & (ave["robot"] == robot)]
+            if not hit.empty:
+                return hit.iloc[0]
+    return None
+
+
+def reading(df: pd.DataFrame) -> pd.DataFrame:
+    """Per factor and level: does the paper's ordering hold, and how far are the magnitudes?
+
+    Columns: factor, level, nn_best_classic, nn_best_si (NN below every baseline), si_bias_over_nn,
+    si_vs_over_nn (the paper: 4.0× and 3.4×), ordering (both NN-best and both Si ratios in
+    2–4×), median_ratio_to_paper (ours / paper over the eight Ave-row cells of the four methods).
+    A factor that applies to one robot only is read with the other robot at its base level.
+    """
+    ave = _ave(df)
+    rows = []
+    for (factor, level), grp in ave.groupby(["factor", "level"], sort=False):
+        by_robot = {r["robot"]: r for _, r in grp.iterrows()}
+        for robot in ("classic", "si"):
+            if robot not in by_robot:
+                base = _base_rows(ave, robot)
+                if base is not None:
+                    by_robot[robot] = base
+        row = {"factor": factor, "level": level}
+        ratios = []
+        for robot, r in by_robot.items():
+            row[f"nn_best_{robot}"] = bool(r["lstm"] < min(r[m] for m in PAPER_METHODS[:3]))
+            ratios += [r[m] / v for m, v in paper_ave(robot).items()]
+        if "si" in by_robot:
+            s = by_robot["si"]
+            row["si_bias_over_nn"] = s["bias"] / s["lstm"]
+            row["si_vs_over_nn"] = s["vector_search"] / s["lstm"]
+        row["ordering"] = bool(all(row.get(f"nn_best_{r}", False) for r in ("classic", "si"))
+                               and all(2.0 <= row.get(k, 0.0) <= 4.0 for k in ("si_bias_over_nn", "si_vs_over_nn")))
+        row["median_ratio_to_paper"] = float(np.median(ratios))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
+    """Each method's Ave RMSE against each factor, per robot, the paper's value as a dotted line."""
+    import matplotlib.pyplot as plt
+
+    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_label
+
+    ave = _ave(df)
+    factors = list(dict.fromkeys(ave["factor"]))
+    robots = [r for r in ("classic", "si") if r in set(ave["robot"])]
+    fig, axes = plt.subplots(len(robots), len(factors), figsize=(2.3 * len(factors), 2.4 * len(robots)),
+                             squeeze=False, sharey="row")
+    colors = {m: f"C{i}" for i, m in enumerate((*PAPER_METHODS, "oracle"))}
+    for i, robot in enumerate(robots):
+        for j, factor in enumerate(factors):
+            ax = axes[i, j]
+            sub = ave[(ave["factor"] == factor) & (ave["robot"] == robot)].sort_values("level")
+            if sub.empty:
+                ax.text(0.5, 0.5, "Si only", ha="center", va="center", transform=ax.transAxes, color="0.5")
+                ax.set_xticks([])
+            for m in (*PAPER_METHODS, "oracle"):
+                if m in sub and not sub.empty:
+                    ax.plot(sub["level"], sub[m], "o-", color=colors[m], ms=3, lw=1,
+                            label=METHOD_LABELS.get(m, m) if (i, j) == (0, 0) else None)
+                if m in paper_ave(robot):
+                    ax.axhline(paper_ave(robot)[m], color=colors[m], ls=":", lw=1)
+            ax.set_yscale("log")
+            if i == len(robots) - 1:
+                ax.set_xlabel(factor.replace("_", " "), fontsize=8)
+            if j == 0:
+                ax.set_ylabel(f"{ROBOT_LABELS[robot]}\nAve RMSE [N]", fontsize=8)
+            ax.tick_params(labelsize=7)
+    fig.legend(loc="upper center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, 1.04))
+    fig.suptitle(f"Sensitivity of Table II (Ave rows) to one factor at a time — {source_label(source)}; "
+                 "dotted: the paper", fontsize=9, y=1.09)
+    fig.tight_layout()
+    return save(fig, stem, ave)

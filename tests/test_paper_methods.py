@@ -1,0 +1,130 @@
+"""The paper's methods as its authors ran them (FACTS §2b), the oracle, and the claim checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from forceest.config import params_from_dict
+from forceest.data import schema as S
+from forceest.estimators import BiasCompensation, Oracle, ScaledVectorSearch, VectorSearch
+from forceest.report import claims as C
+from helpers import synthetic
+
+
+def _with_still_segments(noise: float, segments=((1000, 1400), (3000, 3300))) -> tuple[S.Recording, np.ndarray]:
+    rec = synthetic(4000, seed=1)
+    f = rec.frame
+    rng = np.random.default_rng(7)
+    offset = np.array([0.3, -1.2, 2.0, 0.01, -0.02, 0.0])
+    still = np.zeros(len(f), bool)
+    for a, b in segments:
+        still[a:b] = True
+        for j in range(6):
+            f.loc[a:b - 1, S.Q[j]] = f.loc[a, S.Q[j]]  # the arm rests at one pose per segment
+    for j in range(6):
+        f.loc[still, S.QD[j]] = 0.0
+        f.loc[still, S.TAU[j]] = offset[j]
+        f[S.QD[j]] += rng.normal(0.0, noise, len(f))  # encoder-derived velocity noise everywhere
+    return rec, offset
+
+
+def test_bias_threshold_follows_the_velocity_noise_and_counts_poses():
+    rec, offset = _with_still_segments(noise=0.01)
+    est = BiasCompensation(noise_multiple=3.0).fit(rec)
+    # σ̂ from first differences: the white noise (σ = 0.01) plus the motion's own small differences
+    assert np.all(est.thresholds >= 0.8 * 0.03) and np.all(est.thresholds <= 2.5 * 0.03)
+    assert 0.9 * 700 <= est.n_still <= 700 + 20  # ≈ the 700 still samples (3σ keeps 98 % of them)
+    assert est.n_poses >= 2
+    np.testing.assert_allclose(est.bias, offset, atol=0.15)
+    assert est.warnings == []
+
+
+def test_bias_warns_on_few_samples_and_one_pose():
+    rec, _ = _with_still_segments(noise=0.0, segments=((1000, 1050),))
+    est = BiasCompensation(velocity_threshold=1e-6).fit(rec)
+    assert est.n_still == 50 and est.n_poses == 1
+    assert any("only 50" in w for w in est.warnings) and any("single pose" in w for w in est.warnings)
+
+
+def test_bias_without_any_still_sample_says_so():
+    rec = synthetic(2000, seed=3)
+    est = BiasCompensation(velocity_threshold=1e-9).fit(rec)
+    assert est.n_still == 0 and "no near-static sample" in est.warnings[0]
+    assert np.isfinite(est.bias).all()
+
+
+def test_vector_search_is_raw_by_default_and_scaled_is_a_separate_method():
+    train, test = synthetic(2000, seed=3), synthetic(300, seed=4)
+    train.frame["q3"] *= 100.0  # one feature on a much larger scale: raw and scaled searches must differ
+    test.frame["q3"] *= 100.0
+    raw, scaled = VectorSearch().fit(train), ScaledVectorSearch().fit(train)
+    assert np.all(raw.mean == 0) and np.all(raw.std == 1) and not raw.scaled
+    x_tr, x_te = train.array(S.Q + S.QD), test.array(S.Q + S.QD)
+    d = ((x_te[:, None, :] - x_tr[None]) ** 2).sum(-1)
+    _, ids = raw.search(x_te.astype(np.float32))
+    assert (ids[:, 0] == d.argmin(axis=1)).mean() > 0.98  # the nearest neighbour in raw units
+    assert (raw.predict_torque(test) != scaled.predict_torque(test)).any(axis=1).mean() > 0.1
+
+
+def test_oracle_recovers_the_true_tip_force_pinning_signs_and_frames():
+    from forceest.data.preprocess import resample
+    from forceest.pipeline import estimate_forces
+    from forceest.sim import simulate
+
+    rec = resample(simulate("si", "contact", 4.0, seed=0), 200.0)
+    params = params_from_dict({"forces": {"frame": "base"}})
+    frame, meta = estimate_forces(params, rec, {"oracle": Oracle()})
+    est = frame[["oracle_Fx", "oracle_Fy", "oracle_Fz"]].to_numpy()
+    true = frame[["gt_Fx", "gt_Fy", "gt_Fz"]].to_numpy()
+    assert np.abs(true).max() > 5.0  # there is a real contact force to get right
+    assert np.sqrt(np.mean((est - true) ** 2)) < 0.1 * np.abs(true).std()
+
+
+def test_contact_without_sensor_to_base_is_compared_in_base_axes():
+    from forceest.data.preprocess import resample
+    from forceest.estimators import MeasuredOnly
+    from forceest.pipeline import estimate_forces
+    from forceest.sim import simulate
+
+    rec = resample(simulate("classic", "contact", 2.0, seed=0), 200.0)
+    rec.meta["sensor_to_base"] = None
+    for frame_name in ("sensor", "base"):
+        frame, meta = estimate_forces(params_from_dict({"forces": {"frame": frame_name}}), rec,
+                                      {"measured_only": MeasuredOnly()})
+        assert meta["frame"].startswith("base")
+        np.testing.assert_array_equal(frame["truth_Fx"].to_numpy(), rec.frame["Fx"].to_numpy())
+
+
+@pytest.mark.parametrize(("kind", "value", "ours", "target", "ok"), [
+    ("order", 0.0, 0.1, None, True), ("order", 0.0, -0.1, None, False),
+    ("interval", (2.0, 3.0), 2.5, None, True), ("interval", (2.0, 3.0), 3.5, None, False),
+    ("relative", 0.5, 13.0, 24.0, True), ("relative", 0.5, 11.0, 24.0, False),
+    ("absolute", 0.01, 0.021, 0.03, True), ("absolute", 0.01, 0.019, 0.03, False),
+    ("below", 1 / 3, 0.2, None, True), ("below", 1 / 3, 0.4, None, False),
+])
+def test_tolerance_kinds(kind, value, ours, target, ok):
+    assert C._check(kind, value, ours, target) is ok
+
+
+def test_claims_follow_the_table_and_flag_a_fragile_verdict():
+    """A frame where the NN beats the baselines by a wide margin, and one where it ties them."""
+    rng = np.random.default_rng(0)
+    n = 4000
+    truth = rng.normal(0, 5, (n, 3))
+
+    def frame(nn_err: float) -> pd.DataFrame:
+        cols = {f"truth_{a}": truth[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))}
+        for m, e in (("measured_only", 3.0), ("bias", 2.0), ("vector_search", 1.0), ("lstm", nn_err),
+                     ("lstm_sma", nn_err)):
+            noise = rng.normal(0, e, (n, 3))
+            cols.update({f"{m}_{a}": truth[:, i] + noise[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
+        return pd.DataFrame(cols)
+
+    wide = {c.id: c for c in C.rmse_claims({"classic": frame(0.3)})}
+    assert wide["1a_classic"].verdict == "holds" and wide["1a_classic"].robust == "yes"
+    assert wide["1b_classic"].verdict == "holds"
+    tie = {c.id: c for c in C.rmse_claims({"classic": frame(1.0)})}
+    assert tie["1a_classic"].robust == "no"  # a 0-difference cannot be a significant win
+    assert tie["1a_classic"].ci_low < 0 < tie["1a_classic"].ci_high
