@@ -48,6 +48,7 @@ sensitivity:              # one factor at a time, at smaller sizes than the main
   freespace_s: 60         # free space per level [s] (the base of the sweep)
   contact_s: 30           # contact set per level [s]
   epochs: 10              # LSTM epochs at the base level
+  batch: 1                # windows per batch in the sweep (same CPU cost per epoch, more steps)
   si_friction: [0.25, 1.0, 2.0]        # x identified Si Coulomb friction, joints 1-3
   sense_noise: [0.5, 1.0, 2.0]         # x current-sense noise
   contact_speed: [0.25, 1.0, 4.0]      # x operator stroke rate in contact (0.25 ~ quasi-static)

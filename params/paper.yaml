@@ -15,6 +15,7 @@ sensitivity:
   freespace_s: 300
   contact_s: 150
   epochs: 60
+  batch: 1
   si_friction: [0.25, 0.5, 1.0, 2.0]
   sense_noise: [0.5, 1.0, 2.0]
   contact_speed: [0.25, 1.0, 4.0]

@@ -10,6 +10,6 @@ lstm: {hidden: 16, head: 8, epochs: 3, batch: 8, lr: 0.001, val_every: 1, patien
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
-sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
+sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
               contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0], freespace_min: [0.5],
               epochs_x: [1.0]}

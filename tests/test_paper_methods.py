@@ -128,3 +128,36 @@ def test_claims_follow_the_table_and_flag_a_fragile_verdict():
     tie = {c.id: c for c in C.rmse_claims({"classic": frame(1.0)})}
     assert tie["1a_classic"].robust == "no"  # a 0-difference cannot be a significant win
     assert tie["1a_classic"].ci_low < 0 < tie["1a_classic"].ci_high
+
+
+def test_sensitivity_reading_finds_the_level_that_reproduces_the_ordering():
+    from forceest.report.sensitivity import paper_ave, reading
+
+    rows = []
+    for level, nn_si in ((1.0, 9.0), (2.0, 2.5)):  # the NN is worst at level 1, 3.4× better at level 2
+        for robot in ("classic", "si"):
+            ave = dict(paper_ave(robot))
+            if robot == "si":
+                ave["lstm"] = nn_si
+            for m, v in ave.items():
+                rows.append({"factor": "sense_noise", "level": level, "robot": robot, "method": m, "axis": "Ave",
+                             "rmse": v})
+    out = reading(pd.DataFrame(rows)).set_index("level")
+    assert not out.loc[1.0, "ordering"] and not out.loc[1.0, "nn_best_si"]
+    assert out.loc[2.0, "ordering"] and out.loc[2.0, "nn_best_classic"]
+    np.testing.assert_allclose(out.loc[2.0, "si_vs_over_nn"], 7.43 / 2.5)
+    assert out.loc[2.0, "median_ratio_to_paper"] == 1.0
+
+
+def test_claim7_variants_change_one_factor_at_a_time():
+    from forceest.analysis.ablation import EFFECTS, _variant
+
+    si, si_opts = _variant("si")
+    for effect, name in EFFECTS.items():
+        robot, opts = _variant(name)
+        changed = {"gains": robot.spec.kp != si.spec.kp or robot.spec.ki != si.spec.ki,
+                   "gravity_ff": opts.gravity_feedforward != si_opts.gravity_feedforward,
+                   "ripple": opts.pwm_ripple != si_opts.pwm_ripple}
+        expected = {"no_ripple": {"ripple"}, "gravity_ff": {"gravity_ff"}, "classic_gains": {"gains"},
+                    "all": {"gains", "gravity_ff", "ripple"}}[effect]
+        assert {k for k, v in changed.items() if v} == expected

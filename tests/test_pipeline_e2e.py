@@ -116,7 +116,8 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
     finally:
         params.write_text(text)
     ran = set(re.findall(r"Running stage '([^']+)'", out))
-    assert ran == {"filter@classic", "filter@si", "report", "book"}, ran
+    # the sensitivity sweep scores the Si NN after the same SMA, so it depends on filter.k too
+    assert ran == {"filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "report", "book"}, ran
     assert table2.read_text() != before  # k changed the NN column
     _run(["dvc", "repro"], smoke_repo)  # back to k = 30
     assert table2.read_text() == before  # same params and seed → the same table, byte for byte

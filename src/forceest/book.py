@@ -23,6 +23,7 @@ from forceest.config import (
     FilterParams,
     ForceParams,
     LSTMParams,
+    SensitivityParams,
     SimParams,
     field_docs,
     load_params,
@@ -114,8 +115,17 @@ class Context:
         df = self.claims[self.claims["role"] == role].copy()
         df["95 % CI"] = [("—" if pd.isna(lo) else f"[{lo:.3g}, {hi:.3g}]")
                          for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
-        cols = ["id", "text", "paper", "ours_text", "tolerance", "verdict", "95 % CI", "robust", "reason"]
-        return _md(df[cols].rename(columns={"ours_text": "ours"}))
+        df["robust"] = df["robust"].fillna("—")
+        cols = ["id", "text", "paper", "ours_text", "tolerance", "verdict", "95 % CI", "robust"]
+        return _md(df[cols].rename(columns={"ours_text": "ours", "text": "claim"}))
+
+    def tolerance_md(self) -> str:
+        """The tolerance table of ``report.paper``, one row per rule, with its reason."""
+        from forceest.report import paper
+
+        return _md(pd.DataFrame([{"rule": k, "kind": kind, "value": _short(v) if not isinstance(v, float)
+                                  else f"{v:.3g}", "reason": reason}
+                                 for k, (kind, v, reason) in paper.TOLERANCE.items()]))
 
     def bias_summary(self) -> str:
         parts = []
@@ -124,6 +134,17 @@ class Context:
             warn = f" — warning: {'; '.join(cfg['warnings'])}" if cfg["warnings"] else ""
             parts.append(f"{r}: {cfg['n_still']} samples at {cfg['n_poses']} poses{warn}")
         return "; ".join(parts)
+
+    def extended_md(self, filtered: bool) -> str:
+        """One half of the extended Table II: every method unfiltered, or after the SMA (RMSE [N])."""
+        from forceest.report import paper
+
+        df = self.t2x_long[self.t2x_long["filtered"] == filtered]
+        wide = df.pivot(index="row", columns="method", values="rmse")
+        order = [r for r in paper.ROWS if r in wide.index]
+        cols = [m for m in ("measured_only", "bias", "vector_search", "lstm", "vector_search_scaled", "oracle")
+                if m in wide.columns]
+        return _md(wide.loc[order, cols].reset_index())
 
     def oracle_ratios(self) -> str:
         df = self.t2x_long
@@ -149,13 +170,15 @@ class Context:
         nn_si = s[s["nn_best_si"]] if "nn_best_si" in s else s.iloc[0:0]
         lines.append("The NN is the best method on the Si at: " + (", ".join(
             f"`{r.factor}` = {r.level:g}" for r in nn_si.itertuples()) or "no level") + ".")
-        lines.append("Magnitudes within a factor 2 of the paper (median over the eight Ave-row cells) at: " + (", ".join(
-            f"`{r.factor}` = {r.level:g} ({r.median_ratio_to_paper:.2f}×)" for r in close.itertuples()) or "no level")
-            + ".")
+        near = ", ".join(f"`{r.factor}` = {r.level:g} ({r.median_ratio_to_paper:.2f}×)" for r in close.itertuples())
+        lines.append("Magnitudes within a factor 2 of the paper (median over the eight Ave-row cells) at: "
+                     + (near or "no level") + ".")
         for factor, grp in s.groupby("factor", sort=False):
             lo, hi = grp["median_ratio_to_paper"].min(), grp["median_ratio_to_paper"].max()
-            lines.append(f"`{factor}` moves the median ratio to the paper between {lo:.2f}× and {hi:.2f}×"
-                         f"{'' if 'si_vs_over_nn' not in grp else f', the Si vector-search/NN ratio between {grp.si_vs_over_nn.min():.2f}× and {grp.si_vs_over_nn.max():.2f}×'}.")
+            vs = ("" if "si_vs_over_nn" not in grp else
+                  f", the Si vector-search/NN ratio between {grp.si_vs_over_nn.min():.2f}× and "
+                  f"{grp.si_vs_over_nn.max():.2f}×")
+            lines.append(f"`{factor}` moves the median ratio to the paper between {lo:.2f}× and {hi:.2f}×{vs}.")
         return "\n\n".join(f"- {x}" for x in lines)
 
     def robot_params(self) -> str:
@@ -174,7 +197,8 @@ class Context:
     def config_docs(self) -> str:
         rows = []
         for prefix, cls in (("sim", SimParams), ("data", DataParams), ("lstm", LSTMParams),
-                            ("baselines", BaselineParams), ("forces", ForceParams), ("filter", FilterParams)):
+                            ("baselines", BaselineParams), ("forces", ForceParams), ("filter", FilterParams),
+                            ("sensitivity", SensitivityParams)):
             for key, _default, doc in field_docs(cls):
                 value = getattr(getattr(self.params, prefix), key)
                 rows.append({"key": f"{prefix}.{key}", "value": _short(value), "meaning": doc})

@@ -94,11 +94,12 @@ class SensitivityParams:
     freespace_s: float = 60.0  #: the sweep's free-space data per level [s] (main pipeline: sim.freespace_s)
     contact_s: float = 30.0  #: the sweep's contact set per level [s]
     epochs: int = 10  #: the sweep's LSTM epochs at the base level
+    batch: int = 1  #: the sweep's windows per batch (same cost per epoch as larger batches on a CPU, more steps)
     si_friction: list = field(default_factory=lambda: [0.25, 1.0, 2.0])  #: × Si Coulomb friction (joints 1–3)
     sense_noise: list = field(default_factory=lambda: [0.5, 1.0, 2.0])  #: × current-sense noise
     contact_speed: list = field(default_factory=lambda: [0.25, 1.0, 4.0])  #: × operator stroke rate in contact
     ft_calibration_deg: list = field(default_factory=lambda: [0.0, 0.25, 2.0])  #: sensor-frame calibration error [deg]
-    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 20.0])  #: free-space data [min], equal gradient steps
+    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 20.0])  #: free-space data [min], equal steps
     epochs_x: list = field(default_factory=lambda: [0.5, 1.0, 4.0])  #: × the sweep's LSTM epochs
 
 
@@ -187,8 +188,9 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     if p.filter.k < 1:
         bad("filter.k", "a window of at least 1 sample", p.filter.k)
     sp = p.sensitivity
-    if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1):
-        bad("sensitivity.freespace_s / contact_s / epochs", "positive sizes", (sp.freespace_s, sp.contact_s, sp.epochs))
+    if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1 and sp.batch >= 1):
+        bad("sensitivity.freespace_s / contact_s / epochs / batch", "positive sizes",
+            (sp.freespace_s, sp.contact_s, sp.epochs, sp.batch))
     for key in ("si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min", "epochs_x"):
         levels = getattr(sp, key)
         if not levels or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0 for v in levels):

@@ -46,7 +46,8 @@ def bootstrap_rmse_ci(estimate: np.ndarray, truth: np.ndarray, block: int = 200,
 def block_starts(n: int, block: int = 200, n_boot: int = 500, seed: int = 0) -> np.ndarray:
     """Start indices (n_boot, ceil(n/block)) of a circular moving-block bootstrap of ``n`` samples.
 
-    Blocks wrap around the end, so every sample is drawn equally often (no edge effect). Shared by every method of one recording, so the replicates are paired: a difference or
+    Blocks wrap around the end, so every sample is drawn equally often (no edge effect). Shared
+    by every method of one recording, so the replicates are paired: a difference or
     ratio of two methods' RMSE is bootstrapped on the same resampled time blocks.
     """
     block = max(1, min(block, n))

@@ -132,9 +132,8 @@ def make_estimators(params: Params, progress: bool = True) -> dict:
 def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_dir: Path,
                    progress: bool = True) -> dict:
     """Fit every estimator on free-space data and save it under ``model_dir``."""
-    import time
-
     import sys
+    import time
 
     model_dir = Path(model_dir)
     summary: dict = {"warnings": []}

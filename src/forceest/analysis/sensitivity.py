@@ -21,7 +21,7 @@ from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.metrics import AXES, rmse
 from forceest.robots import PSM
-from forceest.sim import SimConfig, SimOptions, simulate
+from forceest.sim import SimConfig, simulate
 from forceest.sim.experiments import SensorSpec
 
 #: factor → (what it scales, the robots it applies to, its base level)
@@ -70,7 +70,8 @@ class _Run:
     def fit(self, fs: S.Recording, epochs: int) -> dict:
         from forceest.pipeline import make_estimators, split_fractions
 
-        p = dataclasses.replace(self.params, lstm=dataclasses.replace(self.params.lstm, epochs=max(1, epochs)))
+        lstm = dataclasses.replace(self.params.lstm, epochs=max(1, epochs), batch=self.sp.batch)
+        p = dataclasses.replace(self.params, lstm=lstm)
         parts = P.split(fs, split_fractions(p), p.data.window)
         ests = {k: v for k, v in make_estimators(p, progress=False).items() if k in METHODS}
         for est in ests.values():

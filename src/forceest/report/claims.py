@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from forceest.metrics import AXES, bootstrap_mean_square, block_starts, force_range, interval
+from forceest.metrics import AXES, block_starts, bootstrap_mean_square, force_range, interval
 from forceest.report import paper
 
 BASELINES = ("measured_only", "bias", "vector_search")

@@ -216,7 +216,7 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
     """Fig. 7: the joint servo loop both arms share, and the Si ablations' force-noise floor."""
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(9, 3.2), gridspec_kw={"width_ratios": [1.3, 1]})
     a0.axis("off")
-    blocks = [(0.05, "q_sp"), (0.25, "PID\nKp, Kd"), (0.47, "current loop\n(linear | PWM)"),
+    blocks = [(0.05, "q_sp"), (0.25, "Σ → PID\nKp, Ki, Kd"), (0.47, "current loop\n(linear | PWM)"),
               (0.7, "arm\n+ friction"), (0.92, "encoder\n+ q̇ est.")]
     for x, txt in blocks:
         a0.text(x, 0.6, txt, ha="center", va="center", fontsize=7, bbox={"boxstyle": "round", "fc": "#eef"})
@@ -224,17 +224,25 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
         a0.annotate("", xy=(x1 - 0.08, 0.6), xytext=(x0 + 0.08, 0.6), arrowprops={"arrowstyle": "->"})
     a0.annotate("", xy=(0.25, 0.45), xytext=(0.92, 0.45),
                 arrowprops={"arrowstyle": "->", "connectionstyle": "bar,fraction=-0.15"})
-    a0.text(0.47, 0.2, "measured effort τ = current × kt (+ ripple, noise)", ha="center", fontsize=7)
+    a0.text(0.58, 0.3, "feedback: measured position q (−)", ha="center", fontsize=7)
+    a0.text(0.47, 0.12, "recorded effort τ = current loop output (+ PWM ripple, sense noise)", ha="center", fontsize=7)
     lines = [f"j{int(r.joint)}: P {r['P classic']:g} / {r['P si']:g}, D {r['D classic']:g} / {r['D si']:g}"
              for _, r in gains.head(3).iterrows()]
     a0.text(0.02, 0.98, "Classic / Si gains:\n" + "\n".join(lines), fontsize=6.5, va="top")
+    labels = {"si": "Si as recorded", "si_no_ripple": "Si, PWM ripple off", "si_gravity_ff": "Si, gravity feed-fwd",
+              "si_classic_gains": "Si, Classic gains", "si_all": "Si, all three", "classic": "Classic"}
     names = list(ablation)
-    vals = [ablation[n]["force_noise"] for n in names]
-    a1.barh(names, vals, color=["tab:red" if n.startswith("si") else "tab:blue" for n in names])
-    a1.set_xlabel("force-noise floor [N RMS]")
+    vals = np.array([ablation[n]["force_noise"] for n in names])
+    lo = np.array([ablation[n].get("ci_low", v) for n, v in zip(names, vals, strict=True)])
+    hi = np.array([ablation[n].get("ci_high", v) for n, v in zip(names, vals, strict=True)])
+    a1.barh([labels.get(n, n) for n in names], vals, xerr=np.vstack([vals - lo, hi - vals]).clip(0), capsize=2,
+            color=["tab:red" if n.startswith("si") else "tab:blue" for n in names])
+    a1.invert_yaxis()
+    a1.set_xlabel("force-noise floor [N RMS] (95 % bootstrap interval)")
     fig.suptitle("Fig. 7 — PID structure (both arms) and what drives the Si's noise — "
                  f"{source_label('sim')}", fontsize=9)
     data = pd.DataFrame([{"variant": n, "force_noise": ablation[n]["force_noise"],
+                          "ci_low": ablation[n].get("ci_low"), "ci_high": ablation[n].get("ci_high"),
                           **{f"torque_noise_j{j + 1}": v for j, v in enumerate(ablation[n]["torque_noise"])}}
                          for n in names])
     return save(fig, stem, data)

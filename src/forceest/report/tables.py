@@ -103,9 +103,12 @@ def table3() -> pd.DataFrame:
     rows = []
     c, s = spec_for("classic"), spec_for("si")
     for j, name in enumerate(("outer yaw", "outer pitch", "insertion", "roll", "wrist pitch", "wrist yaw")):
+        src = "Table III (paper)" if j < 3 else "inferred (not in the paper)"
+        if s.ki[j] or c.ki[j]:
+            src += "; I calibrated (homing returns home, claim 6)"
         rows.append({"joint": j + 1, "name": name, "P classic": c.kp[j], "P si": s.kp[j],
-                     "D classic": c.kd[j], "D si": s.kd[j],
-                     "source": "Table III (paper)" if j < 3 else "inferred (not in the paper)"})
+                     "D classic": c.kd[j], "D si": s.kd[j], "I classic": c.ki[j], "I si": s.ki[j],
+                     "source": src})
     return pd.DataFrame(rows)
 
 
