@@ -146,7 +146,8 @@ def test_sensitivity_reading_finds_the_level_that_reproduces_the_ordering():
     assert not out.loc[1.0, "ordering"] and not out.loc[1.0, "nn_best_si"]
     assert out.loc[2.0, "ordering"] and out.loc[2.0, "nn_best_classic"]
     np.testing.assert_allclose(out.loc[2.0, "si_vs_over_nn"], 7.43 / 2.5)
-    assert out.loc[2.0, "median_ratio_to_paper"] == 1.0
+    np.testing.assert_allclose(out.loc[2.0, "ratio_to_paper_classic"], 1.0)
+    np.testing.assert_allclose(out.loc[2.0, "ratio_to_paper_si"], (2.5 / 2.16) ** 0.25)
 
 
 def test_claim7_variants_change_one_factor_at_a_time():

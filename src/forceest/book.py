@@ -158,27 +158,26 @@ class Context:
     def sensitivity_text(self) -> str:
         """The computed reading of the sweep: which factors reproduce the paper's ordering and magnitude."""
         s = self.sens
-        ordering = s[s["ordering"]]
-        close = s[(s["median_ratio_to_paper"] >= 0.5) & (s["median_ratio_to_paper"] <= 2.0)]
-        lines = []
-        if ordering.empty:
-            lines.append("**No level of any factor reproduces the paper's ordering** (NN best on both robots and "
-                         "the Si baselines 2–4× worse than the NN) at the sweep's sizes.")
-        else:
-            lines.append("The paper's ordering holds at: " + ", ".join(
-                f"`{r.factor}` = {r.level:g}" for r in ordering.itertuples()) + ".")
-        nn_si = s[s["nn_best_si"]] if "nn_best_si" in s else s.iloc[0:0]
-        lines.append("The NN is the best method on the Si at: " + (", ".join(
-            f"`{r.factor}` = {r.level:g}" for r in nn_si.itertuples()) or "no level") + ".")
-        near = ", ".join(f"`{r.factor}` = {r.level:g} ({r.median_ratio_to_paper:.2f}×)" for r in close.itertuples())
-        lines.append("Magnitudes within a factor 2 of the paper (median over the eight Ave-row cells) at: "
-                     + (near or "no level") + ".")
+
+        def levels(mask) -> str:
+            return ", ".join(f"`{r.factor}` = {r.level:g}" for r in s[mask].itertuples()) or "no level"
+
+        lines = [f"The paper's whole ordering (NN best on both robots, the Si baselines 2–4× worse than the NN) "
+                 f"holds at: {levels(s['ordering'])}."]
+        for robot in ("classic", "si"):
+            if f"nn_best_{robot}" in s:
+                lines.append(f"The NN is *not* the best method on the {robot} at: {levels(~s[f'nn_best_{robot}'])}.")
+        if {"ratio_to_paper_classic", "ratio_to_paper_si"} <= set(s.columns):
+            both = s["ratio_to_paper_classic"].between(0.5, 2.0) & s["ratio_to_paper_si"].between(0.5, 2.0)
+            lines.append(f"Errors within a factor 2 of the paper's on both robots (geometric mean over each robot's "
+                         f"four Ave-row cells) at: {levels(both)}.")
         for factor, grp in s.groupby("factor", sort=False):
-            lo, hi = grp["median_ratio_to_paper"].min(), grp["median_ratio_to_paper"].max()
-            vs = ("" if "si_vs_over_nn" not in grp else
-                  f", the Si vector-search/NN ratio between {grp.si_vs_over_nn.min():.2f}× and "
-                  f"{grp.si_vs_over_nn.max():.2f}×")
-            lines.append(f"`{factor}` moves the median ratio to the paper between {lo:.2f}× and {hi:.2f}×{vs}.")
+            parts = [f"{r} errors {grp[f'ratio_to_paper_{r}'].min():.2f}–{grp[f'ratio_to_paper_{r}'].max():.2f}× "
+                     "the paper's" for r in ("classic", "si") if f"ratio_to_paper_{r}" in grp]
+            if "si_vs_over_nn" in grp:
+                parts.append(f"Si vector search / NN {grp.si_vs_over_nn.min():.2f}–{grp.si_vs_over_nn.max():.2f}×, "
+                             f"bias / NN {grp.si_bias_over_nn.min():.2f}–{grp.si_bias_over_nn.max():.2f}×")
+            lines.append(f"`{factor}` over its levels: " + "; ".join(parts) + ".")
         return "\n\n".join(f"- {x}" for x in lines)
 
     def robot_params(self) -> str:

@@ -40,7 +40,8 @@ def reading(df: pd.DataFrame) -> pd.DataFrame:
 
     Columns: factor, level, nn_best_classic, nn_best_si (NN below every baseline), si_bias_over_nn,
     si_vs_over_nn (the paper: 4.0× and 3.4×), ordering (both NN-best and both Si ratios in
-    2–4×), median_ratio_to_paper (ours / paper over the eight Ave-row cells of the four methods).
+    2–4×), ratio_to_paper_classic / _si (geometric mean of ours / paper over that robot's four
+    Ave-row cells: 1 = the paper's magnitude, 0.5 = half its errors).
     A factor that applies to one robot only is read with the other robot at its base level.
     """
     ave = _ave(df)
@@ -53,17 +54,16 @@ def reading(df: pd.DataFrame) -> pd.DataFrame:
                 if base is not None:
                     by_robot[robot] = base
         row = {"factor": factor, "level": level}
-        ratios = []
-        for robot, r in by_robot.items():
+        for robot, r in sorted(by_robot.items()):
             row[f"nn_best_{robot}"] = bool(r["lstm"] < min(r[m] for m in PAPER_METHODS[:3]))
-            ratios += [r[m] / v for m, v in paper_ave(robot).items()]
+            row[f"ratio_to_paper_{robot}"] = float(np.exp(np.mean([np.log(r[m] / v)
+                                                                    for m, v in paper_ave(robot).items()])))
         if "si" in by_robot:
             s = by_robot["si"]
             row["si_bias_over_nn"] = s["bias"] / s["lstm"]
             row["si_vs_over_nn"] = s["vector_search"] / s["lstm"]
         row["ordering"] = bool(all(row.get(f"nn_best_{r}", False) for r in ("classic", "si"))
                                and all(2.0 <= row.get(k, 0.0) <= 4.0 for k in ("si_bias_over_nn", "si_vs_over_nn")))
-        row["median_ratio_to_paper"] = float(np.median(ratios))
         rows.append(row)
     return pd.DataFrame(rows)
 
