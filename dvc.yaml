@@ -100,6 +100,7 @@ stages:
       - src/forceest/config.py
       - notebooks/04_estimate.ipynb
       - src/forceest/forces.py
+      - src/forceest/estimators
       - data/prepared/${item}
       - models/${item}
       params:
@@ -137,7 +138,13 @@ stages:
     - src/forceest/config.py
     - notebooks/06_analysis.ipynb
     - src/forceest/analysis
-    - src/forceest/report/figures.py
+    - src/forceest/report
+    - src/forceest/metrics.py
+    - src/forceest/io.py
+    - src/forceest/sim
+    - src/forceest/robots
+    - src/forceest/data
+    - src/forceest/forces.py
     - data/raw
     params:
     - robots
@@ -178,6 +185,8 @@ stages:
       - notebooks/08_sensitivity.ipynb
       - src/forceest/analysis/sensitivity.py
       - src/forceest/report/claims.py
+      - src/forceest/report/paper.py
+      - src/forceest/io.py
       - src/forceest/sim
       - src/forceest/robots
       - src/forceest/data

@@ -53,5 +53,5 @@ sensitivity:              # one factor at a time, at smaller sizes than the main
   sense_noise: [0.5, 1.0, 2.0]         # x current-sense noise
   contact_speed: [0.25, 1.0, 4.0]      # x operator stroke rate in contact (0.25 ~ quasi-static)
   ft_calibration_deg: [0.0, 0.25, 2.0] # sensor-to-base calibration error [deg]
-  freespace_min: [1.0, 5.0, 20.0]      # free-space data [min], same number of gradient steps
+  freespace_min: [1.0, 5.0, 10.0]      # free-space data [min], same gradient steps (10 min = 1 epoch)
   epochs_x: [0.5, 1.0, 4.0]            # x the sweep's epochs

@@ -20,5 +20,5 @@ sensitivity:
   sense_noise: [0.5, 1.0, 2.0]
   contact_speed: [0.25, 1.0, 4.0]
   ft_calibration_deg: [0.0, 0.25, 1.0, 2.0]
-  freespace_min: [5.0, 15.0, 50.0]
+  freespace_min: [5.0, 25.0, 50.0]
   epochs_x: [0.5, 1.0, 2.0, 4.0]

@@ -162,3 +162,36 @@ def test_claim7_variants_change_one_factor_at_a_time():
         expected = {"no_ripple": {"ripple"}, "gravity_ff": {"gravity_ff"}, "classic_gains": {"gains"},
                     "all": {"gains", "gravity_ff", "ripple"}}[effect]
         assert {k for k, v in changed.items() if v} == expected
+
+
+def test_a_ci_spanning_the_band_is_not_robust():
+    c = C._claim("2a", "2a", "t", C.OUT_OF_SAMPLE, "2–3×", 1.9, "1.9×", reps=np.linspace(1.0, 4.0, 500))
+    assert c.verdict == "does not hold" and c.robust == "no"
+    c = C._claim("2a", "2a", "t", C.OUT_OF_SAMPLE, "2–3×", 2.5, "2.5×", reps=np.linspace(2.2, 2.8, 500))
+    assert c.verdict == "holds" and c.robust == "yes"
+
+
+def test_the_papers_own_numbers_pass_the_claim_checks():
+    """A tolerance the paper itself fails would make its claim unreproducible by construction."""
+    from forceest.report import paper
+    from forceest.report.sensitivity import paper_ave, reading
+
+    cls, si = paper_ave("classic"), paper_ave("si")
+    assert C._check(*paper.TOLERANCE["2a"][:2], si["lstm"] / cls["lstm"], None)
+    assert C._check(*paper.TOLERANCE["2b_cls"][:2], 3.07, None) and C._check(*paper.TOLERANCE["2b_si"][:2], 5.21, None)
+    for m in ("bias", "vector_search"):
+        assert C._check(*paper.TOLERANCE["3a"][:2], si[m] / si["lstm"], None)
+    pre, post = np.array(paper.TABLE1["pre-filtered"]), np.array(paper.TABLE1["post-filtered"])
+    for red, target in zip(100 * (pre - post) / pre, paper.SMA_REDUCTION_PCT, strict=True):
+        assert C._check(*paper.TOLERANCE["4"][:2], red, target)
+    rows = [{"factor": "f", "level": 1.0, "robot": r, "method": m, "axis": "Ave", "rmse": v}
+            for r in ("classic", "si") for m, v in paper_ave(r).items()]
+    assert reading(pd.DataFrame(rows))["ordering"].item()
+
+
+def test_bias_on_exactly_still_encoders():
+    """Real encoders at rest report q̇ = 0 exactly: σ̂ = 0 must still select those samples."""
+    rec, offset = _with_still_segments(noise=0.0, segments=((0, 2500),))
+    est = BiasCompensation().fit(rec)
+    assert est.n_still >= 2500 and not any("no near-static" in w for w in est.warnings)
+    np.testing.assert_allclose(est.bias, offset, atol=1e-9)

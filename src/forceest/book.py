@@ -101,7 +101,7 @@ class Context:
                            for k, v in paper.TABLE2.items()])
         return _md(df)
 
-    def comparison_md(self, part: str = "numbers") -> str:
+    def comparison_md(self) -> str:
         df = self.comparison[self.comparison["paper"].notna()].copy()
         df["ours"] = df["ours"].astype(float)
         return _md(df[["item", "paper", "ours", "ratio", "role"]])

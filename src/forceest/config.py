@@ -99,7 +99,7 @@ class SensitivityParams:
     sense_noise: list = field(default_factory=lambda: [0.5, 1.0, 2.0])  #: × current-sense noise
     contact_speed: list = field(default_factory=lambda: [0.25, 1.0, 4.0])  #: × operator stroke rate in contact
     ft_calibration_deg: list = field(default_factory=lambda: [0.0, 0.25, 2.0])  #: sensor-frame calibration error [deg]
-    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 20.0])  #: free-space data [min], equal steps
+    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 10.0])  #: free-space data [min], equal steps
     epochs_x: list = field(default_factory=lambda: [0.5, 1.0, 4.0])  #: × the sweep's LSTM epochs
 
 

@@ -21,7 +21,7 @@ from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.metrics import AXES, rmse
 from forceest.robots import PSM
-from forceest.sim import SimConfig, simulate
+from forceest.sim import SimConfig, SimOptions, simulate
 from forceest.sim.experiments import SensorSpec
 
 #: factor → (what it scales, the robots it applies to, its base level)
@@ -30,7 +30,8 @@ FACTORS = {
     "sense_noise": ("current-sense noise, × the inferred value", ("classic", "si"), 1.0),
     "contact_speed": ("operator stroke rate in contact, × the default (0.25 ≈ quasi-static)", ("classic", "si"), 1.0),
     "ft_calibration_deg": ("error of the sensor-to-base calibration [deg]", ("classic", "si"), 0.25),
-    "freespace_min": ("free-space training data [min], same number of gradient steps", ("classic", "si"), None),
+    "freespace_min": ("free-space training data [min], same number of gradient steps (at least one epoch)",
+                      ("classic", "si"), None),
     "epochs_x": ("LSTM training budget, × the sweep's epochs", ("classic", "si"), 1.0),
 }
 METHODS = ("measured_only", "bias", "vector_search", "lstm", "oracle")
@@ -54,17 +55,18 @@ class _Run:
         self._base_fit = None
         self._base_contact = None
         self._base_fs = None
+        self.options = SimOptions(gravity_feedforward=params.sim.gravity_feedforward, pwm_ripple=params.sim.pwm_ripple)
 
     # --- data ---------------------------------------------------------------------------
     def freespace(self, psm: PSM, seconds: float) -> S.Recording:
         cfg = SimConfig(episode_s=min(self.params.sim.episode_s, seconds))
-        return P.resample(simulate(psm, "freespace", seconds, seed=self.seed * 10 + 100, config=cfg),
-                          self.params.data.rate_hz)
+        return P.resample(simulate(psm, "freespace", seconds, seed=self.seed * 10 + 100, options=self.options,
+                                   config=cfg), self.params.data.rate_hz)
 
     def contact(self, psm: PSM, speed: float = 1.0, calib_deg: float = 0.25) -> S.Recording:
         cfg = SimConfig(stroke_speed=speed, sensor=SensorSpec(calibration_error_deg=calib_deg))
-        return P.resample(simulate(psm, "contact", self.sp.contact_s, seed=self.seed * 10 + 101, config=cfg),
-                          self.params.data.rate_hz)
+        return P.resample(simulate(psm, "contact", self.sp.contact_s, seed=self.seed * 10 + 101,
+                                   options=self.options, config=cfg), self.params.data.rate_hz)
 
     # --- fit + score ----------------------------------------------------------------------
     def fit(self, fs: S.Recording, epochs: int) -> dict:
@@ -95,7 +97,7 @@ class _Run:
 
         frame, _ = estimate_forces(self.params, ct, ests)
         truth = frame[[f"truth_{a}" for a in AXES]].to_numpy()
-        speed = float(np.median(np.abs(ct.array(S.QD[:3])), axis=0).max())
+        speed = float(np.median(np.abs(ct.array(S.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
         rows = []
         for m in METHODS:
             est = frame[[f"{m}_{a}" for a in AXES]].to_numpy()

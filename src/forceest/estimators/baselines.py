@@ -32,7 +32,7 @@ class MeasuredOnly(TorqueEstimator):
 
 
 class BiasCompensation(TorqueEstimator):
-    """τ̂ = the mean free-space effort over the near-static samples (all six |q̇_j| < threshold_j).
+    """τ̂ = the mean free-space effort over the near-static samples (all six |q̇_j| ≤ threshold_j).
 
     The authors (FACTS §2b) averaged the rows where all six |q̇| < 3e-5 on the real encoders.
     A fixed number does not carry over to other encoders, so by default the threshold follows
@@ -70,7 +70,7 @@ class BiasCompensation(TorqueEstimator):
             self.thresholds = np.full(6, float(self.velocity_threshold))
         else:
             self.thresholds = self.noise_multiple * self.velocity_noise(qd)
-        still = (np.abs(qd) < self.thresholds).all(axis=1)
+        still = (np.abs(qd) <= self.thresholds).all(axis=1)  # ≤: exactly still encoders give σ̂ = 0
         self.n_still = int(still.sum())
         self.warnings = []
         if self.n_still == 0:  # none still: the MIN_STILL samples nearest to it, loudly

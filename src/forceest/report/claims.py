@@ -84,6 +84,25 @@ def _check(kind: str, value, ours: float, target: float | None) -> bool:
     raise ValueError(f"tolerance kind {kind!r}")
 
 
+def _band(kind: str, value, target: float | None) -> tuple[float, float]:
+    """The set of values of ours for which the check holds, as an interval [lo, hi]."""
+    if kind == "order":
+        return 0.0, np.inf
+    if kind == "interval":
+        return float(value[0]), float(value[1])
+    if kind == "relative":
+        return target - value * abs(target), target + value * abs(target)
+    if kind == "absolute":
+        return target - value, target + value
+    return -np.inf, float(value)  # below
+
+
+def _robust(kind: str, value, target: float | None, lo: float, hi: float) -> bool:
+    """The verdict cannot change within [lo, hi]: the interval lies wholly inside or wholly outside the band."""
+    a, b = _band(kind, value, target)
+    return (a <= lo and hi <= b) or hi < a or lo > b
+
+
 def _tol_text(kind: str, value, target: float | None) -> str:
     if kind == "order":
         return "difference > 0"
@@ -105,7 +124,7 @@ def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: 
     if reps is not None:
         lo, hi = interval(reps)
         c.ci_low, c.ci_high = lo, hi
-        c.robust = "yes" if _check(kind, value, lo, target) == _check(kind, value, hi, target) == ok else "no"
+        c.robust = "yes" if _robust(kind, value, target, lo, hi) else "no"
     return c
 
 
@@ -196,15 +215,17 @@ def experiment_claims(analysis: dict) -> list[Claim]:
                               f"{s['excursion']:.2f} N·m ({ratio:.2f}×)"))
     ab = analysis.get("ablation_effects")
     if ab:
-        favoured = max(("classic_gains", "gravity_ff"), key=lambda k: ab[k]["reduction"])
-        diff = ab[favoured]["reduction"] - ab["no_ripple"]["reduction"]
-        reps = np.asarray(ab[favoured]["replicates"]) - np.asarray(ab["no_ripple"]["replicates"])
-        out.append(_claim("7", "7", "the Si's extra noise comes more from no gravity compensation with high gains "
-                          "than from PWM ripple (one factor at a time)", OUT_OF_SAMPLE, "gains/gravity > ripple",
-                          diff, f"force-noise floor lowered by {ab['classic_gains']['reduction']:.3f} N (Classic gains "
-                          f"alone), {ab['gravity_ff']['reduction']:.3f} N (gravity feed-forward alone), "
-                          f"{ab['no_ripple']['reduction']:.3f} N (ripple off alone), {ab['all']['reduction']:.3f} N "
-                          "(all three)", reps=reps))
+        # pre-specified: the authors' favoured cause is the Si's much higher gains (needed because it has no
+        # gravity compensation) → the Classic-gains factor; gravity feed-forward and all three are context
+        diff = ab["classic_gains"]["reduction"] - ab["no_ripple"]["reduction"]
+        reps = np.asarray(ab["classic_gains"]["replicates"]) - np.asarray(ab["no_ripple"]["replicates"])
+        out.append(_claim("7", "7", "the Si's extra noise comes more from its much higher gains (no gravity "
+                          "compensation) than from PWM ripple (one factor at a time)", OUT_OF_SAMPLE,
+                          "gains > ripple", diff,
+                          f"force-noise floor lowered by {ab['classic_gains']['reduction']:.3f} N "
+                          f"(Classic gains alone) vs {ab['no_ripple']['reduction']:.3f} N (ripple off alone); "
+                          f"context: {ab['gravity_ff']['reduction']:.3f} N (gravity feed-forward alone), "
+                          f"{ab['all']['reduction']:.3f} N (all three)", reps=reps))
     return out
 
 

@@ -141,10 +141,12 @@ def fig_filter(frame: pd.DataFrame, meta: dict, stem: Path) -> list[Path]:
 
 def fig_methods(frame: pd.DataFrame, meta: dict, stem: Path, number: str = "4") -> list[Path]:
     """Fig. 4: every method against the F/T sensor on one robot's contact set."""
+    from forceest.report.claims import protocol_column
+
     w = _window(frame)
     fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
-    series = [("measured_only", "measured_only"), ("bias", "bias"), ("vector_search", "vector_search"),
-              ("lstm_sma", "lstm_sma")]
+    nn = protocol_column(meta["robot"], "lstm")  # the NN as Table II scores it on this robot
+    series = [("measured_only", "measured_only"), ("bias", "bias"), ("vector_search", "vector_search"), (nn, nn)]
     for ax, a in zip(axes, AXES, strict=True):
         ax.plot(w["t"], w[f"truth_{a}"], "k", lw=1.4, label="F/T sensor")
         for label, col in series:
@@ -154,8 +156,7 @@ def fig_methods(frame: pd.DataFrame, meta: dict, stem: Path, number: str = "4") 
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"Fig. {number} — force estimates, {ROBOT_LABELS[meta['robot']]} — "
                  f"{source_label(meta.get('source'))}", fontsize=9)
-    cols = ["t"] + [f"{p}_{a}" for p in ("truth", "measured_only", "bias", "vector_search", "lstm_sma")
-                    for a in AXES]
+    cols = ["t"] + [f"{p}_{a}" for p in ("truth", "measured_only", "bias", "vector_search", nn) for a in AXES]
     return save(fig, stem, w[cols])
 
 

@@ -46,7 +46,7 @@ TOLERANCE = {
     "2a": ("interval", (2.0, 3.0), "the paper states the interval 2–3×"),
     "2b_cls": ("interval", (2.54, 4.40), "'~3.07 %': the spread of the paper's own per-axis values (Fx–Fz)"),
     "2b_si": ("interval", (2.87, 7.44), "'~5.21 %': the spread of the paper's own per-axis values (Fx–Fz)"),
-    "3a": ("interval", (2.0, 4.0), "the paper states the interval 2–4×"),
+    "3a": ("interval", (1.95, 4.05), "'2–4×' to the rounding of the paper's own ratios (bias/NN 8.69/2.16 = 4.02×)"),
     "3b": ("interval", (30.0, 40.0), "the paper states the interval 30–40 N"),
     "4": ("relative", 0.5, "one recording's filter gain, no CI in the paper: within ±50 % is the same effect"),
     "5a": ("absolute", 0.010, "±1 sample at the paper's 100 Hz logging rate"),
@@ -54,7 +54,7 @@ TOLERANCE = {
     "6_overshoot": ("relative", 0.25, "'~1.5 N·m' read off a figure: ±25 %"),
     "6_settle": ("absolute", 0.05, "'~0.2 s' read off a figure logged at 100 Hz: ±5 samples"),
     "6_classic": ("below", 1 / 3, "'barely moves': the Classic's effort excursion at most a third of the Si's"),
-    "7": ("order", 0.0, "an ordering claim: the favoured cause must lower the Si's noise floor more than ripple"),
+    "7": ("order", 0.0, "an ordering claim: the Classic's gains must lower the Si's noise floor more than ripple off"),
 }
 
 ROLE = {
@@ -63,9 +63,6 @@ ROLE = {
     "table1": "out-of-sample check",
     "transient": "calibration (current-loop time constants, Si gravity at home)",
     "homing": "calibration (homing offset, Stribeck velocity of joints 1–3)",
-    "table3": "input (the simulator's PID gains; not a comparison)",
-    "claims_1_4": "out-of-sample check",
-    "claim_7": "out-of-sample check (ablation)",
 }
 
 ROWS = tuple(TABLE2)

@@ -62,8 +62,9 @@ def reading(df: pd.DataFrame) -> pd.DataFrame:
             s = by_robot["si"]
             row["si_bias_over_nn"] = s["bias"] / s["lstm"]
             row["si_vs_over_nn"] = s["vector_search"] / s["lstm"]
+        lo, hi = paper.TOLERANCE["3a"][1]  # claim 3's interval, which the paper's own ratios satisfy
         row["ordering"] = bool(all(row.get(f"nn_best_{r}", False) for r in ("classic", "si"))
-                               and all(2.0 <= row.get(k, 0.0) <= 4.0 for k in ("si_bias_over_nn", "si_vs_over_nn")))
+                               and all(lo <= row.get(k, 0.0) <= hi for k in ("si_bias_over_nn", "si_vs_over_nn")))
         rows.append(row)
     return pd.DataFrame(rows)
 

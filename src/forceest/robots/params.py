@@ -159,7 +159,8 @@ SI_GRAVITY_TARGET_J1 = -1.47
 #: Integral gain of the Si joints 1–2 [N·m/(rad·s)]. Without it a P-D loop with no gravity
 #: feed-forward stops g/Kp + Coulomb/Kp ≈ 3.3 mrad short of home (the homing figure returns
 #: home). dVRK's PID has an integral term; Table III gives none, so the value is calibrated:
-#: the smallest round gain that brings joint 1 home within 0.5 s (FACTS §1 claim 6).
+#: a round gain that brings joint 1 within 10 % of its starting offset 0.5 s after the command
+#: (FACTS §1 claim 6); the integrator is still unwinding stiction then (the effort creeps).
 SI_KI = 1000.0
 
 
