@@ -28,17 +28,11 @@ def bootstrap_rmse_ci(estimate: np.ndarray, truth: np.ndarray, block: int = 200,
                       seed: int = 0, level: float = 0.95) -> np.ndarray:
     """Moving-block bootstrap CI of the per-axis RMSE: (2, 3) lower/upper [N].
 
-    Blocks of ``block`` samples keep the autocorrelation of the error (1 s at 200 Hz).
+    Blocks of ``block`` samples keep the autocorrelation of the error (1 s at 200 Hz); see
+    :func:`block_starts` and :func:`bootstrap_mean_square`, which the claim checks share.
     """
     d2 = (np.asarray(estimate, dtype=float) - np.asarray(truth, dtype=float)) ** 2
-    n = len(d2)
-    block = max(1, min(block, n))
-    rng = np.random.default_rng(seed)
-    n_blocks = int(np.ceil(n / block))
-    starts = rng.integers(0, n - block + 1, size=(n_boot, n_blocks))
-    c = np.concatenate([np.zeros((1, d2.shape[1])), np.cumsum(d2, axis=0)])
-    sums = (c[starts + block] - c[starts]).sum(axis=1)
-    boots = np.sqrt(sums / (n_blocks * block))
+    boots = np.sqrt(bootstrap_mean_square(d2, block_starts(len(d2), block, n_boot, seed), block))
     a = (1 - level) / 2
     return np.quantile(boots, [a, 1 - a], axis=0)
 

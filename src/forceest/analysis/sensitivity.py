@@ -19,7 +19,7 @@ import pandas as pd
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
-from forceest.metrics import AXES, rmse
+from forceest.metrics import AXES
 from forceest.robots import PSM
 from forceest.sim import SimConfig, SimOptions, simulate
 from forceest.sim.experiments import SensorSpec
@@ -91,19 +91,15 @@ class _Run:
         return self._base_fit
 
     def score(self, ests: dict, ct: S.Recording) -> list[dict]:
-        from forceest.filters import sma
-        from forceest.pipeline import estimate_forces
-        from forceest.report.claims import protocol_column
+        """Forces, SMA and RMSE exactly as the estimate → filter → report stages compute them."""
+        from forceest.pipeline import estimate_forces, filter_frame
+        from forceest.report.claims import column_rmse, protocol_column
 
-        frame, _ = estimate_forces(self.params, ct, ests)
-        truth = frame[[f"truth_{a}" for a in AXES]].to_numpy()
+        frame, meta = filter_frame(*estimate_forces(self.params, ct, ests), self.params.filter.k)
         speed = float(np.median(np.abs(ct.array(S.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
         rows = []
         for m in METHODS:
-            est = frame[[f"{m}_{a}" for a in AXES]].to_numpy()
-            if protocol_column(self.robot, m).endswith("_sma"):
-                est = sma(est, self.params.filter.k, frame["episode"].to_numpy())
-            err = rmse(est, truth)
+            err = column_rmse(frame, protocol_column(self.robot, m))
             for axis, v in zip((*AXES, "Ave"), (*err, float(np.mean(err))), strict=True):
                 rows.append({"method": m, "axis": axis, "rmse": float(v), "contact_speed_rad_s": speed})
         return rows

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from forceest.metrics import AXES, block_starts, bootstrap_mean_square, force_range, interval
+from forceest.metrics import AXES, block_starts, bootstrap_mean_square, force_range, interval, rmse
 from forceest.report import paper
 
 BASELINES = ("measured_only", "bias", "vector_search")
@@ -43,6 +43,11 @@ class Claim:
 
 def _xyz(frame: pd.DataFrame, prefix: str) -> np.ndarray:
     return frame[[f"{prefix}_{a}" for a in AXES]].to_numpy()
+
+
+def column_rmse(frame: pd.DataFrame, col: str) -> np.ndarray:
+    """Per-axis RMSE [N] of the force columns ``{col}_F{x,y,z}`` against the F/T sensor."""
+    return rmse(_xyz(frame, col), _xyz(frame, "truth"))
 
 
 class Replicates:
@@ -132,8 +137,8 @@ def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
     """Claims 1–4: the RMSE comparisons on the contact sets (out of sample)."""
     out: list[Claim] = []
     reps = {r: Replicates(f, seed) for r, f in frames.items()}
-    ave = {r: {m: float(np.mean(np.sqrt(np.mean((_xyz(f, protocol_column(r, m)) - _xyz(f, "truth")) ** 2, axis=0))))
-               for m in (*BASELINES, "lstm")} for r, f in frames.items()}
+    ave = {r: {m: float(np.mean(column_rmse(f, protocol_column(r, m)))) for m in (*BASELINES, "lstm")}
+           for r, f in frames.items()}
     rep_ave = {r: {m: reps[r].ave(protocol_column(r, m)) for m in (*BASELINES, "lstm")} for r in frames}
     tags = {r: paper.ROBOT_TAG[r] for r in frames}
     for r in frames:
@@ -176,8 +181,7 @@ def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
         out.append(_claim("3b", "3b", "baseline errors on the Si reach 30–40 N on x", OUT_OF_SAMPLE, "30–40 N",
                           worst[m], f"largest |error| on Fx {worst[m]:.1f} N ({m})"))
         rep_pre, rep_post = reps["si"].rmse("lstm"), reps["si"].rmse("lstm_sma")
-        pre = np.sqrt(np.mean((_xyz(f, "lstm") - _xyz(f, "truth")) ** 2, axis=0))
-        post = np.sqrt(np.mean((_xyz(f, "lstm_sma") - _xyz(f, "truth")) ** 2, axis=0))
+        pre, post = column_rmse(f, "lstm"), column_rmse(f, "lstm_sma")
         for i, (axis, target) in enumerate(zip(AXES, paper.SMA_REDUCTION_PCT, strict=True)):
             red = 100 * (pre[i] - post[i]) / pre[i]
             out.append(_claim(f"4_{axis}", "4", f"SMA k=30 lowers the Si NN RMSE on {axis} by {target:g} %",

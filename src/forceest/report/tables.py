@@ -8,21 +8,14 @@ import numpy as np
 import pandas as pd
 
 from forceest import io
-from forceest.metrics import AXES, force_range, interval, rmse
+from forceest.metrics import AXES, force_range, interval
 from forceest.report import paper
-from forceest.report.claims import Replicates, protocol_column
-
-BASELINES = ("measured_only", "bias", "vector_search")
-
-
-def _xyz(frame: pd.DataFrame, prefix: str) -> np.ndarray:
-    return frame[[f"{prefix}_{a}" for a in AXES]].to_numpy()
+from forceest.report.claims import BASELINES, Replicates, _xyz, column_rmse, protocol_column
 
 
 def method_rmse(frame: pd.DataFrame, method: str, filtered: bool = False) -> np.ndarray:
     """Per-axis RMSE of a method against the F/T sensor [N]."""
-    col = f"{method}_sma" if filtered else method
-    return rmse(_xyz(frame, col), _xyz(frame, "truth"))
+    return column_rmse(frame, f"{method}_sma" if filtered else method)
 
 
 def table2(results: dict[str, pd.DataFrame]) -> pd.DataFrame:
