@@ -13,8 +13,7 @@ stages:
     deps:
     - src/forceest/__init__.py
     - src/forceest/config.py
-    - src/forceest/data/__init__.py
-    - src/forceest/data/schema.py
+    - src/forceest/errors.py
     - src/forceest/io.py
     - src/forceest/robots
     outs:
@@ -38,6 +37,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/config.py
       - src/forceest/data
+      - src/forceest/errors.py
       - src/forceest/io.py
       - src/forceest/pipeline.py
       - src/forceest/robots
@@ -77,6 +77,7 @@ stages:
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
+      - src/forceest/errors.py
       - src/forceest/io.py
       - src/forceest/pipeline.py
       - src/forceest/robots
@@ -111,6 +112,7 @@ stages:
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
+      - src/forceest/errors.py
       - src/forceest/estimators
       - src/forceest/io.py
       - src/forceest/pipeline.py
@@ -141,6 +143,7 @@ stages:
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
+      - src/forceest/errors.py
       - src/forceest/estimators
       - src/forceest/forces.py
       - src/forceest/io.py
@@ -170,6 +173,7 @@ stages:
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
+      - src/forceest/errors.py
       - src/forceest/filters.py
       - src/forceest/io.py
       - src/forceest/metrics.py
@@ -198,6 +202,7 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
+    - src/forceest/errors.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
@@ -232,7 +237,11 @@ stages:
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/estimators
+      - src/forceest/errors.py
+      - src/forceest/estimators/__init__.py
+      - src/forceest/estimators/base.py
+      - src/forceest/estimators/baselines.py
+      - src/forceest/estimators/lstm.py
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
@@ -274,7 +283,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -317,7 +330,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -352,7 +369,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -390,7 +411,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -427,7 +452,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -464,7 +493,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -502,7 +535,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -540,7 +577,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -575,7 +616,11 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/estimators
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -614,6 +659,7 @@ stages:
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
+    - src/forceest/errors.py
     - src/forceest/io.py
     - src/forceest/report/paper.py
     - src/forceest/robots

@@ -4,7 +4,9 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 1. simulator speed: batched episodes vs one episode at a time, × real time on one core;
 2. LSTM training per joint (default network) and the validation RMSE it reaches;
 3. streaming step latency for all six joints (stacked NumPy cells vs six torch calls);
-4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries.
+4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries;
+5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
+   loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
 """
 
 from __future__ import annotations
@@ -59,8 +61,9 @@ def bench_training(quick: bool) -> list[tuple]:
     p = Params()
     rec = resample(simulate("si", "freespace", 120.0 if quick else p.sim.freespace_s, 0), p.data.rate_hz)
     parts = split(rec, (0.8, 0.1, 0.1), p.data.window)
-    est = LSTMEstimator(p.lstm.hidden, p.lstm.head, 10 if quick else p.lstm.epochs, p.lstm.batch, p.lstm.lr,
-                        p.lstm.val_every, p.lstm.patience, p.lstm.plateau_patience, p.data.window, progress=False)
+    est = LSTMEstimator(hidden=p.lstm.hidden, head=p.lstm.head, epochs=10 if quick else p.lstm.epochs,
+                        batch=p.lstm.batch, lr=p.lstm.lr, val_every=p.lstm.val_every, patience=p.lstm.patience,
+                        plateau_patience=p.lstm.plateau_patience, window=p.data.window, progress=False)
     X, Y = windows(parts.train, p.data.window)
     x_all = parts.train.array(S.Q + S.QD)
     est.max_torque = max_torque(parts.train)
@@ -153,12 +156,58 @@ def bench_vector_search(quick: bool) -> list[tuple]:
              f"{t_np / t_ivf:.1f}× NumPy; recall@1 {100 * recall:.1f} %")]
 
 
+def bench_integrity(quick: bool) -> list[tuple]:
+    import tempfile
+    from pathlib import Path
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from forceest import io
+    from forceest.config import params_from_dict
+    from forceest.data import preprocess as P
+    from forceest.pipeline import fit_estimators, load_estimators
+    from forceest.sim import simulate
+
+    rec = simulate("si", "freespace", 60.0 if quick else 300.0, 0)
+    table = pa.Table.from_pandas(rec.frame, preserve_index=False)
+    reps = 3 if quick else 7
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        plain, checked = Path(d) / "plain.parquet", Path(d) / "checked.parquet"
+        w_plain, _ = _median_time(lambda: pq.write_table(table, plain), reps)
+        w_chk, _ = _median_time(lambda: pq.write_table(table, checked, write_page_checksum=True), reps)
+        r_plain, _ = _median_time(lambda: pq.read_table(plain), reps)
+        r_chk, _ = _median_time(lambda: io.read_table(checked), reps)
+        mb = checked.stat().st_size / 2**20
+        rows += [(f"Parquet write, {len(rec.frame):,} rows × {rec.frame.shape[1]} ({mb:.0f} MiB), page checksums",
+                  f"{1e3 * w_chk:.0f} ms", f"{w_chk / w_plain:.2f}× without checksums ({1e3 * w_plain:.0f} ms)"),
+                 ("Parquet read, checksums verified", f"{1e3 * r_chk:.0f} ms",
+                  f"{r_chk / r_plain:.2f}× unverified ({1e3 * r_plain:.0f} ms)")]
+        params = params_from_dict({"data": {"window": 1000}, "lstm": {"epochs": 1}})
+        fs = P.resample(rec, 200.0)
+        parts = P.split(fs, (0.8, 0.1, 0.1), 1000)
+        model = Path(d) / "model"
+        fit_estimators(params, parts.train, parts.val, model, progress=False)
+        from forceest.estimators import ESTIMATORS, EXTRA_ESTIMATORS
+
+        every = {**ESTIMATORS, **EXTRA_ESTIMATORS}
+        unchecked = lambda: {n: every[n].load(model / n) for n in every if (model / n).is_dir()}  # noqa: E731
+        t_raw, _ = _median_time(unchecked, reps)
+        t_chk, _ = _median_time(lambda: load_estimators(model, robot="si", rate_hz=200.0), reps)
+        size = sum(p.stat().st_size for p in model.rglob("*") if p.is_file()) / 2**20
+        rows.append((f"model load with manifest (sha256 of every file, {size:.1f} MiB)", f"{1e3 * t_chk:.0f} ms",
+                     f"{t_chk / t_raw:.2f}× loading the same files unchecked ({1e3 * t_raw:.0f} ms)"))
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
-    ap.add_argument("--only", choices=["sim", "train", "stream", "vs"], default=None)
+    ap.add_argument("--only", choices=["sim", "train", "stream", "vs", "io"], default=None)
     args = ap.parse_args()
-    parts = {"sim": bench_simulator, "train": bench_training, "stream": bench_streaming, "vs": bench_vector_search}
+    parts = {"sim": bench_simulator, "train": bench_training, "stream": bench_streaming, "vs": bench_vector_search,
+             "io": bench_integrity}
     rows = []
     for key, fn in parts.items():
         if args.only in (None, key):

@@ -6,7 +6,16 @@ import numpy as np
 import pytest
 
 from forceest.data import schema as S
-from forceest.estimators import ESTIMATORS, BiasCompensation, LSTMEstimator, MeasuredOnly, VectorSearch
+from forceest.errors import NotFittedError
+from forceest.estimators import (
+    ESTIMATORS,
+    BiasCompensation,
+    LSTMEstimator,
+    MeasuredOnly,
+    Oracle,
+    ScaledVectorSearch,
+    VectorSearch,
+)
 from helpers import synthetic
 
 
@@ -60,7 +69,7 @@ def test_lstm_fits_a_known_function_quickly():
     rec = synthetic(8000, seed=5, episodes=4, fn=fn)
     parts = split(rec, (0.8, 0.1, 0.1), window=200)
     est = LSTMEstimator(hidden=16, head=16, epochs=40, batch=4, lr=1e-2, val_every=5, patience=4, window=200,
-                        progress=False).fit(parts.train, parts.val)
+                        progress=False, device="cpu").fit(parts.train, parts.val)
     pred = est.predict_torque(parts.test)
     truth = parts.test.array(S.TAU)
     for j in range(6):
@@ -92,9 +101,11 @@ def test_lstm_checkpoints_load_with_weights_only(tmp_path):
 
 def test_training_is_deterministic_on_cpu():
     train = synthetic(2000, seed=10)
-    a = LSTMEstimator(hidden=8, head=4, epochs=3, window=100, progress=False).fit(train).predict_torque(train)
-    b = LSTMEstimator(hidden=8, head=4, epochs=3, window=100, progress=False).fit(train).predict_torque(train)
+    kw = dict(hidden=8, head=4, epochs=3, window=100, progress=False, device="cpu")  # CPU even where CUDA is
+    a = LSTMEstimator(**kw).fit(train).predict_torque(train)
+    b = LSTMEstimator(**kw).fit(train).predict_torque(train)
     np.testing.assert_array_equal(a, b)
+    assert all(next(n.parameters()).device.type == "cpu" for n in LSTMEstimator(**kw).fit(train).nets)
 
 
 def test_lstm_prediction_is_causal():
@@ -109,6 +120,47 @@ def test_lstm_prediction_is_causal():
     assert not np.allclose(base[400:], changed[400:])
 
 
-def test_predicting_with_an_unfitted_lstm_is_a_clear_error():
-    with pytest.raises(RuntimeError, match="lstm"):
-        LSTMEstimator().predict_torque(synthetic(100))
+@pytest.mark.parametrize("cls", [*ESTIMATORS.values(), Oracle, ScaledVectorSearch])
+def test_predicting_before_fit_raises_not_fitted_error(cls):
+    with pytest.raises(NotFittedError, match=f"{cls.name}: this estimator is not fitted"):
+        cls().predict_torque(synthetic(100))
+
+
+@pytest.mark.parametrize(("cls", "kwargs", "key"), [
+    (VectorSearch, {"k": 0}, "baselines.vs_k"), (VectorSearch, {"nprobe": 0}, "baselines.vs_nprobe"),
+    (VectorSearch, {"index": "hnsw"}, "baselines.vs_index"), (BiasCompensation, {"noise_multiple": 0}, "bias"),
+    (LSTMEstimator, {"lr": -1e-3}, "lstm.lr"), (LSTMEstimator, {"threads": 0}, "lstm.threads"),
+    (LSTMEstimator, {"window": 0}, "data.window"), (LSTMEstimator, {"hidden": 2.5}, "lstm.hidden"),
+])
+def test_constructors_check_their_arguments_naming_the_params_key(cls, kwargs, key):
+    with pytest.raises(ValueError, match=key):
+        cls(**kwargs)
+
+
+def test_constructors_take_keywords_only():
+    with pytest.raises(TypeError):
+        VectorSearch("flat", 1)  # noqa
+    with pytest.raises(TypeError):
+        LSTMEstimator(128)  # noqa
+
+
+def test_vs_k_larger_than_the_table_is_refused_at_fit():
+    with pytest.raises(ValueError, match=r"baselines.vs_k: expected at most the table size \(50 training"):
+        VectorSearch(k=51).fit(synthetic(50))
+
+
+def test_ivf_with_few_probes_never_returns_a_missing_neighbour():
+    """nprobe < nlist and k larger than a cell: FAISS pads with id −1; the rows it pads are searched again
+    over every cell, which for an IVF-flat index is exact — the same k neighbours as the flat index."""
+    train, test = synthetic(3000, seed=20), synthetic(400, seed=21)
+    ivf = VectorSearch(index="ivf", nlist=64, nprobe=1, k=60).fit(train)
+    raw = ivf.index.search(ivf._features(test), 60)[1]
+    assert (raw < 0).any(), "the case under test: some queries find fewer than k in one cell"
+    _, ids = ivf.search(ivf._features(test))
+    assert (ids >= 0).all()
+    flat = VectorSearch(k=60).fit(train)
+    _, exact = flat.search(flat._features(test))
+    redone = (raw < 0).any(axis=1)
+    same = [set(a) == set(b) for a, b in zip(ids[redone], exact[redone], strict=True)]
+    assert np.mean(same) > 0.95  # float32 near-ties aside
+    assert np.isfinite(ivf.predict_torque(test)).all()

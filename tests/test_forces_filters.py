@@ -84,7 +84,7 @@ def test_resample_is_causal_and_keeps_streams_aligned():
     out = P.resample(rec, 200.0)
     assert out.rate_hz == 200.0 and len(out.frame) == 600
     f = rec.frame.copy()
-    f.loc[2000:, S.TAU] += 50.0
+    f.loc[2000:, S.TAU] += 0.2  # a step well inside every drive's range
     changed = P.resample(S.Recording(f, rec.meta), 200.0)
     before = out.frame["t"] < f["t"].iloc[2000] - 1e-9
     np.testing.assert_allclose(changed.frame.loc[before, S.TAU], out.frame.loc[before, S.TAU])

@@ -75,7 +75,7 @@ def test_oracle_recovers_the_true_tip_force_pinning_signs_and_frames():
 
     rec = resample(simulate("si", "contact", 4.0, seed=0), 200.0)
     params = params_from_dict({"forces": {"frame": "base"}})
-    frame, meta = estimate_forces(params, rec, {"oracle": Oracle()})
+    frame, meta = estimate_forces(params, rec, {"oracle": Oracle().fit(rec)})
     est = frame[["oracle_Fx", "oracle_Fy", "oracle_Fz"]].to_numpy()
     true = frame[["gt_Fx", "gt_Fy", "gt_Fz"]].to_numpy()
     assert np.abs(true).max() > 5.0  # there is a real contact force to get right
@@ -92,7 +92,7 @@ def test_contact_without_sensor_to_base_is_compared_in_base_axes():
     rec.meta["sensor_to_base"] = None
     for frame_name in ("sensor", "base"):
         frame, meta = estimate_forces(params_from_dict({"forces": {"frame": frame_name}}), rec,
-                                      {"measured_only": MeasuredOnly()})
+                                      {"measured_only": MeasuredOnly().fit(rec)})
         assert meta["frame"].startswith("base")
         np.testing.assert_array_equal(frame["truth_Fx"].to_numpy(), rec.frame["Fx"].to_numpy())
 

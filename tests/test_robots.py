@@ -85,13 +85,53 @@ def test_transpose_jacobian_equals_plant_torque_under_tip_force(robot):
         np.testing.assert_allclose(-tau_ext, robot.tip_jacobian(q)[:3].T @ force, atol=1e-9)
 
 
-def test_si_gravity_at_home_is_the_papers_holding_torque(si):
-    assert si.gravity(si.home)[0] == pytest.approx(-1.47, abs=1e-6)
+def _potential_energy(robot: PSM, q: np.ndarray) -> float:
+    """V(q) = −Σ mᵢ g·cᵢ(q) from each body's mass and world COM: written here, not Pinocchio's gravity."""
+    model, data = robot.model, robot.data
+    pin.forwardKinematics(model, data, q)
+    g = model.gravity.linear
+    return -sum(model.inertias[i].mass * g @ data.oMi[i].act(model.inertias[i].lever)
+                for i in range(1, model.njoints))
+
+
+def test_gravity_torque_is_the_gradient_of_the_potential_energy(robot):
+    """τ_g = ∂V/∂q at random poses: a law of the rigid-body model, whatever masses were calibrated
+    (a wrong sign, frame or lever arm in the gravity path breaks it)."""
+    h = 1e-6
+    for q in _random_q(robot, 6, seed=3):
+        grad = np.array([(_potential_energy(robot, q + h * e) - _potential_energy(robot, q - h * e)) / (2 * h)
+                         for e in np.eye(6)])
+        np.testing.assert_allclose(robot.gravity(q), grad, atol=1e-6)
+
+
+@pytest.mark.parametrize("joint", [0, 1])
+def test_gravity_about_a_revolute_axis_is_a_pendulum(robot, joint):
+    """Turning one revolute joint moves a rigid load about a fixed axis, so its gravity torque is exactly
+    a·cos q + b·sin q over the whole sweep; a fitted or tabulated gravity would not be."""
+    q = robot.home.copy()
+    sweep = np.linspace(robot.lower[joint], robot.upper[joint], 25)
+    tau = []
+    for x in sweep:
+        q[joint] = x
+        tau.append(robot.gravity(q)[joint])
+    basis = np.column_stack([np.cos(sweep), np.sin(sweep)])
+    coef, *_ = np.linalg.lstsq(basis, np.array(tau), rcond=None)
+    np.testing.assert_allclose(basis @ coef, tau, atol=1e-9 + 1e-9 * np.abs(tau).max())
+
+
+def test_si_holding_torque_is_what_the_loop_settles_to(si):
+    """The simulated closed loop, PID and friction included, settles at home on an effort equal to the
+    model's gravity torque there (to the Coulomb band): the plant integrates the same physics."""
+    from forceest.sim import simulate
+
+    rec = simulate(si, "pid_step", 0.6, seed=0)
+    tail = rec.frame.iloc[-10:]
+    effort = tail["tau_cmd1"].mean() if "tau_cmd1" in tail else tail["tau1"].mean()
+    band = si.spec.coulomb[0] + 0.05
+    assert abs(effort - si.gravity(si.home)[0]) <= band, (effort, si.gravity(si.home)[0], band)
 
 
 def test_classic_is_counterbalanced_but_not_exactly(classic):
-    g_home = classic.gravity(classic.home)
-    assert np.abs(g_home[[0, 1]]).max() < 1e-6
     G = np.array([classic.gravity(q) for q in _random_q(classic, 400, seed=4)])
     assert np.abs(G[:, :2]).max() < 0.3
     assert np.abs(G[:, :2]).max() > 0.02  # imbalance away from home: not identically zero

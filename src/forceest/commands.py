@@ -1,11 +1,102 @@
-"""Subcommands of the estimation core: ingest, train, estimate, evaluate."""
+"""Subcommands: simulate, ingest, train, estimate, evaluate (the parser is in :mod:`forceest.cli`)."""
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 import numpy as np
+
+from forceest.errors import RecordingError
+
+#: memory one simulated servo sample costs: the peak RSS of `forceest simulate` grows ≈ 1.8 kB per sample
+#: for the contact kind (1.8 MB per second at 1 kHz; free space ≈ 0.7 kB), measured with /usr/bin/time
+SIM_BYTES_PER_SAMPLE = 2000
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not np.isfinite(value) or not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
+    return value
+
+
+def _six(text: str) -> tuple[float, ...]:
+    parts = text.replace(",", " ").split()
+    try:
+        values = tuple(float(x) for x in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 6 or not np.isfinite(values).all():
+        raise argparse.ArgumentTypeError(f"expected six finite numbers (q1..q6), got {text!r}")
+    return values
+
+
+def available_memory() -> int:
+    """Bytes of memory available now (MemAvailable), or the physical memory where that is unknown."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import os
+
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_duration(duration: float, rate_hz: float, minimum_s: float) -> None:
+    """A simulated duration must hold a few samples and fit in memory; checked before allocating."""
+    if duration < minimum_s:
+        raise ValueError(f"--duration: expected at least {minimum_s:g} s for this kind, got {duration:g} s")
+    need = duration * rate_hz * SIM_BYTES_PER_SAMPLE
+    have = available_memory()
+    if need > 0.8 * have:
+        raise ValueError(f"--duration: {duration:g} s needs about {need / 2**30:,.1f} GiB; expected at most "
+                         f"{0.8 * have / (rate_hz * SIM_BYTES_PER_SAMPLE):,.0f} s "
+                         f"(80 % of the {have / 2**30:.1f} GiB available)")
+
+
+#: the shortest duration each simulated kind is defined for [s]
+MIN_DURATION = {"freespace": 1.0, "contact": 1.0, "transient": 0.05, "pid_step": 0.05}
+
+
+def cmd_simulate(args) -> int:
+    from dataclasses import replace
+
+    from forceest import io
+    from forceest.data.schema import write_parquet
+    from forceest.robots import PSM
+    from forceest.sim import SimConfig, SimOptions, simulate
+
+    out = io.check_out(args.out)
+    robot = PSM.from_name(args.robot)
+    config = SimConfig()
+    options = SimOptions(gravity_feedforward=args.gravity_feedforward, pwm_ripple=not args.no_pwm_ripple)
+    check_duration(args.duration, options.servo_rate, MIN_DURATION[args.kind])
+    if args.contact_q is not None:
+        if not robot.within_limits(np.array(args.contact_q)):
+            raise ValueError(f"--contact-q: {args.contact_q} is outside the {args.robot} "
+                             f"joint limits {robot.lower.tolist()} .. {robot.upper.tolist()}")
+        config = replace(config, contact_q=args.contact_q)
+    rec = simulate(robot, args.kind, args.duration, args.seed, options, config)
+    write_parquet(rec, out)
+    print(f"wrote {out} ({len(rec.frame)} rows at {rec.rate_hz:g} Hz, {args.robot}, {args.kind})")
+    return 0
 
 
 def _params(path: str | None):
@@ -45,19 +136,23 @@ def _transform(path: str | None):
 def cmd_ingest(args) -> int:
     import yaml
 
-    from forceest.cli import _out_path
+    from forceest import io
     from forceest.data.readers import read_any
     from forceest.data.schema import write_parquet
 
-    out = _out_path(args.out)
+    out = io.check_out(args.out)
     mapping = None
     if args.mapping:
         mp = Path(args.mapping)
         if not mp.is_file():
-            raise FileNotFoundError(f"{mp}: expected a YAML mapping canonical column → your column")
-        mapping = yaml.safe_load(mp.read_text()) or {}
-        if not isinstance(mapping, dict):
-            raise ValueError(f"{mp}: field 'mapping': expected a mapping of column names")
+            raise RecordingError(mp, "mapping", "a YAML file: canonical column → your column (not found)")
+        try:
+            mapping = yaml.safe_load(mp.read_text()) or {}
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            first = " ".join(str(exc).split())[:160]
+            raise RecordingError(mp, "mapping", f"valid YAML ({first})") from None
+        if not isinstance(mapping, dict) or not all(isinstance(v, (str, int)) for v in mapping.values()):
+            raise RecordingError(mp, "mapping", "a mapping canonical column → your column name")
     rec = read_any(args.input, args.format, robot=args.robot, mapping=mapping, topics=_topics(args.topic),
                    sensor_to_base=_transform(args.sensor_to_base))
     if args.kind:
@@ -68,49 +163,55 @@ def cmd_ingest(args) -> int:
 
 
 def cmd_train(args) -> int:
+    from forceest import io
     from forceest.data import preprocess as P
     from forceest.data.schema import read_parquet
     from forceest.pipeline import fit_estimators, split_fractions
 
     params = _params(args.params)
+    if args.epochs is not None:
+        from dataclasses import replace
+
+        params.lstm = replace(params.lstm, epochs=args.epochs)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise RecordingError(out, "out", "a folder for the model (this is a file)")
+    if out.is_dir() and any(out.iterdir()) and not args.force:
+        raise RecordingError(out, "out", "an empty or new folder (it holds files; pass --force to replace it)")
+    io.check_out_dir(out)  # fail now, before training, when the folder cannot be written
     rec = read_parquet(args.freespace)
     if rec.robot != args.robot:
         raise ValueError(f"--robot: {args.robot!r} but {args.freespace} was recorded on {rec.robot!r}")
-    out = Path(args.out)
-    if out.exists() and any(out.iterdir()) and not args.force:
-        raise ValueError(f"--out: {out} exists and is not empty (pass --force to overwrite)")
     rec = P.resample(rec, params.data.rate_hz)
     parts = P.split(rec, split_fractions(params), params.data.window)
-    summary = fit_estimators(params, parts.train, parts.val, out, progress=not args.quiet)
-    (out / "prepare.json").write_text(json.dumps({"rate_hz": params.data.rate_hz, "robot": rec.robot,
-                                                  "source": rec.meta.get("source")}, indent=2))
+    summary = fit_estimators(params, parts.train, parts.val, out, parts.test, progress=not args.quiet)
+    summary.pop("fit_seconds")
     print(json.dumps(summary, indent=2))
+    print(f"wrote {out} (manifest.json: robot {rec.robot}, {rec.rate_hz:g} Hz)")
     return 0
 
 
 def cmd_estimate(args) -> int:
     from forceest import io
-    from forceest.cli import _out_path
     from forceest.data import preprocess as P
     from forceest.data.schema import read_parquet
+    from forceest.estimators.store import read_manifest
     from forceest.pipeline import estimate_forces, filter_frame, load_estimators
 
     params = _params(args.params)
-    out = _out_path(args.out)
+    out = io.check_out(args.out)
     model = Path(args.model)
-    if not model.is_dir():
-        raise FileNotFoundError(f"--model: {model} is not a folder written by `forceest train`")
-    prep = json.loads((model / "prepare.json").read_text()) if (model / "prepare.json").is_file() else {}
+    man = read_manifest(model)
     rec = read_parquet(args.recording)
-    if prep.get("robot") and prep["robot"] != rec.robot:
-        raise ValueError(f"--recording: recorded on {rec.robot!r}, the model is for {prep['robot']!r}")
-    rate = prep.get("rate_hz", params.data.rate_hz)
+    rate = float(man["rate_hz"])
     if rec.rate_hz < rate - 1e-9:
         raise ValueError(f"--recording: field 'rate_hz': expected ≥ {rate:g} Hz (the model's rate), "
                          f"got {rec.rate_hz:g} Hz")
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
     rec = P.resample(rec, rate)
-    frame, meta = estimate_forces(params, rec, load_estimators(model))
-    frame, meta = filter_frame(frame, meta, args.k or params.filter.k)
+    ests = load_estimators(model, robot=rec.robot, rate_hz=rec.rate_hz, methods=methods)
+    frame, meta = estimate_forces(params, rec, ests)
+    frame, meta = filter_frame(frame, meta, args.k if args.k is not None else params.filter.k)
     io.write_frame(out, frame, meta)
     print(f"wrote {out}: {len(frame)} samples, methods {meta['methods']}, frame {meta['frame']}")
     return 0
@@ -144,8 +245,22 @@ def cmd_evaluate(args) -> int:
 
 
 def register(sub) -> None:
+    """Add every subcommand to an argparse sub-parser collection."""
     from forceest.data.readers import FORMATS
     from forceest.robots import ROBOTS
+    from forceest.sim import KINDS
+
+    p = sub.add_parser("simulate", help="record a simulated dataset or experiment (Parquet)")
+    p.add_argument("--robot", required=True, choices=ROBOTS)
+    p.add_argument("--kind", required=True, choices=KINDS)
+    p.add_argument("--duration", required=True, type=_positive, help="seconds")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="output .parquet file")
+    p.add_argument("--contact-q", type=_six, default=None,
+                   help="configuration where the shaft is mounted (contact kind)")
+    p.add_argument("--gravity-feedforward", action="store_true", help="ablation switch")
+    p.add_argument("--no-pwm-ripple", action="store_true", help="ablation switch")
+    p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("ingest", help="convert a recording (CSV, authors' CSV, rosbag) to canonical Parquet")
     p.add_argument("--format", required=True, choices=FORMATS)
@@ -163,7 +278,8 @@ def register(sub) -> None:
     p.add_argument("--freespace", required=True, help="canonical free-space .parquet")
     p.add_argument("--out", required=True, help="model folder")
     p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
-    p.add_argument("--force", action="store_true")
+    p.add_argument("--epochs", type=_positive_int, default=None, help="LSTM epochs (default lstm.epochs)")
+    p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_train)
 
@@ -172,7 +288,9 @@ def register(sub) -> None:
     p.add_argument("--recording", required=True)
     p.add_argument("--out", required=True, help="output .parquet")
     p.add_argument("--params", default=None)
-    p.add_argument("--k", type=int, default=None, help="SMA window (default filter.k)")
+    p.add_argument("--k", type=_positive_int, default=None, help="SMA window (default filter.k)")
+    p.add_argument("--methods", default=None, help="comma-separated subset of the model's methods "
+                   "(default: all; a model without the paper's four is refused unless a subset is named)")
     p.set_defaults(func=cmd_estimate)
 
     p = sub.add_parser("evaluate", help="Table II-style RMSE of an estimate file against its F/T sensor")

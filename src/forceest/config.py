@@ -185,11 +185,34 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
         bad("data.val_frac / data.test_frac", "fractions in (0, 0.5)", (p.data.val_frac, p.data.test_frac))
     if not 0 < p.data.rate_hz <= 1000:
         bad("data.rate_hz", "a rate in (0, 1000] Hz", p.data.rate_hz)
-    for key in ("hidden", "head", "epochs", "batch", "val_every", "patience"):
+    if p.seed < 0:
+        bad("seed", "an integer ≥ 0", p.seed)
+    for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s", "ablation_s"):
+        if not getattr(p.sim, key) < 1e5:
+            bad(f"sim.{key}", "a duration below 1e5 s (about 200 GB of simulated data)", getattr(p.sim, key))
+    if p.data.window < 1:
+        bad("data.window", "a window of at least 1 sample", p.data.window)
+    for key in ("hidden", "head", "epochs", "batch", "val_every", "patience", "threads"):
         if getattr(p.lstm, key) < 1:
             bad(f"lstm.{key}", "a positive integer", getattr(p.lstm, key))
+    if p.lstm.plateau_patience < 0:
+        bad("lstm.plateau_patience", "an integer ≥ 0", p.lstm.plateau_patience)
+    if not (0 < p.lstm.lr < 1):
+        bad("lstm.lr", "a learning rate in (0, 1)", p.lstm.lr)
     if p.baselines.vs_index not in ("flat", "ivf"):
         bad("baselines.vs_index", "'flat' or 'ivf'", p.baselines.vs_index)
+    for key in ("vs_k", "vs_nlist", "vs_nprobe"):
+        if getattr(p.baselines, key) < 1:
+            bad(f"baselines.{key}", "an integer ≥ 1 (vs_k is also checked against the table size when fitted)",
+                getattr(p.baselines, key))
+    if not p.forces.damping >= 0:
+        bad("forces.damping", "a damping λ² ≥ 0", p.forces.damping)
+    if not p.forces.cond_threshold >= 1:
+        bad("forces.cond_threshold", "a condition number ≥ 1", p.forces.cond_threshold)
+    for kind in ("freespace", "contact"):
+        for robot in getattr(p.data, kind):
+            if robot not in ROBOTS:
+                bad(f"data.{kind}", f"a mapping robot → recording with robots from {ROBOTS}", robot)
     if p.filter.k < 1:
         bad("filter.k", "a window of at least 1 sample", p.filter.k)
     sp = p.sensitivity

@@ -110,27 +110,42 @@ def make_estimators(params: Params, progress: bool = True) -> dict:
     from forceest.estimators.baselines import BiasCompensation
 
     b, lp = params.baselines, params.lstm
+    vs = dict(index=b.vs_index, k=b.vs_k, nlist=b.vs_nlist, nprobe=b.vs_nprobe, seed=params.seed)
     return {
         "measured_only": MeasuredOnly(),
-        "bias": BiasCompensation(b.bias_velocity_threshold, b.bias_noise_multiple),
-        "vector_search": VectorSearch(b.vs_index, b.vs_k, b.vs_nlist, b.vs_nprobe, params.seed),
-        "vector_search_scaled": ScaledVectorSearch(b.vs_index, b.vs_k, b.vs_nlist, b.vs_nprobe, params.seed),
-        "lstm": LSTMEstimator(lp.hidden, lp.head, lp.epochs, lp.batch, lp.lr, lp.val_every, lp.patience,
-                              lp.plateau_patience, params.data.window, None, params.seed,
-                              lp.threads, progress),
+        "bias": BiasCompensation(velocity_threshold=b.bias_velocity_threshold, noise_multiple=b.bias_noise_multiple),
+        "vector_search": VectorSearch(**vs),
+        "vector_search_scaled": ScaledVectorSearch(**vs),
+        "lstm": LSTMEstimator(hidden=lp.hidden, head=lp.head, epochs=lp.epochs, batch=lp.batch, lr=lp.lr,
+                              val_every=lp.val_every, patience=lp.patience, plateau_patience=lp.plateau_patience,
+                              window=params.data.window, seed=params.seed, threads=lp.threads, progress=progress),
     }
 
 
+def torque_rmse(est, rec: S.Recording) -> list[float]:
+    """Per-joint RMSE of τ̂ against the measured effort on a free-space recording [N·m | N]."""
+    err = est.predict_torque(rec) - rec.array(S.TAU)
+    return np.sqrt(np.mean(err ** 2, axis=0)).tolist()
+
+
 def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_dir: Path,
-                   progress: bool = True) -> dict:
-    """Fit every estimator on free-space data and save it under ``model_dir``."""
+                   test: S.Recording | None = None, progress: bool = True) -> dict:
+    """Fit every estimator on free-space data and save them as one model folder (atomic, with a manifest).
+
+    With ``test`` (the held-out free-space split), each method's per-joint torque RMSE on it goes into
+    the manifest and the returned summary. Warnings go to stderr, the summary and the manifest.
+    """
     import sys
     import time
 
     from forceest.estimators.baselines import BiasCompensation
+    from forceest.estimators.store import save_model
 
-    model_dir = Path(model_dir)
+    if params.baselines.vs_k > len(train.frame):  # before any fitting, not after the first methods
+        raise ValueError(f"baselines.vs_k: expected at most the table size ({len(train.frame)} training samples), "
+                         f"got {params.baselines.vs_k}")
     summary: dict = {"warnings": [], "fit_seconds": {}}
+    fitted = {}
     for name, est in make_estimators(params, progress).items():
         t0 = time.perf_counter()
         est.fit(train, val)
@@ -142,7 +157,13 @@ def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_d
         if isinstance(est, BiasCompensation):
             summary[name].update(n_still=est.n_still, n_poses=est.n_poses,
                                  thresholds=est.thresholds.tolist())
-        est.save(model_dir / name)
+        if test is not None:
+            summary[name]["test_torque_rmse"] = torque_rmse(est, test)
+        fitted[name] = est
+    extra = {"source": train.meta.get("source"), "train_rows": len(train.frame),
+             "test_rows": None if test is None else len(test.frame), "warnings": summary["warnings"],
+             "summary": {k: v for k, v in summary.items() if k in fitted}}
+    save_model(model_dir, fitted, robot=train.robot, rate_hz=train.rate_hz, extra=extra)
     return summary
 
 
@@ -151,21 +172,19 @@ def train_robot(params: Params, robot: str, root: Path = Path("."), progress: bo
     (not into the model folder, whose bytes must not change from run to run)."""
     train = load_prepared(root, robot, "train")
     val = load_prepared(root, robot, "val")
-    summary = fit_estimators(params, train, val, Path(root) / "models" / robot, progress)
+    test = load_prepared(root, robot, "test")
+    summary = fit_estimators(params, train, val, Path(root) / "models" / robot, test, progress)
     io.write_json(Path(root) / "results" / "timings" / f"fit_{robot}.json",
                   {k: round(v, 2) for k, v in summary.pop("fit_seconds").items()})
     return summary
 
 
-def load_estimators(model_dir: Path) -> dict:
-    from forceest.estimators import ESTIMATORS, EXTRA_ESTIMATORS
+def load_estimators(model_dir: Path, robot: str | None = None, rate_hz: float | None = None,
+                    methods: list[str] | None = None) -> dict:
+    """The verified estimators of a model folder (see :mod:`forceest.estimators.store`)."""
+    from forceest.estimators.store import load_model
 
-    model_dir = Path(model_dir)
-    every = {**ESTIMATORS, **EXTRA_ESTIMATORS}
-    found = {n: cls.load(model_dir / n) for n, cls in every.items() if (model_dir / n).is_dir()}
-    if not found:
-        raise FileNotFoundError(f"{model_dir}: expected estimator folders {list(ESTIMATORS)} (none found)")
-    return found
+    return load_model(model_dir, robot=robot, rate_hz=rate_hz, methods=methods)[0]
 
 
 # --- estimate ---------------------------------------------------------------------------------
@@ -202,7 +221,7 @@ def estimate_forces(params: Params, rec: S.Recording, estimators: dict) -> tuple
         out.update({f"gt_{a}": gt[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
     estimators = dict(estimators)
     if rec.has("gt_tau_free") and "oracle" not in estimators:
-        estimators["oracle"] = Oracle()  # the simulator's noise floor (sim recordings only)
+        estimators["oracle"] = Oracle().fit(rec)  # the simulator's noise floor (sim recordings only)
     for name, est in estimators.items():
         force = in_frame(tip_forces(rec, est.predict_torque(rec), damping=params.forces.damping,
                                     cond_threshold=params.forces.cond_threshold))
@@ -214,7 +233,8 @@ def estimate_forces(params: Params, rec: S.Recording, estimators: dict) -> tuple
 
 def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     rec = load_prepared(root, robot, "contact")
-    frame, meta = estimate_forces(params, rec, load_estimators(Path(root) / "models" / robot))
+    ests = load_estimators(Path(root) / "models" / robot, robot=rec.robot, rate_hz=rec.rate_hz)
+    frame, meta = estimate_forces(params, rec, ests)
     return io.write_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet", frame, meta)
 
 
@@ -348,7 +368,7 @@ def figure_stage(params: Params, name: str, root: Path = Path(".")) -> list[Path
             path = raw_path(root, r, "contact")
             meta = S.read_meta(path)
             source = source if meta.get("source") == "sim" else "real"
-            contact_q[r] = pd.read_parquet(path, columns=S.Q).iloc[0].to_numpy()  # only the pose
+            contact_q[r] = io.read_frame(path, columns=S.Q)[0].iloc[0].to_numpy()  # only the pose
             if "anchor" in meta:
                 anchors[r] = meta["anchor"]
         return figures.fig_setup({r: PSM.from_name(r) for r in robots}, contact_q, anchors, source, stem)

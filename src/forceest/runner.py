@@ -124,9 +124,31 @@ def clean(nb: dict, output: str, stage: str, parameters: dict) -> dict:
     return nb
 
 
+class LoopbackError(OSError):
+    """The kernel cannot be reached: Jupyter talks to it over TCP on 127.0.0.1."""
+
+
+def check_loopback(timeout: float = 2.0) -> None:
+    """Open and connect a TCP socket on 127.0.0.1, as Jupyter will; a clear LoopbackError if that fails
+    (instead of papermill's "Kernel didn't respond in 60 seconds")."""
+    import socket
+
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as server:
+            server.bind(("127.0.0.1", 0))
+            server.listen(1)
+            with socket.create_connection(server.getsockname(), timeout=timeout):
+                pass
+    except OSError as exc:
+        raise LoopbackError(f"Jupyter kernels need the loopback interface (127.0.0.1), and a TCP connection "
+                            f"to it failed ({exc.strerror or exc}); bring it up, e.g. `ip link set lo up`") from None
+
+
 def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Path | None = None) -> Path:
     import nbformat
     import papermill
+
+    check_loopback()
 
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
@@ -188,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
         params[name] = resolve_type(value)
     try:
         run(args.notebook, args.output, params, args.stage)
+    except LoopbackError as exc:
+        print(f"runner: {args.stage}: {exc}", file=sys.stderr)
+        return 2
     except Exception as exc:  # papermill has printed the cell's traceback already
         lines = str(exc).strip().splitlines() or [""]
         print(f"runner: {args.stage}: {type(exc).__name__}: {lines[-1][:300]}", file=sys.stderr)

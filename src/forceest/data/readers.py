@@ -9,7 +9,11 @@
 
 All streams are put on the clock of the joint stream: the Jacobian is held from its latest
 message (causal), the sensor wrench is linearly interpolated; joint samples outside the
-sensor's time span are dropped. Time starts at 0.
+sensor's time span are dropped (``meta.trimmed_start_s`` records how much of the start). Time
+starts at 0. In a bag every stream is timed by the same clock: the header stamps when every
+stream read has a header, else the bag's receive stamps for all of them (``meta.clock``); mixing
+the two would put the Jacobian (``Float64MultiArray``, no header) one message off in about half
+of the rows.
 """
 
 from __future__ import annotations
@@ -62,6 +66,7 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
     if not keep.any():
         raise S.RecordingError(where, "t", "joint samples inside the time span of the other streams "
                                "(they do not overlap)")
+    trimmed = float(t[keep][0] - t[0])
     data = {"t": t - t[keep][0], "episode": np.zeros(len(t), dtype=np.int64)}
     for group, arr in ((S.Q, q), (S.QD, qd), (S.TAU, tau)):
         arr = np.asarray(arr, dtype=float)
@@ -75,7 +80,7 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
     meta = {"schema": S.SCHEMA, "robot": robot, "source": source, "kind": kind,
             "rate_hz": float(rate_hz), "seed": None, "params_hash": None,
             "sensor_to_base": None if sensor_to_base is None else np.asarray(sensor_to_base).tolist(),
-            "origin": str(where), **(extra or {})}
+            "origin": str(where), "trimmed_start_s": trimmed, **(extra or {})}
     return S.validate(S.Recording(frame, meta), where)
 
 
@@ -102,7 +107,7 @@ def _read_numeric_csv(path: Path, n_cols: int, name: str) -> np.ndarray:
     return values
 
 
-def _find(folder: Path, stems: tuple[str, ...], name: str) -> Path | None:
+def _find(folder: Path, stems: tuple[str, ...]) -> Path | None:
     for stem in stems:
         hits = sorted(folder.glob(f"{stem}*.csv"))
         if hits:
@@ -115,16 +120,16 @@ def read_authors_csv(folder: str | Path, robot: str, sensor_to_base: np.ndarray 
     folder = Path(folder)
     if not folder.is_dir():
         raise S.RecordingError(folder, "path", "a folder holding joints*.csv (+ jacobian*, sensor*)")
-    jpath = _find(folder, ("joint",), "joints")
+    jpath = _find(folder, ("joint",))
     if jpath is None:
         raise S.RecordingError(folder, "joints", "a file joints*.csv with 19 columns")
     joints = _read_numeric_csv(jpath, 19, "joints")
     jac = wrench = None
-    p = _find(folder, ("jacobian",), "jacobian")
+    p = _find(folder, ("jacobian",))
     if p is not None:
         arr = _read_numeric_csv(p, 37, "jacobian")
         jac = (arr[:, 0], arr[:, 1:])
-    p = _find(folder, ("sensor", "force", "wrench"), "sensor")
+    p = _find(folder, ("sensor", "force", "wrench"))
     if p is not None:
         arr = _read_numeric_csv(p, 7, "sensor")
         wrench = (arr[:, 0], arr[:, 1:])
@@ -200,12 +205,19 @@ def read_rosbag(path: str | Path, robot: str, topics: dict[str, str] | None = No
                 raise S.RecordingError(path, f"topics.{key}", f"a topic in the bag: {topic!r} is "
                                        f"not there (have {sorted(available)})")
         conns = [available[topics[k]] for k in streams]
+        for key in streams:
+            conn = available[topics[key]]
+            if conn.msgtype not in MSGTYPES[key]:
+                raise S.RecordingError(path, f"topics.{key} ({conn.topic})", f"a topic of type "
+                                       f"{' or '.join(MSGTYPES[key])} (it is {conn.msgtype})")
         by_topic = {topics[k]: k for k in streams}
+        headers: dict[str, list] = {k: [] for k in streams}
         for conn, stamp, raw in reader.messages(connections=conns):
             key = by_topic[conn.topic]
             msg = reader.deserialize(raw, conn.msgtype)
             header = getattr(msg, "header", None)
-            t = header.stamp.sec * 1_000_000_000 + header.stamp.nanosec if header is not None else stamp
+            headers[key].append(None if header is None
+                                else header.stamp.sec * 1_000_000_000 + header.stamp.nanosec)
             if key == "joints":
                 vals = [np.asarray(msg.position, float)[:6], np.asarray(msg.velocity, float)[:6],
                         np.asarray(msg.effort, float)[:6]]
@@ -221,12 +233,17 @@ def read_rosbag(path: str | Path, robot: str, topics: dict[str, str] | None = No
             else:
                 w = msg.wrench
                 value = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
-            streams[key][0].append(t)
+            streams[key][0].append(stamp)
             streams[key][1].append(value)
     finally:
         reader.close()
     if not streams["joints"][0]:
         raise S.RecordingError(path, "topics.joints", f"messages on {topics['joints']!r} (none)")
+    # one clock for every stream: header stamps only when every message read carries one
+    clock = "header" if all(h is not None for hs in headers.values() for h in hs) else "bag"
+    if clock == "header":
+        for key in streams:
+            streams[key] = (headers[key], streams[key][1])
     t0 = streams["joints"][0][0]  # integer nanoseconds: subtract before going to float seconds
 
     def seconds(ns: list[int]) -> np.ndarray:
@@ -236,7 +253,7 @@ def read_rosbag(path: str | Path, robot: str, topics: dict[str, str] | None = No
     opt = {k: (seconds(v[0]), np.asarray(v[1])) for k, v in streams.items() if k != "joints" and v[0]}
     return assemble(tj, js[:, :6], js[:, 6:12], js[:, 12:18], robot, path,
                     jacobian=opt.get("jacobian"), wrench=opt.get("wrench"),
-                    sensor_to_base=sensor_to_base)
+                    sensor_to_base=sensor_to_base, extra={"clock": clock, "first_joint_stamp_ns": int(t0)})
 
 
 def write_rosbag(rec: S.Recording, path: str | Path, version: int = 2,
@@ -301,6 +318,10 @@ def write_rosbag(rec: S.Recording, path: str | Path, version: int = 2,
 
 
 FORMATS = ("parquet", "authors-csv", "csv", "rosbag")
+#: the message types each bag stream may have
+MSGTYPES = {"joints": ("sensor_msgs/msg/JointState",),
+            "jacobian": ("std_msgs/msg/Float64MultiArray",),
+            "wrench": ("geometry_msgs/msg/WrenchStamped",)}
 
 
 def read_any(path: str | Path, fmt: str, robot: str | None = None, mapping: dict | None = None,

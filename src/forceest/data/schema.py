@@ -22,18 +22,24 @@ column                 meaning                                                  
 Metadata (``meta``): ``schema``, ``robot`` (classic|si), ``source`` (sim|real), ``kind``
 (freespace|contact|transient|pid_step|…), ``rate_hz``, ``seed``, ``params_hash``,
 ``sensor_to_base`` (4×4 homogeneous transform, or null), ``notes``.
+
+:func:`validate` (run on every read and write) also checks plausibility: joint positions within the
+robot's limits plus ``LIMIT_MARGIN`` of the range, efforts within ``EFFORT_MARGIN`` × the drive's
+command limit; the Parquet file itself carries page checksums, verified on read (:mod:`forceest.io`).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from forceest import io
+from forceest.errors import RecordingError
 
 SCHEMA = "forceest.recording/1"
 JOINTS = tuple(range(1, 7))
@@ -53,14 +59,6 @@ OPTIONAL_GROUPS = {"qsp": QSP, "tau_cmd": TAU_CMD, "wrench": WRENCH, "jacobian":
 META_KEY = b"forceest"
 ROBOTS = ("classic", "si")
 SOURCES = ("sim", "real")
-
-
-class RecordingError(ValueError):
-    """Bad input: names the file, the field and what was expected."""
-
-    def __init__(self, where: str | os.PathLike | None, fld: str, expected: str):
-        self.where, self.field, self.expected = str(where or "<recording>"), fld, expected
-        super().__init__(f"{self.where}: field {fld!r}: {expected}")
 
 
 @dataclass
@@ -110,6 +108,38 @@ def check_time(t: np.ndarray, where, fld: str = "t") -> None:
                              f"{t[i]!r} then {t[i + 1]!r})")
 
 
+#: plausibility on every read and write: a joint may pass its software limit by this fraction of its
+#: range, a measured effort may reach this multiple of the drive's command limit (|τ| ≤ 2 × effort_limit)
+LIMIT_MARGIN = 0.1
+EFFORT_MARGIN = 2.0
+
+
+def check_plausible(df: pd.DataFrame, robot: str, where) -> None:
+    """Joint values within the robot's limits (with a margin) and efforts within the drives' range.
+
+    What this catches: a file of another robot or in other units (degrees, mm, mN·m), and numbers
+    that no arm can produce (a damaged file read as floats).
+    """
+    from forceest.robots.params import spec_for
+
+    spec = spec_for(robot)
+    lo, hi = np.asarray(spec.lower), np.asarray(spec.upper)
+    pad = LIMIT_MARGIN * (hi - lo)
+    units = ["rad", "rad", "m", "rad", "rad", "rad"]
+    for cols, low, high, what in ((Q, lo - pad, hi + pad, "joint positions within the {robot} limits"),
+                                  (TAU, -EFFORT_MARGIN * np.asarray(spec.effort_limit),
+                                   EFFORT_MARGIN * np.asarray(spec.effort_limit),
+                                   "efforts within the {robot} drives' range")):
+        x = df[cols].to_numpy(dtype=float)
+        bad = (x < low) | (x > high)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            unit = units[c] if cols is Q else ("N" if c == 2 else "N·m")
+            raise RecordingError(where, cols[c], f"{what.format(robot=robot)}, {low[c]:.4g} .. {high[c]:.4g} "
+                                 f"{unit} with the margin (got {x[r, c]:.6g} at row {r}: another robot, "
+                                 "another unit or a damaged file?)")
+
+
 def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recording:
     """Check the schema; raise :class:`RecordingError` naming the first bad field."""
     df, meta = rec.frame, rec.meta
@@ -157,6 +187,7 @@ def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recordin
             if abs(median * rate - 1.0) > 0.05:
                 raise RecordingError(where, "t", f"samples every 1/rate_hz = {1 / rate:.6g} s "
                                      f"(median step is {median:.6g} s)")
+    check_plausible(df, robot, where)
     s2b = meta.get("sensor_to_base")
     if s2b is not None and np.asarray(s2b, dtype=float).shape != (4, 4):
         raise RecordingError(where, "meta.sensor_to_base", "a 4×4 homogeneous transform")
@@ -179,55 +210,27 @@ def _jsonable(meta: dict) -> dict:
     return conv(meta)
 
 
-def atomic_path(path: str | os.PathLike):
-    """A temporary sibling of ``path`` to write to; rename it onto ``path`` when complete."""
-    path = Path(path)
-    if not path.parent.exists():
-        raise RecordingError(path, "out", f"an existing folder ({path.parent} does not exist)")
-    if path.is_dir():
-        raise RecordingError(path, "out", "a file path, not a folder")
-    if not os.access(path.parent, os.W_OK):
-        raise RecordingError(path, "out", f"a writable folder ({path.parent} is not writable)")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise RecordingError(path, "out", f"a writable folder ({path.parent}: {exc.strerror})") from None
-
-    os.close(fd)
-    return Path(tmp)
-
-
 def write_parquet(rec: Recording, path: str | os.PathLike) -> Path:
     """Validate and write ``rec`` atomically (temp file + rename); return the path."""
-    from forceest.io import write_frame
-
     validate(rec, path)
-    return write_frame(path, rec.frame, _jsonable(rec.meta))
+    return io.write_frame(path, rec.frame, _jsonable(rec.meta))
 
 
 def read_meta(path: str | os.PathLike) -> dict:
-    """Only the forceest metadata of a Parquet file (reads the schema, not the data)."""
-    import pyarrow.parquet as pq
-
-    return json.loads((pq.read_schema(path).metadata or {}).get(META_KEY, b"{}"))
+    """Only the forceest metadata of a Parquet file (reads the footer, not the data)."""
+    return io.read_meta(path)
 
 
 def read_parquet(path: str | os.PathLike) -> Recording:
-    """Read and validate a canonical Parquet recording."""
-    import pyarrow.parquet as pq
-
+    """Read (page checksums verified) and validate a canonical Parquet recording."""
     path = Path(path)
-    if not path.is_file():
-        raise RecordingError(path, "path", "an existing Parquet file")
-    if path.stat().st_size == 0:
-        raise RecordingError(path, "t", "a non-empty Parquet file (the file is empty)")
-    try:
-        table = pq.read_table(path)
-    except Exception as exc:  # pyarrow raises several types for corrupt files
-        raise RecordingError(path, "path", f"a readable Parquet file ({exc})") from None
+    table = io.read_table(path)
     raw = (table.schema.metadata or {}).get(META_KEY)
     if raw is None:
         raise RecordingError(path, "meta", "forceest metadata (robot, source, rate_hz); "
                              "convert other files with `forceest ingest`")
-    meta = json.loads(raw)
+    try:
+        meta = json.loads(raw)
+    except json.JSONDecodeError:
+        raise RecordingError(path, "meta", "forceest metadata as JSON (it does not parse)") from None
     return validate(Recording(table.to_pandas(), meta), path)

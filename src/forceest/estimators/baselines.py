@@ -8,7 +8,8 @@ import numpy as np
 
 from forceest.data import schema as S
 from forceest.data.schema import Recording
-from forceest.estimators.base import TorqueEstimator
+from forceest.errors import ModelError
+from forceest.estimators.base import TorqueEstimator, check_float, check_int
 
 
 class MeasuredOnly(TorqueEstimator):
@@ -17,9 +18,11 @@ class MeasuredOnly(TorqueEstimator):
     name, label = "measured_only", "measured only"
 
     def fit(self, train: Recording, val: Recording | None = None) -> MeasuredOnly:
+        self.fitted_ = True
         return self
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
+        self.check_fitted()
         return np.zeros((len(rec.frame), 6))
 
     def save(self, folder: Path) -> None:
@@ -28,7 +31,9 @@ class MeasuredOnly(TorqueEstimator):
     @classmethod
     def load(cls, folder: Path) -> MeasuredOnly:
         cls._read_json(folder)
-        return cls()
+        est = cls()
+        est.fitted_ = True
+        return est
 
 
 class BiasCompensation(TorqueEstimator):
@@ -49,9 +54,11 @@ class BiasCompensation(TorqueEstimator):
     MIN_STILL = 200  #: fewer near-static samples than this (1 s at 200 Hz) triggers a warning
     POSE_GRID = (0.01, 0.01, 0.001, 0.01, 0.01, 0.01)  #: pose cell size [rad | m]
 
-    def __init__(self, velocity_threshold: float | None = None, noise_multiple: float = 3.0):
+    def __init__(self, *, velocity_threshold: float | None = None, noise_multiple: float = 3.0):
+        if velocity_threshold is not None:
+            check_float("baselines.bias_velocity_threshold", velocity_threshold, 0.0, strict=False)
         self.velocity_threshold = velocity_threshold  #: [rad/s; m/s for joint 3], None = the rule
-        self.noise_multiple = noise_multiple
+        self.noise_multiple = check_float("baselines.bias_noise_multiple", noise_multiple)
         self.thresholds = np.zeros(6)
         self.bias = np.zeros(6)
         self.n_still = 0
@@ -89,9 +96,11 @@ class BiasCompensation(TorqueEstimator):
         if self.n_poses < 2:
             self.warnings.append("bias compensation averaged a single pose: its bias holds at that "
                                  "pose only")
+        self.fitted_ = True
         return self
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
+        self.check_fitted()
         return np.tile(self.bias, (len(rec.frame), 1))
 
     def save(self, folder: Path) -> None:
@@ -105,9 +114,15 @@ class BiasCompensation(TorqueEstimator):
     @classmethod
     def load(cls, folder: Path) -> BiasCompensation:
         cfg = cls._read_json(folder)
-        est = cls(cfg["velocity_threshold"], cfg["noise_multiple"])
-        est.bias, est.thresholds = np.asarray(cfg["bias"]), np.asarray(cfg["thresholds"])
-        est.n_still, est.n_poses, est.warnings = cfg["n_still"], cfg["n_poses"], cfg["warnings"]
+        g = lambda key, **kw: cls._get(cfg, folder, key, **kw)  # noqa: E731
+        try:
+            est = cls(velocity_threshold=g("velocity_threshold"), noise_multiple=g("noise_multiple"))
+        except ValueError as exc:
+            raise ModelError(Path(folder) / "config.json", "velocity_threshold / noise_multiple", str(exc)) from None
+        est.bias, est.thresholds = g("bias", shape=(6,)), g("thresholds", shape=(6,))
+        est.n_still, est.n_poses = g("n_still", kind=int), g("n_poses", kind=int)
+        est.warnings = list(g("warnings", kind=list))
+        est.fitted_ = True
         return est
 
 
@@ -122,11 +137,15 @@ class VectorSearch(TorqueEstimator):
 
     name, label = "vector_search", "vector search"
 
-    def __init__(self, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0,
+    def __init__(self, *, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0,
                  scaled: bool = False):
         if index not in ("flat", "ivf"):
             raise ValueError(f"baselines.vs_index: expected 'flat' or 'ivf', got {index!r}")
-        self.index_kind, self.k, self.nlist, self.nprobe, self.seed = index, k, nlist, nprobe, seed
+        self.index_kind = index
+        self.k = check_int("baselines.vs_k", k)
+        self.nlist = check_int("baselines.vs_nlist", nlist)
+        self.nprobe = check_int("baselines.vs_nprobe", nprobe)
+        self.seed = check_int("seed", seed, 0)
         self.scaled = scaled
         self.mean = np.zeros(12)
         self.std = np.ones(12)
@@ -143,8 +162,12 @@ class VectorSearch(TorqueEstimator):
             x = train.array(S.Q + S.QD)
             self.mean, self.std = x.mean(axis=0), x.std(axis=0) + 1e-9
         feats = self._features(train)
+        if self.k > len(feats):
+            raise ValueError(f"baselines.vs_k: expected at most the table size ({len(feats)} training samples), "
+                             f"got {self.k}")
         self.table = train.array(S.TAU).astype(np.float32)
         self.index = self._build(feats)
+        self.fitted_ = True
         return self
 
     def _build(self, feats: np.ndarray):
@@ -165,8 +188,24 @@ class VectorSearch(TorqueEstimator):
         return index
 
     def search(self, feats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distances and ids of the k nearest training samples of each feature row."""
-        return self.index.search(np.ascontiguousarray(feats, dtype=np.float32), self.k)
+        """Distances and ids of the k nearest training samples of each feature row.
+
+        An IVF index searching ``nprobe`` of its cells can find fewer than k neighbours (FAISS
+        pads with id −1); those rows are searched again over every cell, so no id is ever −1.
+        """
+        self.check_fitted()
+        feats = np.ascontiguousarray(feats, dtype=np.float32)
+        dist, ids = self.index.search(feats, self.k)
+        short = (ids < 0).any(axis=1)
+        ivf = faiss_ivf(self.index) if short.any() else None
+        if ivf is not None:
+            saved = ivf.nprobe
+            ivf.nprobe = ivf.nlist
+            try:
+                dist[short], ids[short] = self.index.search(np.ascontiguousarray(feats[short]), self.k)
+            finally:
+                ivf.nprobe = saved
+        return dist, ids
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
         _, ids = self.search(self._features(rec))
@@ -188,12 +227,34 @@ class VectorSearch(TorqueEstimator):
 
         folder = Path(folder)
         cfg = cls._read_json(folder)
-        est = cls(cfg["index"], cfg["k"], cfg["nlist"], cfg["nprobe"], cfg["seed"], cfg["scaled"])
-        est.mean, est.std = np.asarray(cfg["mean"]), np.asarray(cfg["std"])
-        est.table = np.load(folder / "torques.npy", allow_pickle=False)
-        est.index = faiss.read_index(str(folder / "index.faiss"))
+        g = lambda key, **kw: cls._get(cfg, folder, key, **kw)  # noqa: E731
+        try:
+            est = cls(index=g("index", kind=str), k=g("k", kind=int), nlist=g("nlist", kind=int),
+                      nprobe=g("nprobe", kind=int), seed=g("seed", kind=int))
+        except ValueError as exc:
+            raise ModelError(folder / "config.json", "index / k / nlist / nprobe", str(exc)) from None
+        est.scaled = bool(g("scaled", kind=bool))
+        est.mean, est.std = g("mean", shape=(12,)), g("std", shape=(12,))
+        try:
+            est.table = np.load(folder / "torques.npy", allow_pickle=False)
+        except (OSError, ValueError, EOFError) as exc:
+            raise ModelError(folder / "torques.npy", "torques", f"a NumPy array file ({exc})") from None
+        if est.table.ndim != 2 or est.table.shape[1] != 6 or not np.isfinite(est.table).all():
+            raise ModelError(folder / "torques.npy", "torques",
+                             f"finite efforts of shape (n, 6), got {est.table.shape}")
+        try:
+            est.index = faiss.read_index(str(folder / "index.faiss"))
+        except RuntimeError as exc:
+            raise ModelError(folder / "index.faiss", "index", "a FAISS index written by forceest "
+                             f"({str(exc).splitlines()[-1][:120]})") from None
+        if est.index.d != 12 or est.index.ntotal != len(est.table):
+            raise ModelError(folder / "index.faiss", "index", f"12-d vectors, one per row of torques.npy "
+                             f"({len(est.table)}), got d={est.index.d}, {est.index.ntotal} vectors")
+        if est.k > est.index.ntotal:
+            raise ModelError(folder / "config.json", "k", f"at most the table size ({est.index.ntotal}), got {est.k}")
         if est.index_kind == "ivf":
-            faiss.extract_index_ivf(est.index).nprobe = min(est.nprobe, est.index.nlist)
+            faiss_ivf(est.index).nprobe = min(est.nprobe, faiss_ivf(est.index).nlist)
+        est.fitted_ = True
         return est
 
 
@@ -202,9 +263,9 @@ class ScaledVectorSearch(VectorSearch):
 
     name, label = "vector_search_scaled", "vector search (scaled)"
 
-    def __init__(self, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0,
+    def __init__(self, *, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0,
                  scaled: bool = True):
-        super().__init__(index, k, nlist, nprobe, seed, scaled=True)
+        super().__init__(index=index, k=k, nlist=nlist, nprobe=nprobe, seed=seed, scaled=True)
 
 
 class Oracle(TorqueEstimator):
@@ -219,9 +280,11 @@ class Oracle(TorqueEstimator):
     name, label = "oracle", "oracle (true τ_free)"
 
     def fit(self, train: Recording, val: Recording | None = None) -> Oracle:
+        self.fitted_ = True
         return self
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
+        self.check_fitted()
         if not rec.has("gt_tau_free"):
             raise S.RecordingError(rec.meta.get("path", "recording"), "gt_tau_free1",
                                    "the simulator's ground-truth columns (the oracle runs on simulated data only)")
@@ -233,4 +296,16 @@ class Oracle(TorqueEstimator):
     @classmethod
     def load(cls, folder: Path) -> Oracle:
         cls._read_json(folder)
-        return cls()
+        est = cls()
+        est.fitted_ = True
+        return est
+
+
+def faiss_ivf(index):
+    """The IVF part of a FAISS index (``nprobe``, ``nlist``); a flat index has none (None)."""
+    import faiss
+
+    try:
+        return faiss.extract_index_ivf(index)
+    except RuntimeError:
+        return None

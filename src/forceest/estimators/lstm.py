@@ -26,12 +26,13 @@ from forceest.data import schema as S
 from forceest.data.preprocess import max_torque as torque_scale
 from forceest.data.preprocess import windows
 from forceest.data.schema import Recording
-from forceest.estimators.base import TorqueEstimator
+from forceest.errors import ModelError
+from forceest.estimators.base import TorqueEstimator, check_float, check_int
 
 
-def device() -> torch.device:
-    """CUDA when present, CPU otherwise."""
-    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+def device(name: str | None = None) -> torch.device:
+    """``name`` ("cpu" or "cuda") when given; else CUDA when present, CPU otherwise."""
+    return torch.device(name or ("cuda" if torch.cuda.is_available() else "cpu"))
 
 
 class JointLSTM(nn.Module):
@@ -73,15 +74,26 @@ class LSTMEstimator(TorqueEstimator):
 
     name, label = "lstm", "NN (LSTM)"
 
-    def __init__(self, hidden: int = 128, head: int = 64, epochs: int = 60, batch: int = 8,
+    def __init__(self, *, hidden: int = 128, head: int = 64, epochs: int = 60, batch: int = 8,
                  lr: float = 1e-3, val_every: int = 5, patience: int = 4, plateau_patience: int = 2,
                  window: int = 1000, max_torque: list | None = None, seed: int = 0, threads: int = 2,
-                 progress: bool = True):
-        self.hp = dict(hidden=hidden, head=head, epochs=epochs, batch=batch, lr=lr,
-                       val_every=val_every, patience=patience, plateau_patience=plateau_patience,
-                       window=window, seed=seed)
+                 progress: bool = True, device: str | None = None):
+        ints = dict(hidden=hidden, head=head, epochs=epochs, batch=batch, val_every=val_every,
+                    patience=patience, threads=threads)
+        self.hp = {k: check_int(f"lstm.{k}", v) for k, v in ints.items() if k != "threads"}
+        self.hp.update(lr=check_float("lstm.lr", lr), plateau_patience=check_int("lstm.plateau_patience",
+                                                                                  plateau_patience, 0),
+                       window=check_int("data.window", window), seed=check_int("seed", seed, 0))
+        self.hp = {k: self.hp[k] for k in ("hidden", "head", "epochs", "batch", "lr", "val_every", "patience",
+                                          "plateau_patience", "window", "seed")}
+        if max_torque is not None:
+            mt = np.asarray(max_torque, dtype=float)
+            if mt.shape != (6,) or not (np.isfinite(mt) & (mt > 0)).all():
+                raise ValueError(f"max_torque: expected six positive numbers, got {max_torque!r}")
+        if device not in (None, "cpu", "cuda"):
+            raise ValueError(f"device: expected 'cpu', 'cuda' or None (auto), got {device!r}")
         self.max_torque_param = max_torque
-        self.threads, self.progress = threads, progress
+        self.threads, self.progress, self.device = check_int("lstm.threads", threads), progress, device
         self.nets: list[JointLSTM] = []
         self.logs: list[TrainLog] = []
         self.max_torque = np.ones(6)
@@ -91,6 +103,7 @@ class LSTMEstimator(TorqueEstimator):
         torch.set_num_threads(self.threads)
         hp = self.hp
         X, Y = windows(train, hp["window"])
+        self.fitted_ = False
         x_all = train.array(S.Q + S.QD)
         mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
         self.max_torque = (np.asarray(self.max_torque_param, dtype=float)
@@ -100,13 +113,14 @@ class LSTMEstimator(TorqueEstimator):
             net, log = self._fit_joint(j, X, Y[:, :, j], val, mean, std)
             self.nets.append(net)
             self.logs.append(log)
+        self.fitted_ = True
         return self
 
     def _fit_joint(self, j: int, X: np.ndarray, Y: np.ndarray, val: Recording | None,
                    mean: np.ndarray, std: np.ndarray) -> tuple[JointLSTM, TrainLog]:
         from tqdm.std import tqdm  # not tqdm.auto: in a kernel without ipywidgets it warns
 
-        hp, dev = self.hp, device()
+        hp, dev = self.hp, device(self.device)
         torch.manual_seed(hp["seed"] * 100 + j)
         gen = np.random.default_rng([hp["seed"], j])
         scale = float(self.max_torque[j])
@@ -175,7 +189,7 @@ class LSTMEstimator(TorqueEstimator):
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
         if not self.nets:
-            raise RuntimeError("lstm: fit or load the estimator before predicting")
+            self.check_fitted()
         return np.column_stack([self._predict_joint(net, rec) for net in self.nets])
 
     # --- persistence ----------------------------------------------------------------------
@@ -192,17 +206,34 @@ class LSTMEstimator(TorqueEstimator):
     def load(cls, folder: Path) -> LSTMEstimator:
         folder = Path(folder)
         cfg = cls._read_json(folder)
-        hp = cfg["hp"]
-        est = cls(**hp, progress=False)
-        est.max_torque = np.asarray(cfg["max_torque"])
-        est.logs = [TrainLog(**lg) for lg in cfg.get("logs", [])]
+        where = folder / "config.json"
+        hp = cls._get(cfg, folder, "hp", kind=dict)
+        try:
+            est = cls(**hp, progress=False)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(where, "hp", f"the hyper-parameters forceest wrote ({exc})") from None
+        est.max_torque = cls._get(cfg, folder, "max_torque", shape=(6,))
+        try:
+            est.logs = [TrainLog(**lg) for lg in cls._get(cfg, folder, "logs", kind=list)]
+        except TypeError as exc:
+            raise ModelError(where, "logs", f"the training logs forceest wrote ({exc})") from None
         for j in range(6):
             path = folder / f"joint{j + 1}.pt"
             if not path.is_file():
-                raise FileNotFoundError(f"{path}: expected the joint-{j + 1} checkpoint (not found)")
-            state = torch.load(path, map_location="cpu", weights_only=True)
-            net = JointLSTM(hp["hidden"], hp["head"], est.max_torque[j])
-            net.load_state_dict(state)
+                raise ModelError(path, f"joint{j + 1}.pt", f"the joint-{j + 1} checkpoint (not found)")
+            try:
+                state = torch.load(path, map_location="cpu", weights_only=True)
+                net = JointLSTM(est.hp["hidden"], est.hp["head"], est.max_torque[j])
+                net.load_state_dict(state)
+            except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, … for bad files
+                first = str(exc).strip().splitlines()[0][:160] if str(exc).strip() else type(exc).__name__
+                raise ModelError(path, f"joint{j + 1}.pt", f"a state_dict of JointLSTM(hidden={est.hp['hidden']}, "
+                                 f"head={est.hp['head']}) ({first})") from None
+            saved = float(state["max_torque"])
+            if not np.isclose(saved, est.max_torque[j], rtol=1e-6, atol=0):
+                raise ModelError(where, "max_torque", f"the scale the checkpoint was trained with: joint "
+                                 f"{j + 1} is {est.max_torque[j]:g} here but {saved:g} in {path.name}")
             net.eval()
             est.nets.append(net)
+        est.fitted_ = True
         return est

@@ -20,7 +20,7 @@ at home, against the paper's ~0 (claim 5); they read like a current-sensor bias 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,16 +45,6 @@ class Body:
     mass: float  #: [kg]
     com: tuple[float, float, float]  #: centre of mass in the joint frame [m]
     inertia: tuple[float, float, float]  #: principal moments about the COM [kg·m²]
-
-
-@dataclass(frozen=True)
-class Param:
-    """A named scalar or vector with its unit and where it comes from (for the book's table)."""
-
-    name: str
-    value: object
-    unit: str
-    source: str
 
 
 @dataclass(frozen=True)
@@ -85,7 +75,6 @@ class PSMSpec:
     velocity_cutoff: float  #: first-order low-pass on the finite-difference velocity [Hz]
     base_pitch: float  #: mounting pitch of the arm base [rad]
     home: tuple[float, ...]  #: home configuration [rad | m]
-    params: tuple[Param, ...] = field(default=())  #: the provenance table
 
 
 # --- kinematics (dVRK kinematics) -------------------------------------------------------------------

@@ -1,0 +1,110 @@
+"""Model folders: written atomically with a manifest, refused when partial, tampered or mismatched.
+
+A model folder holds one sub-folder per estimator and ``manifest.json``, written last by the fitting
+code (the pipeline's ``train`` stage and ``forceest train`` alike)::
+
+    {"schema": "forceest.model/1", "robot": "si", "rate_hz": 200.0, "methods": [...],
+     "forceest": "0.1.0", "files": {"lstm/joint1.pt": "<sha256>", ...}, ...}
+
+The folder appears under its name only when complete (temp folder + rename), so a killed or failed
+``train`` leaves the old model or none. :func:`load_model` checks the manifest, every file's sha256, the
+robot, the rate and that the paper's four methods are there (unless a subset is asked for).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from forceest import io
+from forceest.errors import ModelError
+
+MANIFEST = "manifest.json"
+MODEL_SCHEMA = "forceest.model/1"
+
+
+def save_model(folder: str | Path, estimators: dict, *, robot: str, rate_hz: float, extra: dict | None = None) -> dict:
+    """Save fitted estimators into ``folder`` atomically; return the manifest written."""
+    import forceest
+
+    with io.atomic_dir(folder) as tmp:
+        for name, est in estimators.items():
+            est.save(tmp / name)
+        files = {p.relative_to(tmp).as_posix(): io.sha256(p) for p in sorted(tmp.rglob("*")) if p.is_file()}
+        manifest = {"schema": MODEL_SCHEMA, "robot": robot, "rate_hz": float(rate_hz),
+                    "methods": list(estimators), "forceest": forceest.__version__, "files": files,
+                    **(extra or {})}
+        (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True, default=float) + "\n")
+    return manifest
+
+
+def read_manifest(folder: str | Path) -> dict:
+    """The manifest of a model folder, checked for shape; a ModelError naming what is wrong otherwise."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ModelError(folder, "model", "a model folder written by `forceest train` or the pipeline "
+                         "(not found)" if not folder.exists() else "a model folder, not a file")
+    path = folder / MANIFEST
+    if not path.is_file():
+        raise ModelError(path, "manifest", "the manifest that training writes last (missing: not a model "
+                         "folder, written by an older forceest, or an interrupted train — train again)")
+    try:
+        man = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ModelError(path, "manifest", f"valid JSON ({exc})") from None
+    if not isinstance(man, dict) or man.get("schema") != MODEL_SCHEMA:
+        got = man.get("schema") if isinstance(man, dict) else man
+        raise ModelError(path, "schema", f"{MODEL_SCHEMA!r} (got {got!r:.60})")
+    for key, kind in (("robot", str), ("rate_hz", (int, float)), ("methods", list), ("files", dict)):
+        if not isinstance(man.get(key), kind):
+            raise ModelError(path, key, f"a {getattr(kind, '__name__', 'number')} (got {man.get(key)!r:.60})")
+    return man
+
+
+def load_model(folder: str | Path, *, robot: str | None = None, rate_hz: float | None = None,
+               methods: list[str] | None = None) -> tuple[dict, dict]:
+    """Load and verify a model folder → ({name: estimator}, manifest).
+
+    ``robot`` / ``rate_hz``: what the recording needs (a mismatch is refused). ``methods``: a subset
+    to load; without it the folder must hold the paper's four methods.
+    """
+    from forceest.estimators import ESTIMATORS, EXTRA_ESTIMATORS
+
+    folder = Path(folder)
+    man = read_manifest(folder)
+    where = folder / MANIFEST
+    if robot is not None and man["robot"] != robot:
+        raise ModelError(where, "robot", f"a model of the recording's robot {robot!r} (this one is for "
+                         f"{man['robot']!r})")
+    if rate_hz is not None and abs(float(man["rate_hz"]) - float(rate_hz)) > 1e-9:
+        raise ModelError(where, "rate_hz", f"the recording's rate after resampling, {rate_hz:g} Hz (the model "
+                         f"was trained at {man['rate_hz']:g} Hz)")
+    every = {**ESTIMATORS, **EXTRA_ESTIMATORS}
+    have = [m for m in man["methods"] if m in every]
+    if methods:
+        unknown = [m for m in methods if m not in have]
+        if unknown:
+            raise ModelError(where, "methods", f"methods this model has ({have}); not there: {unknown}")
+        wanted = list(methods)
+    else:
+        missing = [m for m in ESTIMATORS if m not in have]
+        if missing:
+            raise ModelError(where, "methods", f"the paper's four methods {list(ESTIMATORS)} (a partial model: "
+                             f"{missing} missing; pass --methods to use a subset)")
+        wanted = have
+    for rel, digest in man["files"].items():
+        if rel.split("/")[0] not in wanted:
+            continue
+        path = folder / rel
+        if not path.is_file():
+            raise ModelError(path, rel, "the file the manifest lists (missing)")
+        if io.sha256(path) != digest:
+            raise ModelError(path, rel, "the bytes the manifest records (sha256 differs: the file was "
+                             "changed or damaged after training)")
+    for name in wanted:
+        listed = {rel for rel in man["files"] if rel.startswith(name + "/")}
+        on_disk = {p.relative_to(folder).as_posix() for p in (folder / name).rglob("*") if p.is_file()}
+        extra = sorted(on_disk - listed)
+        if extra:
+            raise ModelError(folder / extra[0], extra[0], "only the files the manifest lists (this one is not)")
+    return {name: every[name].load(folder / name) for name in wanted}, man

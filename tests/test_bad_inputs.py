@@ -1,0 +1,557 @@
+"""A hostile user's catalogue: every bad input exits 2 with one line naming the file, field or argument,
+and leaves nothing behind (no output, no temp file, no half-written model folder)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from forceest import io
+from forceest.cli import main
+from forceest.data import schema as S
+from forceest.estimators.store import MANIFEST
+
+TINY = {"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1, "threads": 1}}
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory) -> Path:
+    """Recordings and two tiny trained models (Si, Classic), made once through the CLI itself."""
+    root = tmp_path_factory.mktemp("catalogue")
+    (root / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    for robot in ("si", "classic"):
+        assert main(["simulate", "--robot", robot, "--kind", "freespace", "--duration", "12", "--seed", "1",
+                     "--out", str(root / f"{robot}_fs.parquet")]) == 0
+        assert main(["train", "--robot", robot, "--freespace", str(root / f"{robot}_fs.parquet"),
+                     "--out", str(root / f"model_{robot}"), "--params", str(root / "tiny.yaml"), "--quiet"]) == 0
+    assert main(["simulate", "--robot", "si", "--kind", "contact", "--duration", "2", "--seed", "2",
+                 "--out", str(root / "si_ct.parquet")]) == 0
+    assert main(["estimate", "--model", str(root / "model_si"), "--recording", str(root / "si_ct.parquet"),
+                 "--out", str(root / "est.parquet"), "--params", str(root / "tiny.yaml")]) == 0
+    return root
+
+
+@pytest.fixture
+def ctx(base, tmp_path):
+    """A private copy of the inputs (cases damage them) and an empty ``out`` folder."""
+    work = tmp_path / "w"
+    shutil.copytree(base, work)
+    (work / "out").mkdir()
+    return work
+
+
+# --- helpers that damage an input --------------------------------------------------------------------------
+
+def _corrupt(path: Path, nbytes: int = 4096) -> None:
+    data = bytearray(path.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + nbytes] = np.random.default_rng(0).integers(0, 256, nbytes, dtype=np.uint8).tobytes()
+    path.write_bytes(bytes(data))
+
+
+def _rewrite(path: Path, edit) -> None:
+    """Rewrite a recording with ``edit(frame, meta)`` applied, bypassing validation (as a foreign tool would)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    frame, meta = table.to_pandas(), json.loads(table.schema.metadata[b"forceest"])
+    edit(frame, meta)
+    out = pa.Table.from_pandas(frame, preserve_index=False)
+    pq.write_table(out.replace_schema_metadata({b"forceest": json.dumps(meta).encode()}), path)
+
+
+def _rehash(model: Path) -> None:
+    """Update the manifest after tampering, so the loader's own checks (not the hash) are what is tested."""
+    man = json.loads((model / MANIFEST).read_text())
+    man["files"] = {rel: io.sha256(model / rel) for rel in man["files"] if (model / rel).exists()}
+    (model / MANIFEST).write_text(json.dumps(man))
+
+
+def _edit_json(path: Path, edit) -> None:
+    cfg = json.loads(path.read_text())
+    edit(cfg)
+    path.write_text(json.dumps(cfg))
+
+
+def _params(work: Path, **sections) -> str:
+    raw = json.loads(json.dumps(TINY))
+    for key, value in sections.items():
+        sec, name = key.split("__")
+        raw.setdefault(sec, {})[name] = value
+    (work / "bad.yaml").write_text(yaml.safe_dump(raw))
+    return str(work / "bad.yaml")
+
+
+def _est(work, model="model_si", rec="si_ct.parquet", *extra):
+    return ["estimate", "--model", str(work / model), "--recording", str(work / rec),
+            "--out", str(work / "out" / "e.parquet"), *extra]
+
+
+def _train(work, *extra, robot="si", fs="si_fs.parquet", out=None):
+    return ["train", "--robot", robot, "--freespace", str(work / fs), "--out", str(out or work / "out" / "m"),
+            "--quiet", *extra]
+
+
+def _ingest(work, src, fmt="parquet", *extra):
+    return ["ingest", "--format", fmt, "--robot", "si", "--in", str(src), "--out", str(work / "out" / "i.parquet"),
+            *extra]
+
+
+def _csv(work) -> Path:
+    f = S.read_parquet(work / "si_fs.parquet").frame.iloc[:400]
+    path = work / "lab.csv"
+    f[["t", *S.Q, *S.QD, *S.TAU]].to_csv(path, index=False)
+    return path
+
+
+# --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
+
+def _case_corrupt_ingest(w):
+    _corrupt(w / "si_fs.parquet")
+    return _ingest(w, w / "si_fs.parquet")
+
+
+def _case_corrupt_estimate(w):
+    _corrupt(w / "si_ct.parquet")
+    return _est(w)
+
+
+def _case_truncated(w):
+    p = w / "si_fs.parquet"
+    p.write_bytes(p.read_bytes()[: p.stat().st_size // 3])
+    return _ingest(w, p)
+
+
+def _case_empty(w):
+    (w / "e.parquet").write_bytes(b"")
+    return _ingest(w, w / "e.parquet")
+
+
+def _case_foreign_parquet(w):
+    pd.DataFrame({"a": [1.0, 2.0]}).to_parquet(w / "f.parquet")
+    return _ingest(w, w / "f.parquet")
+
+
+def _case_degrees(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("q1", np.degrees(f["q1"]) + 120))
+    return _ingest(w, w / "si_fs.parquet")
+
+
+def _case_millinewton(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("tau2", f["tau2"] * 1000))
+    return _ingest(w, w / "si_fs.parquet")
+
+
+def _case_huge_values(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("tau5", np.where(f.index == 77, 9e307, f["tau5"])))
+    return _train(w)
+
+
+def _case_nan(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("qd3", np.where(f.index == 5, np.nan, f["qd3"])))
+    return _train(w)
+
+
+def _case_robot_meta(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: m.__setitem__("robot", "ecm"))
+    return _ingest(w, w / "si_fs.parquet")
+
+
+def _case_rate_meta(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: m.__setitem__("rate_hz", 200.0))
+    return _ingest(w, w / "si_fs.parquet")
+
+
+def _case_time_back(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("t", np.where(f.index == 10, 0.0, f["t"])))
+    return _ingest(w, w / "si_fs.parquet")
+
+
+def _case_mapping_yaml(w):
+    (w / "m.yaml").write_text("t: [unclosed\nq1: {")
+    return _ingest(w, _csv(w), "csv", "--mapping", str(w / "m.yaml"))
+
+
+def _case_mapping_list(w):
+    (w / "m.yaml").write_text("- t\n- q1\n")
+    return _ingest(w, _csv(w), "csv", "--mapping", str(w / "m.yaml"))
+
+
+def _case_mapping_missing(w):
+    return _ingest(w, _csv(w), "csv", "--mapping", str(w / "nope.yaml"))
+
+
+def _case_csv_column(w):
+    (w / "m.yaml").write_text("t: time_s\n")
+    return _ingest(w, _csv(w), "csv", "--mapping", str(w / "m.yaml"))
+
+
+def _case_csv_text(w):
+    p = _csv(w)
+    df = pd.read_csv(p)
+    df["q2"] = df["q2"].astype(object)
+    df.loc[17, "q2"] = "n/a"
+    df.to_csv(p, index=False)
+    return _ingest(w, p, "csv")
+
+
+def _bag(w) -> Path:
+    from forceest.data.readers import write_rosbag
+
+    rec = S.read_parquet(w / "si_ct.parquet")
+    rec = S.Recording(rec.frame.iloc[:50].reset_index(drop=True), rec.meta)
+    return write_rosbag(rec, w / "b_bag")
+
+
+def _case_topic_type(w):
+    return _ingest(w, _bag(w), "rosbag", "--topic", "joints=/PSM1/spatial/jacobian")
+
+
+def _case_topic_missing(w):
+    return _ingest(w, _bag(w), "rosbag", "--topic", "wrench=/atinetft/wrench")
+
+
+def _case_not_a_bag(w):
+    (w / "x.bag").write_bytes(b"#ROSBAG V2.0\n" + bytes(64))
+    return _ingest(w, w / "x.bag", "rosbag")
+
+
+def _case_topic_syntax(w):
+    return _ingest(w, _bag(w), "rosbag", "--topic", "joints")
+
+
+def _case_transform_shape(w):
+    (w / "T.csv").write_text("1,0,0\n0,1,0\n0,0,1\n")
+    return _ingest(w, _csv(w), "csv", "--sensor-to-base", str(w / "T.csv"))
+
+
+def _case_transform_missing(w):
+    return _ingest(w, _csv(w), "csv", "--sensor-to-base", str(w / "T.json"))
+
+
+def _sim(w, duration, out=None):
+    return ["simulate", "--robot", "si", "--kind", "freespace", "--duration", duration,
+            "--out", str(out or w / "out" / "s.parquet")]
+
+
+def _case_duration_tiny(w):
+    return _sim(w, "1e-6")
+
+
+def _case_duration_huge(w):
+    return _sim(w, "1e9")
+
+
+def _case_duration_nan(w):
+    return _sim(w, "nan")
+
+
+def _case_sim_out_missing(w):
+    return _sim(w, "1", w / "out" / "no" / "s.parquet")
+
+
+def _case_sim_out_folder(w):
+    return _sim(w, "1", w / "out")
+
+
+def _case_train_out_file(w):
+    (w / "out" / "file").write_text("x")
+    return _train(w, out=w / "out" / "file")
+
+
+def _case_train_out_unwritable(w):
+    return _train(w, out=Path("/proc/forceest-model"))
+
+
+def _case_train_out_full(w):
+    (w / "out" / "m").mkdir()
+    (w / "out" / "m" / "keep.txt").write_text("mine")
+    return _train(w)
+
+
+def _case_train_robot(w):
+    return _train(w, robot="classic")
+
+
+def _case_vs_k_zero(w):
+    return _train(w, "--params", _params(w, baselines__vs_k=0))
+
+
+def _case_vs_k_table(w):
+    return _train(w, "--params", _params(w, baselines__vs_k=10**7))
+
+
+def _case_threads(w):
+    return _train(w, "--params", _params(w, lstm__threads=0))
+
+
+def _case_lr(w):
+    return _train(w, "--params", _params(w, lstm__lr=-0.001))
+
+
+def _case_window(w):
+    return _train(w, "--params", _params(w, data__window=0))
+
+
+def _case_damping(w):
+    return _est(w, "model_si", "si_ct.parquet", "--params", _params(w, forces__damping=-1.0))
+
+
+def _case_unknown_key(w):
+    return _train(w, "--params", _params(w, lstm__hiden=8))
+
+
+def _case_params_yaml(w):
+    (w / "bad.yaml").write_text("lstm: {hidden: [1,\n")
+    return _train(w, "--params", str(w / "bad.yaml"))
+
+
+def _case_epochs_zero(w):
+    return _train(w, "--epochs", "0")
+
+
+def _case_no_manifest(w):
+    (w / "model_si" / MANIFEST).unlink()
+    return _est(w)
+
+
+def _case_partial(w):
+    shutil.rmtree(w / "model_si" / "lstm")
+    _edit_json(w / "model_si" / MANIFEST, lambda m: m["methods"].remove("lstm"))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_missing_file(w):
+    (w / "model_si" / "lstm" / "joint4.pt").unlink()
+    return _est(w)
+
+
+def _case_pt_truncated(w):
+    p = w / "model_si" / "lstm" / "joint1.pt"
+    p.write_bytes(p.read_bytes()[:100])
+    return _est(w)
+
+
+def _case_faiss_random(w):
+    _corrupt(w / "model_si" / "vector_search" / "index.faiss", 64)
+    return _est(w)
+
+
+def _case_pt_truncated_rehashed(w):
+    p = w / "model_si" / "lstm" / "joint1.pt"
+    p.write_bytes(p.read_bytes()[:100])
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_pt_random_rehashed(w):
+    (w / "model_si" / "lstm" / "joint2.pt").write_bytes(os.urandom(2000))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_faiss_rehashed(w):
+    (w / "model_si" / "vector_search" / "index.faiss").write_bytes(os.urandom(500))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_hidden_rehashed(w):
+    _edit_json(w / "model_si" / "lstm" / "config.json", lambda c: c["hp"].__setitem__("hidden", 16))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_max_torque_missing(w):
+    _edit_json(w / "model_si" / "lstm" / "config.json", lambda c: c.pop("max_torque"))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_max_torque_edited(w):
+    _edit_json(w / "model_si" / "lstm" / "config.json", lambda c: c["max_torque"].__setitem__(2, 99.0))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_bias_text(w):
+    _edit_json(w / "model_si" / "bias" / "config.json", lambda c: c.__setitem__("bias", "abc"))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_config_not_json(w):
+    (w / "model_si" / "measured_only" / "config.json").write_text("{name: measured")
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_extra_file(w):
+    (w / "model_si" / "lstm" / "joint7.pt").write_bytes(b"")
+    return _est(w)
+
+
+def _case_wrong_robot(w):
+    return _est(w, "model_classic")
+
+
+def _case_k_zero(w):
+    return _est(w, "model_si", "si_ct.parquet", "--k", "0")
+
+
+def _case_methods_unknown(w):
+    return _est(w, "model_si", "si_ct.parquet", "--methods", "lstm,kalman")
+
+
+def _case_model_is_file(w):
+    return _est(w, "si_fs.parquet")
+
+
+def _case_low_rate(w):
+    from forceest.data import preprocess as P
+
+    rec = P.resample(S.read_parquet(w / "si_ct.parquet"), 100.0)
+    S.write_parquet(rec, w / "slow.parquet")
+    return _est(w, "model_si", "slow.parquet")
+
+
+def _case_eval_no_truth(w):
+    frame, meta = io.read_frame(w / "est.parquet")
+    io.write_frame(w / "est.parquet", frame.drop(columns=["truth_Fx", "truth_Fy", "truth_Fz"]), meta)
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
+
+
+def _case_eval_corrupt(w):
+    _corrupt(w / "est.parquet", 2048)
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
+
+
+CASES = [
+    ("parquet-random-bytes-ingest", _case_corrupt_ingest, "page checksum"),
+    ("parquet-random-bytes-estimate", _case_corrupt_estimate, "si_ct.parquet: field 'path': an intact"),
+    ("parquet-truncated", _case_truncated, "si_fs.parquet: field 'path': a readable Parquet"),
+    ("parquet-empty", _case_empty, "e.parquet: field 'path': a non-empty"),
+    ("parquet-not-forceest", _case_foreign_parquet, "field 'meta'"),
+    ("q-in-degrees", _case_degrees, "field 'q1': joint positions within the si limits"),
+    ("tau-in-mNm", _case_millinewton, "field 'tau2': efforts within the si drives' range"),
+    ("value-9e307", _case_huge_values, "field 'tau5'"),
+    ("nan", _case_nan, "field 'qd3': finite numbers (NaN at row 5)"),
+    ("robot-ecm", _case_robot_meta, "field 'meta.robot'"),
+    ("rate-meta-wrong", _case_rate_meta, "field 't': samples every 1/rate_hz"),
+    ("time-goes-back", _case_time_back, "field 't': strictly increasing time"),
+    ("mapping-invalid-yaml", _case_mapping_yaml, "m.yaml: field 'mapping': valid YAML"),
+    ("mapping-a-list", _case_mapping_list, "m.yaml: field 'mapping': a mapping"),
+    ("mapping-missing", _case_mapping_missing, "nope.yaml: field 'mapping'"),
+    ("csv-column-missing", _case_csv_column, "lab.csv: field 'time_s'"),
+    ("csv-text-in-number", _case_csv_text, "lab.csv: field 'q2': finite numbers"),
+    ("topic-wrong-type", _case_topic_type, "field 'topics.joints (/PSM1/spatial/jacobian)': a topic of type "
+                                           "sensor_msgs/msg/JointState"),
+    ("topic-not-in-bag", _case_topic_missing, "field 'topics.wrench'"),
+    ("not-a-bag", _case_not_a_bag, "x.bag: field 'path': a readable ROS bag"),
+    ("topic-syntax", _case_topic_syntax, "--topic: expected KEY=/topic/name"),
+    ("transform-3x3", _case_transform_shape, "T.csv: field 'sensor_to_base': expected a 4×4"),
+    ("transform-missing", _case_transform_missing, "T.json: expected a sensor-to-base transform"),
+    ("duration-1e-6", _case_duration_tiny, "--duration: expected at least 1 s"),
+    ("duration-1e9", _case_duration_huge, "--duration: 1e+09 s needs about"),
+    ("duration-nan", _case_duration_nan, "--duration"),
+    ("sim-out-no-folder", _case_sim_out_missing, "field 'out': an existing folder"),
+    ("sim-out-is-folder", _case_sim_out_folder, "field 'out': a file path, not a folder"),
+    ("train-out-is-file", _case_train_out_file, "field 'out': a folder for the model"),
+    ("train-out-unwritable", _case_train_out_unwritable, "forceest-model: field 'out': a writable folder"),
+    ("train-out-not-empty", _case_train_out_full, "pass --force"),
+    ("train-robot-mismatch", _case_train_robot, "--robot: 'classic' but"),
+    ("vs_k-0", _case_vs_k_zero, "baselines.vs_k: expected an integer ≥ 1"),
+    ("vs_k-above-table", _case_vs_k_table, "baselines.vs_k: expected at most the table size"),
+    ("threads-0", _case_threads, "lstm.threads: expected a positive integer"),
+    ("lr-negative", _case_lr, "lstm.lr: expected a learning rate"),
+    ("window-0", _case_window, "data.window: expected a window of at least 1"),
+    ("damping-negative", _case_damping, "forces.damping"),
+    ("params-unknown-key", _case_unknown_key, "lstm.hiden: unknown key (did you mean 'hidden'?)"),
+    ("params-invalid-yaml", _case_params_yaml, "bad.yaml: not valid YAML"),
+    ("epochs-0", _case_epochs_zero, "--epochs"),
+    ("model-no-manifest", _case_no_manifest, "manifest.json: field 'manifest'"),
+    ("model-partial", _case_partial, "a partial model: ['lstm'] missing; pass --methods"),
+    ("model-file-missing", _case_missing_file, "joint4.pt: field 'lstm/joint4.pt': the file the manifest lists"),
+    ("model-pt-truncated", _case_pt_truncated, "joint1.pt: field 'lstm/joint1.pt': the bytes the manifest"),
+    ("model-faiss-random", _case_faiss_random, "index.faiss: field 'vector_search/index.faiss': the bytes"),
+    ("model-pt-truncated-rehashed", _case_pt_truncated_rehashed, "joint1.pt: field 'joint1.pt': a state_dict"),
+    ("model-pt-random-rehashed", _case_pt_random_rehashed, "joint2.pt: field 'joint2.pt': a state_dict"),
+    ("model-faiss-rehashed", _case_faiss_rehashed, "index.faiss: field 'index': a FAISS index"),
+    ("model-hidden-edited", _case_hidden_rehashed, "joint1.pt: field 'joint1.pt': a state_dict of "
+                                                   "JointLSTM(hidden=16"),
+    ("model-max_torque-missing", _case_max_torque_missing, "config.json: field 'max_torque': this key"),
+    ("model-max_torque-edited", _case_max_torque_edited, "field 'max_torque': the scale the checkpoint"),
+    ("model-bias-text", _case_bias_text, "bias/config.json: field 'bias': numbers of shape (6,)"),
+    ("model-config-not-json", _case_config_not_json, "measured_only/config.json: field 'config.json': valid"),
+    ("model-extra-file", _case_extra_file, "joint7.pt: field 'lstm/joint7.pt': only the files"),
+    ("model-wrong-robot", _case_wrong_robot, "field 'robot': a model of the recording's robot 'si'"),
+    ("k-0", _case_k_zero, "--k"),
+    ("methods-unknown", _case_methods_unknown, "field 'methods': methods this model has"),
+    ("model-is-a-file", _case_model_is_file, "field 'model': a model folder, not a file"),
+    ("recording-slower-than-model", _case_low_rate, "field 'rate_hz': expected ≥ 200 Hz"),
+    ("evaluate-no-sensor", _case_eval_no_truth, "field 'truth_Fx'"),
+    ("evaluate-corrupt", _case_eval_corrupt, "est.parquet: field 'path': an intact Parquet"),
+]
+
+
+def _listing(folder: Path) -> set[str]:
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize(("make", "named"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_exits_2_with_one_line_and_leaves_nothing(ctx, capsys, make, named):
+    argv = make(ctx)
+    before = _listing(ctx)
+    with pytest.raises(SystemExit) if _argparse_case(argv) else _nullcontext() as exc_info:
+        code = main(argv)
+    if exc_info is not None and hasattr(exc_info, "value"):
+        code = exc_info.value.code
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert named in err, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    if not _argparse_case(argv):
+        assert len(lines) == 1 and lines[0].startswith(f"forceest {argv[0]}: error: "), err
+    assert "Traceback" not in err
+    after = _listing(ctx)
+    assert after == before, f"left behind: {sorted(after - before)}; removed: {sorted(before - after)}"
+
+
+def _argparse_case(argv) -> bool:
+    """Arguments argparse itself rejects (its usage line, then one error line)."""
+    text = " ".join(argv)
+    return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0"))
+
+
+class _nullcontext:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+def test_the_catalogue_has_at_least_forty_cases():
+    assert len(CASES) >= 40 and len({c[0] for c in CASES}) == len(CASES)
+
+
+def test_a_subset_of_a_partial_model_is_used_when_asked(ctx, capsys):
+    _case_partial(ctx)
+    out = ctx / "out" / "e.parquet"
+    assert main(_est(ctx, "model_si", "si_ct.parquet", "--methods", "bias,vector_search")) == 0
+    _, meta = io.read_frame(out)
+    assert meta["methods"][:2] == ["bias", "vector_search"]
+
+
+def test_estimate_records_the_k_it_used(ctx):
+    assert main(_est(ctx, "model_si", "si_ct.parquet", "--k", "7")) == 0
+    assert io.read_frame(ctx / "out" / "e.parquet")[1]["sma_k"] == 7

@@ -1,0 +1,219 @@
+"""Nothing partial gets out: atomic files and model folders, orphans of a kill cleaned, the umask kept,
+model manifests, the ROS reader's single clock, the loopback check, and the import graph."""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forceest import io
+from forceest.data import schema as S
+from helpers import synthetic
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "forceest"
+
+
+def test_a_killed_writer_leaves_an_orphan_that_the_next_write_removes(tmp_path):
+    target = tmp_path / "x.parquet"
+    code = ("import os, signal, sys; from forceest import io\n"
+            f"with io.atomic({str(target)!r}) as tmp:\n"
+            "    open(tmp, 'wb').write(b'half a file')\n"
+            "    os.kill(os.getpid(), signal.SIGKILL)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True)
+    assert r.returncode == -signal.SIGKILL
+    orphans = list(tmp_path.glob(".x.parquet.*.tmp"))
+    assert len(orphans) == 1 and not target.exists()
+    io.write_frame(target, synthetic(10).frame)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.parquet"]
+
+
+def test_a_live_writers_temp_file_is_left_alone(tmp_path):
+    live = tmp_path / f".x.json.{os.getppid()}.abc.tmp"  # the parent (pytest's runner) is alive
+    live.write_text("in progress")
+    io.write_json(tmp_path / "x.json", {"a": 1})
+    assert live.exists()
+
+
+def test_outputs_follow_the_umask(tmp_path):
+    old = os.umask(0o027)
+    try:
+        io.write_text(tmp_path / "a.txt", "x")
+        with io.atomic_dir(tmp_path / "m") as tmp:
+            (tmp / "sub").mkdir()
+            (tmp / "sub" / "f").write_text("y")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o640
+    assert (tmp_path / "m").stat().st_mode & 0o777 == 0o750
+    assert (tmp_path / "m" / "sub").stat().st_mode & 0o777 == 0o750
+
+
+def test_a_failed_folder_write_keeps_the_old_folder_whole(tmp_path):
+    (tmp_path / "m").mkdir()
+    (tmp_path / "m" / "old.txt").write_text("old")
+    with pytest.raises(RuntimeError), io.atomic_dir(tmp_path / "m") as tmp:
+        (tmp / "new.txt").write_text("new")
+        raise RuntimeError("killed half way")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["old.txt"]
+
+
+def test_parquet_pages_carry_checksums_and_a_flipped_byte_is_refused(tmp_path):
+    path = io.write_frame(tmp_path / "a.parquet", synthetic(5000).frame)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(S.RecordingError, match="a page checksum does not match"):
+        io.read_frame(path)
+
+
+def test_train_that_fails_leaves_no_model_folder(tmp_path, monkeypatch):
+    from forceest.config import params_from_dict
+    from forceest.estimators import lstm
+    from forceest.pipeline import fit_estimators
+
+    def boom(*a, **k):
+        raise RuntimeError("killed during the LSTM")
+
+    monkeypatch.setattr(lstm.LSTMEstimator, "fit", boom)
+    params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
+    with pytest.raises(RuntimeError):
+        fit_estimators(params, synthetic(2000), synthetic(400, seed=1), tmp_path / "model", progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_manifest_is_written_by_the_fitting_code_and_lists_every_file(tmp_path):
+    from forceest.config import params_from_dict
+    from forceest.estimators.store import load_model
+    from forceest.pipeline import fit_estimators
+
+    params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
+    fit_estimators(params, synthetic(2000), synthetic(400, seed=1), tmp_path / "m", synthetic(400, seed=2),
+                   progress=False)
+    man = json.loads((tmp_path / "m" / "manifest.json").read_text())
+    on_disk = {p.relative_to(tmp_path / "m").as_posix() for p in (tmp_path / "m").rglob("*") if p.is_file()}
+    assert set(man["files"]) == on_disk - {"manifest.json"}
+    assert man["robot"] == "si" and man["rate_hz"] == 200.0 and man["forceest"]
+    assert set(man["methods"]) >= {"measured_only", "bias", "vector_search", "lstm"}
+    rmse = man["summary"]["measured_only"]["test_torque_rmse"]  # the held-out split is read, per joint
+    assert len(rmse) == 6 and rmse[0] > 0
+    ests, _ = load_model(tmp_path / "m", robot="si", rate_hz=200.0)
+    with pytest.raises(S.RecordingError, match="rate_hz"):
+        load_model(tmp_path / "m", robot="si", rate_hz=100.0)
+
+
+# --- the ROS reader: one clock for every stream ---------------------------------------------------------
+
+def _bag_with_jitter(path: Path, rec: S.Recording, jitter_ns: int, wrench_delay: int = 0) -> None:
+    """A bag written here (not with forceest's writer): header stamps differ from the receive stamps by
+    ±jitter; the Jacobian (Float64MultiArray) has no header and is received with its joint sample."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    rng = np.random.default_rng(0)
+    f = rec.frame
+    t0 = 1_750_000_000_000_000_000
+    with Writer(path, version=9) as w:
+        cj = w.add_connection("/PSM1/measured_js", "sensor_msgs/msg/JointState", typestore=store)
+        cJ = w.add_connection("/PSM1/spatial/jacobian", "std_msgs/msg/Float64MultiArray", typestore=store)
+        cw = w.add_connection("/measured_cf", "geometry_msgs/msg/WrenchStamped", typestore=store)
+        for i, row in enumerate(f.itertuples(index=False)):
+            r = row._asdict()
+            recv = t0 + int(round(r["t"] * 1e9))
+            hdr = recv + int(rng.choice([-jitter_ns, jitter_ns]))
+            stamp = T["builtin_interfaces/msg/Time"](sec=hdr // 10**9, nanosec=hdr % 10**9)
+            header = T["std_msgs/msg/Header"](stamp=stamp, frame_id="")
+            js = T["sensor_msgs/msg/JointState"](header=header, name=[f"j{j}" for j in range(6)],
+                                                 position=np.array([r[c] for c in S.Q]),
+                                                 velocity=np.array([r[c] for c in S.QD]),
+                                                 effort=np.array([r[c] for c in S.TAU]))
+            w.write(cj, recv, store.serialize_cdr(js, js.__msgtype__))
+            layout = T["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
+            jm = T["std_msgs/msg/Float64MultiArray"](layout=layout, data=np.array([r[c] for c in S.JAC]))
+            w.write(cJ, recv, store.serialize_cdr(jm, jm.__msgtype__))
+            if i >= wrench_delay:
+                V = T["geometry_msgs/msg/Vector3"]
+                wr = T["geometry_msgs/msg/Wrench"](force=V(x=r["Fx"], y=r["Fy"], z=r["Fz"]),
+                                                   torque=V(x=r["Tx"], y=r["Ty"], z=r["Tz"]))
+                ws = T["geometry_msgs/msg/WrenchStamped"](header=header, wrench=wr)
+                w.write(cw, recv, store.serialize_cdr(ws, ws.__msgtype__))
+
+
+def test_rosbag_streams_share_one_clock_despite_header_jitter(tmp_path):
+    from forceest.data.readers import read_rosbag
+    from forceest.sim import simulate
+
+    rec = simulate("si", "contact", 0.2, seed=4)
+    _bag_with_jitter(tmp_path / "b", rec, jitter_ns=200, wrench_delay=20)
+    back = read_rosbag(tmp_path / "b", "si")
+    assert back.meta["clock"] == "bag"  # the Jacobian has no header: every stream on the receive stamps
+    # each row's Jacobian is the one received with that joint sample (not the previous message)
+    np.testing.assert_array_equal(back.array(S.JAC), rec.frame[S.JAC].to_numpy()[20:])
+    np.testing.assert_array_equal(back.array(S.Q), rec.frame[S.Q].to_numpy()[20:])
+    assert back.meta["trimmed_start_s"] == pytest.approx(20 / rec.rate_hz, abs=1e-9)
+    assert back.meta["first_joint_stamp_ns"] == 1_750_000_000_000_000_000
+
+
+def test_rosbag_with_headers_on_every_stream_uses_them(tmp_path):
+    from forceest.data.readers import read_rosbag
+    from forceest.sim import simulate
+
+    rec = simulate("si", "contact", 0.1, seed=4)
+    _bag_with_jitter(tmp_path / "b", rec, jitter_ns=200)
+    back = read_rosbag(tmp_path / "b", "si", topics={"jacobian": None})
+    assert back.meta["clock"] == "header"
+    np.testing.assert_array_equal(back.array(S.Q), rec.frame[S.Q].to_numpy())
+
+
+# --- the runner without loopback ------------------------------------------------------------------------
+
+def test_without_loopback_the_runner_says_so(monkeypatch, tmp_path, capsys):
+    import socket
+
+    from forceest import runner
+
+    def refuse(self, address):
+        raise OSError(101, "Network is unreachable")
+
+    monkeypatch.setattr(socket.socket, "bind", refuse)
+    code = runner.main(["--stage", "x", str(tmp_path / "in.ipynb"), str(tmp_path / "out.ipynb")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Jupyter kernels need the loopback interface" in err and "Network is unreachable" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+# --- code health ----------------------------------------------------------------------------------------
+
+def _imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+    return names
+
+
+def test_no_import_cycle_between_cli_and_commands_nor_schema_and_io():
+    assert "forceest.cli" not in _imports(SRC / "commands.py")
+    assert not {"forceest.data.schema", "forceest.data"} & _imports(SRC / "io.py")
+
+
+def test_cli_does_not_swallow_import_errors():
+    tree = ast.parse((SRC / "cli.py").read_text())
+    caught = [ast.unparse(h.type) for h in ast.walk(tree) if isinstance(h, ast.ExceptHandler) and h.type]
+    assert not any("ImportError" in c for c in caught)
+    from forceest.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert set(sub.choices) == {"simulate", "ingest", "train", "estimate", "evaluate"}
