@@ -21,6 +21,19 @@ def test_committed_params_files_load():
     ("robots: [ecm]", "robots"),
     ("filter: {k: 0}", "filter.k"),
     ("data: {source: ftp}", "data.source"),
+    ("data: {window: 0}", "data.window"),
+    ("lstm: {lr: -0.001}", "lstm.lr"),
+    ("lstm: {lr: .nan}", "lstm.lr"),
+    ("lstm: {threads: 0}", "lstm.threads"),
+    ("lstm: {plateau_patience: -1}", "lstm.plateau_patience"),
+    ("baselines: {vs_k: 0}", "baselines.vs_k"),
+    ("baselines: {vs_nprobe: 0}", "baselines.vs_nprobe"),
+    ("forces: {damping: -1.0e-4}", "forces.damping"),
+    ("forces: {cond_threshold: 0.5}", "forces.cond_threshold"),
+    ("seed: -3", "seed"),
+    ("sim: {freespace_s: 1.0e+9}", "sim.freespace_s"),
+    ("data: {val_frac: 0.7}", "data.val_frac"),
+    ("data: {source: files, freespace: {ecm: a.parquet}}", "data.freespace"),
 ])
 def test_bad_values_name_the_key(tmp_path, text, key):
     path = tmp_path / "params.yaml"
