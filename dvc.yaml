@@ -102,7 +102,7 @@ stages:
         -p robot ${item} -p seed ${seed} -p window ${data.window}
         -p hidden ${lstm.hidden} -p head ${lstm.head} -p epochs ${lstm.epochs} -p batch ${lstm.batch}
         -p lr ${lstm.lr} -p val_every ${lstm.val_every} -p patience ${lstm.patience}
-        -p plateau_patience ${lstm.plateau_patience} -p threads ${lstm.threads}
+        -p plateau_patience ${lstm.plateau_patience} -p threads ${lstm.threads} -p precision ${lstm.precision}
         -p bias_velocity_threshold ${baselines.bias_velocity_threshold} -p bias_noise_multiple ${baselines.bias_noise_multiple} -p vs_index ${baselines.vs_index}
         -p vs_nlist ${baselines.vs_nlist} -p vs_nprobe ${baselines.vs_nprobe} -p vs_k ${baselines.vs_k}
       deps:
@@ -300,6 +300,7 @@ stages:
     - results/filtered
     - results/analysis.json
     - results/sensitivity
+    - models
     params:
     - robots
     - seed
@@ -658,6 +659,7 @@ stages:
     - src/forceest/book.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
+    - src/forceest/data/readers.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py

@@ -31,6 +31,7 @@ lstm:
   patience: 4
   plateau_patience: 2
   threads: 2
+  precision: fp32        # or bf16 autocast (see the benchmark: no gain at 8 windows per batch)
 baselines:
   bias_velocity_threshold: 0.0   # 0: near-static = all |qd_j| < bias_noise_multiple x velocity-noise std
   bias_noise_multiple: 3.0

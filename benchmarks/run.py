@@ -3,8 +3,10 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 
 1. simulator speed: batched episodes vs one episode at a time, × real time on one core;
 2. LSTM training per joint (default network) and the validation RMSE it reaches;
-3. streaming step latency for all six joints (stacked NumPy cells vs six torch calls);
+3. streaming step latency for all six joints: the fast step vs the first implementation vs six torch calls;
 4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries;
+6. bf16 autocast against fp32 LSTM training (throughput, validation RMSE), and the paper variant's
+   time per joint-epoch;
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
 """
@@ -80,26 +82,38 @@ def bench_training(quick: bool) -> list[tuple]:
 def bench_streaming(quick: bool) -> list[tuple]:
     import torch
 
-    from forceest.estimators.lstm import LSTMEstimator
+    from forceest.estimators.lstm import JointLSTM, LSTMEstimator
     from forceest.robots import PSM
-    from forceest.streaming import ForceEstimator
+    from forceest.streaming import ForceEstimator, ReferenceForceEstimator
 
     torch.set_num_threads(1)
     si = PSM.from_name("si")
     est = LSTMEstimator(progress=False)
-    from forceest.estimators.lstm import JointLSTM
-
     est.nets = [JointLSTM().eval() for _ in range(6)]
-    online = ForceEstimator(est, robot=si)
     rng = np.random.default_rng(0)
     n = 2000 if quick else 10000
-    q, qd, tau = rng.normal(0, 0.2, (n, 6)), rng.normal(0, 0.2, (n, 6)), rng.normal(0, 1, (n, 6))
-    J = si.spatial_jacobian(si.home)
-    lat = []
-    for i in range(n):
-        t0 = time.perf_counter()
-        online.step(q[i], qd[i], tau[i], J)
-        lat.append(time.perf_counter() - t0)
+    # a smooth trajectory near home (the Jacobian changes every step, as on the arm)
+    q = si.home + 0.05 * np.sin(np.arange(n)[:, None] / 200.0 + np.arange(6))
+    qd, tau = rng.normal(0, 0.2, (n, 6)), rng.normal(0, 1, (n, 6))
+    Js = [si.spatial_jacobian(x) for x in q]
+
+    def run(cls) -> tuple[np.ndarray, object]:
+        online, lat = cls(est, robot=si, sma_k=30), np.empty(n)
+        for i in range(n):
+            t0 = time.perf_counter()
+            online.step(q[i], qd[i], tau[i], Js[i])
+            lat[i] = time.perf_counter() - t0
+        return lat, online
+
+    lats = {}
+    for _ in range(3):  # interleaved, so both see the same machine noise
+        for cls in (ReferenceForceEstimator, ForceEstimator):
+            lat, online = run(cls)
+            lats.setdefault(cls.__name__, []).append(lat)
+    svd = online.svd_count
+    med = {k: float(np.median(np.concatenate(v))) * 1e3 for k, v in lats.items()}
+    p99 = {k: float(np.percentile(np.concatenate(v), 99)) * 1e3 for k, v in lats.items()}
+    new, old = "ForceEstimator", "ReferenceForceEstimator"
     lat_t = []
     states = [None] * 6
     with torch.no_grad():
@@ -109,12 +123,14 @@ def bench_streaming(quick: bool) -> list[tuple]:
             for j, net in enumerate(est.nets):
                 _, states[j] = net(x, states[j])
             lat_t.append(time.perf_counter() - t0)
-    med, p99 = np.median(lat) * 1e3, np.percentile(lat, 99) * 1e3
     med_t = np.median(lat_t) * 1e3
-    return [("streaming step, 6 joints + J⁻ᵀ (NumPy stacked cells, 1 thread)", f"median {med:.3f} ms",
-             f"p99 {p99:.3f} ms"),
+    return [("streaming step, 6 joints + J⁻ᵀ + SMA: fast (float32 fused cells, SVD on demand), 1 thread",
+             f"median {med[new]:.3f} ms", f"p99 {p99[new]:.3f} ms; {svd} SVDs in {n} steps; "
+             f"{med[old] / med[new]:.1f}× faster than the first implementation"),
+            ("streaming step, the first implementation (float64 einsum, SVD every step)",
+             f"median {med[old]:.3f} ms", f"p99 {p99[old]:.3f} ms"),
             ("streaming baseline: six torch LSTM calls, no force", f"median {med_t:.3f} ms",
-             f"NumPy path is {med_t / med:.1f}× faster")]
+             f"the fast NumPy step is {med_t / med[new]:.1f}× faster")]
 
 
 def bench_vector_search(quick: bool) -> list[tuple]:
@@ -154,6 +170,62 @@ def bench_vector_search(quick: bool) -> list[tuple]:
              f"{t_np / t_flat:.1f}× NumPy; same neighbour {100 * agree:.2f} %"),
             ("vector search, FAISS IVF1024 nprobe 16 (approx.)", f"{m / t_ivf:,.0f} queries/s",
              f"{t_np / t_ivf:.1f}× NumPy; recall@1 {100 * recall:.1f} %")]
+
+
+def bench_precision(quick: bool) -> list[tuple]:
+    """fp32 vs bf16-autocast LSTM training: throughput and the validation RMSE each reaches, same epochs."""
+    import torch
+
+    from forceest.config import Params
+    from forceest.data import schema as S
+    from forceest.data.preprocess import max_torque, resample, split, windows
+    from forceest.estimators.lstm import JointLSTM, LSTMEstimator
+    from forceest.sim import simulate
+
+    torch.set_num_threads(2)
+    p = Params()
+    rec = resample(simulate("si", "freespace", 120.0 if quick else 300.0, 0), p.data.rate_hz)
+    parts = split(rec, (0.8, 0.1, 0.1), p.data.window)
+    X, Y = windows(parts.train, p.data.window)
+    x_all = parts.train.array(S.Q + S.QD)
+    epochs = 4 if quick else 20
+    rows, joint = [], 1  # joint 2 (index 1): the Si's largest gravity load
+    for batch in (8, len(X)):
+        res = {}
+        for precision in ("fp32", "bf16"):
+            est = LSTMEstimator(hidden=p.lstm.hidden, head=p.lstm.head, epochs=epochs, batch=batch, lr=p.lstm.lr,
+                                val_every=epochs, patience=epochs, window=p.data.window, progress=False,
+                                precision=precision, device="cpu")
+            est.max_torque = max_torque(parts.train)
+            _, log = est._fit_joint(joint, X, Y[:, :, joint], parts.val, x_all.mean(0), x_all.std(0) + 1e-6)
+            res[precision] = (len(X) * p.data.window * log.epochs_run / log.seconds, log.val_curve[-1][1])
+        (f32, v32), (b16, v16) = res["fp32"], res["bf16"]
+        keep = abs(v16 - v32) <= 0.02 * v32
+        rows += [(f"LSTM training fp32, Si joint 2, {batch} windows × {p.data.window} per batch, {epochs} epochs",
+                  f"{f32:,.0f} sample-steps/s", f"val RMSE {v32:.4f} N·m"),
+                 ("LSTM training bf16 autocast, same", f"{b16:,.0f} sample-steps/s",
+                  f"{b16 / f32:.2f}× fp32; val RMSE {v16:.4f} N·m ({100 * (v16 - v32) / v32:+.1f} %: "
+                  f"{'within' if keep else 'NOT within'} 2 %)")]
+    # the paper variant: 50 min of free space at 200 Hz → 480 training windows of 1000, one full batch per epoch
+    n_win = 480
+    xt = torch.randn(n_win, p.data.window, 12)
+    yt = torch.randn(n_win, p.data.window)
+    for precision in ("fp32", "bf16"):
+        net = JointLSTM(p.lstm.hidden, p.lstm.head)
+        opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+
+        def epoch(net=net, opt=opt, bf16=precision == "bf16"):
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                pred, _ = net(xt)
+            loss = torch.mean((pred.float() - yt) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+
+        t, _ = _median_time(epoch, 2 if quick else 3)
+        rows.append((f"paper variant ({n_win} windows × {p.data.window}, full batch), {precision}",
+                     f"{t:.1f} s per joint-epoch", f"1000 epochs × 6 joints ≈ {t * 6000 / 3600:.1f} h"))
+    return rows
 
 
 def bench_integrity(quick: bool) -> list[tuple]:
@@ -204,10 +276,10 @@ def bench_integrity(quick: bool) -> list[tuple]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
-    ap.add_argument("--only", choices=["sim", "train", "stream", "vs", "io"], default=None)
+    ap.add_argument("--only", choices=["sim", "train", "bf16", "stream", "vs", "io"], default=None)
     args = ap.parse_args()
-    parts = {"sim": bench_simulator, "train": bench_training, "stream": bench_streaming, "vs": bench_vector_search,
-             "io": bench_integrity}
+    parts = {"sim": bench_simulator, "train": bench_training, "bf16": bench_precision,
+             "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity}
     rows = []
     for key, fn in parts.items():
         if args.only in (None, key):

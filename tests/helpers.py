@@ -32,3 +32,32 @@ def synthetic(n: int = 4000, rate: float = 200.0, seed: int = 0, robot: str = "s
         data.update({c: arr[:, i] for i, c in enumerate(group)})
     meta = {"robot": robot, "source": "sim", "rate_hz": rate, "kind": "synthetic"}
     return S.validate(S.Recording(pd.DataFrame(data), meta))
+
+
+def lab_csv(path, robot: str = "classic", seed: int = 0, seconds: float = 30.0, rate: float = 200.0,
+            payload=None, drop: int = 0):
+    """A file shaped like a public dVRK identification recording: no header, no time column, 21 columns
+    (q, q̇, τ of the six joints plus the jaw, in that order), at ``rate``. Generated from the simulator's
+    free space; ``payload`` (the force of the tip on a load, base frame [N]) adds Jᵀ·[F, 0] to the measured
+    efforts along the same trajectory; ``drop`` removes the first samples (a run started later)."""
+    from forceest.data import preprocess as P
+    from forceest.robots import PSM
+    from forceest.sim import SimConfig, simulate
+
+    rec = P.resample(simulate(robot, "freespace", seconds, seed, config=SimConfig(episode_s=seconds)), rate)
+    q, qd, tau = rec.array(S.Q), rec.array(S.QD), rec.array(S.TAU)
+    if payload is not None:
+        psm = PSM.from_name(robot)
+        wrench = np.r_[np.asarray(payload, dtype=float), 0.0, 0.0, 0.0]
+        tau = tau + np.stack([psm.spatial_jacobian(x).T @ wrench for x in q])
+    t = np.arange(len(q)) / rate
+    jaw = 0.3 + 0.2 * np.sin(2 * np.pi * 0.4 * t)
+    cols = [q, jaw[:, None], qd, np.gradient(jaw, 1 / rate)[:, None], tau, 0.01 * jaw[:, None]]
+    table = np.hstack(cols)[drop:]
+    np.savetxt(path, table, delimiter=",", fmt="%.17g")
+    return rec, table
+
+
+#: the mapping of such a file: canonical name → 0-based column
+LAB_MAPPING = {**{f"q{j}": j - 1 for j in range(1, 7)}, **{f"qd{j}": 7 + j - 1 for j in range(1, 7)},
+               **{f"tau{j}": 14 + j - 1 for j in range(1, 7)}}

@@ -498,7 +498,7 @@ CASES = [
     ("methods-unknown", _case_methods_unknown, "field 'methods': methods this model has"),
     ("model-is-a-file", _case_model_is_file, "field 'model': a model folder, not a file"),
     ("recording-slower-than-model", _case_low_rate, "field 'rate_hz': expected ≥ 200 Hz"),
-    ("evaluate-no-sensor", _case_eval_no_truth, "field 'truth_Fx'"),
+    ("evaluate-no-sensor", _case_eval_no_truth, "carries no F/T sensor; choose --mode torque"),
     ("evaluate-corrupt", _case_eval_corrupt, "est.parquet: field 'path': an intact Parquet"),
 ]
 

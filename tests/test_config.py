@@ -34,6 +34,7 @@ def test_committed_params_files_load():
     ("sim: {freespace_s: 1.0e+9}", "sim.freespace_s"),
     ("data: {val_frac: 0.7}", "data.val_frac"),
     ("data: {source: files, freespace: {ecm: a.parquet}}", "data.freespace"),
+    ("lstm: {precision: fp16}", "lstm.precision"),
 ])
 def test_bad_values_name_the_key(tmp_path, text, key):
     path = tmp_path / "params.yaml"

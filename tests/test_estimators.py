@@ -164,3 +164,19 @@ def test_ivf_with_few_probes_never_returns_a_missing_neighbour():
     same = [set(a) == set(b) for a, b in zip(ids[redone], exact[redone], strict=True)]
     assert np.mean(same) > 0.95  # float32 near-ties aside
     assert np.isfinite(ivf.predict_torque(test)).all()
+
+
+def test_bf16_training_runs_keeps_float32_weights_and_records_its_precision(tmp_path):
+    import json
+
+    import torch
+
+    train = synthetic(400, seed=13)  # bf16 autocast is slow for tiny networks on a CPU: keep it small
+    est = LSTMEstimator(hidden=8, head=4, epochs=1, window=50, progress=False, device="cpu",
+                        precision="bf16").fit(train)
+    assert all(p.dtype == torch.float32 for n in est.nets for p in n.parameters())
+    assert np.isfinite(est.predict_torque(train)).all()
+    est.save(tmp_path)
+    assert json.loads((tmp_path / "config.json").read_text())["precision"] == "bf16"
+    with pytest.raises(ValueError, match="lstm.precision"):
+        LSTMEstimator(precision="fp16")

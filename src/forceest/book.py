@@ -61,6 +61,7 @@ class Context:
         self.t3 = pd.read_csv(res / "tables" / "table3_pid_gains.csv")
         self.t2x = pd.read_csv(res / "tables" / "table2_extended_wide.csv")
         self.t2x_long = pd.read_csv(res / "tables" / "table2_extended.csv")
+        self.torque = pd.read_csv(res / "tables" / "torque_space.csv")
         self.claims = pd.read_csv(res / "claims.csv")
         self.headline = self.metrics["headline"]
         self.sens = pd.read_csv(res / "tables" / "sensitivity_reading.csv")
@@ -92,6 +93,23 @@ class Context:
                 f"{_md(df, floatfmt)}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
                                  "notebooks/07_report", what=name))
+
+    def ours_table(self, name: str, caption: str, floatfmt: str = ".4f") -> str:
+        """A numbered table of ours (no counterpart in the paper) made by the report stage."""
+        df = {"torque_space": self.torque}[name]
+        return (f":::{{table}} (ours; the paper has no counterpart) {caption} — {self.source_label} data\n"
+                f":name: {name}\n\n{_md(df, floatfmt)}\n:::\n\n"
+                + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
+                                 "notebooks/07_report", what=name))
+
+    @staticmethod
+    def canonical_md() -> str:
+        """The canonical column names a lab's files are mapped onto, with their units (from the reader)."""
+        from forceest.data.readers import CANONICAL
+
+        rows = [(n, u, "required" if req else "optional") for n, u, req in CANONICAL if not n.startswith("J")]
+        rows.append(("J11 … J66", "spatial Jacobian entry, row-major (else computed from q)", "optional"))
+        return _md(pd.DataFrame(rows, columns=["name", "unit", ""]))
 
     def reproduce(self, stage: str, files: list[str], notebook: str, what: str | None = None) -> str:
         """The box under a figure or table: the command that remakes it alone, its parameters with their

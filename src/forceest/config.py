@@ -36,7 +36,7 @@ class DataParams:
     """Where the recordings come from and how they are prepared."""
 
     source: str = "sim"  #: "sim" (simulate) or "files" (ingest the recordings listed below)
-    freespace: dict = field(default_factory=dict)  #: robot → recording path (source: files)
+    freespace: dict = field(default_factory=dict)  #: robot → recording path, {path, format, …}, or a list (episodes)
     contact: dict = field(default_factory=dict)  #: robot → recording path (source: files)
     rate_hz: float = 200.0  #: rate after down-sampling [Hz]
     val_frac: float = 0.1  #: validation fraction of free space (train = 1 − val − test)
@@ -57,6 +57,7 @@ class LSTMParams:
     patience: int = 4  #: early stop after N validations without improvement
     plateau_patience: int = 2  #: reduce-on-plateau patience, in validations
     threads: int = 2  #: CPU threads for torch (the Tanh scale max_torque comes from the training data)
+    precision: str = "fp32"  #: training arithmetic: "fp32", or "bf16" autocast (float32 master weights; see benchmarks)
 
 
 @dataclass
@@ -197,6 +198,8 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
             bad(f"lstm.{key}", "a positive integer", getattr(p.lstm, key))
     if p.lstm.plateau_patience < 0:
         bad("lstm.plateau_patience", "an integer ≥ 0", p.lstm.plateau_patience)
+    if p.lstm.precision not in ("fp32", "bf16"):
+        bad("lstm.precision", "'fp32' or 'bf16'", p.lstm.precision)
     if not (0 < p.lstm.lr < 1):
         bad("lstm.lr", "a learning rate in (0, 1)", p.lstm.lr)
     if p.baselines.vs_index not in ("flat", "ivf"):

@@ -54,19 +54,29 @@ def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[P
 
 def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
     """Copy a lab's own recordings (any supported format) into data/raw as canonical Parquet."""
-    from forceest.data.readers import read_any
+    from forceest.data.readers import concat_episodes, read_any
 
     out = []
     for kind, table in (("freespace", params.data.freespace), ("contact", params.data.contact)):
         spec = table.get(robot)
         if spec is None:
             raise S.RecordingError("params.yaml", f"data.{kind}.{robot}",
-                                   "a recording path or {path, format, …} for data.source: files")
-        spec = {"path": spec} if isinstance(spec, str) else dict(spec)
-        path = spec.pop("path")
-        fmt = spec.pop("format", "parquet")
-        s2b = spec.pop("sensor_to_base", None)
-        rec = read_any(path, fmt, robot=robot, sensor_to_base=s2b, **spec)
+                                   "a recording path or {path, format, …} (or, for free space, a list of "
+                                   "them) for data.source: files")
+        specs = spec if isinstance(spec, list) else [spec]
+        if kind == "contact" and len(specs) != 1:
+            raise S.RecordingError("params.yaml", f"data.contact.{robot}", "one contact recording")
+        recs, paths = [], []
+        for one in specs:
+            one = {"path": one} if isinstance(one, str) else dict(one)
+            path = one.pop("path", None)
+            if path is None:
+                raise S.RecordingError("params.yaml", f"data.{kind}.{robot}.path", "the recording's path")
+            fmt = one.pop("format", "parquet")
+            s2b = one.pop("sensor_to_base", None)
+            recs.append(read_any(path, fmt, robot=robot, sensor_to_base=s2b, **one))
+            paths.append(path)
+        rec = concat_episodes(recs, paths)  # several free-space files: the episodes of one recording
         rec.meta["kind"] = kind
         dest = raw_path(root, robot, kind)
         dest.parent.mkdir(parents=True, exist_ok=True)
@@ -85,7 +95,8 @@ def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
     ct = P.resample(S.read_parquet(raw_path(root, robot, "contact")), params.data.rate_hz)
     if not ct.has("wrench"):
         raise S.RecordingError(raw_path(root, robot, "contact"), "Fx",
-                               "F/T sensor columns Fx..Tz in the contact recording (the ground truth)")
+                               "F/T sensor columns Fx..Tz in the contact recording (the pipeline scores Table II "
+                               "against them; without a sensor use `forceest evaluate --mode torque|reference|known`)")
     parts = P.split(fs, split_fractions(params), params.data.window)
     summary = {}
     for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), ("contact", ct)):
@@ -118,7 +129,8 @@ def make_estimators(params: Params, progress: bool = True) -> dict:
         "vector_search_scaled": ScaledVectorSearch(**vs),
         "lstm": LSTMEstimator(hidden=lp.hidden, head=lp.head, epochs=lp.epochs, batch=lp.batch, lr=lp.lr,
                               val_every=lp.val_every, patience=lp.patience, plateau_patience=lp.plateau_patience,
-                              window=params.data.window, seed=params.seed, threads=lp.threads, progress=progress),
+                              window=params.data.window, seed=params.seed, threads=lp.threads, progress=progress,
+                              precision=lp.precision),
     }
 
 
@@ -126,6 +138,17 @@ def torque_rmse(est, rec: S.Recording) -> list[float]:
     """Per-joint RMSE of τ̂ against the measured effort on a free-space recording [N·m | N]."""
     err = est.predict_torque(rec) - rec.array(S.TAU)
     return np.sqrt(np.mean(err ** 2, axis=0)).tolist()
+
+
+def _vs_distances(fitted: dict, test: S.Recording) -> dict:
+    """Median and 99th percentile of the held-out samples' distance to their nearest vector-search entry."""
+    out = {}
+    for name in ("vector_search", "vector_search_scaled"):
+        if name in fitted:
+            est = fitted[name]
+            d = np.sqrt(np.maximum(est.search(est._features(test))[0][:, 0], 0.0))
+            out[name] = {"median": float(np.median(d)), "p99": float(np.percentile(d, 99))}
+    return out
 
 
 def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_dir: Path,
@@ -160,9 +183,14 @@ def fit_estimators(params: Params, train: S.Recording, val: S.Recording, model_d
         if test is not None:
             summary[name]["test_torque_rmse"] = torque_rmse(est, test)
         fitted[name] = est
+    seen = train.array(S.Q) if val is None else np.vstack([train.array(S.Q), val.array(S.Q)])
     extra = {"source": train.meta.get("source"), "train_rows": len(train.frame),
              "test_rows": None if test is None else len(test.frame), "warnings": summary["warnings"],
-             "summary": {k: v for k, v in summary.items() if k in fitted}}
+             "summary": {k: v for k, v in summary.items() if k in fitted},
+             # what `forceest estimate` compares a recording with: the q range the estimators saw, and how far
+             # held-out free space lies from the vector-search tables (its nearest-neighbour distances)
+             "train_range": {"q_min": seen.min(axis=0).tolist(), "q_max": seen.max(axis=0).tolist()},
+             "vs_test_distance": {} if test is None else _vs_distances(fitted, test)}
     save_model(model_dir, fitted, robot=train.robot, rate_hz=train.rate_hz, extra=extra)
     return summary
 
@@ -313,6 +341,9 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     tables.write_table(t2, tab / "table2_benchmark", f"RMSE [N] per method, range [N], % of range ({tag})")
     tables.write_table(t3, tab / "table3_pid_gains", "PID gains, Classic / Si", floatfmt=".3g")
     io.write_csv(tab / "table2_extended.csv", ext)
+    manifests = {r: json.loads((root / "models" / r / "manifest.json").read_text()) for r in params.robots}
+    tables.write_table(tables.torque_space(manifests), tab / "torque_space",
+                       f"held-out free-space torque RMSE per joint [N·m; joint 3 N] ({tag})", floatfmt=".4f")
     tables.write_table(tables.table2_extended_wide(ext), tab / "table2_extended_wide",
                        f"RMSE [N] of every method, unfiltered and after the SMA ({tag})")
     claim_list = claims.rmse_claims(frames, params.seed) + claims.experiment_claims(analysis)

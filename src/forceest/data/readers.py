@@ -137,40 +137,141 @@ def read_authors_csv(folder: str | Path, robot: str, sensor_to_base: np.ndarray 
                     jacobian=jac, wrench=wrench, sensor_to_base=sensor_to_base)
 
 
-def read_generic_csv(path: str | Path, robot: str, mapping: dict[str, str],
-                     sensor_to_base: np.ndarray | None = None) -> S.Recording:
-    """Read one CSV whose columns are named by ``mapping`` (canonical name → CSV column).
+#: the canonical columns a mapping may name: (name, unit, required)
+CANONICAL = ([("t", "s, time since any origin, strictly rising (or --rate HZ without a time column)", False)]
+             + [(f"q{j}", "m" if j == 3 else "rad", True) for j in S.JOINTS]
+             + [(f"qd{j}", "m/s" if j == 3 else "rad/s", True) for j in S.JOINTS]
+             + [(f"tau{j}", "N" if j == 3 else "N·m", True) for j in S.JOINTS]
+             + [(c, "N (F/T sensor, sensor frame)" if c.startswith("F") else "N·m (F/T sensor)", False)
+                for c in S.WRENCH]
+             + [(c, "spatial Jacobian entry, row-major", False) for c in S.JAC])
 
-    ``mapping`` must name ``t`` and q1..q6, qd1..qd6, tau1..tau6; it may name the wrench and
-    Jacobian columns. Unmapped canonical columns that exist under their own name are used.
+
+def canonical_help() -> str:
+    """The canonical names and units, compactly (for --help, the README and the book)."""
+    return ("t [s] (or --rate); q1..q6 [rad; q3 m], qd1..qd6 [rad/s; qd3 m/s], tau1..tau6 [N·m; tau3 N] "
+            "(required); Fx Fy Fz [N] Tx Ty Tz [N·m] (F/T sensor, sensor frame; optional); J11..J66 "
+            "(6×6 spatial Jacobian, row-major; optional, else computed from q)")
+
+
+def mapping_template() -> str:
+    """A YAML mapping with every canonical name and its unit, to fill in (``ingest --mapping-template``)."""
+    lines = ["# forceest csv mapping: canonical name -> your column.",
+             "# With a header row: the column's name. With --no-header: its 0-based index (0 = first column).",
+             "# Delete the optional lines you do not have; columns of the file that are not named are ignored.",
+             "# Units are the canonical ones: convert before ingesting (degrees, mm, mN·m are refused).", ""]
+    for name, unit, required in CANONICAL:
+        lines.append(f"{name}: null    # [{unit}]{'  required' if required else '  optional'}")
+    return "\n".join(lines) + "\n"
+
+
+def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base: np.ndarray | None = None,
+                     header: bool = True, rate_hz: float | None = None, delimiter: str = ",") -> S.Recording:
+    """Read one CSV whose columns are named by ``mapping`` (canonical name → your column).
+
+    ``mapping`` must name q1..q6, qd1..qd6, tau1..tau6 and ``t`` (or give ``rate_hz`` when the file has
+    no time column); it may name the wrench and Jacobian columns. With ``header=False`` the values are
+    0-based column indices; with a header they are column names (an integer is a position). Unmapped
+    canonical columns that exist under their own name are used.
     """
     path = Path(path)
     if not path.is_file():
         raise S.RecordingError(path, "path", "an existing CSV file")
     if path.stat().st_size == 0:
-        raise S.RecordingError(path, "t", "a CSV with a header row and data (the file is empty)")
+        raise S.RecordingError(path, "t", "a CSV with data (the file is empty)")
     try:
-        df = pd.read_csv(path)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise S.RecordingError(path, "path", f"a readable CSV ({exc})") from None
+        df = pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
+        raise S.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:160]})") from None
+    mapping = {k: v for k, v in mapping.items() if v is not None}  # a template's unfilled lines
+    names = [c[0] for c in CANONICAL]
+    for key in mapping:
+        if key not in names:
+            import difflib
+
+            near = difflib.get_close_matches(str(key), names, n=1)
+            raise S.RecordingError(path, f"mapping.{key}", "a canonical name (t, q1..q6, qd1..qd6, tau1..tau6, "
+                                   f"Fx..Tz, J11..J66){f'; did you mean {near[0]!r}?' if near else ''}")
+    if not header:
+        bad = {k: v for k, v in mapping.items() if isinstance(v, bool) or not isinstance(v, int)}
+        if bad:
+            k = next(iter(bad))
+            raise S.RecordingError(path, f"mapping.{k}", f"a 0-based column index with --no-header "
+                                   f"(got {bad[k]!r})")
+        if header is False and len(df) and df.shape[1] > 0 and \
+                not pd.to_numeric(df.iloc[0], errors="coerce").notna().all():
+            raise S.RecordingError(path, "header", "numbers in the first row with --no-header (it holds text: "
+                                   "is there a header row? drop --no-header and map by name)")
+
+    def source(name: str):
+        if name in mapping:
+            return mapping[name]
+        return name if header and name in df.columns else None
 
     def col(name: str) -> np.ndarray:
-        src = mapping.get(name, name)
-        if src not in df.columns:
-            raise S.RecordingError(path, src, f"a column for {name!r} (have {list(df.columns)[:12]}…)")
-        values = pd.to_numeric(df[src], errors="coerce").to_numpy(dtype=float)
+        src = source(name)
+        if src is None:
+            have = list(df.columns)[:12] if header else f"{df.shape[1]} columns, 0..{df.shape[1] - 1}"
+            raise S.RecordingError(path, name, f"a column for {name!r} in the mapping (have {have})")
+        if isinstance(src, int) and not isinstance(src, bool):
+            if not 0 <= src < df.shape[1]:
+                raise S.RecordingError(path, f"mapping.{name}", f"a column index in 0..{df.shape[1] - 1} "
+                                       f"(got {src})")
+            series, label = df.iloc[:, src], f"{name} (column {src})"
+        else:
+            if src not in df.columns:
+                raise S.RecordingError(path, src, f"a column for {name!r} (have {list(df.columns)[:12]}…)")
+            series, label = df[src], src
+        values = pd.to_numeric(series, errors="coerce").to_numpy(dtype=float)
         if not np.isfinite(values).all():
             row = int(np.argmax(~np.isfinite(values)))
-            raise S.RecordingError(path, src, f"finite numbers (NaN or text at data row {row + 1})")
+            raise S.RecordingError(path, label, f"finite numbers (NaN or text at data row {row + 1})")
         return values
 
-    t = col("t")
+    if source("t") is not None:
+        t = col("t")
+    elif rate_hz is not None:
+        t = np.arange(len(df)) / float(rate_hz)
+    else:
+        raise S.RecordingError(path, "t", "a time column in the mapping, or --rate HZ for a file without one")
     q, qd, tau = (np.column_stack([col(c) for c in g]) for g in (S.Q, S.QD, S.TAU))
-    has = lambda group: all(mapping.get(c, c) in df.columns for c in group)  # noqa: E731
+    has = lambda group: all(source(c) is not None for c in group)  # noqa: E731
     wrench = (t, np.column_stack([col(c) for c in S.WRENCH])) if has(S.WRENCH) else None
     jac = (t, np.column_stack([col(c) for c in S.JAC])) if has(S.JAC) else None
     return assemble(t, q, qd, tau, robot, path, jacobian=jac, wrench=wrench,
-                    sensor_to_base=sensor_to_base)
+                    sensor_to_base=sensor_to_base, rate_hz=rate_hz)
+
+
+def concat_episodes(recs: list[S.Recording], paths: list) -> S.Recording:
+    """Several recordings of one arm → one recording whose episodes are theirs, renumbered in order.
+
+    Each file keeps its episodes (a window or a split part never spans two files); time runs on,
+    one sample period after the previous file's end. Robot, rate, columns and sensor transform must agree.
+    """
+    if len(recs) == 1:
+        return recs[0]
+    first = recs[0]
+    frames, t_next, ep_next, origins = [], 0.0, 0, []
+    for rec, path in zip(recs, paths, strict=True):
+        for key, want, got in (("meta.robot", first.robot, rec.robot), ("meta.rate_hz", first.rate_hz, rec.rate_hz)):
+            if want != got:
+                raise S.RecordingError(path, key, f"the same value as {paths[0]} ({want!r}); got {got!r}")
+        if set(rec.frame.columns) != set(first.frame.columns):
+            extra = sorted(set(rec.frame.columns) ^ set(first.frame.columns))
+            raise S.RecordingError(path, extra[0], f"the same columns as {paths[0]} (differs in {extra[:4]})")
+        s2b, s2b0 = rec.sensor_to_base, first.sensor_to_base
+        if (s2b is None) != (s2b0 is None) or (s2b is not None and not np.allclose(s2b, s2b0)):
+            raise S.RecordingError(path, "meta.sensor_to_base", f"the same sensor transform as {paths[0]}")
+        f = rec.frame[list(first.frame.columns)].copy()
+        f["t"] = f["t"] - f["t"].iloc[0] + t_next
+        ids = {e: ep_next + i for i, e in enumerate(pd.unique(f["episode"]))}
+        f["episode"] = f["episode"].map(ids).astype(np.int64)
+        origins.append({"file": str(path), "episodes": sorted(ids.values()), "rows": len(f)})
+        ep_next += len(ids)
+        t_next = float(f["t"].iloc[-1]) + 1.0 / first.rate_hz
+        frames.append(f)
+    meta = dict(first.meta, origin=[o["file"] for o in origins], files=origins)
+    return S.validate(S.Recording(pd.concat(frames, ignore_index=True), meta), paths[0])
 
 
 def read_rosbag(path: str | Path, robot: str, topics: dict[str, str] | None = None,
@@ -324,9 +425,15 @@ MSGTYPES = {"joints": ("sensor_msgs/msg/JointState",),
             "wrench": ("geometry_msgs/msg/WrenchStamped",)}
 
 
-def read_any(path: str | Path, fmt: str, robot: str | None = None, mapping: dict | None = None,
-             topics: dict | None = None, sensor_to_base=None) -> S.Recording:
-    """Dispatch on ``fmt`` (one of ``FORMATS``)."""
+def read_any(path, fmt: str, robot: str | None = None, mapping: dict | None = None,
+             topics: dict | None = None, sensor_to_base=None, header: bool = True, rate_hz: float | None = None,
+             delimiter: str = ",") -> S.Recording:
+    """Dispatch on ``fmt`` (one of ``FORMATS``); a list of paths becomes the episodes of one recording."""
+    if isinstance(path, (list, tuple)):
+        if not path:
+            raise S.RecordingError(None, "path", "at least one recording")
+        recs = [read_any(p, fmt, robot, mapping, topics, sensor_to_base, header, rate_hz, delimiter) for p in path]
+        return concat_episodes(recs, list(path))
     if fmt == "parquet":
         return S.read_parquet(path)
     if robot not in S.ROBOTS:
@@ -334,7 +441,7 @@ def read_any(path: str | Path, fmt: str, robot: str | None = None, mapping: dict
     if fmt == "authors-csv":
         return read_authors_csv(path, robot, sensor_to_base)
     if fmt == "csv":
-        return read_generic_csv(path, robot, mapping or {}, sensor_to_base)
+        return read_generic_csv(path, robot, mapping or {}, sensor_to_base, header, rate_hz, delimiter)
     if fmt == "rosbag":
         return read_rosbag(path, robot, topics, sensor_to_base)
     raise S.RecordingError(path, "format", f"one of {FORMATS} (got {fmt!r})")

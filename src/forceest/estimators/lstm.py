@@ -77,7 +77,7 @@ class LSTMEstimator(TorqueEstimator):
     def __init__(self, *, hidden: int = 128, head: int = 64, epochs: int = 60, batch: int = 8,
                  lr: float = 1e-3, val_every: int = 5, patience: int = 4, plateau_patience: int = 2,
                  window: int = 1000, max_torque: list | None = None, seed: int = 0, threads: int = 2,
-                 progress: bool = True, device: str | None = None):
+                 progress: bool = True, device: str | None = None, precision: str = "fp32"):
         ints = dict(hidden=hidden, head=head, epochs=epochs, batch=batch, val_every=val_every,
                     patience=patience, threads=threads)
         self.hp = {k: check_int(f"lstm.{k}", v) for k, v in ints.items() if k != "threads"}
@@ -92,6 +92,9 @@ class LSTMEstimator(TorqueEstimator):
                 raise ValueError(f"max_torque: expected six positive numbers, got {max_torque!r}")
         if device not in (None, "cpu", "cuda"):
             raise ValueError(f"device: expected 'cpu', 'cuda' or None (auto), got {device!r}")
+        if precision not in ("fp32", "bf16"):
+            raise ValueError(f"lstm.precision: expected 'fp32' or 'bf16', got {precision!r}")
+        self.precision = precision
         self.max_torque_param = max_torque
         self.threads, self.progress, self.device = check_int("lstm.threads", threads), progress, device
         self.nets: list[JointLSTM] = []
@@ -142,8 +145,10 @@ class LSTMEstimator(TorqueEstimator):
             total = 0.0
             for s in range(0, n, bs):
                 idx = torch.as_tensor(perm[s:s + bs], device=dev)
-                pred, _ = net(xt[idx])
-                loss = torch.mean((pred / scale - yt[idx]) ** 2)
+                # bf16: the forward pass under autocast, the weights, optimiser and loss stay float32
+                with torch.autocast(dev.type, dtype=torch.bfloat16, enabled=self.precision == "bf16"):
+                    pred, _ = net(xt[idx])
+                loss = torch.mean((pred.float() / scale - yt[idx]) ** 2)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
@@ -195,7 +200,7 @@ class LSTMEstimator(TorqueEstimator):
     # --- persistence ----------------------------------------------------------------------
     def save(self, folder: Path) -> None:
         folder = Path(folder)
-        self._write_json(folder, {"name": self.name, "hp": self.hp,
+        self._write_json(folder, {"name": self.name, "hp": self.hp, "precision": self.precision,
                                   "max_torque": self.max_torque.tolist(),
                                   "logs": [{k: v for k, v in asdict(lg).items() if k != "seconds"}
                                            for lg in self.logs]})  # wall time: not a result

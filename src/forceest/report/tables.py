@@ -89,6 +89,23 @@ def table1(results: dict[str, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["robot", "row", *AXES])
 
 
+def torque_space(manifests: dict[str, dict]) -> pd.DataFrame:
+    """Each method's per-joint torque RMSE on the held-out free-space split, from the model manifests.
+
+    What a lab without an F/T sensor can check: how well τ̂(q, q̇) predicts the measured free-space effort on
+    data the estimators did not see. Joint 3 (insertion) in N, the others in N·m.
+    """
+    rows = []
+    for robot, man in manifests.items():
+        for method, info in man.get("summary", {}).items():
+            rmse = info.get("test_torque_rmse")
+            if rmse is None:
+                continue
+            rows.append({"robot": robot, "method": method, **{f"joint{j}": float(x) for j, x in enumerate(rmse, 1)},
+                         "ave_rotary": float(np.mean([rmse[i] for i in (0, 1, 3, 4, 5)]))})
+    return pd.DataFrame(rows)
+
+
 def table3() -> pd.DataFrame:
     """Table III: the PID gains the simulator runs with (read from the robot specs)."""
     from forceest.robots import spec_for

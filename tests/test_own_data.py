@@ -1,0 +1,76 @@
+"""A lab's recordings in the pipeline and the warnings that tell a user an estimate is out of its depth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from forceest.data import schema as S
+from helpers import synthetic
+
+
+def test_repeated_freespace_flags_accumulate_instead_of_keeping_the_last():
+    from forceest.cli import build_parser
+
+    args = build_parser().parse_args(["train", "--robot", "si", "--freespace", "a.parquet", "--freespace",
+                                      "b.parquet", "c.parquet", "--out", "m", "--epochs", "5"])
+    assert args.freespace == ["a.parquet", "b.parquet", "c.parquet"] and args.epochs == 5
+    args = build_parser().parse_args(["ingest", "--in", "x.csv", "--in", "y.csv"])
+    assert args.input == ["x.csv", "y.csv"]
+
+
+def test_pipeline_ingests_a_list_of_freespace_files_as_episodes(tmp_path):
+    from forceest.config import params_from_dict
+    from forceest.pipeline import ingest_robot, raw_path
+
+    a, b = synthetic(800, seed=1, episodes=2), synthetic(600, seed=2)
+    S.write_parquet(a, tmp_path / "a.parquet")
+    S.write_parquet(b, tmp_path / "b.parquet")
+    c = synthetic(500, seed=3)
+    f = c.frame
+    for col, v in zip(S.WRENCH, (1.0, 2.0, 3.0, 0.0, 0.0, 0.0), strict=True):
+        f[col] = v
+    S.write_parquet(c, tmp_path / "c.parquet")
+    params = params_from_dict({"robots": ["si"], "sim": {"transient_s": 0.1, "pid_step_s": 0.1},
+                               "data": {"source": "files",
+                                        "freespace": {"si": [str(tmp_path / "a.parquet"), str(tmp_path / "b.parquet")]},
+                                        "contact": {"si": str(tmp_path / "c.parquet")}}})
+    ingest_robot(params, "si", tmp_path)
+    rec = S.read_parquet(raw_path(tmp_path, "si", "freespace"))
+    assert rec.frame.groupby("episode").size().tolist() == [400, 400, 600]
+    np.testing.assert_array_equal(rec.array(S.Q), np.vstack([a.array(S.Q), b.array(S.Q)]))
+    assert [x["rows"] for x in rec.meta["files"]] == [800, 600]
+
+
+def test_torque_space_table_reads_the_manifests():
+    from forceest.report.tables import torque_space
+
+    man = {"summary": {"lstm": {"test_torque_rmse": [1, 2, 3, 4, 5, 6]}, "bias": {"n_still": 3}}}
+    t = torque_space({"si": man})
+    assert t["method"].tolist() == ["lstm"] and t["joint3"].iloc[0] == 3
+    assert t["ave_rotary"].iloc[0] == pytest.approx(np.mean([1, 2, 4, 5, 6]))
+
+
+def test_estimate_warns_on_extrapolation_and_far_queries():
+    from forceest.commands import estimate_warnings
+    from forceest.estimators import VectorSearch
+
+    train = synthetic(3000, seed=4)
+    vs = VectorSearch().fit(train)
+    q = train.array(S.Q)
+    man = {"train_range": {"q_min": q.min(0).tolist(), "q_max": q.max(0).tolist()},
+           "vs_test_distance": {"vector_search": {"median": 0.01, "p99": 0.02}}}
+    assert estimate_warnings(man, train, {"vector_search": vs}) == []  # the training data itself: no warning
+    far = synthetic(3000, seed=4)
+    far.frame["q2"] = far.frame["q2"] + 0.4  # shifted beyond the training range of q2
+    lines = estimate_warnings(man, far, {"vector_search": vs})
+    assert any(ln.startswith("extrapolation: q2 leaves the training range") for ln in lines)
+    assert any("vector_search:" in ln and "farther from the table" in ln for ln in lines)
+
+
+def test_the_book_lists_the_canonical_names_with_units():
+    from forceest.book import Context
+
+    md = Context.canonical_md()
+    for name, unit in (("tau3", "N"), ("tau1", "N·m"), ("qd3", "m/s"), ("q1", "rad"), ("Fx", "N")):
+        assert any(line.split("|")[1].strip() == name and unit in line for line in md.splitlines()[2:]), name
