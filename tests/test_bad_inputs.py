@@ -467,7 +467,7 @@ CASES = [
     ("sim-out-is-folder", _case_sim_out_folder, "field 'out': a file path, not a folder"),
     ("train-out-is-file", _case_train_out_file, "field 'out': a folder for the model"),
     ("train-out-unwritable", _case_train_out_unwritable, "forceest-model: field 'out': a writable folder"),
-    ("train-out-not-empty", _case_train_out_full, "pass --force"),
+    ("train-out-not-empty", _case_train_out_full, "no manifest.json: not a model, so it is left alone"),
     ("train-robot-mismatch", _case_train_robot, "--robot: 'classic' but"),
     ("vs_k-0", _case_vs_k_zero, "baselines.vs_k: expected an integer ≥ 1"),
     ("vs_k-above-table", _case_vs_k_table, "baselines.vs_k: expected at most the table size"),

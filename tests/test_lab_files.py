@@ -204,10 +204,40 @@ def test_a_misspelt_mapping_key_and_a_text_index_are_named(tmp_path):
     lab_csv(tmp_path / "x.csv", seconds=2.0)
     base = ["ingest", "--format", "csv", "--robot", "classic", "--no-header", "--rate", "200", "--in",
             tmp_path / "x.csv", "--out", tmp_path / "x.parquet", "--mapping", tmp_path / "m.yaml"]
-    (tmp_path / "m.yaml").write_text(yaml.safe_dump({**LAB_MAPPING, "tua1": 3}))
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump({**LAB_MAPPING, "tua1": 20}))
     r = inproc(*base, ok=False)
     assert r.returncode == 2 and "mapping.tua1" in r.stderr and "did you mean 'tau1'" in r.stderr
     (tmp_path / "m.yaml").write_text(yaml.safe_dump({**LAB_MAPPING, "q1": "pos1"}))
     r = inproc(*base, ok=False)
     assert r.returncode == 2 and "mapping.q1" in r.stderr and "0-based column index" in r.stderr
     assert not (tmp_path / "x.parquet").exists()
+
+
+def test_what_a_stranger_tried_is_refused_before_anything_is_written(lab, tmp_path):
+    """Found by an outside review: each is exit 2, one line, and nothing written or overwritten."""
+    rec = lab / "b.parquet"
+    before = rec.read_bytes()
+    r = inproc("estimate", "--model", lab / "model", "--recording", rec, "--out", rec, ok=False)
+    assert r.returncode == 2 and "is the --recording itself" in r.stderr and rec.read_bytes() == before
+    keep = tmp_path / "notes"
+    keep.mkdir()
+    (keep / "mine.txt").write_text("mine")
+    r = inproc("train", "--robot", "classic", "--freespace", lab / "a.parquet", "--out", keep, "--force", ok=False)
+    assert r.returncode == 2 and "no manifest.json" in r.stderr and (keep / "mine.txt").exists()
+    r = inproc("evaluate", "--estimates", lab / "est_b.parquet", "--mode", "torque", "--out", tmp_path, ok=False)
+    assert r.returncode == 2 and "a file path, not a folder" in r.stderr
+    r = inproc("estimate", "--model", lab / "model", "--recording", rec, "--out", tmp_path / "e.parquet", "--k",
+               "100000", ok=False)
+    assert r.returncode == 2 and "--k: expected at most the longest episode" in r.stderr
+    r = inproc("evaluate", "--estimates", rec, "--mode", "known", "--known-force", "0,0,1", ok=False)
+    assert r.returncode == 2 and "not one: estimate it first" in r.stderr
+    r = inproc("ingest", "--format", "parquet", "--robot", "si", "--in", rec, "--out", tmp_path / "x.parquet", ok=False)
+    assert r.returncode == 2 and "--robot: 'si' but" in r.stderr
+    (tmp_path / "dup.yaml").write_text(yaml.safe_dump({**LAB_MAPPING, "q2": 0}))
+    r = inproc("ingest", "--format", "csv", "--robot", "classic", "--no-header", "--rate", "200", "--mapping",
+               tmp_path / "dup.yaml", "--in", lab / "run_a.csv", "--out", tmp_path / "x.parquet", ok=False)
+    assert r.returncode == 2 and "mapping.q2" in r.stderr and "already mapped to 'q1'" in r.stderr
+    r = inproc("ingest", "--format", "csv", "--robot", "classic", "--no-header", "--rate", "0", "--mapping",
+               tmp_path / "dup.yaml", "--in", lab / "run_a.csv", "--out", tmp_path / "x.parquet", ok=False)
+    assert r.returncode == 2 and "sampling rate in Hz" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dup.yaml", "notes"]

@@ -73,4 +73,4 @@ def test_the_book_lists_the_canonical_names_with_units():
 
     md = Context.canonical_md()
     for name, unit in (("tau3", "N"), ("tau1", "N·m"), ("qd3", "m/s"), ("q1", "rad"), ("Fx", "N")):
-        assert any(line.split("|")[1].strip() == name and unit in line for line in md.splitlines()[2:]), name
+        assert any(line.split("|")[1].strip() == f"`{name}`" and unit in line for line in md.splitlines()[2:]), name

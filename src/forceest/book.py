@@ -107,9 +107,10 @@ class Context:
         """The canonical column names a lab's files are mapped onto, with their units (from the reader)."""
         from forceest.data.readers import CANONICAL
 
-        rows = [(n, u, "required" if req else "optional") for n, u, req in CANONICAL if not n.startswith("J")]
-        rows.append(("J11 … J66", "spatial Jacobian entry, row-major (else computed from q)", "optional"))
-        return _md(pd.DataFrame(rows, columns=["name", "unit", ""]))
+        rows = [(f"`{n}`", u.replace("--rate HZ", "`--rate HZ`"), "required" if req else "optional")
+                for n, u, req in CANONICAL if not n.startswith("J")]
+        rows.append(("`J11` … `J66`", "spatial Jacobian entry, row-major (else computed from q)", "optional"))
+        return _md(pd.DataFrame(rows, columns=["name", "unit", "needed"]))
 
     def reproduce(self, stage: str, files: list[str], notebook: str, what: str | None = None) -> str:
         """The box under a figure or table: the command that remakes it alone, its parameters with their

@@ -146,8 +146,17 @@ def _mapping(path: str | None) -> dict | None:
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         first = " ".join(str(exc).split())[:160]
         raise RecordingError(mp, "mapping", f"valid YAML ({first})") from None
-    if not isinstance(mapping, dict) or not all(v is None or isinstance(v, (str, int)) for v in mapping.values()):
+    if not isinstance(mapping, dict):
         raise RecordingError(mp, "mapping", "a mapping canonical column → your column name or 0-based index")
+    for key, value in mapping.items():
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (str, int))):
+            raise RecordingError(mp, f"mapping.{key}", f"a column name or a 0-based column index (got {value!r})")
+    used: dict = {}
+    for key, value in mapping.items():
+        if value is not None and value in used:
+            raise RecordingError(mp, f"mapping.{key}", f"a column of its own (column {value!r} is already "
+                                 f"mapped to {used[value]!r})")
+        used[value] = key
     return mapping
 
 
@@ -180,10 +189,14 @@ def cmd_ingest(args) -> int:
     if args.topic and args.format != "rosbag":
         raise ValueError(f"--topic: only for --format rosbag (this is --format {args.format})")
     out = io.check_out(args.out)
+    if any(Path(i).resolve() == out.resolve() for i in args.input):
+        raise ValueError(f"--out: {out} is also an --in file (write the Parquet elsewhere)")
     inputs = args.input if len(args.input) > 1 else args.input[0]
     rec = read_any(inputs, args.format, robot=args.robot, mapping=_mapping(args.mapping), topics=_topics(args.topic),
                    sensor_to_base=_transform(args.sensor_to_base), header=not args.no_header, rate_hz=args.rate,
                    delimiter=args.delimiter or ",")
+    if args.format == "parquet" and rec.robot != args.robot:
+        raise ValueError(f"--robot: {args.robot!r} but {args.input[0]} was recorded on {rec.robot!r}")
     if args.kind:
         rec.meta["kind"] = args.kind
     write_parquet(rec, out)
@@ -219,8 +232,14 @@ def cmd_train(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise RecordingError(out, "out", "a folder for the model (this is a file)")
-    if out.is_dir() and any(out.iterdir()) and not args.force:
-        raise RecordingError(out, "out", "an empty or new folder (it holds files; pass --force to replace it)")
+    if out.is_dir() and any(out.iterdir()):
+        from forceest.estimators.store import MANIFEST
+
+        if not (out / MANIFEST).is_file():
+            raise RecordingError(out, "out", "an empty or new folder, or a model folder to replace with --force "
+                                 "(this one holds files and no manifest.json: not a model, so it is left alone)")
+        if not args.force:
+            raise RecordingError(out, "out", "an empty or new folder (it holds a model; pass --force to replace it)")
     io.check_out_dir(out)  # fail now, before training, when the folder cannot be written
     if len(set(args.freespace)) != len(args.freespace):
         dup = next(f for f in args.freespace if args.freespace.count(f) > 1)
@@ -230,8 +249,15 @@ def cmd_train(args) -> int:
         rec = read_parquet(path)
         if rec.robot != args.robot:
             raise ValueError(f"--robot: {args.robot!r} but {path} was recorded on {rec.robot!r}")
+        if rec.meta.get("kind") == "contact":
+            raise RecordingError(path, "meta.kind", "a free-space recording (this one is a contact recording: "
+                                 "the contact force would be learnt as free-space torque)")
         recs.append(rec)
     rec = P.resample(concat_episodes(recs, list(args.freespace)), params.data.rate_hz)
+    if len(rec.frame) < 3 * params.data.window:
+        raise RecordingError(", ".join(map(str, args.freespace)), "t", f"at least 3 × data.window = "
+                             f"{3 * params.data.window} samples at {params.data.rate_hz:g} Hz to split train/val/test "
+                             f"(got {len(rec.frame)}); record longer or lower data.window in --params")
     parts = P.split(rec, split_fractions(params), params.data.window)
     summary = fit_estimators(params, parts.train, parts.val, out, parts.test, progress=not args.quiet)
     summary.pop("fit_seconds")
@@ -285,6 +311,8 @@ def cmd_estimate(args) -> int:
     params = _params(args.params)
     out = io.check_out(args.out)
     model = Path(args.model)
+    if out.resolve() == Path(args.recording).resolve():
+        raise ValueError(f"--out: {out} is the --recording itself (write the estimates elsewhere)")
     man = read_manifest(model)
     rec = read_parquet(args.recording)
     rate = float(man["rate_hz"])
@@ -293,6 +321,10 @@ def cmd_estimate(args) -> int:
                          f"got {rec.rate_hz:g} Hz")
     methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
     rec = P.resample(rec, rate)
+    longest = int(rec.frame.groupby("episode").size().max())
+    if args.k is not None and args.k > longest:
+        raise ValueError(f"--k: expected at most the longest episode, {longest} samples at {rate:g} Hz "
+                         f"(got {args.k}: {args.k / rate:g} s of delay)")
     ests = load_estimators(model, robot=rec.robot, rate_hz=rec.rate_hz, methods=methods)
     frame, meta = estimate_forces(params, rec, ests)
     frame, meta = filter_frame(frame, meta, args.k if args.k is not None else params.filter.k)
@@ -325,6 +357,8 @@ def cmd_estimate(args) -> int:
 
 
 MODES = ("sensor", "torque", "reference", "known")
+#: --kind of ingest: free space (training), contact (F/T sensor), payload (a known or reference load)
+KIND_CHOICES = ("freespace", "contact", "payload", "transient", "pid_step")
 
 
 def _markdown(frame) -> str:
@@ -382,7 +416,14 @@ def cmd_evaluate(args) -> int:
     from forceest.data import schema as S
     from forceest.metrics import AXES, force_range, rmse
 
+    stem = Path(args.estimates)
+    csv_path, json_path = (stem.with_name(f"{stem.stem}.eval_{args.mode or 'sensor'}.{x}") for x in ("csv", "json"))
+    for path in (csv_path, json_path, *([args.out] if args.out else [])):
+        io.check_out(path)  # before anything is written: a bad --out leaves nothing behind
     frame, meta = io.read_frame(args.estimates)
+    if "methods" not in meta or "measured_only_Fx" not in frame.columns:
+        raise RecordingError(args.estimates, "meta.methods", "an estimates file written by `forceest estimate` "
+                             "(this is not one: estimate it first)")
     has_truth = all(f"truth_{a}" in frame.columns for a in AXES)
     mode = args.mode or ("sensor" if has_truth else None)
     if mode is None:
@@ -424,6 +465,11 @@ def cmd_evaluate(args) -> int:
             raise ValueError("--mode reference: needs --reference UNLOADED.parquet (estimates of the same trajectory "
                              "without the load)")
         other, ometa = io.read_frame(args.reference)
+        if "methods" not in ometa or "measured_only_Fx" not in other.columns:
+            raise RecordingError(args.reference, "meta.methods", "an estimates file written by `forceest estimate` "
+                                 "(this is not one: estimate the unloaded run with the same model first)")
+        if Path(args.reference).resolve() == Path(args.estimates).resolve():
+            raise ValueError("--reference: the same file as --estimates (expected the unloaded run)")
         for key in ("robot", "rate_hz", "frame"):
             if ometa.get(key) != meta.get(key):
                 raise RecordingError(args.reference, f"meta.{key}", f"the same {key} as {args.estimates} "
@@ -459,9 +505,7 @@ def cmd_evaluate(args) -> int:
         for r in rows:
             result[r["method"]] = {k: v for k, v in r.items() if k != "method"}
     table = pd.DataFrame(rows)
-    stem = Path(args.estimates)
-    csv_path = stem.with_name(f"{stem.stem}.eval_{mode}.csv")
-    json_path = stem.with_name(f"{stem.stem}.eval_{mode}.json")
+    csv_path, json_path = (stem.with_name(f"{stem.stem}.eval_{mode}.{x}") for x in ("csv", "json"))
     text = json.dumps(result, indent=2, sort_keys=True, default=float)
     io.write_csv(csv_path, table)
     io.write_text(json_path, text + "\n")
@@ -485,7 +529,12 @@ def _force3(text: str) -> tuple[float, ...]:
 
 
 def _rate(text: str) -> float:
-    value = _positive(text)
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a sampling rate in Hz, got {text!r}") from None
+    if not np.isfinite(value) or not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive sampling rate in Hz, got {text!r}")
     if value > 100_000:
         raise argparse.ArgumentTypeError(f"expected a sampling rate in Hz (≤ 100 kHz), got {text!r}")
     return value
@@ -519,9 +568,10 @@ def register(sub) -> None:
     p.add_argument("--format", choices=FORMATS)
     p.add_argument("--robot", choices=ROBOTS)
     p.add_argument("--in", dest="input", nargs="+", action="extend", metavar="FILE",
-                   help="file(s) or folder(s) to read; several become episodes")
+                   help="file(s) to read (a folder for authors-csv and ROS 2 bags); several become episodes")
     p.add_argument("--out", help="output .parquet")
-    p.add_argument("--kind", default=None, help="freespace or contact (metadata)")
+    p.add_argument("--kind", default=None, choices=KIND_CHOICES, help="what the recording is (metadata; "
+                   "train refuses contact recordings)")
     p.add_argument("--mapping", default=None, help="YAML: canonical column → CSV column (csv format)")
     p.add_argument("--mapping-template", action="store_true", help="print a mapping with every canonical name "
                    "and its unit, and exit")
