@@ -131,6 +131,9 @@ def test_evaluate_known_mode_agrees_with_the_reference_mode(lab):
     cli("evaluate", "--estimates", lab / "est_b_load.parquet", "--mode", "known", "--known-force",
         ",".join(map(str, LOAD)))
     known = json.loads((lab / "est_b_load.eval_known.json").read_text())
+    if not (lab / "est_b_load.eval_reference.json").exists():  # the reference test did not run first
+        inproc("evaluate", "--estimates", lab / "est_b_load.parquet", "--mode", "reference", "--reference",
+               lab / "est_b.parquet")
     ref = json.loads((lab / "est_b_load.eval_reference.json").read_text())
     for m in ("measured_only", "bias", "vector_search", "lstm"):
         # the reference covers the overlap only; the same error over nearly the same samples

@@ -35,15 +35,22 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _six(text: str) -> tuple[float, ...]:
-    parts = text.replace(",", " ").split()
-    try:
-        values = tuple(float(x) for x in parts)
-    except ValueError:
-        values = ()
-    if len(values) != 6 or not np.isfinite(values).all():
-        raise argparse.ArgumentTypeError(f"expected six finite numbers (q1..q6), got {text!r}")
-    return values
+def _numbers(count: int, what: str):
+    """An argparse type: ``count`` finite numbers separated by commas or spaces, else one clear line."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(x) for x in text.replace(",", " ").split())
+        except ValueError:
+            values = ()
+        if len(values) != count or not np.isfinite(values).all():
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return values
+
+    return parse
+
+
+_six = _numbers(6, "six finite numbers (q1..q6)")
+_force3 = _numbers(3, "three numbers FX,FY,FZ [N]")
 
 
 def available_memory() -> int:
@@ -515,17 +522,6 @@ def cmd_evaluate(args) -> int:
     print(_markdown(table))
     print(f"wrote {csv_path} and {json_path}")
     return 0
-
-
-def _force3(text: str) -> tuple[float, ...]:
-    parts = text.replace(",", " ").split()
-    try:
-        values = tuple(float(x) for x in parts)
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not np.isfinite(values).all():
-        raise argparse.ArgumentTypeError(f"expected three numbers FX,FY,FZ [N], got {text!r}")
-    return values
 
 
 def _rate(text: str) -> float:
