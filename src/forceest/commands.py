@@ -15,14 +15,23 @@ from forceest.errors import RecordingError
 SIM_BYTES_PER_SAMPLE = 2000
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not np.isfinite(value) or not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
+def _positive_number(what: str, upper: float = np.inf):
+    """An argparse type: a finite number in (0, upper], the message naming ``what`` it is."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not np.isfinite(value) or not 0 < value <= upper:
+            bound = f" (≤ {upper:g})" if np.isfinite(upper) else ""
+            raise argparse.ArgumentTypeError(f"expected a positive {what.removeprefix('a ')}{bound}, got {text!r}")
+        return value
+
+    return parse
+
+
+_positive = _positive_number("a number of seconds")
+_rate = _positive_number("a sampling rate in Hz", upper=100_000)
 
 
 def _positive_int(text: str) -> int:
@@ -522,18 +531,6 @@ def cmd_evaluate(args) -> int:
     print(_markdown(table))
     print(f"wrote {csv_path} and {json_path}")
     return 0
-
-
-def _rate(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a sampling rate in Hz, got {text!r}") from None
-    if not np.isfinite(value) or not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive sampling rate in Hz, got {text!r}")
-    if value > 100_000:
-        raise argparse.ArgumentTypeError(f"expected a sampling rate in Hz (≤ 100 kHz), got {text!r}")
-    return value
 
 
 def register(sub) -> None:
