@@ -105,6 +105,8 @@ stages:
         -p plateau_patience ${lstm.plateau_patience} -p threads ${lstm.threads} -p precision ${lstm.precision}
         -p bias_velocity_threshold ${baselines.bias_velocity_threshold} -p bias_noise_multiple ${baselines.bias_noise_multiple} -p vs_index ${baselines.vs_index}
         -p vs_nlist ${baselines.vs_nlist} -p vs_nprobe ${baselines.vs_nprobe} -p vs_k ${baselines.vs_k}
+        -p coulomb_velocity ${model_based.coulomb_velocity} -p accel_cutoff_hz ${model_based.accel_cutoff_hz}
+        -p hybrid_epochs ${model_based.hybrid_epochs}
       deps:
       - notebooks/03_train.ipynb
       - src/forceest/__init__.py
@@ -124,6 +126,7 @@ stages:
       - data.window
       - lstm
       - baselines
+      - model_based
       outs:
       - models/${item}
       - results/notebooks/03_train_${item}.ipynb:
@@ -242,6 +245,7 @@ stages:
       - src/forceest/estimators/base.py
       - src/forceest/estimators/baselines.py
       - src/forceest/estimators/lstm.py
+      - src/forceest/estimators/model_based.py
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
@@ -269,6 +273,89 @@ stages:
       - results/notebooks/08_sensitivity_${item}.ipynb:
           cache: false
 
+  tradeoff:
+    # beyond the paper: every causal post-filter on the unfiltered estimates, RMSE against added latency
+    foreach: ${robots}
+    do:
+      cmd: >-
+        python -m forceest.runner --stage tradeoff@${item} notebooks/10_tradeoff.ipynb results/notebooks/10_tradeoff_${item}.ipynb
+        -p robot ${item} -p k_max ${tradeoff.k_max}
+      deps:
+      - notebooks/10_tradeoff.ipynb
+      - src/forceest/__init__.py
+      - src/forceest/analysis/__init__.py
+      - src/forceest/analysis/tradeoff.py
+      - src/forceest/config.py
+      - src/forceest/data/__init__.py
+      - src/forceest/data/preprocess.py
+      - src/forceest/data/schema.py
+      - src/forceest/errors.py
+      - src/forceest/filters.py
+      - src/forceest/io.py
+      - src/forceest/metrics.py
+      - src/forceest/pipeline.py
+      - src/forceest/report/claims.py
+      - src/forceest/report/paper.py
+      - src/forceest/robots
+      - src/forceest/runner.py
+      - results/estimates/${item}.parquet
+      params:
+      - tradeoff
+      outs:
+      - results/tradeoff/${item}.csv
+      - results/notebooks/10_tradeoff_${item}.ipynb:
+          cache: false
+
+  transfer:
+    # beyond the paper: two simulated units of one arm, matched, transferred and fine-tuned
+    cmd: >-
+      python -m forceest.runner --stage transfer notebooks/11_transfer.ipynb results/notebooks/11_transfer.ipynb
+    deps:
+    - results/params.ok
+    - notebooks/11_transfer.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/transfer.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/pipeline.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/paper.py
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/sim
+    params:
+    - seed
+    - transfer
+    - sensitivity.contact_s
+    - sensitivity.epochs
+    - sensitivity.batch
+    - sim.episode_s
+    - sim.gravity_feedforward
+    - sim.pwm_ripple
+    - data
+    - lstm
+    - baselines
+    - model_based
+    - forces
+    - filter.k
+    outs:
+    - results/transfer
+    - results/notebooks/11_transfer.ipynb:
+        cache: false
+
   report:
     cmd: >-
       python -m forceest.runner --stage report notebooks/07_report.ipynb results/notebooks/07_report.ipynb
@@ -278,6 +365,7 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/tradeoff.py
     - src/forceest/analysis/transient.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -288,6 +376,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -300,7 +389,10 @@ stages:
     - results/filtered
     - results/analysis.json
     - results/sensitivity
+    - results/tradeoff
+    - results/transfer
     - models
+    - data/prepared
     params:
     - robots
     - seed
@@ -336,6 +428,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -375,6 +468,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -417,6 +511,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -458,6 +553,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -499,6 +595,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -541,6 +638,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -583,6 +681,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -622,6 +721,7 @@ stages:
     - src/forceest/estimators/base.py
     - src/forceest/estimators/baselines.py
     - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -642,6 +742,87 @@ stages:
     plots:
     - results/figures/fig8_sensitivity.csv:
         cache: false
+  fig9_filters:
+    cmd: >-
+      python -m forceest.runner --stage fig9_filters notebooks/09_figure.ipynb results/notebooks/09_figure_fig9_filters.ipynb
+      -p name fig9_filters
+    deps:
+    - notebooks/09_figure.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/pipeline.py
+    - src/forceest/report
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/sim
+    - results/tradeoff
+    - results/estimates  # only the data source, for the title
+    params:
+    - robots
+    outs:
+    - results/figures/fig9_filters.png
+    - results/figures/fig9_filters.svg
+    - results/notebooks/09_figure_fig9_filters.ipynb:
+        cache: false
+    plots:
+    - results/figures/fig9_filters.csv:
+        cache: false
+  fig10_transfer:
+    cmd: >-
+      python -m forceest.runner --stage fig10_transfer notebooks/09_figure.ipynb results/notebooks/09_figure_fig10_transfer.ipynb
+      -p name fig10_transfer
+    deps:
+    - notebooks/09_figure.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/pipeline.py
+    - src/forceest/report
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/sim
+    - results/transfer
+    params:
+    - robots
+    outs:
+    - results/figures/fig10_transfer.png
+    - results/figures/fig10_transfer.svg
+    - results/notebooks/09_figure_fig10_transfer.ipynb:
+        cache: false
+    plots:
+    - results/figures/fig10_transfer.csv:
+        cache: false
   book:
     # The HTML is not hashed into dvc.lock: its provenance page names the commit it was built from,
     # which no run can know in advance. The manifest (sha256 of every rendered source but that page)
@@ -656,14 +837,24 @@ stages:
     - book/bibliography.md
     - book/_static
     - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/transient.py
     - src/forceest/book.py
     - src/forceest/config.py
-    - src/forceest/data/__init__.py
-    - src/forceest/data/readers.py
-    - src/forceest/data/schema.py
+    - src/forceest/data
     - src/forceest/errors.py
+    - src/forceest/estimators/__init__.py
+    - src/forceest/estimators/base.py
+    - src/forceest/estimators/baselines.py
+    - src/forceest/estimators/lstm.py
+    - src/forceest/estimators/model_based.py
     - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
     - src/forceest/report/paper.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - results/pipeline.yaml
     - results/tables
@@ -686,6 +877,9 @@ stages:
     - forces
     - filter
     - sensitivity
+    - model_based
+    - tradeoff
+    - transfer
     outs:
     - book/_build/manifest.json:
         cache: false

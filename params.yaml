@@ -1,5 +1,5 @@
 # forceest — every knob of `dvc repro`. Each key is documented in src/forceest/config.py.
-# Default variant: runs end to end in ~13 min on 2 CPU cores (measured 748 s) (less data and
+# Default variant: runs end to end in ~15–16 min on 2 CPU cores (measured 994 s, see README) (less data and
 # fewer epochs than the paper; the book says so). Variants: params/smoke.yaml, params/paper.yaml.
 variant: default
 seed: 0
@@ -39,6 +39,10 @@ baselines:
   vs_nlist: 256
   vs_nprobe: 8
   vs_k: 1
+model_based:               # beyond the paper: identified dynamics + friction, and an LSTM on its residual
+  coulomb_velocity: 0.01   # tanh(qd / v) Coulomb shape [rad/s; m/s]
+  accel_cutoff_hz: 20      # low-pass of the causal qdd
+  hybrid_epochs: 5         # residual LSTM epochs (at most lstm.epochs)
 forces:
   damping: 0.0001
   cond_threshold: 1000
@@ -56,3 +60,11 @@ sensitivity:              # one factor at a time, at smaller sizes than the main
   ft_calibration_deg: [0.0, 0.25, 2.0] # sensor-to-base calibration error [deg]
   freespace_min: [1.0, 5.0, 10.0]      # free-space data [min], same gradient steps (10 min = 1 epoch)
   epochs_x: [0.5, 1.0, 4.0]            # x the sweep's epochs
+tradeoff:                 # beyond the paper: causal post-filters, accuracy against added latency
+  k_max: 60
+transfer:                 # beyond the paper: two simulated units, masses and friction +-spread (sweep sizes)
+  robot: si
+  spread: 0.1
+  freespace_s: 60
+  finetune_s: [30, 120, 300]
+  finetune_steps: 16       # gradient steps (windows, batch 1) of each fine-tuning, whatever its data

@@ -9,6 +9,7 @@ parts:
       - file: generated/methods
       - file: generated/results
       - file: generated/error_analysis
+      - file: generated/beyond
       - file: generated/comparison
       - file: generated/own_data
       - file: generated/provenance

@@ -9,6 +9,7 @@ data: {source: sim, freespace: {}, contact: {}, rate_hz: 200, val_frac: 0.1, tes
 lstm: {hidden: 128, head: 64, epochs: 1000, batch: 32764, lr: 0.001, val_every: 5, patience: 20,
        plateau_patience: 4, threads: 2, precision: fp32}
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
+model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 1000}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
 sensitivity:
@@ -22,3 +23,5 @@ sensitivity:
   ft_calibration_deg: [0.0, 0.25, 1.0, 2.0]
   freespace_min: [5.0, 25.0, 50.0]
   epochs_x: [0.5, 1.0, 2.0, 4.0]
+tradeoff: {k_max: 60}
+transfer: {robot: si, spread: 0.1, freespace_s: 300, finetune_s: [30, 120, 300], finetune_steps: 120}

@@ -8,8 +8,11 @@ data: {source: sim, freespace: {}, contact: {}, rate_hz: 200, val_frac: 0.1, tes
 lstm: {hidden: 16, head: 8, epochs: 3, batch: 8, lr: 0.001, val_every: 1, patience: 4, plateau_patience: 2,
        threads: 2, precision: fp32}
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
+model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 2}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
 sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
               contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0], freespace_min: [0.5],
               epochs_x: [1.0]}
+tradeoff: {k_max: 30}
+transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetune_steps: 2}

@@ -27,7 +27,7 @@ pytestmark = pytest.mark.slow
 
 TABLES = ("table1_filter", "table2_benchmark", "table3_pid_gains", "table2_extended_wide")
 FIGURES = ("fig1_setup", "fig2_lstm", "fig3_filter", "fig4_methods", "fig5_transient",
-           "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity")
+           "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity", "fig9_filters", "fig10_transfer")
 OUTPUTS = ("data", "models", "results", "book/_build", "book/generated", ".dvc/cache")
 
 
@@ -129,7 +129,16 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert abs(cell["rmse"].item() - t2.loc[t2["row"] == "Ave Cls", "lstm"].item()) < 1e-9
     si_cell = ext[(ext["row"] == "Ave Si") & (ext["method"] == "lstm") & ext["filtered"]]
     assert abs(si_cell["rmse"].item() - t2.loc[t2["row"] == "Ave Si", "lstm"].item()) < 1e-9
-    assert {"oracle", "vector_search_scaled"} <= set(ext["method"])
+    assert {"oracle", "vector_search_scaled", "model_based", "hybrid"} <= set(ext["method"])
+    # beyond the paper: the filter study, unit-to-unit transfer, the identified parameters
+    filters = pd.read_csv(res / "tables" / "filters.csv")
+    assert {"sma", "ema", "one_euro", "kalman"} == set(filters["family"]) and filters["rmse_ave"].notna().all()
+    assert set(filters["robot"]) == {"classic", "si"} and filters["pareto"].any()
+    transfer = pd.read_csv(res / "tables" / "unit_transfer.csv")
+    assert {"matched", "transfer", "fine-tuned"} == set(transfer["scenario"])
+    assert {"lstm", "hybrid", "model_based", "bias", "vector_search"} <= set(transfer["method"])
+    ident = pd.read_csv(res / "tables" / "identified_parameters.csv")
+    assert len(ident) == 2 * 84 and ident["true"].notna().all()
     sens = pd.read_csv(res / "tables" / "sensitivity.csv")
     assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min",
             "epochs_x"} == set(sens["factor"])
@@ -209,8 +218,9 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
         params.write_text(text)
     ran = set(re.findall(r"Running stage '([^']+)'", out))
     # the sensitivity sweep scores the Si NN after the same SMA, so it depends on filter.k too
-    assert ran == {"params", "filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "report",
-                   "fig3_filter", "fig4_methods", "fig8_sensitivity", "book"}, ran
+    # so does the transfer study (its scores after the SMA); the filter study keeps the paper's k = 30
+    assert ran == {"params", "filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "transfer",
+                   "report", "fig3_filter", "fig4_methods", "fig8_sensitivity", "fig10_transfer", "book"}, ran
     assert table2.read_text() != before  # k changed the NN column
     _run(["dvc", "repro"], smoke_repo)  # back to k = 30
     assert table2.read_text() == before  # same params and seed → the same table, byte for byte

@@ -32,9 +32,11 @@ from forceest.data import schema as S
 
 #: figure → its number in the paper (None: ours, no counterpart); the page order follows the paper's.
 FIGURES = {"fig1_setup": "1", "fig2_lstm": "2", "fig3_filter": "3", "fig4_methods": "4", "fig5_transient": "5",
-           "fig6_pid_position": "6", "fig7_pid_structure": "7", "fig8_sensitivity": None}
+           "fig6_pid_position": "6", "fig7_pid_structure": "7", "fig8_sensitivity": None, "fig9_filters": None,
+           "fig10_transfer": None}
 #: figures made from the simulated experiments whatever ``data.source`` is (transient, homing, ablation, sweep)
-ALWAYS_SIMULATED = {"fig5_transient", "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity"}
+ALWAYS_SIMULATED = {"fig5_transient", "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity",
+                    "fig10_transfer"}
 SIM_LABEL = "SIMULATED (forceest PSM simulator, Pinocchio)"
 #: table → its number in the paper; every table is made by the ``report`` stage
 TABLES = {"table1_filter": "I", "table2_benchmark": "II", "table3_pid_gains": "III"}
@@ -101,6 +103,154 @@ class Context:
                 f":name: {name}\n\n{_md(df, floatfmt)}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
                                  "notebooks/07_report", what=name))
+
+    # --- beyond the paper ---------------------------------------------------------------------
+    def beyond_table(self, df: pd.DataFrame, name: str, caption: str, stage: str, notebook: str,
+                     files: list[str], floatfmt: str = ".3g", simulated: bool = False) -> str:
+        """A numbered table of a study beyond the paper, with the reproduce box of the stage that made it."""
+        label = SIM_LABEL if simulated else self.source_label
+        return (f":::{{table}} (ours; beyond the paper) {caption} — {label} data\n:name: {name}\n\n"
+                f"{_md(df, floatfmt)}\n:::\n\n" + self.reproduce(stage, files, notebook))
+
+    def _tab(self, name: str) -> pd.DataFrame:
+        return pd.read_csv(self.root / "results" / "tables" / f"{name}.csv")
+
+    def identified_md(self) -> str:
+        """The per-joint parameters (rotor inertia, friction, offset) identified against the simulator's."""
+        df = self._tab("identified_parameters")
+        df = df[df["parameter"].str.startswith("joint")].copy()
+        wide = df.pivot_table(index="parameter", columns="robot", values=["true", "identified"], sort=False)
+        wide.columns = [f"{robot} {what}" for what, robot in wide.columns]
+        robots = [r for r in self.params.robots if f"{r} identified" in wide.columns]
+        cols = [c for r in robots for c in (f"{r} true", f"{r} identified") if c in wide.columns]
+        return self.beyond_table(wide[cols].reset_index(), "identified_parameters",
+                                 "Per-joint parameters of the model-based baseline: the simulator's true value and "
+                                 "the one identified from free space (rotor inertia [kg·m²; kg], Coulomb [N·m; N], "
+                                 "viscous [N·m·s/rad; N·s/m], constant offset [N·m; N]; joint 3 is the insertion)",
+                                 "report", "notebooks/07_report",
+                                 ["tables/identified_parameters.csv", "tables/identified_summary.csv"], ".4g")
+
+    def at_rest_md(self) -> str:
+        return self.beyond_table(self._tab("model_based_at_rest"), "model_based_at_rest",
+                                 "Torque RMSE of the model-based baseline on joints 1–3 [N·m; joint 3 N], the samples "
+                                 "where that joint is at rest (|q̇| < 0.01) against those where it moves, and the "
+                                 "share at rest", "report", "notebooks/07_report", ["tables/model_based_at_rest.csv"],
+                                 ".3g")
+
+    def at_rest_text(self) -> str:
+        """The computed reading of the at-rest split: how much larger the error is at rest, and how often."""
+        df = self._tab("model_based_at_rest")
+        parts = []
+        for (robot, name), g in df.groupby(["robot", "set"], sort=False):
+            g = g.dropna(subset=["rmse_at_rest", "rmse_moving"])
+            if len(g):
+                ratio = (g["rmse_at_rest"] / g["rmse_moving"]).median()
+                parts.append(f"{robot} {name}: {100 * g['share_at_rest'].mean():.0f} % of the joint-1–3 samples at "
+                             f"rest, the error there {ratio:.1f}× the moving one, and "
+                             f"{100 * g['share_of_sq_error_at_rest'].mean():.0f} % of the squared error (means and "
+                             "medians over the joints)")
+        return "; ".join(parts) + "."
+
+    @staticmethod
+    def friction_scales() -> str:
+        """The simulator's Stribeck velocities and encoder counts of joints 1–3, from the robot specs."""
+        from forceest.robots import calibrated_spec
+
+        s = calibrated_spec("si")
+        v = ", ".join(f"{x * 1000:g}" for x in s.stribeck_velocity[:3])
+        dt = 1.0 / 1000.0  # the servo period
+        c = ", ".join(f"{x / dt:g}" for x in s.encoder_resolution[:3])
+        return (f"its tanh switches sign over a Stribeck velocity of {v} mrad/s (joints 1, 2; mm/s for the "
+                f"insertion), while one encoder count per 1 ms servo period already reads as {c} rad/s (m/s)")
+
+    def identified_summary_md(self) -> str:
+        return _md(self._tab("identified_summary"), ".3g")
+
+    def model_based_text(self) -> str:
+        """The extended Table II's Ave rows for the LSTM, the model-based baseline and the hybrid."""
+        df = self.t2x_long
+        df = df[df["row"].str.startswith("Ave") & ~df["filtered"]]
+        parts = []
+        for robot in self.params.robots:
+            g = df[df["robot"] == robot].set_index("method")["rmse"]
+            if {"lstm", "model_based", "hybrid"} <= set(g.index):
+                parts.append(f"{robot}: NN {g['lstm']:.2f} N, model-based {g['model_based']:.2f} N, hybrid "
+                             f"{g['hybrid']:.2f} N (model-based / NN = {g['model_based'] / g['lstm']:.2f})")
+        return "; ".join(parts) + "."
+
+    def filters_md(self) -> str:
+        df = self._tab("filters_reading")
+        df = df[["robot", "method", "role", "unfiltered_rmse", "sma30_rmse", "sma30_latency_ms", "dominant",
+                 "dominant_rmse", "dominant_latency_ms", "families_dominating"]]
+        return self.beyond_table(df, "filters_reading", "Per robot and method: unfiltered, the paper's SMA k = 30 "
+                                 "and the filter that dominates it (no more latency, lower RMSE) with the lowest "
+                                 "RMSE; Ave RMSE [N], latency [ms]", "report", "notebooks/07_report",
+                                 ["tables/filters.csv", "tables/filters_reading.csv"], ".3g")
+
+    def filters_text(self) -> str:
+        """The computed verdict: which filter family dominates SMA k = 30, robot by robot."""
+        df = self._tab("filters_reading")
+        lines = []
+        for r in df.itertuples():
+            if isinstance(r.dominant, str):
+                lines.append(f"{r.robot}, {r.method} ({r.role}): **{r.dominant}** dominates the k = 30 SMA — "
+                             f"{r.dominant_rmse:.4g} N at {r.dominant_latency_ms:.0f} ms measured / "
+                             f"{r.dominant_group_delay_ms:.0f} ms DC delay, against {r.sma30_rmse:.4g} N at "
+                             f"{r.sma30_latency_ms:.0f} / {r.sma30_group_delay_ms:.0f} ms "
+                             f"({100 * (1 - r.dominant_rmse / r.sma30_rmse):.1f} % lower RMSE; families that "
+                             f"dominate it: {r.families_dominating})")
+            else:
+                lines.append(f"{r.robot}, {r.method} ({r.role}): no filter of the study dominates the k = 30 SMA")
+        full = self._tab("filters")
+        counts = full[full["dominates_sma30"]].groupby("family").size()
+        groups = full.groupby(["robot", "method"]).ngroups
+        every = [f for f in counts.index if
+                 full[full["family"] == f].groupby(["robot", "method"])["dominates_sma30"].any().sum() == groups]
+        lines.append("A family with a member that dominates the k = 30 SMA in every robot and method: "
+                     + (", ".join(f"**{f}**" for f in every) if every else "none") + ".")
+        return "\n".join(f"- {x}" for x in lines)
+
+    def transfer_md(self) -> str:
+        df = self._tab("unit_transfer")
+        df = df.assign(case=[f"{s} {a}→{b}" + (f" +{f:g} s" if f else "") for s, a, b, f in
+                             zip(df["scenario"], df["train_unit"], df["test_unit"], df["finetune_s"], strict=True)])
+        wide = df.pivot_table(index="case", columns="method", values="rmse_ave", sort=False)
+        from forceest.report.beyond import TRANSFER_METHODS
+
+        wide = wide[[m for m in TRANSFER_METHODS if m in wide.columns]]
+        return self.beyond_table(wide.reset_index(), "unit_transfer", "Ave RMSE [N] against the F/T sensor, "
+                                 "unfiltered: each unit's own estimators (matched), the other unit's (transfer), "
+                                 "and the other unit's fine-tuned or re-fitted on N s of this unit's free space",
+                                 "transfer", "notebooks/11_transfer",
+                                 ["tables/unit_transfer.csv", "tables/transfer_units.csv"], ".3g", simulated=True)
+
+    def transfer_units_md(self) -> str:
+        return _md(self._tab("transfer_units"), ".4g")
+
+    def transfer_text(self) -> str:
+        """Degradation (transfer / matched) per method and direction, and the data that recovers it."""
+        df = self._tab("unit_transfer")
+        lines = []
+        for (a, b), g in df[df["scenario"] != "matched"].groupby(["train_unit", "test_unit"], sort=False):
+            tr = g[g["scenario"] == "transfer"].set_index("method")["ratio_to_matched"]
+            parts = ", ".join(f"{m} {tr[m]:.2f}×" for m in tr.index if m != "measured_only")
+            lines.append(f"{a}→{b}, transferred as is (RMSE / the matched RMSE on unit {b}): {parts}.")
+            rec = []
+            for m in ("lstm", "hybrid"):
+                ft = g[(g["scenario"] == "fine-tuned") & (g["method"] == m)].sort_values("finetune_s")
+                hit = ft[ft["ratio_to_matched"] <= 1.05]
+                rec.append(f"{m} {hit['finetune_s'].iloc[0]:g} s" if len(hit) else f"{m} not within "
+                           f"{ft['finetune_s'].max():g} s (best {ft['ratio_to_matched'].min():.2f}×)")
+            lines.append(f"{a}→{b}, fine-tuned from unit {a}'s weights, new-unit free space needed to come within "
+                         f"5 % of the matched RMSE: " + "; ".join(rec) + ".")
+            refit = []
+            for m in ("model_based", "bias", "vector_search"):
+                ft = g[(g["scenario"] == "fine-tuned") & (g["method"] == m)].sort_values("finetune_s")
+                refit.append(f"{m} " + " / ".join(f"{x:.2f}×" for x in ft["ratio_to_matched"]))
+            sizes = " / ".join(f"{x:g} s" for x in sorted(set(g.loc[g['scenario'] == 'fine-tuned', 'finetune_s'])))
+            lines.append(f"{a}→{b}, re-fitted on unit {b}'s data alone ({sizes}; RMSE / matched, where the matched fit "
+                         f"saw {self.params.transfer.freespace_s:g} s): " + "; ".join(refit) + ".")
+        return "\n".join(f"- {x}" for x in lines)
 
     @staticmethod
     def canonical_md() -> str:
@@ -184,8 +334,9 @@ class Context:
         df = self.t2x_long[self.t2x_long["filtered"] == filtered]
         wide = df.pivot(index="row", columns="method", values="rmse")
         order = [r for r in paper.ROWS if r in wide.index]
-        cols = [m for m in ("measured_only", "bias", "vector_search", "lstm", "vector_search_scaled", "oracle")
-                if m in wide.columns]
+        from forceest.report.tables import EXTENDED_METHODS
+
+        cols = [m for m in EXTENDED_METHODS if m in wide.columns]
         return _md(wide.loc[order, cols].reset_index())
 
     def oracle_ratios(self) -> str:

@@ -73,6 +73,15 @@ class BaselineParams:
 
 
 @dataclass
+class ModelBasedParams:
+    """Beyond the paper: the identified-dynamics baseline and the hybrid (LSTM on its residual)."""
+
+    coulomb_velocity: float = 0.01  #: velocity scale of the identified Coulomb term tanh(q̇ / v) [rad/s; m/s]
+    accel_cutoff_hz: float = 20.0  #: low-pass of the causal q̈ (backward difference of q̇) [Hz]
+    hybrid_epochs: int = 5  #: epochs of the hybrid's residual LSTM (at most lstm.epochs; its other keys from lstm)
+
+
+@dataclass
 class ForceParams:
     """τ residual → tip force."""
 
@@ -105,6 +114,24 @@ class SensitivityParams:
 
 
 @dataclass
+class TradeoffParams:
+    """Beyond the paper: the post-filter's accuracy–latency trade-off (``results/tradeoff``)."""
+
+    k_max: int = 60  #: longest SMA of the sweep [samples]; the other families span the same delays
+
+
+@dataclass
+class TransferParams:
+    """Beyond the paper: unit-to-unit transfer (``results/transfer``), at the sensitivity sweep's sizes."""
+
+    robot: str = "si"  #: the robot whose two simulated units are compared
+    spread: float = 0.1  #: unit B's link masses and friction differ from unit A's by ± this fraction
+    freespace_s: float = 60.0  #: free space each unit's estimators are fitted on [s]
+    finetune_s: list = field(default_factory=lambda: [30.0, 120.0, 300.0])  #: new-unit free space to fine-tune on [s]
+    finetune_steps: int = 24  #: gradient steps (windows, batch 1) of each fine-tuning, whatever its data
+
+
+@dataclass
 class Params:
     """The whole ``params.yaml``."""
 
@@ -115,9 +142,12 @@ class Params:
     data: DataParams = field(default_factory=DataParams)
     lstm: LSTMParams = field(default_factory=LSTMParams)
     baselines: BaselineParams = field(default_factory=BaselineParams)
+    model_based: ModelBasedParams = field(default_factory=ModelBasedParams)
     forces: ForceParams = field(default_factory=ForceParams)
     filter: FilterParams = field(default_factory=FilterParams)
     sensitivity: SensitivityParams = field(default_factory=SensitivityParams)
+    tradeoff: TradeoffParams = field(default_factory=TradeoffParams)
+    transfer: TransferParams = field(default_factory=TransferParams)
 
 
 def _build(cls, values: Any, where: str, path: str):
@@ -208,6 +238,10 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
         if getattr(p.baselines, key) < 1:
             bad(f"baselines.{key}", "an integer ≥ 1 (vs_k is also checked against the table size when fitted)",
                 getattr(p.baselines, key))
+    mb = p.model_based
+    if not (mb.coulomb_velocity > 0 and mb.accel_cutoff_hz > 0 and mb.hybrid_epochs >= 1):
+        bad("model_based.coulomb_velocity / accel_cutoff_hz / hybrid_epochs", "positive values",
+            (mb.coulomb_velocity, mb.accel_cutoff_hz, mb.hybrid_epochs))
     if not p.forces.damping >= 0:
         bad("forces.damping", "a damping λ² ≥ 0", p.forces.damping)
     if not p.forces.cond_threshold >= 1:
@@ -229,6 +263,26 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     if p.baselines.bias_velocity_threshold < 0 or not p.baselines.bias_noise_multiple > 0:
         bad("baselines.bias_velocity_threshold / bias_noise_multiple", "a threshold ≥ 0 and a multiple > 0",
             (p.baselines.bias_velocity_threshold, p.baselines.bias_noise_multiple))
+    if not 30 <= p.tradeoff.k_max <= 200:
+        bad("tradeoff.k_max", "an SMA length in [30, 200] (the paper's k = 30 is the reference; the latency "
+            "search stops at 200 samples)", p.tradeoff.k_max)
+    tp = p.transfer
+    if tp.robot not in ROBOTS:
+        bad("transfer.robot", f"one of {ROBOTS}", tp.robot)
+    if not 0 < tp.spread < 1:
+        bad("transfer.spread", "a fraction in (0, 1)", tp.spread)
+    if not (tp.freespace_s > 0 and tp.finetune_steps >= 1):
+        bad("transfer.freespace_s / finetune_steps", "positive sizes", (tp.freespace_s, tp.finetune_steps))
+    if not tp.finetune_s or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e5
+                                    for v in tp.finetune_s):
+        bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
+    window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted
+    if min(tp.finetune_s) < window_s:
+        bad("transfer.finetune_s", f"durations of at least one LSTM window (data.window / data.rate_hz = "
+            f"{window_s:g} s)", tp.finetune_s)
+    if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
+        bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
+            "and below 1e5 s", tp.freespace_s)
     if p.forces.frame not in ("sensor", "base"):
         bad("forces.frame", "'sensor' or 'base'", p.forces.frame)
     return p

@@ -119,18 +119,23 @@ def load_prepared(root: Path, robot: str, name: str) -> S.Recording:
 def make_estimators(params: Params, progress: bool = True) -> dict:
     from forceest.estimators import LSTMEstimator, MeasuredOnly, ScaledVectorSearch, VectorSearch
     from forceest.estimators.baselines import BiasCompensation
+    from forceest.estimators.model_based import Hybrid, ModelBased
 
-    b, lp = params.baselines, params.lstm
+    b, lp, mb = params.baselines, params.lstm, params.model_based
     vs = dict(index=b.vs_index, k=b.vs_k, nlist=b.vs_nlist, nprobe=b.vs_nprobe, seed=params.seed)
+    lstm = dict(hidden=lp.hidden, head=lp.head, epochs=lp.epochs, batch=lp.batch, lr=lp.lr, val_every=lp.val_every,
+                patience=lp.patience, plateau_patience=lp.plateau_patience, window=params.data.window,
+                seed=params.seed, threads=lp.threads, progress=progress, precision=lp.precision)
+    model = dict(coulomb_velocity=mb.coulomb_velocity, accel_cutoff_hz=mb.accel_cutoff_hz)
     return {
         "measured_only": MeasuredOnly(),
         "bias": BiasCompensation(velocity_threshold=b.bias_velocity_threshold, noise_multiple=b.bias_noise_multiple),
         "vector_search": VectorSearch(**vs),
         "vector_search_scaled": ScaledVectorSearch(**vs),
-        "lstm": LSTMEstimator(hidden=lp.hidden, head=lp.head, epochs=lp.epochs, batch=lp.batch, lr=lp.lr,
-                              val_every=lp.val_every, patience=lp.patience, plateau_patience=lp.plateau_patience,
-                              window=params.data.window, seed=params.seed, threads=lp.threads, progress=progress,
-                              precision=lp.precision),
+        "lstm": LSTMEstimator(**lstm),
+        # beyond the paper (table2_extended only): identified dynamics, and an LSTM on its residual
+        "model_based": ModelBased(**model),
+        "hybrid": Hybrid(model=model, lstm=dict(lstm, epochs=min(lp.epochs, mb.hybrid_epochs))),
     }
 
 
@@ -319,6 +324,31 @@ def sensitivity_robot(params: Params, robot: str, root: Path = Path(".")) -> Pat
     return io.write_csv(Path(root) / "results" / "sensitivity" / f"{robot}.csv", rows)
 
 
+# --- beyond the paper: the filter trade-off, unit-to-unit transfer ------------------------------
+
+def tradeoff_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
+    """Every causal filter of the study on one robot's unfiltered estimates → results/tradeoff/{robot}.csv."""
+    from forceest.analysis import tradeoff
+    from forceest.report.claims import BASELINES
+
+    root = Path(root)
+    frames = {robot: io.read_frame(root / "results" / "estimates" / f"{robot}.parquet")}
+    return io.write_csv(root / "results" / "tradeoff" / f"{robot}.csv",
+                        tradeoff.study(frames, params.tradeoff.k_max, BASELINES))
+
+
+def transfer_stage(params: Params, root: Path = Path(".")) -> Path:
+    """Two simulated units of ``transfer.robot``: matched, transferred and fine-tuned → results/transfer/."""
+    from forceest.analysis import transfer
+
+    root = Path(root)
+    timings: dict = {}
+    df, factors = transfer.run(params, params.transfer.robot, timings)
+    io.write_json(root / "results" / "timings" / "transfer_parts.json", timings)
+    io.write_csv(root / "results" / "transfer" / "units.csv", factors)
+    return io.write_csv(root / "results" / "transfer" / "unit_transfer.csv", df)
+
+
 # --- report -----------------------------------------------------------------------------------
 
 def report_stage(params: Params, root: Path = Path(".")) -> dict:
@@ -357,6 +387,19 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     io.write_csv(tab / "sensitivity.csv", sweep[["factor", "level", "robot", "method", "axis", "rmse",
                                                   "contact_speed_rad_s", "meaning"]])
     io.write_csv(tab / "sensitivity_reading.csv", sens.reading(sweep))
+    # beyond the paper: the filter study, unit-to-unit transfer, the model-based baseline's parameters
+    from forceest.analysis import tradeoff
+    from forceest.report import beyond
+
+    filters = pd.concat([pd.read_csv(res / "tradeoff" / f"{r}.csv") for r in params.robots], ignore_index=True)
+    io.write_csv(tab / "filters.csv", filters)
+    io.write_csv(tab / "filters_reading.csv", tradeoff.reading(filters))
+    io.write_csv(tab / "unit_transfer.csv", pd.read_csv(res / "transfer" / "unit_transfer.csv"))
+    io.write_csv(tab / "transfer_units.csv", pd.read_csv(res / "transfer" / "units.csv"))
+    ident = beyond.identified_parameters(root / "models", params.robots, src)
+    io.write_csv(tab / "identified_parameters.csv", ident)
+    io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
+    io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
     return {"table1": t1, "table2": t2, "claims": claim_list}
 
 
@@ -372,6 +415,9 @@ FIGURES = {
     "fig6_pid_position": ("PID homing of joint 1", ("data/raw", "results/analysis.json")),
     "fig7_pid_structure": ("the servo loop and the Si noise ablation", ("results/analysis.json",)),
     "fig8_sensitivity": ("the sensitivity sweep", ("results/sensitivity",)),
+    "fig9_filters": ("the post-filters' accuracy against latency, with the Pareto front",
+                     ("results/tradeoff", "results/estimates")),
+    "fig10_transfer": ("unit-to-unit transfer and the fine-tuning curve", ("results/transfer",)),
 }
 
 
@@ -426,6 +472,15 @@ def figure_stage(params: Params, name: str, root: Path = Path(".")) -> list[Path
 
         analysis = json.loads((res / "analysis.json").read_text())
         return figures.fig_pid_structure(tables.table3(), analysis["ablation"], stem)
+    if name in ("fig9_filters", "fig10_transfer"):
+        from forceest.report import beyond
+
+        if name == "fig10_transfer":
+            return beyond.fig_transfer(pd.read_csv(res / "transfer" / "unit_transfer.csv"), stem)
+        sources = {io.read_frame(res / "estimates" / f"{r}.parquet")[1].get("source") for r in robots}
+        filters = pd.concat([pd.read_csv(res / "tradeoff" / f"{r}.csv") for r in robots], ignore_index=True)
+        return beyond.fig_filters(filters,
+                                  "sim" if sources == {"sim"} else "real" if sources == {"real"} else "mixed", stem)
     from forceest.report import sensitivity as sens
 
     sweep = pd.concat([pd.read_csv(res / "sensitivity" / f"{r}.csv") for r in robots], ignore_index=True)

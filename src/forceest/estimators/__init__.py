@@ -3,6 +3,7 @@
 from forceest.estimators.base import TorqueEstimator
 from forceest.estimators.baselines import BiasCompensation, MeasuredOnly, Oracle, ScaledVectorSearch, VectorSearch
 from forceest.estimators.lstm import LSTMEstimator
+from forceest.estimators.model_based import Hybrid, ModelBased
 
 #: the paper's four methods, in its column order
 ESTIMATORS: dict[str, type[TorqueEstimator]] = {
@@ -11,11 +12,15 @@ ESTIMATORS: dict[str, type[TorqueEstimator]] = {
     "vector_search": VectorSearch,
     "lstm": LSTMEstimator,
 }
-#: our additions, reported in table2_extended only: a variant, and the sim-only noise floor
+#: our additions, reported in table2_extended only: a variant, the model-based baseline and its hybrid with
+#: the LSTM, and the sim-only noise floor
 EXTRA_ESTIMATORS: dict[str, type[TorqueEstimator]] = {
     "vector_search_scaled": ScaledVectorSearch,
+    "model_based": ModelBased,
+    "hybrid": Hybrid,
     "oracle": Oracle,
 }
 
-__all__ = ["ESTIMATORS", "EXTRA_ESTIMATORS", "BiasCompensation", "LSTMEstimator", "MeasuredOnly",
+__all__ = ["ESTIMATORS", "EXTRA_ESTIMATORS", "BiasCompensation", "Hybrid", "LSTMEstimator", "MeasuredOnly",
+           "ModelBased",
            "Oracle", "ScaledVectorSearch", "TorqueEstimator", "VectorSearch"]

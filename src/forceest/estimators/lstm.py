@@ -119,15 +119,40 @@ class LSTMEstimator(TorqueEstimator):
         self.fitted_ = True
         return self
 
+    def fine_tune(self, train: Recording, val: Recording | None, epochs: int,
+                  max_windows: int | None = None) -> LSTMEstimator:
+        """A copy trained further on ``train`` for at most ``epochs``, starting from these weights (their
+        z-scoring and Tanh scale kept), with the same learning rate, schedule and early stopping.
+        ``max_windows``: train on that many of the recording's windows only (a seeded random choice)."""
+        self.check_fitted()
+        torch.set_num_threads(self.threads)
+        new = copy.copy(self)
+        new.hp = dict(self.hp, epochs=check_int("epochs", epochs))
+        X, Y = windows(train, new.hp["window"])
+        if max_windows is not None and len(X) > check_int("max_windows", max_windows):
+            pick = np.sort(np.random.default_rng([self.hp["seed"], 7]).choice(len(X), max_windows, replace=False))
+            X, Y = X[pick], Y[pick]
+        new.nets, new.logs = [], []
+        for j in range(6):
+            net, log = new._fit_joint(j, X, Y[:, :, j], val, None, None, init=self.nets[j])
+            new.nets.append(net)
+            new.logs.append(log)
+        new.fitted_ = True
+        return new
+
     def _fit_joint(self, j: int, X: np.ndarray, Y: np.ndarray, val: Recording | None,
-                   mean: np.ndarray, std: np.ndarray) -> tuple[JointLSTM, TrainLog]:
+                   mean: np.ndarray | None, std: np.ndarray | None,
+                   init: JointLSTM | None = None) -> tuple[JointLSTM, TrainLog]:
         from tqdm.std import tqdm  # not tqdm.auto: in a kernel without ipywidgets it warns
 
         hp, dev = self.hp, device(self.device)
         torch.manual_seed(hp["seed"] * 100 + j)
         gen = np.random.default_rng([hp["seed"], j])
         scale = float(self.max_torque[j])
-        net = JointLSTM(hp["hidden"], hp["head"], scale, mean, std).to(dev)
+        if init is None:
+            net = JointLSTM(hp["hidden"], hp["head"], scale, mean, std).to(dev)
+        else:
+            net = copy.deepcopy(init).to(dev)
         opt = torch.optim.Adam(net.parameters(), lr=hp["lr"])
         sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5,
                                                            patience=hp["plateau_patience"])

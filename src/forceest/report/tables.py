@@ -36,8 +36,9 @@ def table2(results: dict[str, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["row", *paper.TABLE2_COLUMNS])
 
 
-#: Methods of the extended table: the paper's four, our scaled vector search, the oracle.
-EXTENDED_METHODS = (*BASELINES, "lstm", "vector_search_scaled", "oracle")
+#: Methods of the extended table: the paper's four, our scaled vector search, the model-based baseline and
+#: its hybrid with the LSTM (beyond the paper), the oracle.
+EXTENDED_METHODS = (*BASELINES, "lstm", "vector_search_scaled", "model_based", "hybrid", "oracle")
 
 
 def table2_extended(results: dict[str, pd.DataFrame], seed: int = 0) -> pd.DataFrame:

@@ -1,0 +1,151 @@
+"""Figures and tables of the studies beyond the paper: the filter trade-off, unit-to-unit transfer and the
+identified parameters of the model-based baseline."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+FAMILY_STYLE = {"sma": ("C0", "o", "SMA (paper's filter)"), "ema": ("C1", "s", "exponential (EMA)"),
+                "one_euro": ("C2", "^", "one-euro"), "kalman": ("C3", "D", "Kalman (force + rate)")}
+TRANSFER_METHODS = ("measured_only", "bias", "vector_search", "lstm", "model_based", "hybrid")
+
+
+def fig_filters(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
+    """RMSE against added latency of every filter, per robot (columns) and method (rows), the Pareto front
+    drawn, the paper's SMA k = 30 ringed."""
+    import matplotlib.pyplot as plt
+
+    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_label
+
+    robots = list(dict.fromkeys(df["robot"]))
+    roles = ("NN", "best baseline")
+    fig, axes = plt.subplots(2, len(robots), figsize=(4.2 * len(robots), 6.4), squeeze=False)
+    for j, robot in enumerate(robots):
+        for i, role in enumerate(roles):
+            ax = axes[i, j]
+            g = df[(df["robot"] == robot) & (df["role"] == role)]
+            for fam, (color, marker, label) in FAMILY_STYLE.items():
+                f = g[g["family"] == fam]
+                ax.scatter(f["latency_ms"], f["rmse_ave"], s=9, color=color, marker=marker, alpha=0.7,
+                           label=label if (i, j) == (0, 0) else None)
+            front = g[g["pareto"]].sort_values("latency_ms")
+            ax.step(front["latency_ms"], front["rmse_ave"], where="post", color="k", lw=0.9,
+                    label="Pareto front" if (i, j) == (0, 0) else None)
+            ref = g[(g["family"] == "sma") & (g["setting"] == "k=30")]
+            ax.scatter(ref["latency_ms"], ref["rmse_ave"], s=90, facecolors="none", edgecolors="k", lw=1.2,
+                       label="SMA k = 30 (paper)" if (i, j) == (0, 0) else None)
+            method = g["method"].iloc[0] if len(g) else ""
+            ax.set_title(f"{ROBOT_LABELS.get(robot, robot)} — {METHOD_LABELS.get(method, method)} ({role})",
+                         fontsize=9)
+            ax.set_xlabel("added latency [ms] (cross-correlation lag)", fontsize=8)
+            ax.set_ylabel("Ave RMSE vs F/T sensor [N]", fontsize=8)
+            lo, hi = g["rmse_ave"].min(), g.loc[g["latency_ms"] <= 160, "rmse_ave"].max()
+            ax.set_xlim(-5, 160)
+            ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+            ax.tick_params(labelsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.legend(loc="upper center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, 0.965), frameon=False)
+    fig.suptitle(f"Causal post-filters: accuracy against added latency — {source_label(source)}", fontsize=9,
+                 y=0.995)
+    return save(fig, stem, df)
+
+
+def fig_transfer(df: pd.DataFrame, stem: Path) -> list[Path]:
+    """Fine-tuning curve: Ave RMSE on the new unit against the seconds of its free space used, per direction;
+    the matched estimators (fitted on that unit alone) dashed."""
+    import matplotlib.pyplot as plt
+
+    from forceest.report.figures import METHOD_LABELS, save, source_label
+
+    labels = dict(METHOD_LABELS, model_based="model-based", hybrid="hybrid (model + LSTM)")
+    dirs = [("A", "B"), ("B", "A")]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), squeeze=False, sharey=True)
+    rows = []
+    for k, (train, test) in enumerate(dirs):
+        ax = axes[0, k]
+        for i, m in enumerate(TRANSFER_METHODS):
+            g = df[(df["method"] == m) & (df["test_unit"] == test)]
+            tr = g[(g["train_unit"] == train) & (g["scenario"].isin(["transfer", "fine-tuned"]))]
+            tr = tr.sort_values("finetune_s")
+            ax.plot(tr["finetune_s"], tr["rmse_ave"], "o-", color=f"C{i}", ms=3, lw=1, label=labels.get(m, m))
+            matched = g[g["scenario"] == "matched"]["rmse_ave"]
+            if len(matched):
+                ax.axhline(float(matched.iloc[0]), color=f"C{i}", ls="--", lw=0.8)
+            rows += [{"direction": f"{train}->{test}", "method": m, "finetune_s": s, "rmse_ave": v,
+                      "matched_rmse_ave": float(matched.iloc[0]) if len(matched) else None}
+                     for s, v in zip(tr["finetune_s"], tr["rmse_ave"], strict=True)]
+        ax.set_yscale("log")
+        ax.set_xlabel(f"free space of unit {test} used [s] (0: none, transferred as is)", fontsize=8)
+        ax.set_title(f"fitted on unit {train}, used on unit {test}", fontsize=9)
+        if k == 0:
+            ax.set_ylabel("Ave RMSE vs F/T sensor [N]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 0.86))
+    fig.legend(loc="upper center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, 0.93), frameon=False)
+    fig.suptitle(f"Unit-to-unit transfer and fine-tuning (dashed: fitted on the unit itself) — "
+                 f"{source_label('sim')}", fontsize=9, y=0.995)
+    return save(fig, stem, pd.DataFrame(rows))
+
+
+def identified_parameters(models: Path, robots: list[str], sources: dict[str, str | None]) -> pd.DataFrame:
+    """Every identified parameter of the model-based baseline, beside the simulator's true value (sim only),
+    with how much of it the free-space data determine (``identifiable``, 1 = alone)."""
+    from forceest.estimators.model_based import true_parameters
+    from forceest.robots import PSM
+
+    rows = []
+    for robot in robots:
+        cfg = json.loads((Path(models) / robot / "model_based" / "config.json").read_text())
+        truth = true_parameters(PSM.from_name(robot)) if sources.get(robot) == "sim" else None
+        for i, (name, value, ident) in enumerate(zip(cfg["parameters"], cfg["theta"], cfg["identifiable"],
+                                                     strict=True)):
+            true = None if truth is None else float(truth[i])
+            rows.append({"robot": robot, "parameter": name, "identified": float(value),
+                         "true": true, "identifiable": float(ident),
+                         "rel_error": None if true is None or abs(true) < 1e-12 else (float(value) - true) / abs(true)})
+    return pd.DataFrame(rows)
+
+
+def parameter_summary(df: pd.DataFrame) -> pd.DataFrame:
+    """Per robot: rank, how many parameters are identifiable alone, and the median |relative error| of those."""
+    rows = []
+    for robot, g in df.groupby("robot", sort=False):
+        alone = g[(g["identifiable"] > 0.99) & g["rel_error"].notna()]
+        fr = alone[alone["parameter"].str.contains("coulomb|viscous")]
+        rows.append({"robot": robot, "parameters": len(g), "identifiable_alone": int((g["identifiable"] > 0.99).sum()),
+                     "median_abs_rel_error_alone": float(np.median(np.abs(alone["rel_error"]))) if len(alone) else None,
+                     "median_abs_rel_error_friction": float(np.median(np.abs(fr["rel_error"]))) if len(fr) else None})
+    return pd.DataFrame(rows)
+
+
+def rest_split(root: Path, robots: list[str], threshold: float = 0.01) -> pd.DataFrame:
+    """Where the model-based torque error lives: joints 1–3 at rest (|q̇_j| < ``threshold``) against moving.
+
+    On the held-out free space the error is τ̂ − the measured effort; on the contact set (sim only) it is
+    τ̂ − the simulator's true free-space torque, so the contact force itself does not count as error."""
+    from forceest.data import schema as S
+    from forceest.estimators.model_based import ModelBased
+
+    rows = []
+    for robot in robots:
+        est = ModelBased.load(Path(root) / "models" / robot / "model_based")
+        for name, target in (("free-space test", S.TAU), ("contact", S.GT_TAU_FREE)):
+            split = "contact" if name == "contact" else "test"
+            rec = S.read_parquet(Path(root) / "data" / "prepared" / robot / f"{split}.parquet")
+            if not all(c in rec.frame.columns for c in target):
+                continue
+            err = est.predict_torque(rec) - rec.array(target)
+            qd = np.abs(rec.array(S.QD))
+            for j in range(3):
+                still = qd[:, j] < threshold
+                at_rest, moving = (float(np.sqrt(np.mean(err[m, j] ** 2))) if m.any() else None
+                                   for m in (still, ~still))
+                sq = err[:, j] ** 2
+                rows.append({"robot": robot, "set": name, "joint": j + 1, "share_at_rest": float(still.mean()),
+                             "rmse_at_rest": at_rest, "rmse_moving": moving,
+                             "share_of_sq_error_at_rest": float(sq[still].sum() / sq.sum()) if sq.sum() > 0 else None})
+    return pd.DataFrame(rows)
