@@ -9,8 +9,8 @@ parts:
       - file: generated/methods
       - file: generated/results
       - file: generated/error_analysis
-      - file: generated/beyond
       - file: generated/comparison
+      - file: generated/beyond
       - file: generated/own_data
       - file: generated/provenance
       - file: bibliography

@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from forceest.config import (
@@ -23,8 +24,11 @@ from forceest.config import (
     FilterParams,
     ForceParams,
     LSTMParams,
+    ModelBasedParams,
     SensitivityParams,
     SimParams,
+    TradeoffParams,
+    TransferParams,
     field_docs,
     load_params,
 )
@@ -142,13 +146,13 @@ class Context:
         df = self._tab("model_based_at_rest")
         parts = []
         for (robot, name), g in df.groupby(["robot", "set"], sort=False):
-            g = g.dropna(subset=["rmse_at_rest", "rmse_moving"])
-            if len(g):
-                ratio = (g["rmse_at_rest"] / g["rmse_moving"]).median()
+            both = g.dropna(subset=["rmse_at_rest", "rmse_moving"])  # a joint that never moves has no ratio
+            if len(both):
+                ratio = (both["rmse_at_rest"] / both["rmse_moving"]).median()
                 parts.append(f"{robot} {name}: {100 * g['share_at_rest'].mean():.0f} % of the joint-1–3 samples at "
                              f"rest, the error there {ratio:.1f}× the moving one, and "
-                             f"{100 * g['share_of_sq_error_at_rest'].mean():.0f} % of the squared error (means and "
-                             "medians over the joints)")
+                             f"{100 * g['share_of_sq_error_at_rest'].mean():.0f} % of the squared error (shares: means "
+                             "over the three joints; the ratio: median over the joints that move at all)")
         return "; ".join(parts) + "."
 
     @staticmethod
@@ -164,7 +168,9 @@ class Context:
                 f"insertion), while one encoder count per 1 ms servo period already reads as {c} rad/s (m/s)")
 
     def identified_summary_md(self) -> str:
-        return _md(self._tab("identified_summary"), ".3g")
+        return _md(self._tab("identified_summary").rename(columns={
+            "identifiable_alone": "identifiable alone", "median_abs_rel_error_alone": "median |rel. error|",
+            "median_abs_rel_error_friction": "… friction only"}), ".3g")
 
     def model_based_text(self) -> str:
         """The extended Table II's Ave rows for the LSTM, the model-based baseline and the hybrid."""
@@ -175,16 +181,19 @@ class Context:
             g = df[df["robot"] == robot].set_index("method")["rmse"]
             if {"lstm", "model_based", "hybrid"} <= set(g.index):
                 parts.append(f"{robot}: NN {g['lstm']:.2f} N, model-based {g['model_based']:.2f} N, hybrid "
-                             f"{g['hybrid']:.2f} N (model-based / NN = {g['model_based'] / g['lstm']:.2f})")
+                             f"{g['hybrid']:.2f} N (model-based / NN = {g['model_based'] / g['lstm']:.2f}; hybrid / "
+                             f"model-based = {g['hybrid'] / g['model_based']:.2f})")
         return "; ".join(parts) + "."
 
     def filters_md(self) -> str:
         df = self._tab("filters_reading")
-        df = df[["robot", "method", "role", "unfiltered_rmse", "sma30_rmse", "sma30_latency_ms", "dominant",
-                 "dominant_rmse", "dominant_latency_ms", "families_dominating"]]
-        return self.beyond_table(df, "filters_reading", "Per robot and method: unfiltered, the paper's SMA k = 30 "
-                                 "and the filter that dominates it (no more latency, lower RMSE) with the lowest "
-                                 "RMSE; Ave RMSE [N], latency [ms]", "report", "notebooks/07_report",
+        df = df[["robot", "method", "unfiltered_rmse", "sma30_rmse", "sma30_latency_ms", "dominant",
+                 "dominant_rmse", "dominant_latency_ms"]].rename(columns={
+                     "unfiltered_rmse": "unfiltered", "sma30_rmse": "SMA30", "sma30_latency_ms": "SMA30 ms",
+                     "dominant_rmse": "dominant RMSE", "dominant_latency_ms": "dominant ms"})
+        return self.beyond_table(df, "filters_reading", "Per robot and method: Ave RMSE [N] unfiltered and after the "
+                                 "paper's SMA k = 30 with its measured latency [ms], and the most accurate filter "
+                                 "that dominates it", "report", "notebooks/07_report",
                                  ["tables/filters.csv", "tables/filters_reading.csv"], ".3g")
 
     def filters_text(self) -> str:
@@ -201,6 +210,10 @@ class Context:
                              f"dominate it: {r.families_dominating})")
             else:
                 lines.append(f"{r.robot}, {r.method} ({r.role}): no filter of the study dominates the k = 30 SMA")
+            lines.append(f"{r.robot}, {r.method}: the most accurate filter at any latency is {r.lowest_rmse}, "
+                         f"{r.lowest_rmse_value:.4g} N at {r.lowest_rmse_latency_ms:.0f} ms "
+                         f"({100 * (1 - r.lowest_rmse_value / r.sma30_rmse):.0f} % below the k = 30 SMA, "
+                         f"{r.lowest_rmse_latency_ms - r.sma30_latency_ms:+.0f} ms of latency)")
         full = self._tab("filters")
         counts = full[full["dominates_sma30"]].groupby("family").size()
         groups = full.groupby(["robot", "method"]).ngroups
@@ -238,18 +251,29 @@ class Context:
             rec = []
             for m in ("lstm", "hybrid"):
                 ft = g[(g["scenario"] == "fine-tuned") & (g["method"] == m)].sort_values("finetune_s")
-                hit = ft[ft["ratio_to_matched"] <= 1.05]
-                rec.append(f"{m} {hit['finetune_s'].iloc[0]:g} s" if len(hit) else f"{m} not within "
-                           f"{ft['finetune_s'].max():g} s (best {ft['ratio_to_matched'].min():.2f}×)")
-            lines.append(f"{a}→{b}, fine-tuned from unit {a}'s weights, new-unit free space needed to come within "
-                         f"5 % of the matched RMSE: " + "; ".join(rec) + ".")
+                ratios = " / ".join(f"{x:.2f}×" for x in ft["ratio_to_matched"])
+                ok = ft["ratio_to_matched"] <= 1.05
+                verdict = ("within 5 % of matched at every size" if ok.all() else
+                           f"within 5 % at {', '.join(f'{x:g} s' for x in ft.loc[ok, 'finetune_s'])} only"
+                           if ok.any() else "not within 5 % at any size")
+                rec.append(f"{m} {ratios} ({verdict})")
+            sizes = " / ".join(f"{x:g} s" for x in sorted(set(g.loc[g['scenario'] == 'fine-tuned', 'finetune_s'])))
+            lines.append(f"{a}→{b}, fine-tuned from unit {a}'s weights on {sizes} of unit {b} (RMSE / matched): "
+                         + "; ".join(rec) + ".")
             refit = []
             for m in ("model_based", "bias", "vector_search"):
                 ft = g[(g["scenario"] == "fine-tuned") & (g["method"] == m)].sort_values("finetune_s")
                 refit.append(f"{m} " + " / ".join(f"{x:.2f}×" for x in ft["ratio_to_matched"]))
-            sizes = " / ".join(f"{x:g} s" for x in sorted(set(g.loc[g['scenario'] == 'fine-tuned', 'finetune_s'])))
             lines.append(f"{a}→{b}, re-fitted on unit {b}'s data alone ({sizes}; RMSE / matched, where the matched fit "
                          f"saw {self.params.transfer.freespace_s:g} s): " + "; ".join(refit) + ".")
+        m = df[df["scenario"] == "matched"].set_index(["test_unit", "method"])["rmse_ave"]
+        same = [f"{u}" for u in ("A", "B") if ("fine-tuned" in set(df["scenario"])) and np.isclose(
+            df[(df["scenario"] == "fine-tuned") & (df["test_unit"] == u) & (df["method"] == "bias")]
+            .sort_values("finetune_s")["rmse_ave"].iloc[0], m[(u, "bias")], rtol=1e-12, atol=0)]
+        if same:
+            lines.append(f"The bias re-fitted on the shortest size equals the matched fit on unit(s) {', '.join(same)} "
+                         "to all digits: the near-static samples it averages all lie in that first stretch of the "
+                         "recording.")
         return "\n".join(f"- {x}" for x in lines)
 
     @staticmethod
@@ -390,7 +414,8 @@ class Context:
         rows = []
         for prefix, cls in (("sim", SimParams), ("data", DataParams), ("lstm", LSTMParams),
                             ("baselines", BaselineParams), ("forces", ForceParams), ("filter", FilterParams),
-                            ("sensitivity", SensitivityParams)):
+                            ("sensitivity", SensitivityParams), ("model_based", ModelBasedParams),
+                            ("tradeoff", TradeoffParams), ("transfer", TransferParams)):
             for key, _default, doc in field_docs(cls):
                 value = getattr(getattr(self.params, prefix), key)
                 rows.append({"key": f"{prefix}.{key}", "value": _short(value), "meaning": doc})

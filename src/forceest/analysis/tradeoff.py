@@ -233,5 +233,8 @@ def reading(df: pd.DataFrame, reference_k: int = 30) -> pd.DataFrame:
                     "dominant_latency_ms": None if best is None else best["latency_ms"],
                     "dominant_group_delay_ms": None if best is None else best["group_delay_ms"],
                     "families_dominating": ", ".join(sorted(dom["family"].unique())) or "none"})
+        low = g.sort_values(["rmse_ave", "latency_ms"]).iloc[0]  # the most accurate at any latency
+        row.update({"lowest_rmse": f"{low['family']} {low['setting']}", "lowest_rmse_value": low["rmse_ave"],
+                    "lowest_rmse_latency_ms": low["latency_ms"]})
         rows.append(row)
     return pd.DataFrame(rows)

@@ -39,12 +39,15 @@ def fig_filters(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
             ax.scatter(ref["latency_ms"], ref["rmse_ave"], s=90, facecolors="none", edgecolors="k", lw=1.2,
                        label="SMA k = 30 (paper)" if (i, j) == (0, 0) else None)
             method = g["method"].iloc[0] if len(g) else ""
-            ax.set_title(f"{ROBOT_LABELS.get(robot, robot)} — {METHOD_LABELS.get(method, method)} ({role})",
-                         fontsize=9)
+            which = "the NN" if role == "NN" else f"best baseline: {METHOD_LABELS.get(method, method)}"
+            ax.set_title(f"{ROBOT_LABELS.get(robot, robot)} — {which}", fontsize=9)
             ax.set_xlabel("added latency [ms] (cross-correlation lag)", fontsize=8)
             ax.set_ylabel("Ave RMSE vs F/T sensor [N]", fontsize=8)
-            lo, hi = g["rmse_ave"].min(), g.loc[g["latency_ms"] <= 160, "rmse_ave"].max()
-            ax.set_xlim(-5, 160)
+            # wide enough for every point of the Pareto front and for the longest SMA
+            right = 1.05 * max(160.0, float(front["latency_ms"].max()) if len(front) else 0.0,
+                               float(g.loc[g["family"] == "sma", "latency_ms"].max()))
+            lo, hi = g["rmse_ave"].min(), g.loc[g["latency_ms"] <= right, "rmse_ave"].max()
+            ax.set_xlim(-5, right)
             ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
             ax.tick_params(labelsize=7)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
@@ -71,7 +74,9 @@ def fig_transfer(df: pd.DataFrame, stem: Path) -> list[Path]:
             g = df[(df["method"] == m) & (df["test_unit"] == test)]
             tr = g[(g["train_unit"] == train) & (g["scenario"].isin(["transfer", "fine-tuned"]))]
             tr = tr.sort_values("finetune_s")
-            ax.plot(tr["finetune_s"], tr["rmse_ave"], "o-", color=f"C{i}", ms=3, lw=1, label=labels.get(m, m))
+            style = {"hybrid": ("s", ":", 5), "model_based": ("o", "-", 3)}.get(m, ("o", "-", 3))
+            ax.plot(tr["finetune_s"], tr["rmse_ave"], marker=style[0], ls=style[1], color=f"C{i}", ms=style[2], lw=1,
+                    mfc="none" if m == "hybrid" else None, label=labels.get(m, m) if k == 0 else None)
             matched = g[g["scenario"] == "matched"]["rmse_ave"]
             if len(matched):
                 ax.axhline(float(matched.iloc[0]), color=f"C{i}", ls="--", lw=0.8)
@@ -79,6 +84,11 @@ def fig_transfer(df: pd.DataFrame, stem: Path) -> list[Path]:
                       "matched_rmse_ave": float(matched.iloc[0]) if len(matched) else None}
                      for s, v in zip(tr["finetune_s"], tr["rmse_ave"], strict=True)]
         ax.set_yscale("log")
+        from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+
+        ax.yaxis.set_major_locator(FixedLocator([2, 3, 5, 10, 20, 30, 50]))
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(f"free space of unit {test} used [s] (0: none, transferred as is)", fontsize=8)
         ax.set_title(f"fitted on unit {train}, used on unit {test}", fontsize=9)
         if k == 0:
@@ -122,17 +132,21 @@ def parameter_summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def rest_split(root: Path, robots: list[str], threshold: float = 0.01) -> pd.DataFrame:
-    """Where the model-based torque error lives: joints 1–3 at rest (|q̇_j| < ``threshold``) against moving.
+def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
+    """Where the model-based torque error lives: joints 1–3 at rest against moving. At rest: |q̇_j| below the
+    velocity one encoder count per servo period reads as (0.01 rad/s; 0.001 m/s for the insertion).
 
     On the held-out free space the error is τ̂ − the measured effort; on the contact set (sim only) it is
     τ̂ − the simulator's true free-space torque, so the contact force itself does not count as error."""
     from forceest.data import schema as S
     from forceest.estimators.model_based import ModelBased
+    from forceest.robots import spec_for
 
     rows = []
     for robot in robots:
         est = ModelBased.load(Path(root) / "models" / robot / "model_based")
+        spec = spec_for(robot)
+        count = np.asarray(spec.encoder_resolution[:3]) * 1000.0  # one count per 1 ms servo period
         for name, target in (("free-space test", S.TAU), ("contact", S.GT_TAU_FREE)):
             split = "contact" if name == "contact" else "test"
             rec = S.read_parquet(Path(root) / "data" / "prepared" / robot / f"{split}.parquet")
@@ -141,11 +155,12 @@ def rest_split(root: Path, robots: list[str], threshold: float = 0.01) -> pd.Dat
             err = est.predict_torque(rec) - rec.array(target)
             qd = np.abs(rec.array(S.QD))
             for j in range(3):
-                still = qd[:, j] < threshold
+                still = qd[:, j] < count[j]
                 at_rest, moving = (float(np.sqrt(np.mean(err[m, j] ** 2))) if m.any() else None
                                    for m in (still, ~still))
                 sq = err[:, j] ** 2
-                rows.append({"robot": robot, "set": name, "joint": j + 1, "share_at_rest": float(still.mean()),
+                rows.append({"robot": robot, "set": name, "joint": j + 1, "rest_below": float(count[j]),
+                             "share_at_rest": float(still.mean()),
                              "rmse_at_rest": at_rest, "rmse_moving": moving,
                              "share_of_sq_error_at_rest": float(sq[still].sum() / sq.sum()) if sq.sum() > 0 else None})
     return pd.DataFrame(rows)
