@@ -142,17 +142,19 @@ class Context:
                                  ".3g")
 
     def at_rest_text(self) -> str:
-        """The computed reading of the at-rest split: how much larger the error is at rest, and how often."""
+        """The computed reading of the at-rest split, joint by joint: how often at rest, how much larger the
+        error is there, and what share of the squared error it carries."""
         df = self._tab("model_based_at_rest")
         parts = []
         for (robot, name), g in df.groupby(["robot", "set"], sort=False):
-            both = g.dropna(subset=["rmse_at_rest", "rmse_moving"])  # a joint that never moves has no ratio
-            if len(both):
-                ratio = (both["rmse_at_rest"] / both["rmse_moving"]).median()
-                parts.append(f"{robot} {name}: {100 * g['share_at_rest'].mean():.0f} % of the joint-1–3 samples at "
-                             f"rest, the error there {ratio:.1f}× the moving one, and "
-                             f"{100 * g['share_of_sq_error_at_rest'].mean():.0f} % of the squared error (shares: means "
-                             "over the three joints; the ratio: median over the joints that move at all)")
+            g = g.sort_values("joint")
+            ratio = " / ".join("—" if pd.isna(r.rmse_moving) or not r.rmse_moving
+                               else f"{r.rmse_at_rest / r.rmse_moving:.1f}×" for r in g.itertuples())
+            parts.append(f"{robot} {name}, joints {' / '.join(str(j) for j in g['joint'])}: at rest "
+                         + " / ".join(f"{100 * x:.0f} %" for x in g["share_at_rest"]) + " of the samples, the error "
+                         f"there {ratio} the moving one, carrying "
+                         + " / ".join(f"{100 * x:.0f} %" for x in g["share_of_sq_error_at_rest"])
+                         + " of the squared error")
         return "; ".join(parts) + "."
 
     @staticmethod
