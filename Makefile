@@ -7,13 +7,18 @@ STAMP := $(VENV)/.forceest-installed
 
 setup: $(STAMP)
 
-$(STAMP): environment/requirements.lock pyproject.toml
+# uv installs the hash-locked set (~20 s against ~2 min for pip); /opt/wheels holds the CPU torch wheel on this
+# project's machines (elsewhere: see environment/README.md)
+FIND_LINKS := $(if $(wildcard /opt/wheels),--find-links /opt/wheels,)
+
+$(STAMP): environment/requirements.lock environment/bootstrap.lock pyproject.toml
 	@python3 -c 'import sys; want = open("environment/python-version").read().strip(); \
 	  have = "%d.%d" % sys.version_info[:2]; \
 	  sys.exit(0 if want.startswith(have + ".") else "setup: CPython %s is recorded (environment/python-version), this is %s" % (want, have))'
 	test -x $(PY) || python3 -m venv $(VENV)
-	$(PY) -m pip install -q --require-hashes -r environment/requirements.lock
-	$(PY) -m pip install -q --no-deps -e .
+	$(PY) -m pip install -q --require-hashes -r environment/bootstrap.lock
+	$(VENV)/bin/uv pip install -q --python $(PY) --require-hashes $(FIND_LINKS) -r environment/requirements.lock
+	$(VENV)/bin/uv pip install -q --python $(PY) --no-deps -e .
 	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $@
 
@@ -24,9 +29,11 @@ repro: setup
 	@# DVC tracks the book's manifest, not its HTML (which names the commit): rebuild a deleted HTML
 	test -f book/_build/html/index.html || PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/dvc repro --force --single-item book
 
-## Fresh clone → all tests, the end-to-end smoke pipeline and the browser check included.
+## Fresh clone → all tests, the end-to-end smoke pipeline and the browser check included (two pytest-xdist
+## workers, one test file each at a time: the end-to-end file runs beside the unit tests).
 test: setup
-	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m pytest -q
+	$(VENV)/bin/lint-imports --no-cache
+	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m pytest -q -n 2 --dist loadfile
 
 ## Unit tests only (no pipeline, no book).
 test-fast: setup
@@ -34,6 +41,7 @@ test-fast: setup
 
 lint: setup
 	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/lint-imports --no-cache
 
 bench: setup
 	$(PY) benchmarks/run.py

@@ -15,7 +15,7 @@ stages:
     - src/forceest/config.py
     - src/forceest/errors.py
     - src/forceest/io.py
-    - src/forceest/robots
+    - src/forceest/names.py
     outs:
     - results/params.ok:
         cache: false
@@ -39,6 +39,7 @@ stages:
       - src/forceest/data
       - src/forceest/errors.py
       - src/forceest/io.py
+      - src/forceest/names.py
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
@@ -60,8 +61,7 @@ stages:
       - data/raw/${item}_contact.parquet
       - data/raw/${item}_transient.parquet
       - data/raw/${item}_pid_step.parquet
-      - results/notebooks/01_data_${item}.ipynb:
-          cache: false
+      - results/notebooks/01_data_${item}.ipynb
 
   prepare:
     foreach: ${robots}
@@ -79,6 +79,7 @@ stages:
       - src/forceest/data/schema.py
       - src/forceest/errors.py
       - src/forceest/io.py
+      - src/forceest/names.py
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
@@ -91,8 +92,7 @@ stages:
       - data.window
       outs:
       - data/prepared/${item}
-      - results/notebooks/02_prepare_${item}.ipynb:
-          cache: false
+      - results/notebooks/02_prepare_${item}.ipynb
 
   train:
     foreach: ${robots}
@@ -115,8 +115,14 @@ stages:
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
+      - src/forceest/estimation.py
       - src/forceest/estimators
+      - src/forceest/filters.py
+      - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
@@ -129,8 +135,7 @@ stages:
       - model_based
       outs:
       - models/${item}
-      - results/notebooks/03_train_${item}.ipynb:
-          cache: false
+      - results/notebooks/03_train_${item}.ipynb
 
   estimate:
     foreach: ${robots}
@@ -147,10 +152,14 @@ stages:
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
+      - src/forceest/estimation.py
       - src/forceest/estimators
+      - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
       - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
@@ -160,8 +169,7 @@ stages:
       - forces
       outs:
       - results/estimates/${item}.parquet
-      - results/notebooks/04_estimate_${item}.ipynb:
-          cache: false
+      - results/notebooks/04_estimate_${item}.ipynb
 
   filter:
     foreach: ${robots}
@@ -177,9 +185,14 @@ stages:
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
+      - src/forceest/estimation.py
+      - src/forceest/estimators
       - src/forceest/filters.py
+      - src/forceest/forces.py
       - src/forceest/io.py
       - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
@@ -188,8 +201,7 @@ stages:
       - filter.k
       outs:
       - results/filtered/${item}.parquet
-      - results/notebooks/05_filter_${item}.ipynb:
-          cache: false
+      - results/notebooks/05_filter_${item}.ipynb
 
   analysis:
     cmd: >-
@@ -209,6 +221,7 @@ stages:
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
     - src/forceest/pipeline.py
     - src/forceest/robots
     - src/forceest/runner.py
@@ -219,10 +232,8 @@ stages:
     - seed
     - sim.ablation_s
     outs:
-    - results/analysis.json:
-        cache: false
-    - results/notebooks/06_analysis.ipynb:
-        cache: false
+    - results/analysis.json
+    - results/notebooks/06_analysis.ipynb
 
   sensitivity:
     foreach: ${robots}
@@ -241,18 +252,15 @@ stages:
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
-      - src/forceest/estimators/__init__.py
-      - src/forceest/estimators/base.py
-      - src/forceest/estimators/baselines.py
-      - src/forceest/estimators/lstm.py
-      - src/forceest/estimators/model_based.py
+      - src/forceest/estimation.py
+      - src/forceest/estimators
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
       - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
       - src/forceest/pipeline.py
-      - src/forceest/report/claims.py
-      - src/forceest/report/paper.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
@@ -270,8 +278,7 @@ stages:
       - filter.k
       outs:
       - results/sensitivity/${item}.csv
-      - results/notebooks/08_sensitivity_${item}.ipynb:
-          cache: false
+      - results/notebooks/08_sensitivity_${item}.ipynb
 
   tradeoff:
     # beyond the paper: every causal post-filter on the unfiltered estimates, RMSE against added latency
@@ -293,9 +300,10 @@ stages:
       - src/forceest/filters.py
       - src/forceest/io.py
       - src/forceest/metrics.py
+      - src/forceest/names.py
       - src/forceest/pipeline.py
-      - src/forceest/report/claims.py
-      - src/forceest/report/paper.py
+      - src/forceest/report/__init__.py
+      - src/forceest/report/readings.py
       - src/forceest/robots
       - src/forceest/runner.py
       - results/estimates/${item}.parquet
@@ -303,8 +311,7 @@ stages:
       - tradeoff
       outs:
       - results/tradeoff/${item}.csv
-      - results/notebooks/10_tradeoff_${item}.ipynb:
-          cache: false
+      - results/notebooks/10_tradeoff_${item}.ipynb
 
   transfer:
     # beyond the paper: two simulated units of one arm, matched, transferred and fine-tuned
@@ -321,18 +328,15 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/paper.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -353,8 +357,7 @@ stages:
     - filter.k
     outs:
     - results/transfer
-    - results/notebooks/11_transfer.ipynb:
-        cache: false
+    - results/notebooks/11_transfer.ipynb
 
   report:
     cmd: >-
@@ -365,24 +368,28 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
-    - src/forceest/analysis/tradeoff.py
     - src/forceest/analysis/transient.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -399,15 +406,11 @@ stages:
     - filter.k
     outs:
     - results/tables
-    - results/paper_comparison.csv:
-        cache: false
-    - results/claims.csv:
-        cache: false
-    - results/notebooks/07_report.ipynb:
-        cache: false
+    - results/paper_comparison.csv
+    - results/claims.csv
+    - results/notebooks/07_report.ipynb
     metrics:
-    - results/metrics.json:
-        cache: false
+    - results/metrics.json
 
   fig1_setup:
     cmd: >-
@@ -424,17 +427,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -444,11 +452,9 @@ stages:
     outs:
     - results/figures/fig1_setup.png
     - results/figures/fig1_setup.svg
-    - results/notebooks/09_figure_fig1_setup.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig1_setup.ipynb
     plots:
-    - results/figures/fig1_setup.csv:
-        cache: false
+    - results/figures/fig1_setup.csv
   fig2_lstm:
     cmd: >-
       python -m forceest.runner --stage fig2_lstm notebooks/09_figure.ipynb results/notebooks/09_figure_fig2_lstm.ipynb
@@ -464,17 +470,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -485,11 +496,9 @@ stages:
     outs:
     - results/figures/fig2_lstm.png
     - results/figures/fig2_lstm.svg
-    - results/notebooks/09_figure_fig2_lstm.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig2_lstm.ipynb
     plots:
     - results/figures/fig2_lstm.csv:
-        cache: false
         x: epoch
         y: val_rmse_over_first
   fig3_filter:
@@ -507,17 +516,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -527,11 +541,9 @@ stages:
     outs:
     - results/figures/fig3_filter.png
     - results/figures/fig3_filter.svg
-    - results/notebooks/09_figure_fig3_filter.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig3_filter.ipynb
     plots:
     - results/figures/fig3_filter.csv:
-        cache: false
         x: t
         y: lstm_Fx
   fig4_methods:
@@ -549,17 +561,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -569,11 +586,9 @@ stages:
     outs:
     - results/figures/fig4_methods.png
     - results/figures/fig4_methods.svg
-    - results/notebooks/09_figure_fig4_methods.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig4_methods.ipynb
     plots:
     - results/figures/fig4_methods.csv:
-        cache: false
         x: t
         y: truth_Fx
   fig5_transient:
@@ -591,17 +606,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -612,11 +632,9 @@ stages:
     outs:
     - results/figures/fig5_transient.png
     - results/figures/fig5_transient.svg
-    - results/notebooks/09_figure_fig5_transient.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig5_transient.ipynb
     plots:
     - results/figures/fig5_transient.csv:
-        cache: false
         x: t
         y: tau1
   fig6_pid_position:
@@ -634,17 +652,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -655,11 +678,9 @@ stages:
     outs:
     - results/figures/fig6_pid_position.png
     - results/figures/fig6_pid_position.svg
-    - results/notebooks/09_figure_fig6_pid_position.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig6_pid_position.ipynb
     plots:
     - results/figures/fig6_pid_position.csv:
-        cache: false
         x: t
         y: tau1
   fig7_pid_structure:
@@ -677,17 +698,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -697,11 +723,9 @@ stages:
     outs:
     - results/figures/fig7_pid_structure.png
     - results/figures/fig7_pid_structure.svg
-    - results/notebooks/09_figure_fig7_pid_structure.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig7_pid_structure.ipynb
     plots:
-    - results/figures/fig7_pid_structure.csv:
-        cache: false
+    - results/figures/fig7_pid_structure.csv
   fig8_sensitivity:
     cmd: >-
       python -m forceest.runner --stage fig8_sensitivity notebooks/09_figure.ipynb results/notebooks/09_figure_fig8_sensitivity.ipynb
@@ -717,17 +741,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -737,11 +766,9 @@ stages:
     outs:
     - results/figures/fig8_sensitivity.png
     - results/figures/fig8_sensitivity.svg
-    - results/notebooks/09_figure_fig8_sensitivity.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig8_sensitivity.ipynb
     plots:
-    - results/figures/fig8_sensitivity.csv:
-        cache: false
+    - results/figures/fig8_sensitivity.csv
   fig9_filters:
     cmd: >-
       python -m forceest.runner --stage fig9_filters notebooks/09_figure.ipynb results/notebooks/09_figure_fig9_filters.ipynb
@@ -757,17 +784,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -778,11 +810,9 @@ stages:
     outs:
     - results/figures/fig9_filters.png
     - results/figures/fig9_filters.svg
-    - results/notebooks/09_figure_fig9_filters.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig9_filters.ipynb
     plots:
-    - results/figures/fig9_filters.csv:
-        cache: false
+    - results/figures/fig9_filters.csv
   fig10_transfer:
     cmd: >-
       python -m forceest.runner --stage fig10_transfer notebooks/09_figure.ipynb results/notebooks/09_figure_fig10_transfer.ipynb
@@ -798,17 +828,22 @@ stages:
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -818,11 +853,9 @@ stages:
     outs:
     - results/figures/fig10_transfer.png
     - results/figures/fig10_transfer.svg
-    - results/notebooks/09_figure_fig10_transfer.ipynb:
-        cache: false
+    - results/notebooks/09_figure_fig10_transfer.ipynb
     plots:
-    - results/figures/fig10_transfer.csv:
-        cache: false
+    - results/figures/fig10_transfer.csv
   book:
     # The HTML is not hashed into dvc.lock: its provenance page names the commit it was built from,
     # which no run can know in advance. The manifest (sha256 of every rendered source but that page)
@@ -837,24 +870,28 @@ stages:
     - book/bibliography.md
     - book/_static
     - src/forceest/__init__.py
-    - src/forceest/analysis/__init__.py
-    - src/forceest/analysis/transient.py
-    - src/forceest/book.py
+    - src/forceest/book/__init__.py
+    - src/forceest/book/beyond_chapter.py
+    - src/forceest/book/boxes.py
+    - src/forceest/book/builder.py
+    - src/forceest/book/context.py
+    - src/forceest/book/fmt.py
+    - src/forceest/book/graph.py
+    - src/forceest/book/paper_chapters.py
+    - src/forceest/book/provenance.py
+    - src/forceest/book/results.py
     - src/forceest/config.py
-    - src/forceest/data
+    - src/forceest/data/__init__.py
+    - src/forceest/data/bags.py
+    - src/forceest/data/readers.py
+    - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
     - src/forceest/io.py
-    - src/forceest/metrics.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/paper.py
-    - src/forceest/report/tables.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
+    - src/forceest/report/__init__.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
     - src/forceest/robots
     - results/pipeline.yaml
     - results/tables
@@ -881,5 +918,4 @@ stages:
     - tradeoff
     - transfer
     outs:
-    - book/_build/manifest.json:
-        cache: false
+    - book/_build/manifest.json

@@ -68,7 +68,7 @@ def bench_training(quick: bool) -> list[tuple]:
                         plateau_patience=p.lstm.plateau_patience, window=p.data.window, progress=False)
     X, Y = windows(parts.train, p.data.window)
     x_all = parts.train.array(S.Q + S.QD)
-    est.max_torque = max_torque(parts.train)
+    est.max_torque_ = max_torque(parts.train)
     rows = []
     for j in range(6):
         _, log = est._fit_joint(j, X, Y[:, :, j], parts.val, x_all.mean(0), x_all.std(0) + 1e-6)
@@ -88,8 +88,7 @@ def bench_streaming(quick: bool) -> list[tuple]:
 
     torch.set_num_threads(1)
     si = PSM.from_name("si")
-    est = LSTMEstimator(progress=False)
-    est.nets = [JointLSTM().eval() for _ in range(6)]
+    est = LSTMEstimator.from_networks([JointLSTM().eval() for _ in range(6)], progress=False)
     rng = np.random.default_rng(0)
     n = 2000 if quick else 10000
     # a smooth trajectory near home (the Jacobian changes every step, as on the arm)
@@ -120,7 +119,7 @@ def bench_streaming(quick: bool) -> list[tuple]:
         for i in range(n // 4):
             x = torch.as_tensor(np.concatenate([q[i], qd[i]]), dtype=torch.float32)[None, None]
             t0 = time.perf_counter()
-            for j, net in enumerate(est.nets):
+            for j, net in enumerate(est.nets_):
                 _, states[j] = net(x, states[j])
             lat_t.append(time.perf_counter() - t0)
     med_t = np.median(lat_t) * 1e3
@@ -196,7 +195,7 @@ def bench_precision(quick: bool) -> list[tuple]:
             est = LSTMEstimator(hidden=p.lstm.hidden, head=p.lstm.head, epochs=epochs, batch=batch, lr=p.lstm.lr,
                                 val_every=epochs, patience=epochs, window=p.data.window, progress=False,
                                 precision=precision, device="cpu")
-            est.max_torque = max_torque(parts.train)
+            est.max_torque_ = max_torque(parts.train)
             _, log = est._fit_joint(joint, X, Y[:, :, joint], parts.val, x_all.mean(0), x_all.std(0) + 1e-6)
             res[precision] = (len(X) * p.data.window * log.epochs_run / log.seconds, log.val_curve[-1][1])
         (f32, v32), (b16, v16) = res["fp32"], res["bf16"]
@@ -238,7 +237,7 @@ def bench_integrity(quick: bool) -> list[tuple]:
     from forceest import io
     from forceest.config import params_from_dict
     from forceest.data import preprocess as P
-    from forceest.pipeline import fit_estimators, load_estimators
+    from forceest.estimation import fit_estimators, load_estimators
     from forceest.sim import simulate
 
     rec = simulate("si", "freespace", 60.0 if quick else 300.0, 0)

@@ -125,7 +125,9 @@ def test_license_and_citation_exist_and_cite_the_paper():
         assert f"{{{key}," in bib
 
 
-def test_the_book_points_at_no_file_the_artifact_does_not_ship():
+def test_no_page_or_notebook_names_the_projects_private_facts_file():
+    """The book cites its sources (the paper, dVRK repositories); it never points a reader at FACTS.md, a
+    file of this project's team that the artifact does not ship."""
     texts = [p.read_text() for p in (REPO / "book" / "templates").glob("*.md")]
     texts += [(REPO / "book" / "intro.md").read_text()]
     texts += [p.read_text() for p in (REPO / "notebooks").glob("*.ipynb")]

@@ -540,8 +540,12 @@ class _nullcontext:
         return False
 
 
-def test_the_catalogue_has_at_least_forty_cases():
-    assert len(CASES) >= 40 and len({c[0] for c in CASES}) == len(CASES)
+def test_every_case_written_is_in_the_catalogue_once():
+    """A ``_case_*`` maker left out of ``CASES`` would never run; two entries with one id would hide one."""
+    written = {name for name, f in globals().items() if name.startswith("_case_") and callable(f)}
+    listed = [c[1].__name__ for c in CASES]
+    assert sorted(written - set(listed)) == [] and len(listed) == len(set(listed))
+    assert len({c[0] for c in CASES}) == len(CASES)
 
 
 def test_a_subset_of_a_partial_model_is_used_when_asked(ctx, capsys):

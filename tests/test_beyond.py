@@ -28,7 +28,7 @@ def si_freespace():
 
 def test_the_regressor_with_the_true_parameters_is_rnea_plus_friction(si_freespace):
     est = ModelBased(coulomb_velocity=0.02)
-    est.robot = "si"
+    est.robot_ = "si"
     robot = PSM.from_name("si")
     rec = P.split(si_freespace, (0.8, 0.1, 0.1), 200).test
     W = est.regressor(rec)
@@ -56,19 +56,19 @@ def test_the_causal_acceleration_ignores_the_future(si_freespace):
 
 
 def test_identification_beats_the_bias_and_recovers_the_wrist_friction(si_freespace):
+    from forceest.estimation import held_out_torque_rmse as torque_rmse
     from forceest.estimators.baselines import BiasCompensation
-    from forceest.pipeline import torque_rmse
 
     parts = P.split(si_freespace, (0.8, 0.1, 0.1), 200)
     est = ModelBased().fit(parts.train)
-    assert 0 < est.rank < 84 and ((est.identifiable >= 0) & (est.identifiable <= 1 + 1e-9)).all()
+    assert 0 < est.rank_ < 84 and ((est.identifiable_ >= 0) & (est.identifiable_ <= 1 + 1e-9)).all()
     model_err = np.array(torque_rmse(est, parts.test))
     bias_err = np.array(torque_rmse(BiasCompensation().fit(parts.train), parts.test))
     assert (model_err[:3] < 0.5 * bias_err[:3]).all(), (model_err, bias_err)
     names, truth = parameter_names(), true_parameters(PSM.from_name("si"))
     for j in (5, 6):  # wrist pitch and yaw (24 s of data; the roll's 1e-3 viscous term needs more)
         i = names.index(f"joint{j}.viscous")
-        assert est.identifiable[i] > 0.99 and abs(est.theta[i] - truth[i]) < 0.15 * truth[i]
+        assert est.identifiable_[i] > 0.99 and abs(est.theta_[i] - truth[i]) < 0.15 * truth[i]
 
 
 def test_model_based_and_hybrid_round_trip_and_refuse_a_damaged_config(tmp_path, si_freespace):
@@ -169,7 +169,9 @@ def test_pareto_and_dominance_over_sma30_are_computed_not_assumed():
         dom = g[g["dominates_sma30"]]
         assert ((dom["latency_ms"] <= ref["latency_ms"]) & (dom["rmse_ave"] < ref["rmse_ave"])
                 & (dom["group_delay_ms"] <= ref["group_delay_ms"] + 1e-9)).all()
-    read = T.reading(df)
+    from forceest.report.readings import filters_reading
+
+    read = filters_reading(df)
     assert len(read) == 2 and read["sma30_rmse"].notna().all()
 
 

@@ -65,3 +65,47 @@ def test_book_tables_escape_pipes_in_cells():
 
     text = _md(pd.DataFrame({"a": ["x | y"], "b": [1.0]}))
     assert text.splitlines()[-1].count("|") - text.splitlines()[-1].count("\\|") == 3  # 3 separators
+
+
+def test_the_dataclass_defaults_are_the_committed_params_yaml():
+    """One source of defaults: every key's default in config.py equals params.yaml (so `forceest train`
+    without --params trains as the pipeline does), key for key."""
+    import dataclasses
+    from pathlib import Path
+
+    committed = dataclasses.asdict(load_params(Path(__file__).resolve().parents[1] / "params.yaml"))
+    differ = {}
+    for section, values in dataclasses.asdict(Params()).items():
+        pairs = values.items() if isinstance(values, dict) else [(None, values)]
+        for key, default in pairs:
+            got = committed[section] if key is None else committed[section][key]
+            if got != default:
+                differ[section if key is None else f"{section}.{key}"] = (default, got)
+    assert differ == {}, f"config.py default ≠ params.yaml: {differ}"
+
+
+def test_yaml_aliases_are_refused_before_anything_expands_them(tmp_path):
+    """A 'billion laughs' params.yaml (nested aliases, 10⁹ elements in a few hundred bytes) is refused at
+    once, naming the file and the line, instead of expanding for minutes and gigabytes."""
+    import time
+
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 9)]
+    lines += ["lstm:", "  hidden: *a8"]
+    path = tmp_path / "params.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    t0 = time.perf_counter()
+    with pytest.raises(ConfigError, match=r"params.yaml: line 2: a YAML alias") as exc:
+        load_params(path)
+    assert time.perf_counter() - t0 < 5 and len(str(exc.value)) < 300
+
+
+def test_a_huge_value_is_echoed_short(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("lstm:\n  precision: " + "x" * 900_000 + "\n")
+    with pytest.raises(ConfigError, match="lstm.precision") as exc:
+        load_params(path)
+    assert len(str(exc.value)) < 400 and "characters)" in str(exc.value)
+    path.write_text("lstm:\n  precision: " + "x" * 2_000_000 + "\n")
+    with pytest.raises(ConfigError, match="expected a small YAML file"):
+        load_params(path)

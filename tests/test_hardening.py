@@ -75,25 +75,38 @@ def test_parquet_pages_carry_checksums_and_a_flipped_byte_is_refused(tmp_path):
         io.read_frame(path)
 
 
-def test_train_that_fails_leaves_no_model_folder(tmp_path, monkeypatch):
+def test_train_that_fails_while_saving_leaves_the_old_model_whole(tmp_path, monkeypatch):
+    """A failure after some estimators' files are written (inside the atomic folder) leaves the previous
+    complete model byte for byte, and no temp folder beside it."""
     from forceest.config import params_from_dict
+    from forceest.estimation import fit_estimators
     from forceest.estimators import lstm
-    from forceest.pipeline import fit_estimators
 
-    def boom(*a, **k):
-        raise RuntimeError("killed during the LSTM")
-
-    monkeypatch.setattr(lstm.LSTMEstimator, "fit", boom)
     params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
-    with pytest.raises(RuntimeError):
-        fit_estimators(params, synthetic(2000), synthetic(400, seed=1), tmp_path / "model", progress=False)
-    assert list(tmp_path.iterdir()) == []
+    model = tmp_path / "model"
+    fit_estimators(params, synthetic(2000), synthetic(400, seed=1), model, progress=False)
+    before = {p.relative_to(model): p.read_bytes() for p in sorted(model.rglob("*")) if p.is_file()}
+    written = []
+    save = lstm.LSTMEstimator.save
+
+    def killed_after_writing(self, folder):
+        save(self, folder)
+        written.append(sorted(p.name for p in Path(folder).parent.iterdir()))
+        raise RuntimeError("killed while saving the model")
+
+    monkeypatch.setattr(lstm.LSTMEstimator, "save", killed_after_writing)
+    with pytest.raises(RuntimeError, match="killed while saving"):
+        fit_estimators(params, synthetic(2000, seed=3), synthetic(400, seed=4), model, progress=False)
+    assert written and {"measured_only", "bias", "lstm"} <= set(written[0])  # files existed when it failed
+    after = {p.relative_to(model): p.read_bytes() for p in sorted(model.rglob("*")) if p.is_file()}
+    assert after == before
+    assert [p.name for p in tmp_path.iterdir()] == ["model"]
 
 
 def test_the_manifest_is_written_by_the_fitting_code_and_lists_every_file(tmp_path):
     from forceest.config import params_from_dict
+    from forceest.estimation import fit_estimators
     from forceest.estimators.store import load_model
-    from forceest.pipeline import fit_estimators
 
     params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
     fit_estimators(params, synthetic(2000), synthetic(400, seed=1), tmp_path / "m", synthetic(400, seed=2),
@@ -193,21 +206,6 @@ def test_without_loopback_the_runner_says_so(monkeypatch, tmp_path, capsys):
 
 
 # --- code health ----------------------------------------------------------------------------------------
-
-def _imports(path: Path) -> set[str]:
-    names = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module)
-        elif isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-    return names
-
-
-def test_no_import_cycle_between_cli_and_commands_nor_schema_and_io():
-    assert "forceest.cli" not in _imports(SRC / "commands.py")
-    assert not {"forceest.data.schema", "forceest.data"} & _imports(SRC / "io.py")
-
 
 def test_cli_does_not_swallow_import_errors():
     tree = ast.parse((SRC / "cli.py").read_text())

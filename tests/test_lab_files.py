@@ -95,18 +95,34 @@ def test_train_on_two_files_keeps_the_held_out_torque_rmse(lab):
     assert len(rmse) == 6 and all(x > 0 for x in rmse)
     log = (lab / "train.log").read_text()
     assert "held-out free-space torque RMSE per joint" in log and "| lstm |" in log
-    assert man["lstm_epochs"] == 2 if "lstm_epochs" in man else True
-    assert json.loads((lab / "model" / "lstm" / "config.json").read_text())["hp"]["epochs"] == 2
+    # --epochs 2 wins over the params file's lstm.epochs (3): the saved hyper-parameters and what each joint ran
+    assert yaml.safe_load((lab / "tiny.yaml").read_text())["lstm"]["epochs"] == 3
+    cfg = json.loads((lab / "model" / "lstm" / "config.json").read_text())
+    assert cfg["hp"]["epochs"] == 2
+    assert [lg["joint"] for lg in cfg["logs"]] == list(S.JOINTS)
+    for lg in cfg["logs"]:  # no early stop before the second epoch: the best of epoch 1 is always kept
+        assert lg["epochs_run"] == 2 and [e for e, _ in lg["train_curve"]] == [1, 2], lg
 
 
 def test_estimate_torques_writes_tau_hat_and_the_residual(lab):
+    from forceest.estimation import load_estimators
+
     frame, meta = io.read_frame(lab / "est_b.parquet")
     assert meta["torques"] and meta["frame"] == "base"
+    # independently of the command: the efforts as the lab's file holds them, and τ̂ of the model loaded here
+    tau = np.loadtxt(lab / "run_b.csv", delimiter=",")[:, 14:20]
+    rec = S.read_parquet(lab / "b.parquet")  # at the model's 200 Hz: estimate used it as it is
+    ests = load_estimators(lab / "model", robot="classic", rate_hz=rec.rate_hz)
+    assert len(frame) == len(tau) == len(rec.frame)
     for m in ("measured_only", "bias", "vector_search", "lstm"):
         hat = frame[[f"{m}_tau_hat{j}" for j in S.JOINTS]].to_numpy()
         res = frame[[f"{m}_tau_res{j}" for j in S.JOINTS]].to_numpy()
-        np.testing.assert_allclose(hat + res, frame[S.TAU].to_numpy(), atol=1e-12)
+        expected = ests[m].predict_torque(rec)
+        np.testing.assert_allclose(hat, expected, rtol=1e-5, atol=1e-6, err_msg=m)
+        np.testing.assert_allclose(res, tau - expected, rtol=1e-5, atol=1e-6, err_msg=m)
+    # measured only predicts τ̂ = 0: its residual is the measured effort itself, column for column
     assert (frame[[f"measured_only_tau_hat{j}" for j in S.JOINTS]].to_numpy() == 0).all()
+    np.testing.assert_array_equal(frame[[f"measured_only_tau_res{j}" for j in S.JOINTS]].to_numpy(), tau)
 
 
 def test_evaluate_torque_mode_on_a_held_out_free_space_run(lab):

@@ -34,25 +34,25 @@ def test_bias_threshold_follows_the_velocity_noise_and_counts_poses():
     rec, offset = _with_still_segments(noise=0.01)
     est = BiasCompensation(noise_multiple=3.0).fit(rec)
     # σ̂ from first differences: the white noise (σ = 0.01) plus the motion's own small differences
-    assert np.all(est.thresholds >= 0.8 * 0.03) and np.all(est.thresholds <= 2.5 * 0.03)
-    assert 0.9 * 700 <= est.n_still <= 700 + 20  # ≈ the 700 still samples (3σ keeps 98 % of them)
-    assert est.n_poses >= 2
-    np.testing.assert_allclose(est.bias, offset, atol=0.15)
-    assert est.warnings == []
+    assert np.all(est.thresholds_ >= 0.8 * 0.03) and np.all(est.thresholds_ <= 2.5 * 0.03)
+    assert 0.9 * 700 <= est.n_still_ <= 700 + 20  # ≈ the 700 still samples (3σ keeps 98 % of them)
+    assert est.n_poses_ >= 2
+    np.testing.assert_allclose(est.bias_, offset, atol=0.15)
+    assert est.warnings_ == []
 
 
 def test_bias_warns_on_few_samples_and_one_pose():
     rec, _ = _with_still_segments(noise=0.0, segments=((1000, 1050),))
     est = BiasCompensation(velocity_threshold=1e-6).fit(rec)
-    assert est.n_still == 50 and est.n_poses == 1
-    assert any("only 50" in w for w in est.warnings) and any("single pose" in w for w in est.warnings)
+    assert est.n_still_ == 50 and est.n_poses_ == 1
+    assert any("only 50" in w for w in est.warnings_) and any("single pose" in w for w in est.warnings_)
 
 
 def test_bias_without_any_still_sample_says_so():
     rec = synthetic(2000, seed=3)
     est = BiasCompensation(velocity_threshold=1e-9).fit(rec)
-    assert est.n_still == 0 and "no near-static sample" in est.warnings[0]
-    assert np.isfinite(est.bias).all()
+    assert est.n_still_ == 0 and "no near-static sample" in est.warnings_[0]
+    assert np.isfinite(est.bias_).all()
 
 
 def test_vector_search_is_raw_by_default_and_scaled_is_a_separate_method():
@@ -60,7 +60,7 @@ def test_vector_search_is_raw_by_default_and_scaled_is_a_separate_method():
     train.frame["q3"] *= 100.0  # one feature on a much larger scale: raw and scaled searches must differ
     test.frame["q3"] *= 100.0
     raw, scaled = VectorSearch().fit(train), ScaledVectorSearch().fit(train)
-    assert np.all(raw.mean == 0) and np.all(raw.std == 1) and not raw.scaled
+    assert np.all(raw.mean_ == 0) and np.all(raw.std_ == 1) and not raw.scaled
     x_tr, x_te = train.array(S.Q + S.QD), test.array(S.Q + S.QD)
     d = ((x_te[:, None, :] - x_tr[None]) ** 2).sum(-1)
     _, ids = raw.search(x_te.astype(np.float32))
@@ -70,7 +70,7 @@ def test_vector_search_is_raw_by_default_and_scaled_is_a_separate_method():
 
 def test_oracle_recovers_the_true_tip_force_pinning_signs_and_frames():
     from forceest.data.preprocess import resample
-    from forceest.pipeline import estimate_forces
+    from forceest.estimation import estimate_forces
     from forceest.sim import simulate
 
     rec = resample(simulate("si", "contact", 4.0, seed=0), 200.0)
@@ -84,8 +84,8 @@ def test_oracle_recovers_the_true_tip_force_pinning_signs_and_frames():
 
 def test_contact_without_sensor_to_base_is_compared_in_base_axes():
     from forceest.data.preprocess import resample
+    from forceest.estimation import estimate_forces
     from forceest.estimators import MeasuredOnly
-    from forceest.pipeline import estimate_forces
     from forceest.sim import simulate
 
     rec = resample(simulate("classic", "contact", 2.0, seed=0), 200.0)
@@ -173,7 +173,7 @@ def test_a_ci_spanning_the_band_is_not_robust():
 
 def test_the_papers_own_numbers_pass_the_claim_checks():
     """A tolerance the paper itself fails would make its claim unreproducible by construction."""
-    from forceest.report import paper
+    from forceest import paper
     from forceest.report.sensitivity import paper_ave, reading
 
     cls, si = paper_ave("classic"), paper_ave("si")
@@ -193,5 +193,5 @@ def test_bias_on_exactly_still_encoders():
     """Real encoders at rest report q̇ = 0 exactly: σ̂ = 0 must still select those samples."""
     rec, offset = _with_still_segments(noise=0.0, segments=((0, 2500),))
     est = BiasCompensation().fit(rec)
-    assert est.n_still >= 2500 and not any("no near-static" in w for w in est.warnings)
-    np.testing.assert_allclose(est.bias, offset, atol=1e-9)
+    assert est.n_still_ >= 2500 and not any("no near-static" in w for w in est.warnings_)
+    np.testing.assert_allclose(est.bias_, offset, atol=1e-9)

@@ -159,6 +159,25 @@ def _stages_listed(status: str) -> set[str]:
     return {ln[:-1] for ln in status.splitlines() if ln.endswith(":") and not ln.startswith((" ", "\t"))}
 
 
+def test_a_reviewer_pulls_the_outputs_instead_of_recomputing(smoke_repo, tmp_path):
+    """`dvc push` to a local-folder remote, then in a fresh clone `dvc pull` restores every output: `dvc status`
+    lists nothing but the always-run params check, and `dvc repro` verifies it by running only that."""
+    remote = tmp_path / "remote"
+    _run(["dvc", "remote", "add", "--local", "-f", "-d", "reference", str(remote)], smoke_repo)
+    _run(["dvc", "push"], smoke_repo)
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "-q", str(smoke_repo), str(clone)], check=True)
+    shutil.copy(smoke_repo / "dvc.lock", clone / "dvc.lock")  # the reference run's lock, as a commit would hold it
+    _run(["dvc", "remote", "add", "--local", "-f", "-d", "reference", str(remote)], clone)
+    _run(["dvc", "pull"], clone)
+    for out in ("results/tables/table2_benchmark.csv", "results/claims.csv", "models/si/manifest.json",
+                "results/figures/fig3_filter.svg", "book/_build/manifest.json"):
+        assert (clone / out).read_bytes() == (smoke_repo / out).read_bytes(), out
+    assert _stages_listed(_run(["dvc", "status"], clone)) <= {"params"}
+    out = _run(["dvc", "repro"], clone)
+    assert set(re.findall(r"Running stage '([^']+)'", out)) == {"params"}, out[-2000:]
+
+
 @pytest.mark.parametrize("module", ["src/forceest/metrics.py", "src/forceest/data/preprocess.py",
                                     "src/forceest/sim/plant.py"])
 def test_editing_a_module_makes_dvc_status_list_exactly_the_stages_that_run_it(smoke_repo, module):

@@ -144,14 +144,23 @@ def test_si_carries_much_more_gravity_than_classic(classic, si):
     assert np.abs(g_si).mean() > 10 * np.abs(g_cl).mean()
 
 
-def test_inverse_and_forward_dynamics_are_inverse(robot):
+def test_forward_dynamics_conserves_power(robot):
+    """The work-energy law: the power a torque puts in equals the rate of change of kinetic plus potential
+    energy, vᵀτ = vᵀ M a + ½ vᵀ Ṁ v + vᵀ g(q), with Ṁ a finite difference of the mass matrix along v and
+    g = ∂V/∂q: ties forward dynamics, the mass matrix and gravity together (a wrong mass matrix, a
+    missing Coriolis term or a gravity of the wrong sign breaks it)."""
     rng = np.random.default_rng(6)
-    for q in _random_q(robot, 3, seed=7):
-        v, a = rng.normal(0, 0.5, 6), rng.normal(0, 1.0, 6)
-        tau = robot.inverse_dynamics(q, v, a)
-        np.testing.assert_allclose(robot.forward_dynamics(q, v, tau), a, atol=1e-8)
+    h = 1e-6
+    for q in _random_q(robot, 4, seed=7):
+        v, tau = rng.normal(0, 0.5, 6), rng.normal(0, 1.0, 6)
+        a = robot.forward_dynamics(q, v, tau)
         M = robot.mass_matrix(q)
         assert np.all(np.linalg.eigvalsh(M) > 0)
+        M_dot = (robot.mass_matrix(q + h * v) - robot.mass_matrix(q - h * v)) / (2 * h)
+        power = v @ M @ a + 0.5 * v @ M_dot @ v + v @ robot.gravity(q)
+        np.testing.assert_allclose(power, v @ tau, rtol=1e-6, atol=1e-8)
+        # and inverse dynamics gives back the torque
+        np.testing.assert_allclose(robot.inverse_dynamics(q, v, a), tau, atol=1e-8)
 
 
 def test_friction_opposes_motion_and_uses_identified_values(si):

@@ -69,3 +69,18 @@ def test_stages_running_a_module():
     assert "data@si" not in stages_running("src/forceest/metrics.py")
     assert stages_running("src/forceest/data/preprocess.py") >= {"prepare@si", "train@classic", "analysis"}
     assert "book" not in stages_running("src/forceest/sim/plant.py")
+
+
+def test_each_figure_stage_is_the_registry_entry():
+    """One registry of figures: every registered figure has its stage, reading exactly the registry's inputs and
+    writing its PNG, SVG and CSV; every figure stage is registered."""
+    from forceest.report.registry import FIGURES
+
+    stages = _stages()
+    assert {s for s in stages if s.startswith("fig")} == set(FIGURES)
+    for fig in FIGURES.values():
+        st = stages[fig.id]
+        data_deps = [d for d in _deps(st) if not d.startswith(("src/", "notebooks/", "results/params.ok"))]
+        assert sorted(data_deps) == sorted(fig.inputs), fig.id
+        outs = {next(iter(o)) if isinstance(o, dict) else o for o in st.get("outs", []) + st.get("plots", [])}
+        assert {f"results/figures/{fig.id}.{ext}" for ext in ("png", "svg", "csv")} <= outs, fig.id

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from forceest.data import schema as S
 from forceest.estimators import LSTMEstimator
@@ -25,14 +26,25 @@ def test_streaming_equals_batch_to_1e_5(si):
 
 
 def _nets(hidden=32):
-    from forceest.estimators.lstm import JointLSTM
-
-    est = LSTMEstimator(hidden=hidden, head=16, progress=False)
     import torch
 
+    from forceest.estimators.lstm import JointLSTM
+
     torch.manual_seed(0)
-    est.nets = [JointLSTM(hidden, 16, 2.0, np.full(12, 0.1), np.full(12, 0.7)).eval() for _ in range(6)]
-    return est
+    nets = [JointLSTM(hidden, 16, 2.0, np.full(12, 0.1), np.full(12, 0.7)).eval() for _ in range(6)]
+    return LSTMEstimator.from_networks(nets, progress=False)
+
+
+def test_an_unfitted_model_is_refused_with_not_fitted_error():
+    from forceest.errors import NotFittedError
+    from forceest.streaming import ReferenceForceEstimator
+
+    for cls in (ForceEstimator, ReferenceForceEstimator):
+        with pytest.raises(NotFittedError, match="lstm: this estimator is not fitted"):
+            cls(LSTMEstimator(hidden=8, head=4, progress=False))
+    est = _nets(8)
+    assert est.get_params()["hidden"] == 8 and est.get_params()["head"] == 16
+    np.testing.assert_array_equal(est.max_torque_, np.full(6, 2.0))
 
 
 def test_the_fast_step_equals_the_first_implementation(si):

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_type_hints
 
-import yaml
+from forceest.io import short
 
 
 class ConfigError(ValueError):
@@ -43,6 +43,11 @@ class DataParams:
     test_frac: float = 0.1  #: held-out test fraction of free space
     window: int = 1000  #: LSTM training window [samples] (5 s at 200 Hz)
 
+    @property
+    def split_fractions(self) -> tuple[float, float, float]:
+        """(train, validation, test) fractions of free space: train = 1 − val − test."""
+        return (1.0 - self.val_frac - self.test_frac, self.val_frac, self.test_frac)
+
 
 @dataclass
 class LSTMParams:
@@ -51,7 +56,7 @@ class LSTMParams:
     hidden: int = 128  #: LSTM hidden size
     head: int = 64  #: width of the linear head
     epochs: int = 60  #: maximum epochs (paper: 1000)
-    batch: int = 32764  #: windows per batch, capped by the data (paper: 32,764 → full batch)
+    batch: int = 8  #: windows per batch, capped by the data (paper: 32,764 → one full batch per epoch)
     lr: float = 1e-3  #: Adam learning rate
     val_every: int = 5  #: validate every N epochs
     patience: int = 4  #: early stop after N validations without improvement
@@ -128,7 +133,7 @@ class TransferParams:
     spread: float = 0.1  #: unit B's link masses and friction differ from unit A's by ± this fraction
     freespace_s: float = 60.0  #: free space each unit's estimators are fitted on [s]
     finetune_s: list = field(default_factory=lambda: [30.0, 120.0, 300.0])  #: new-unit free space to fine-tune on [s]
-    finetune_steps: int = 24  #: gradient steps (windows, batch 1) of each fine-tuning, whatever its data
+    finetune_steps: int = 16  #: gradient steps (windows, batch 1) of each fine-tuning, whatever its data
 
 
 @dataclass
@@ -152,7 +157,7 @@ class Params:
 
 def _build(cls, values: Any, where: str, path: str):
     if not isinstance(values, dict):
-        raise ConfigError(f"{path}: {where or 'top level'}: expected a mapping, got {values!r}")
+        raise ConfigError(f"{path}: {where or 'top level'}: expected a mapping, got {short(values)}")
     hints = get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = set(values) - names
@@ -160,7 +165,7 @@ def _build(cls, values: Any, where: str, path: str):
         import difflib
 
         bad = sorted(unknown)[0]
-        key = f"{where}.{bad}".lstrip(".")
+        key = f"{where}.{str(bad)[:80]}".lstrip(".")
         near = difflib.get_close_matches(str(bad), sorted(names), n=1)
         hint = f" (did you mean '{near[0]}'?)" if near else ""
         raise ConfigError(f"{path}: {key}: unknown key{hint}; expected one of {sorted(names)}")
@@ -193,16 +198,24 @@ def _check(hint, value, key: str, path: str):
     else:
         ok = True
     if not ok:
-        raise ConfigError(f"{path}: {key}: expected {text.replace('typing.', '')}, got {value!r}")
+        raise ConfigError(f"{path}: {key}: expected {text.replace('typing.', '')}, got {short(value)}")
     return value
 
 
-def validate(p: Params, path: str = "params.yaml") -> Params:
-    """Range checks that types alone cannot express."""
-    from forceest.robots import ROBOTS
-
+def _checker(path: str):
     def bad(key, expected, got):
-        raise ConfigError(f"{path}: {key}: expected {expected}, got {got!r}")
+        raise ConfigError(f"{path}: {key}: expected {expected}, got {short(got)}")
+    return bad
+
+
+def _positive_levels(levels, upper: float = float("inf")) -> bool:
+    return bool(levels) and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v < upper
+                                for v in levels)
+
+
+def _validate_run(p: Params, bad) -> None:
+    """seed, robots, sim.*, data.*"""
+    from forceest.names import ROBOTS
 
     for r in p.robots:
         if r not in ROBOTS:
@@ -223,6 +236,14 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
             bad(f"sim.{key}", "a duration below 1e5 s (about 200 GB of simulated data)", getattr(p.sim, key))
     if p.data.window < 1:
         bad("data.window", "a window of at least 1 sample", p.data.window)
+    for kind in ("freespace", "contact"):
+        for robot in getattr(p.data, kind):
+            if robot not in ROBOTS:
+                bad(f"data.{kind}", f"a mapping robot → recording with robots from {ROBOTS}", robot)
+
+
+def _validate_methods(p: Params, bad) -> None:
+    """lstm.*, baselines.*, model_based.*, forces.*, filter.*"""
     for key in ("hidden", "head", "epochs", "batch", "val_every", "patience", "threads"):
         if getattr(p.lstm, key) < 1:
             bad(f"lstm.{key}", "a positive integer", getattr(p.lstm, key))
@@ -238,6 +259,9 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
         if getattr(p.baselines, key) < 1:
             bad(f"baselines.{key}", "an integer ≥ 1 (vs_k is also checked against the table size when fitted)",
                 getattr(p.baselines, key))
+    if p.baselines.bias_velocity_threshold < 0 or not p.baselines.bias_noise_multiple > 0:
+        bad("baselines.bias_velocity_threshold / bias_noise_multiple", "a threshold ≥ 0 and a multiple > 0",
+            (p.baselines.bias_velocity_threshold, p.baselines.bias_noise_multiple))
     mb = p.model_based
     if not (mb.coulomb_velocity > 0 and mb.accel_cutoff_hz > 0 and mb.hybrid_epochs >= 1):
         bad("model_based.coulomb_velocity / accel_cutoff_hz / hybrid_epochs", "positive values",
@@ -246,23 +270,23 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
         bad("forces.damping", "a damping λ² ≥ 0", p.forces.damping)
     if not p.forces.cond_threshold >= 1:
         bad("forces.cond_threshold", "a condition number ≥ 1", p.forces.cond_threshold)
-    for kind in ("freespace", "contact"):
-        for robot in getattr(p.data, kind):
-            if robot not in ROBOTS:
-                bad(f"data.{kind}", f"a mapping robot → recording with robots from {ROBOTS}", robot)
+    if p.forces.frame not in ("sensor", "base"):
+        bad("forces.frame", "'sensor' or 'base'", p.forces.frame)
     if p.filter.k < 1:
         bad("filter.k", "a window of at least 1 sample", p.filter.k)
+
+
+def _validate_studies(p: Params, bad) -> None:
+    """sensitivity.*, tradeoff.*, transfer.*"""
+    from forceest.names import ROBOTS
+
     sp = p.sensitivity
     if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1 and sp.batch >= 1):
         bad("sensitivity.freespace_s / contact_s / epochs / batch", "positive sizes",
             (sp.freespace_s, sp.contact_s, sp.epochs, sp.batch))
     for key in ("si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min", "epochs_x"):
-        levels = getattr(sp, key)
-        if not levels or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0 for v in levels):
-            bad(f"sensitivity.{key}", "a non-empty list of non-negative numbers", levels)
-    if p.baselines.bias_velocity_threshold < 0 or not p.baselines.bias_noise_multiple > 0:
-        bad("baselines.bias_velocity_threshold / bias_noise_multiple", "a threshold ≥ 0 and a multiple > 0",
-            (p.baselines.bias_velocity_threshold, p.baselines.bias_noise_multiple))
+        if not _positive_levels(getattr(sp, key)):
+            bad(f"sensitivity.{key}", "a non-empty list of non-negative numbers", getattr(sp, key))
     if not 30 <= p.tradeoff.k_max <= 200:
         bad("tradeoff.k_max", "an SMA length in [30, 200] (the paper's k = 30 is the reference; the latency "
             "search stops at 200 samples)", p.tradeoff.k_max)
@@ -273,8 +297,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
         bad("transfer.spread", "a fraction in (0, 1)", tp.spread)
     if not (tp.freespace_s > 0 and tp.finetune_steps >= 1):
         bad("transfer.freespace_s / finetune_steps", "positive sizes", (tp.freespace_s, tp.finetune_steps))
-    if not tp.finetune_s or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e5
-                                    for v in tp.finetune_s):
+    if not _positive_levels(tp.finetune_s, 1e5) or min(tp.finetune_s) <= 0:
         bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
     window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted
     if min(tp.finetune_s) < window_s:
@@ -283,8 +306,14 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
         bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
             "and below 1e5 s", tp.freespace_s)
-    if p.forces.frame not in ("sensor", "base"):
-        bad("forces.frame", "'sensor' or 'base'", p.forces.frame)
+
+
+def validate(p: Params, path: str = "params.yaml") -> Params:
+    """Range checks that types alone cannot express: the run and its data, the methods, the studies."""
+    bad = _checker(path)
+    _validate_run(p, bad)
+    _validate_methods(p, bad)
+    _validate_studies(p, bad)
     return p
 
 
@@ -293,10 +322,9 @@ def load_params(path: str | Path = "params.yaml") -> Params:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: expected a params.yaml file (not found)")
-    try:
-        raw = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    from forceest.io import read_yaml
+
+    raw = read_yaml(path, ConfigError) or {}
     return validate(_build(Params, raw, "", str(path)), str(path))
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from forceest.data.schema import episode_segments
+
 
 def sma(x: np.ndarray, k: int = 30, episodes: np.ndarray | None = None) -> np.ndarray:
     """Causal simple moving average over the last ``k`` samples (the sample itself included).
@@ -16,10 +18,7 @@ def sma(x: np.ndarray, k: int = 30, episodes: np.ndarray | None = None) -> np.nd
     x = np.asarray(x, dtype=float)
     eps = np.zeros(len(x), dtype=np.int64) if episodes is None else np.asarray(episodes)
     out = np.empty_like(x)
-    bounds = np.flatnonzero(np.diff(eps) != 0) + 1
-    for seg in np.split(np.arange(len(x)), bounds):
-        if not len(seg):
-            continue
+    for seg in episode_segments(eps):
         xs = x[seg]
         c = np.cumsum(xs, axis=0)
         c = np.concatenate([np.zeros((1,) + xs.shape[1:]), c])

@@ -47,6 +47,9 @@ def clean_orphans(path: str | os.PathLike) -> list[Path]:
         pid = int(parts[0]) if parts and parts[0].isdigit() else None
         if pid is not None and (pid == os.getpid() or _alive(pid)):
             continue
+        if tmp.name.endswith(".old.tmpdir") and not path.exists():  # killed between moving aside and renaming
+            os.replace(tmp, path)  # put the old complete folder back
+            continue
         if tmp.is_dir() and not tmp.is_symlink():
             shutil.rmtree(tmp, ignore_errors=True)
         else:
@@ -114,12 +117,60 @@ def atomic(path: str | os.PathLike):
             tmp.unlink()
 
 
-@contextmanager
-def atomic_dir(path: str | os.PathLike):
-    """Yield a temporary sibling folder; it replaces ``path`` (a folder, or nothing) only on success.
+_RENAME_EXCHANGE, _RENAME_NOREPLACE = 2, 1  # renameat2 flags (Linux ≥ 3.15)
 
-    The old folder is moved aside before the rename and deleted after, so ``path`` is at every
-    moment either the old complete folder or the new complete one.
+
+def _renameat2(src: Path, dst: Path, flag: int) -> bool:
+    """Linux renameat2 with ``flag``; False where the system or file system lacks it (then a fallback runs)."""
+    import ctypes
+    import errno
+
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).renameat2
+    except (AttributeError, OSError):
+        return False
+    at_fdcwd = -100
+    if fn(at_fdcwd, os.fsencode(src), at_fdcwd, os.fsencode(dst), flag) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(dst))
+
+
+def _commit_dir(tmp: Path, path: Path, replace: bool) -> Path | None:
+    """Put the complete folder ``tmp`` at ``path``; return where the old folder went (to delete), if any.
+
+    With ``replace``, an existing ``path`` is swapped with ``tmp`` in one atomic exchange, so ``path`` is
+    at every instant the old or the new complete folder (where the exchange is unsupported: move aside,
+    rename, and a killed process's moved-aside folder is put back by the next write). Without it, a
+    folder that appeared at ``path`` since the start (another writer) is refused, not replaced."""
+    if not replace:
+        if path.is_dir() and not path.is_symlink() and not any(path.iterdir()):
+            os.rmdir(path)  # an empty folder given as the output is taken
+        if _renameat2(tmp, path, _RENAME_NOREPLACE):
+            return None
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise FileExistsError(path)
+        os.replace(tmp, path)
+        return None
+    if path.exists() and _renameat2(tmp, path, _RENAME_EXCHANGE):
+        return tmp  # tmp now holds the old folder
+    old = None
+    if path.exists():
+        old = path.parent / f".{path.name}.{os.getpid()}.old.tmpdir"
+        os.replace(path, old)
+    os.replace(tmp, path)
+    return old
+
+
+@contextmanager
+def atomic_dir(path: str | os.PathLike, replace: bool = True):
+    """Yield a temporary sibling folder; it becomes ``path`` only on success.
+
+    ``replace``: an existing folder at ``path`` is replaced (atomically: see :func:`_commit_dir`);
+    without it, a non-empty folder there at commit time is refused with a RecordingError (a second
+    writer), and this folder is discarded.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -135,12 +186,13 @@ def atomic_dir(path: str | os.PathLike):
         mode = 0o777 & ~_umask()
         for sub in [tmp, *(p for p in tmp.rglob("*") if p.is_dir())]:
             os.chmod(sub, mode)
-        if path.exists():
-            old = path.parent / f".{path.name}.{os.getpid()}.old.tmpdir"
-            os.replace(path, old)
-        os.replace(tmp, path)
+        try:
+            old = _commit_dir(tmp, path, replace)
+        except FileExistsError:
+            raise RecordingError(path, "out", "a new folder (another process wrote one here while this one "
+                                 "worked: left as it is; pass --force to replace it)") from None
     finally:
-        if tmp.exists():
+        if tmp.exists() and tmp != old:
             shutil.rmtree(tmp, ignore_errors=True)
         if old is not None and old.exists():
             shutil.rmtree(old, ignore_errors=True)
@@ -230,3 +282,40 @@ def sha256(path) -> str:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+# --- small, safe reads of the YAML a user writes (params.yaml, mapping files) --------------------------
+
+MAX_YAML_BYTES = 1_000_000  #: a params or mapping file larger than this is refused unread
+
+
+def short(value, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters: what a message may echo of a user's value."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 1]}… ({len(text)} characters)"
+
+
+def read_yaml(path: str | os.PathLike, error=ValueError):
+    """Parse a small YAML file with no aliases (``*name``): aliases are no feature of forceest's files, and
+    nested ones expand to billions of nodes (a few hundred bytes can take minutes and gigabytes).
+    Raises ``error(message)`` naming the file and the line."""
+    import yaml
+
+    class NoAliases(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent):
+                mark = self.peek_event().start_mark
+                raise error(f"{path}: line {mark.line + 1}: a YAML alias (*name); expected plain values "
+                            "(aliases are not supported: write the value out)")
+            return super().compose_node(parent, index)
+
+    path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise error(f"{path}: expected a small YAML file (at most {MAX_YAML_BYTES} bytes), got {size} bytes")
+    try:
+        return yaml.load(path.read_text(), Loader=NoAliases)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError as exc:
+        raise error(f"{path}: not valid YAML ({short(str(exc), 300)})") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: expected UTF-8 text ({exc.reason})") from None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-AXES = ("Fx", "Fy", "Fz")
+from forceest.names import AXES
 
 
 def rmse(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
@@ -64,3 +64,19 @@ def interval(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     a = (1 - level) / 2
     lo, hi = np.quantile(np.asarray(samples, dtype=float), [a, 1 - a])
     return float(lo), float(hi)
+
+
+def xyz(frame, prefix: str) -> np.ndarray:
+    """The (n, 3) force columns ``{prefix}_F{x,y,z}`` of a forces frame [N]."""
+    return frame[[f"{prefix}_{a}" for a in AXES]].to_numpy()
+
+
+def column_rmse(frame, col: str) -> np.ndarray:
+    """Per-axis RMSE [N] of the force columns ``{col}_F{x,y,z}`` against the F/T sensor (``truth_F…``)."""
+    return rmse(xyz(frame, col), xyz(frame, "truth"))
+
+
+def torque_rmse(tau_hat: np.ndarray, tau: np.ndarray) -> list[float]:
+    """Per-joint RMSE of an estimated torque against the measured effort [N·m; N for joint 3]."""
+    err = np.asarray(tau_hat, dtype=float) - np.asarray(tau, dtype=float)
+    return np.sqrt(np.mean(err ** 2, axis=0)).tolist()

@@ -35,10 +35,9 @@ class ForceEstimator:
 
     def __init__(self, lstm: LSTMEstimator, robot=None, sma_k: int | None = None,
                  damping: float = 1e-4, cond_threshold: float = 1e3):
-        if not lstm.nets:
-            raise ValueError("lstm: a fitted or loaded LSTMEstimator is required")
+        lstm.check_fitted()  # NotFittedError: a fitted or loaded LSTMEstimator is required
         self.robot, self.damping, self.cond_threshold = robot, float(damping), float(cond_threshold)
-        nets = lstm.nets
+        nets = lstm.nets_
         mods = [n.lstm for n in nets]
         H = self.H = mods[0].hidden_size
         mean = np.stack([_f64(n.x_mean) for n in nets])  # (6, 12)
@@ -140,10 +139,9 @@ class ReferenceForceEstimator:
 
     def __init__(self, lstm: LSTMEstimator, robot=None, sma_k: int | None = None,
                  damping: float = 1e-4, cond_threshold: float = 1e3):
-        if not lstm.nets:
-            raise ValueError("lstm: a fitted or loaded LSTMEstimator is required")
+        lstm.check_fitted()  # NotFittedError: a fitted or loaded LSTMEstimator is required
         self.robot, self.damping, self.cond_threshold = robot, damping, cond_threshold
-        nets = lstm.nets
+        nets = lstm.nets_
         lstm_mods = [n.lstm for n in nets]
         self.H = lstm_mods[0].hidden_size
         f64 = lambda t: t.detach().cpu().numpy().astype(np.float64)  # noqa: E731

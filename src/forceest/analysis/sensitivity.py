@@ -19,7 +19,8 @@ import pandas as pd
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
-from forceest.metrics import AXES
+from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
+from forceest.names import AXES, PAPER_METHODS, stream_seed
 from forceest.robots import PSM
 from forceest.sim import SimConfig, SimOptions, simulate
 from forceest.sim.experiments import SensorSpec
@@ -34,7 +35,7 @@ FACTORS = {
                       ("classic", "si"), None),
     "epochs_x": ("LSTM training budget, × the sweep's epochs", ("classic", "si"), 1.0),
 }
-METHODS = ("measured_only", "bias", "vector_search", "lstm", "oracle")
+METHODS = (*PAPER_METHODS, "oracle")
 
 
 def _robot(name: str, friction: float = 1.0, noise: float = 1.0) -> PSM:
@@ -55,30 +56,26 @@ class _Run:
         self._base_fit = None
         self._base_contact = None
         self._base_fs = None
-        self.options = SimOptions(gravity_feedforward=params.sim.gravity_feedforward, pwm_ripple=params.sim.pwm_ripple)
+        self.options = SimOptions.from_params(params.sim)
 
     # --- data ---------------------------------------------------------------------------
     def freespace(self, psm: PSM, seconds: float) -> S.Recording:
         cfg = SimConfig(episode_s=min(self.params.sim.episode_s, seconds))
-        return P.resample(simulate(psm, "freespace", seconds, seed=self.seed * 10 + 100, options=self.options,
-                                   config=cfg), self.params.data.rate_hz)
+        seed = stream_seed(self.seed, "sensitivity_freespace")
+        return P.resample(simulate(psm, "freespace", seconds, seed=seed, options=self.options, config=cfg),
+                          self.params.data.rate_hz)
 
     def contact(self, psm: PSM, speed: float = 1.0, calib_deg: float = 0.25) -> S.Recording:
         cfg = SimConfig(stroke_speed=speed, sensor=SensorSpec(calibration_error_deg=calib_deg))
-        return P.resample(simulate(psm, "contact", self.sp.contact_s, seed=self.seed * 10 + 101,
-                                   options=self.options, config=cfg), self.params.data.rate_hz)
+        seed = stream_seed(self.seed, "sensitivity_contact")
+        return P.resample(simulate(psm, "contact", self.sp.contact_s, seed=seed, options=self.options, config=cfg),
+                          self.params.data.rate_hz)
 
     # --- fit + score ----------------------------------------------------------------------
     def fit(self, fs: S.Recording, epochs: int) -> dict:
-        from forceest.pipeline import make_estimators, split_fractions
-
         lstm = dataclasses.replace(self.params.lstm, epochs=max(1, epochs), batch=self.sp.batch)
         p = dataclasses.replace(self.params, lstm=lstm)
-        parts = P.split(fs, split_fractions(p), p.data.window)
-        ests = {k: v for k, v in make_estimators(p, progress=False).items() if k in METHODS}
-        for est in ests.values():
-            est.fit(parts.train, parts.val)
-        return ests
+        return fit_in_memory(p, P.split(fs, p.data.split_fractions, p.data.window), PAPER_METHODS)  # + the oracle
 
     def base_freespace(self) -> S.Recording:
         if self._base_fs is None:
@@ -92,14 +89,11 @@ class _Run:
 
     def score(self, ests: dict, ct: S.Recording) -> list[dict]:
         """Forces, SMA and RMSE exactly as the estimate → filter → report stages compute them."""
-        from forceest.pipeline import estimate_forces, filter_frame
-        from forceest.report.claims import column_rmse, protocol_column
-
         frame, meta = filter_frame(*estimate_forces(self.params, ct, ests), self.params.filter.k)
         speed = float(np.median(np.abs(ct.array(S.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
         rows = []
         for m in METHODS:
-            err = column_rmse(frame, protocol_column(self.robot, m))
+            err = score(frame, self.robot, m)
             for axis, v in zip((*AXES, "Ave"), (*err, float(np.mean(err))), strict=True):
                 rows.append({"method": m, "axis": axis, "rmse": float(v), "contact_speed_rad_s": speed})
         return rows

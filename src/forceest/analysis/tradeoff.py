@@ -29,6 +29,9 @@ and two latencies:
 A filter is on the Pareto front (by ``latency_ms``) when no other filter of the same robot and method has
 both lower RMSE and lower latency. It **dominates the paper's SMA k = 30** when its RMSE is lower and
 neither latency is larger — a verdict that holds under both definitions.
+
+What the study says per robot and method (which filter dominates it, with the lowest RMSE) is a reading,
+computed by the ``report`` stage: :func:`forceest.report.readings.filters_reading`.
 """
 
 from __future__ import annotations
@@ -37,15 +40,12 @@ import numpy as np
 import pandas as pd
 from scipy.signal import lfilter
 
+from forceest.data.schema import episode_segments
 from forceest.filters import sma
 from forceest.metrics import AXES, rmse
 
 FAMILIES = ("sma", "ema", "one_euro", "kalman")
 MAX_LAG = 200  #: longest lag searched for the latency [samples] (1 s at 200 Hz)
-
-
-def _segments(episodes: np.ndarray) -> list[np.ndarray]:
-    return [s for s in np.split(np.arange(len(episodes)), np.flatnonzero(np.diff(episodes) != 0) + 1) if len(s)]
 
 
 def _lti(x: np.ndarray, b: np.ndarray, a: np.ndarray, episodes: np.ndarray) -> np.ndarray:
@@ -54,7 +54,7 @@ def _lti(x: np.ndarray, b: np.ndarray, a: np.ndarray, episodes: np.ndarray) -> n
 
     out = np.empty_like(x)
     zi = lfilter_zi(b, a)
-    for seg in _segments(episodes):
+    for seg in episode_segments(episodes):
         xs = x[seg]
         out[seg] = lfilter(b, a, xs, axis=0, zi=zi[:, None] * xs[0][None, :])[0]
     return out
@@ -102,7 +102,7 @@ def one_euro(x: np.ndarray, episodes: np.ndarray, rate_hz: float, min_cutoff, be
 
     a_d = alpha(d_cutoff)
     out = np.empty((len(fc0), *x.shape))
-    for seg in _segments(episodes):
+    for seg in episode_segments(episodes):
         xs = x[seg]
         y = np.repeat(xs[0][None, :], len(fc0), axis=0)
         dx = np.zeros(x.shape[1])  # the derivative does not depend on the setting
@@ -215,26 +215,3 @@ def study(frames: dict[str, tuple[pd.DataFrame, dict]], k_max: int, baselines: t
             df.loc[g.index, "dominates_sma30"] = dom
     return df
 
-
-def reading(df: pd.DataFrame, reference_k: int = 30) -> pd.DataFrame:
-    """Per robot and method: SMA k = 30, and the filter that dominates it with the lowest RMSE (none: no filter
-    of the study is at once as fast, by both latencies, and more accurate)."""
-    rows = []
-    for (robot, method), g in df.groupby(["robot", "method"], sort=False):
-        ref = g[(g["family"] == "sma") & (g["setting"] == f"k={reference_k}")].iloc[0]
-        unfiltered = float(g[(g["family"] == "sma") & (g["setting"] == "k=1")]["rmse_ave"].iloc[0])
-        row = {"robot": robot, "method": method, "role": ref["role"], "sma30_rmse": ref["rmse_ave"],
-               "sma30_latency_ms": ref["latency_ms"], "sma30_group_delay_ms": ref["group_delay_ms"],
-               "unfiltered_rmse": unfiltered}
-        dom = g[g["dominates_sma30"]]
-        best = dom.sort_values(["rmse_ave", "latency_ms"]).iloc[0] if len(dom) else None
-        row.update({"dominant": None if best is None else f"{best['family']} {best['setting']}",
-                    "dominant_rmse": None if best is None else best["rmse_ave"],
-                    "dominant_latency_ms": None if best is None else best["latency_ms"],
-                    "dominant_group_delay_ms": None if best is None else best["group_delay_ms"],
-                    "families_dominating": ", ".join(sorted(dom["family"].unique())) or "none"})
-        low = g.sort_values(["rmse_ave", "latency_ms"]).iloc[0]  # the most accurate at any latency
-        row.update({"lowest_rmse": f"{low['family']} {low['setting']}", "lowest_rmse_value": low["rmse_ave"],
-                    "lowest_rmse_latency_ms": low["latency_ms"]})
-        rows.append(row)
-    return pd.DataFrame(rows)

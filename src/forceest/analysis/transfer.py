@@ -32,12 +32,15 @@ import pandas as pd
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
-from forceest.metrics import AXES
+from forceest.estimation import estimate_forces, filter_frame, fit_in_memory
+from forceest.estimators.factory import from_params
+from forceest.metrics import column_rmse
+from forceest.names import AXES, TRANSFER_METHODS, stream_seed
 from forceest.robots import PSM
 from forceest.robots.params import Body
 from forceest.sim import SimConfig, SimOptions, simulate
 
-METHODS = ("measured_only", "bias", "vector_search", "lstm", "model_based", "hybrid")
+METHODS = TRANSFER_METHODS
 LEARNED = ("lstm", "hybrid")  #: fine-tuned from their weights; the others are re-fitted
 
 
@@ -75,8 +78,7 @@ def first_seconds(rec: S.Recording, seconds: float) -> S.Recording:
 class Study:
     def __init__(self, params: Params, robot: str):
         self.params, self.robot, self.tp = params, robot, params.transfer
-        self.options = SimOptions(gravity_feedforward=params.sim.gravity_feedforward,
-                                  pwm_ripple=params.sim.pwm_ripple)
+        self.options = SimOptions.from_params(params.sim)
         sp = params.sensitivity
         lstm = dataclasses.replace(params.lstm, epochs=sp.epochs, batch=sp.batch)
         # the hybrid's residual LSTM keeps the main run's ratio to the LSTM: at most model_based.hybrid_epochs
@@ -88,49 +90,33 @@ class Study:
 
         Both units get the same seeds — the same operator trajectories and noise draws — so the two
         recordings differ by the units' physics only, not by how the data happen to cover the contact."""
-        p, seed = self.params, self.params.seed * 10 + 200
+        p = self.params
         seconds = max(self.tp.freespace_s, *self.tp.finetune_s)
-        fs = simulate(psm, "freespace", seconds, seed=seed, options=self.options,
+        fs = simulate(psm, "freespace", seconds, seed=stream_seed(p.seed, "transfer_freespace"), options=self.options,
                       config=SimConfig(episode_s=min(p.sim.episode_s, seconds)))
-        ct = simulate(psm, "contact", self.params.sensitivity.contact_s, seed=seed + 1, options=self.options)
+        ct = simulate(psm, "contact", self.params.sensitivity.contact_s, seed=stream_seed(p.seed, "transfer_contact"),
+                      options=self.options)
         return P.resample(fs, p.data.rate_hz), P.resample(ct, p.data.rate_hz)
 
     def fit(self, fs: S.Recording) -> dict:
-        from forceest.pipeline import make_estimators, split_fractions
-
         p = self.fit_params
-        parts = P.split(first_seconds(fs, self.tp.freespace_s), split_fractions(p), p.data.window)
-        ests = {k: v for k, v in make_estimators(p, progress=False).items() if k in METHODS}
-        for est in ests.values():
-            est.fit(parts.train, parts.val)
-        return ests
+        return fit_in_memory(p, P.split(first_seconds(fs, self.tp.freespace_s), p.data.split_fractions,
+                                        p.data.window), METHODS)
 
     def fine_tune(self, ests: dict, fs: S.Recording, seconds: float) -> dict:
-        import copy
-
-        from forceest.estimators.model_based import with_torque
-        from forceest.pipeline import make_estimators
-
         data = first_seconds(fs, seconds)
         n_windows = max(1, len(data.frame) // self.params.data.window)
         budget = self.tp.finetune_steps  # equal compute for every size: epochs of a short recording, or a subset
         epochs = max(1, int(round(budget / n_windows)))
-        fresh = make_estimators(self.fit_params, progress=False)
+        fresh = from_params(self.fit_params, progress=False)
         out = {name: fresh[name].fit(data) for name in ests if name not in LEARNED}
         out["lstm"] = ests["lstm"].fine_tune(data, None, epochs, budget)
-        # the hybrid: the identification just re-fitted on this data (what Hybrid.fine_tune would redo), and its
-        # residual LSTM trained on from the old unit's weights
-        hybrid = copy.copy(ests["hybrid"])
-        hybrid.model = out["model_based"]
-        residual = with_torque(data, data.array(S.TAU) - hybrid.model.predict_torque(data))
-        hybrid.lstm = ests["hybrid"].lstm.fine_tune(residual, None, epochs, budget)
-        out["hybrid"] = hybrid
+        # the hybrid: its identification is the model-based one just re-fitted on this data (the same fit that
+        # Hybrid.fine_tune would redo), its residual LSTM trained on from the old unit's weights
+        out["hybrid"] = ests["hybrid"].fine_tune(data, None, epochs, budget, model=out["model_based"])
         return {name: out[name] for name in ests}
 
     def score(self, ests: dict, ct: S.Recording) -> dict[str, tuple[np.ndarray, float]]:
-        from forceest.pipeline import estimate_forces, filter_frame
-        from forceest.report.claims import column_rmse
-
         frame, _ = filter_frame(*estimate_forces(self.params, ct, ests), self.params.filter.k)
         return {m: (column_rmse(frame, m), float(np.mean(column_rmse(frame, f"{m}_sma")))) for m in ests}
 

@@ -10,10 +10,8 @@
 All streams are put on the clock of the joint stream: the Jacobian is held from its latest
 message (causal), the sensor wrench is linearly interpolated; joint samples outside the
 sensor's time span are dropped (``meta.trimmed_start_s`` records how much of the start). Time
-starts at 0. In a bag every stream is timed by the same clock: the header stamps when every
-stream read has a header, else the bag's receive stamps for all of them (``meta.clock``); mixing
-the two would put the Jacobian (``Float64MultiArray``, no header) one message off in about half
-of the rows.
+starts at 0. In a bag every stream is timed by one clock, header or receive stamps (``meta.clock``;
+see :mod:`forceest.data.bags`, which reads and writes bags).
 """
 
 from __future__ import annotations
@@ -24,12 +22,10 @@ import numpy as np
 import pandas as pd
 
 from forceest.data import schema as S
+from forceest.data.bags import DEFAULT_TOPICS, MSGTYPES, read_streams, write_rosbag
 
-DEFAULT_TOPICS = {
-    "joints": "/PSM1/measured_js",  # sensor_msgs/JointState
-    "jacobian": "/PSM1/spatial/jacobian",  # std_msgs/Float64MultiArray, 6×6 row-major
-    "wrench": "/measured_cf",  # geometry_msgs/WrenchStamped (the ATI sensor)
-}
+__all__ = ["CANONICAL", "DEFAULT_TOPICS", "FORMATS", "MSGTYPES", "assemble", "canonical_help", "concat_episodes",
+           "mapping_template", "read_any", "read_authors_csv", "read_generic_csv", "read_rosbag", "write_rosbag"]
 
 
 def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robot: str, where,
@@ -165,24 +161,19 @@ def mapping_template() -> str:
     return "\n".join(lines) + "\n"
 
 
-def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base: np.ndarray | None = None,
-                     header: bool = True, rate_hz: float | None = None, delimiter: str = ",") -> S.Recording:
-    """Read one CSV whose columns are named by ``mapping`` (canonical name → your column).
-
-    ``mapping`` must name q1..q6, qd1..qd6, tau1..tau6 and ``t`` (or give ``rate_hz`` when the file has
-    no time column); it may name the wrench and Jacobian columns. With ``header=False`` the values are
-    0-based column indices; with a header they are column names (an integer is a position). Unmapped
-    canonical columns that exist under their own name are used.
-    """
-    path = Path(path)
+def _read_table(path: Path, header: bool, delimiter: str) -> pd.DataFrame:
     if not path.is_file():
         raise S.RecordingError(path, "path", "an existing CSV file")
     if path.stat().st_size == 0:
         raise S.RecordingError(path, "t", "a CSV with data (the file is empty)")
     try:
-        df = pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c")
+        return pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
         raise S.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:160]})") from None
+
+
+def _check_mapping(path: Path, mapping: dict, df: pd.DataFrame, header: bool) -> dict:
+    """The mapping's filled lines; its keys canonical names, its values column indices with ``header=False``."""
     mapping = {k: v for k, v in mapping.items() if v is not None}  # a template's unfilled lines
     names = [c[0] for c in CANONICAL]
     for key in mapping:
@@ -202,16 +193,32 @@ def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base
                 not pd.to_numeric(df.iloc[0], errors="coerce").notna().all():
             raise S.RecordingError(path, "header", "numbers in the first row with --no-header (it holds text: "
                                    "is there a header row? drop --no-header and map by name)")
+    return mapping
 
-    def source(name: str):
-        if name in mapping:
-            return mapping[name]
-        return name if header and name in df.columns else None
 
-    def col(name: str) -> np.ndarray:
-        src = source(name)
+class _Columns:
+    """The canonical columns of a CSV table through a mapping (a name, or a position)."""
+
+    def __init__(self, path: Path, df: pd.DataFrame, mapping: dict, header: bool):
+        self.path, self.df, self.mapping, self.header = path, df, mapping, header
+
+    def source(self, name: str):
+        """The column ``name`` is read from (a name or a 0-based index), or None."""
+        if name in self.mapping:
+            return self.mapping[name]
+        return name if self.header and name in self.df.columns else None
+
+    def has(self, group) -> bool:
+        return all(self.source(c) is not None for c in group)
+
+    def stack(self, group) -> np.ndarray:
+        return np.column_stack([self.get(c) for c in group])
+
+    def get(self, name: str) -> np.ndarray:
+        """The canonical column ``name`` as finite floats."""
+        path, df, src = self.path, self.df, self.source(name)
         if src is None:
-            have = list(df.columns)[:12] if header else f"{df.shape[1]} columns, 0..{df.shape[1] - 1}"
+            have = list(df.columns)[:12] if self.header else f"{df.shape[1]} columns, 0..{df.shape[1] - 1}"
             raise S.RecordingError(path, name, f"a column for {name!r} in the mapping (have {have})")
         if isinstance(src, int) and not isinstance(src, bool):
             if not 0 <= src < df.shape[1]:
@@ -228,16 +235,28 @@ def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base
             raise S.RecordingError(path, label, f"finite numbers (NaN or text at data row {row + 1})")
         return values
 
-    if source("t") is not None:
-        t = col("t")
+
+def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base: np.ndarray | None = None,
+                     header: bool = True, rate_hz: float | None = None, delimiter: str = ",") -> S.Recording:
+    """Read one CSV whose columns are named by ``mapping`` (canonical name → your column).
+
+    ``mapping`` must name q1..q6, qd1..qd6, tau1..tau6 and ``t`` (or give ``rate_hz`` when the file has
+    no time column); it may name the wrench and Jacobian columns. With ``header=False`` the values are
+    0-based column indices; with a header they are column names (an integer is a position). Unmapped
+    canonical columns that exist under their own name are used.
+    """
+    path = Path(path)
+    df = _read_table(path, header, delimiter)
+    cols = _Columns(path, df, _check_mapping(path, mapping, df, header), header)
+    if cols.source("t") is not None:
+        t = cols.get("t")
     elif rate_hz is not None:
         t = np.arange(len(df)) / float(rate_hz)
     else:
         raise S.RecordingError(path, "t", "a time column in the mapping, or --rate HZ for a file without one")
-    q, qd, tau = (np.column_stack([col(c) for c in g]) for g in (S.Q, S.QD, S.TAU))
-    has = lambda group: all(source(c) is not None for c in group)  # noqa: E731
-    wrench = (t, np.column_stack([col(c) for c in S.WRENCH])) if has(S.WRENCH) else None
-    jac = (t, np.column_stack([col(c) for c in S.JAC])) if has(S.JAC) else None
+    q, qd, tau = (cols.stack(g) for g in (S.Q, S.QD, S.TAU))
+    wrench = (t, cols.stack(S.WRENCH)) if cols.has(S.WRENCH) else None
+    jac = (t, cols.stack(S.JAC)) if cols.has(S.JAC) else None
     return assemble(t, q, qd, tau, robot, path, jacobian=jac, wrench=wrench,
                     sensor_to_base=sensor_to_base, rate_hz=rate_hz)
 
@@ -280,149 +299,15 @@ def read_rosbag(path: str | Path, robot: str, topics: dict[str, str] | None = No
 
     Set a topic to ``None`` to skip it; a named topic that is not in the bag is an error.
     """
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
     path = Path(path)
-    topics_given = dict(topics or {})
-    topics = {**DEFAULT_TOPICS, **topics_given}
-    if not path.exists():
-        raise S.RecordingError(path, "path", "an existing ROS 1 .bag file or ROS 2 bag folder")
-    try:
-        reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
-        reader.open()
-    except Exception as exc:  # rosbags raises its own types for unreadable bags
-        raise S.RecordingError(path, "path", f"a readable ROS bag ({exc})") from None
-    try:
-        available = {c.topic: c for c in reader.connections}
-        asked = set(topics_given)
-        streams: dict[str, tuple[list, list]] = {}
-        for key, topic in topics.items():
-            if topic is None:
-                continue
-            if topic in available:
-                streams[key] = ([], [])
-            elif key == "joints" or key in asked:  # a default optional topic may be absent
-                raise S.RecordingError(path, f"topics.{key}", f"a topic in the bag: {topic!r} is "
-                                       f"not there (have {sorted(available)})")
-        conns = [available[topics[k]] for k in streams]
-        for key in streams:
-            conn = available[topics[key]]
-            if conn.msgtype not in MSGTYPES[key]:
-                raise S.RecordingError(path, f"topics.{key} ({conn.topic})", f"a topic of type "
-                                       f"{' or '.join(MSGTYPES[key])} (it is {conn.msgtype})")
-        by_topic = {topics[k]: k for k in streams}
-        headers: dict[str, list] = {k: [] for k in streams}
-        for conn, stamp, raw in reader.messages(connections=conns):
-            key = by_topic[conn.topic]
-            msg = reader.deserialize(raw, conn.msgtype)
-            header = getattr(msg, "header", None)
-            headers[key].append(None if header is None
-                                else header.stamp.sec * 1_000_000_000 + header.stamp.nanosec)
-            if key == "joints":
-                vals = [np.asarray(msg.position, float)[:6], np.asarray(msg.velocity, float)[:6],
-                        np.asarray(msg.effort, float)[:6]]
-                if any(len(v) < 6 for v in vals):
-                    raise S.RecordingError(path, f"topics.joints ({conn.topic})",
-                                           "position, velocity and effort of at least 6 joints")
-                value = np.concatenate(vals)
-            elif key == "jacobian":
-                value = np.asarray(msg.data, float)
-                if value.size != 36:
-                    raise S.RecordingError(path, f"topics.jacobian ({conn.topic})",
-                                           f"36 entries (6×6 row-major), got {value.size}")
-            else:
-                w = msg.wrench
-                value = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
-            streams[key][0].append(stamp)
-            streams[key][1].append(value)
-    finally:
-        reader.close()
-    if not streams["joints"][0]:
-        raise S.RecordingError(path, "topics.joints", f"messages on {topics['joints']!r} (none)")
-    # one clock for every stream: header stamps only when every message read carries one
-    clock = "header" if all(h is not None for hs in headers.values() for h in hs) else "bag"
-    if clock == "header":
-        for key in streams:
-            streams[key] = (headers[key], streams[key][1])
-    t0 = streams["joints"][0][0]  # integer nanoseconds: subtract before going to float seconds
-
-    def seconds(ns: list[int]) -> np.ndarray:
-        return np.array([(x - t0) * 1e-9 for x in ns])
-
-    tj, js = seconds(streams["joints"][0]), np.asarray(streams["joints"][1])
-    opt = {k: (seconds(v[0]), np.asarray(v[1])) for k, v in streams.items() if k != "joints" and v[0]}
+    streams, clock, t0 = read_streams(path, topics)
+    tj, js = streams["joints"]
     return assemble(tj, js[:, :6], js[:, 6:12], js[:, 12:18], robot, path,
-                    jacobian=opt.get("jacobian"), wrench=opt.get("wrench"),
+                    jacobian=streams.get("jacobian"), wrench=streams.get("wrench"),
                     sensor_to_base=sensor_to_base, extra={"clock": clock, "first_joint_stamp_ns": int(t0)})
 
 
-def write_rosbag(rec: S.Recording, path: str | Path, version: int = 2,
-                 topics: dict[str, str] | None = None) -> Path:
-    """Write a recording as a ROS 1 or ROS 2 bag with the standard message types.
-
-    Used by the tests and to hand simulated data to ROS tools.
-    """
-    from rosbags.typesys import Stores, get_typestore
-
-    topics = {**DEFAULT_TOPICS, **(topics or {})}
-    path = Path(path)
-    store = get_typestore(Stores.ROS1_NOETIC if version == 1 else Stores.ROS2_HUMBLE)
-    T = store.types
-    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
-    f = rec.frame
-
-    t0 = 1_700_000_000 * 1_000_000_000  # an epoch stamp, in integer nanoseconds
-
-    def header(ns: int):
-        stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        return Header(stamp=stamp, frame_id="") if version == 2 else Header(seq=0, stamp=stamp,
-                                                                            frame_id="")
-
-    if version == 1:
-        from rosbags.rosbag1 import Writer
-
-        writer = Writer(path)
-        ser = store.serialize_ros1
-    else:
-        from rosbags.rosbag2 import Writer
-
-        writer = Writer(path, version=9)
-        ser = store.serialize_cdr
-    with writer:
-        cj = writer.add_connection(topics["joints"], "sensor_msgs/msg/JointState", typestore=store)
-        cJ = writer.add_connection(topics["jacobian"], "std_msgs/msg/Float64MultiArray", typestore=store) \
-            if rec.has("jacobian") else None
-        cw = writer.add_connection(topics["wrench"], "geometry_msgs/msg/WrenchStamped", typestore=store) \
-            if rec.has("wrench") else None
-        Layout, Dim = T["std_msgs/msg/MultiArrayLayout"], T["std_msgs/msg/MultiArrayDimension"]
-        Vec, Wrench, WS = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Wrench"], \
-            T["geometry_msgs/msg/WrenchStamped"]
-        JS, FMA = T["sensor_msgs/msg/JointState"], T["std_msgs/msg/Float64MultiArray"]
-        names = [f"joint{j}" for j in S.JOINTS]
-        for row in f.itertuples(index=False):
-            r = row._asdict()
-            stamp = t0 + int(round(r["t"] * 1e9))
-            msg = JS(header=header(stamp), name=names, position=np.array([r[c] for c in S.Q]),
-                     velocity=np.array([r[c] for c in S.QD]), effort=np.array([r[c] for c in S.TAU]))
-            writer.write(cj, stamp, ser(msg, JS.__msgtype__))
-            if cJ is not None:
-                layout = Layout(dim=[Dim(label="rows", size=6, stride=36), Dim(label="cols", size=6, stride=6)],
-                                data_offset=0)
-                writer.write(cJ, stamp, ser(FMA(layout=layout, data=np.array([r[c] for c in S.JAC])),
-                                            FMA.__msgtype__))
-            if cw is not None:
-                w = Wrench(force=Vec(x=r["Fx"], y=r["Fy"], z=r["Fz"]),
-                           torque=Vec(x=r["Tx"], y=r["Ty"], z=r["Tz"]))
-                writer.write(cw, stamp, ser(WS(header=header(stamp), wrench=w), WS.__msgtype__))
-    return path
-
-
 FORMATS = ("parquet", "authors-csv", "csv", "rosbag")
-#: the message types each bag stream may have
-MSGTYPES = {"joints": ("sensor_msgs/msg/JointState",),
-            "jacobian": ("std_msgs/msg/Float64MultiArray",),
-            "wrench": ("geometry_msgs/msg/WrenchStamped",)}
 
 
 def read_any(path, fmt: str, robot: str | None = None, mapping: dict | None = None,

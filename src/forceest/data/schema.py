@@ -40,6 +40,8 @@ import pandas as pd
 
 from forceest import io
 from forceest.errors import RecordingError
+from forceest.io import META_KEY
+from forceest.names import ROBOTS
 
 SCHEMA = "forceest.recording/1"
 JOINTS = tuple(range(1, 7))
@@ -56,8 +58,6 @@ GT_F = ["gt_Fx", "gt_Fy", "gt_Fz"]
 REQUIRED = ["t", "episode", *Q, *QD, *TAU]
 OPTIONAL_GROUPS = {"qsp": QSP, "tau_cmd": TAU_CMD, "wrench": WRENCH, "jacobian": JAC,
                    "gt_tau_ext": GT_TAU_EXT, "gt_tau_free": GT_TAU_FREE, "gt_force": GT_F}
-META_KEY = b"forceest"
-ROBOTS = ("classic", "si")
 SOURCES = ("sim", "real")
 
 
@@ -92,6 +92,12 @@ class Recording:
     def jacobians(self) -> np.ndarray:
         """Recorded spatial Jacobians (n, 6, 6)."""
         return self.array(JAC).reshape(-1, 6, 6)
+
+
+def episode_segments(episodes: np.ndarray) -> list[np.ndarray]:
+    """Index arrays of the contiguous runs of one episode id (empty input: no segment)."""
+    episodes = np.asarray(episodes)
+    return [s for s in np.split(np.arange(len(episodes)), np.flatnonzero(np.diff(episodes) != 0) + 1) if len(s)]
 
 
 def check_time(t: np.ndarray, where, fld: str = "t") -> None:

@@ -21,6 +21,10 @@ EXTRA_ESTIMATORS: dict[str, type[TorqueEstimator]] = {
     "oracle": Oracle,
 }
 
-__all__ = ["ESTIMATORS", "EXTRA_ESTIMATORS", "BiasCompensation", "Hybrid", "LSTMEstimator", "MeasuredOnly",
+#: every estimator class by the name its saved config.json records (what :func:`store.load_model` reads)
+BY_NAME: dict[str, type[TorqueEstimator]] = {cls.name: cls for cls in
+                                             (*ESTIMATORS.values(), *EXTRA_ESTIMATORS.values())}
+
+__all__ = ["BY_NAME", "ESTIMATORS", "EXTRA_ESTIMATORS", "BiasCompensation", "Hybrid", "LSTMEstimator", "MeasuredOnly",
            "ModelBased",
            "Oracle", "ScaledVectorSearch", "TorqueEstimator", "VectorSearch"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -25,16 +26,6 @@ class MeasuredOnly(TorqueEstimator):
         self.check_fitted()
         return np.zeros((len(rec.frame), 6))
 
-    def save(self, folder: Path) -> None:
-        self._write_json(Path(folder), {"name": self.name})
-
-    @classmethod
-    def load(cls, folder: Path) -> MeasuredOnly:
-        cls._read_json(folder)
-        est = cls()
-        est.fitted_ = True
-        return est
-
 
 class BiasCompensation(TorqueEstimator):
     """τ̂ = the mean free-space effort over the near-static samples (all six |q̇_j| ≤ threshold_j).
@@ -46,8 +37,9 @@ class BiasCompensation(TorqueEstimator):
     its sample-to-sample differences (the operator's motion is smooth at the sampling rate, so
     the differences are mostly noise). A positive ``velocity_threshold`` (the same for all six
     joints, like the authors' 3e-5) overrides the rule; 0 or None selects it.
-    ``n_still`` and ``n_poses`` (distinct poses at 0.01 rad / 1 mm) say what was averaged;
-    ``warnings`` says when that is little (fewer than ``MIN_STILL`` samples or one pose).
+    Fitted: ``bias_`` (6,), ``thresholds_`` (6,); ``n_still_`` and ``n_poses_`` (distinct poses at
+    0.01 rad / 1 mm) say what was averaged; ``warnings_`` says when that is little (fewer than
+    ``MIN_STILL`` samples or one pose).
     """
 
     name, label = "bias", "bias comp."
@@ -56,14 +48,10 @@ class BiasCompensation(TorqueEstimator):
 
     def __init__(self, *, velocity_threshold: float | None = None, noise_multiple: float = 3.0):
         if velocity_threshold is not None:
-            check_float("baselines.bias_velocity_threshold", velocity_threshold, 0.0, strict=False)
+            velocity_threshold = check_float("baselines.bias_velocity_threshold", velocity_threshold, 0.0,
+                                             strict=False)
         self.velocity_threshold = velocity_threshold  #: [rad/s; m/s for joint 3], None = the rule
         self.noise_multiple = check_float("baselines.bias_noise_multiple", noise_multiple)
-        self.thresholds = np.zeros(6)
-        self.bias = np.zeros(6)
-        self.n_still = 0
-        self.n_poses = 0
-        self.warnings: list[str] = []
 
     @staticmethod
     def velocity_noise(qd: np.ndarray) -> np.ndarray:
@@ -72,58 +60,47 @@ class BiasCompensation(TorqueEstimator):
         return 1.4826 * np.median(d, axis=0) / np.sqrt(2.0)
 
     def fit(self, train: Recording, val: Recording | None = None) -> BiasCompensation:
+        self._clear_fitted()
         qd = train.array(S.QD)
         if self.velocity_threshold:
-            self.thresholds = np.full(6, float(self.velocity_threshold))
+            self.thresholds_ = np.full(6, float(self.velocity_threshold))
         else:
-            self.thresholds = self.noise_multiple * self.velocity_noise(qd)
-        still = (np.abs(qd) <= self.thresholds).all(axis=1)  # ≤: exactly still encoders give σ̂ = 0
-        self.n_still = int(still.sum())
-        self.warnings = []
-        if self.n_still == 0:  # none still: the MIN_STILL samples nearest to it, loudly
-            closeness = (np.abs(qd) / np.maximum(self.thresholds, 1e-12)).max(axis=1)
+            self.thresholds_ = self.noise_multiple * self.velocity_noise(qd)
+        still = (np.abs(qd) <= self.thresholds_).all(axis=1)  # ≤: exactly still encoders give σ̂ = 0
+        self.n_still_ = int(still.sum())
+        self.warnings_ = []
+        if self.n_still_ == 0:  # none still: the MIN_STILL samples nearest to it, loudly
+            closeness = (np.abs(qd) / np.maximum(self.thresholds_, 1e-12)).max(axis=1)
             still = np.zeros(len(qd), bool)
             still[np.argsort(closeness, kind="stable")[: self.MIN_STILL]] = True
-            self.warnings.append("bias compensation found no near-static sample (all six |q̇_j| below "
-                                 f"{np.array2string(self.thresholds, precision=3)}); it averaged the "
-                                 f"{int(still.sum())} samples nearest to static instead")
-        self.bias = train.array(S.TAU)[still].mean(axis=0)
+            self.warnings_.append("bias compensation found no near-static sample (all six |q̇_j| below "
+                                  f"{np.array2string(self.thresholds_, precision=3)}); it averaged the "
+                                  f"{int(still.sum())} samples nearest to static instead")
+        self.bias_ = train.array(S.TAU)[still].mean(axis=0)
         cells = np.round(train.array(S.Q)[still] / np.asarray(self.POSE_GRID)).astype(np.int64)
-        self.n_poses = int(len(np.unique(cells, axis=0)))
-        if 0 < self.n_still < self.MIN_STILL:
-            self.warnings.append(f"bias compensation averaged only {self.n_still} near-static samples "
-                                 f"(fewer than {self.MIN_STILL})")
-        if self.n_poses < 2:
-            self.warnings.append("bias compensation averaged a single pose: its bias holds at that "
-                                 "pose only")
+        self.n_poses_ = int(len(np.unique(cells, axis=0)))
+        if 0 < self.n_still_ < self.MIN_STILL:
+            self.warnings_.append(f"bias compensation averaged only {self.n_still_} near-static samples "
+                                  f"(fewer than {self.MIN_STILL})")
+        if self.n_poses_ < 2:
+            self.warnings_.append("bias compensation averaged a single pose: its bias holds at that "
+                                  "pose only")
         self.fitted_ = True
         return self
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
         self.check_fitted()
-        return np.tile(self.bias, (len(rec.frame), 1))
+        return np.tile(self.bias_, (len(rec.frame), 1))
 
-    def save(self, folder: Path) -> None:
-        self._write_json(Path(folder), {"name": self.name, "bias": self.bias.tolist(),
-                                        "velocity_threshold": self.velocity_threshold,
-                                        "noise_multiple": self.noise_multiple,
-                                        "thresholds": self.thresholds.tolist(),
-                                        "n_still": self.n_still, "n_poses": self.n_poses,
-                                        "warnings": self.warnings})
+    def _state(self) -> dict:
+        return {"bias": self.bias_.tolist(), "thresholds": self.thresholds_.tolist(), "n_still": self.n_still_,
+                "n_poses": self.n_poses_, "warnings": self.warnings_}
 
-    @classmethod
-    def load(cls, folder: Path) -> BiasCompensation:
-        cfg = cls._read_json(folder)
-        g = lambda key, **kw: cls._get(cfg, folder, key, **kw)  # noqa: E731
-        try:
-            est = cls(velocity_threshold=g("velocity_threshold"), noise_multiple=g("noise_multiple"))
-        except ValueError as exc:
-            raise ModelError(Path(folder) / "config.json", "velocity_threshold / noise_multiple", str(exc)) from None
-        est.bias, est.thresholds = g("bias", shape=(6,)), g("thresholds", shape=(6,))
-        est.n_still, est.n_poses = g("n_still", kind=int), g("n_poses", kind=int)
-        est.warnings = list(g("warnings", kind=list))
-        est.fitted_ = True
-        return est
+    def _restore(self, cfg: dict, folder: Path) -> None:
+        g = lambda key, **kw: self._get(cfg, folder, key, **kw)  # noqa: E731
+        self.bias_, self.thresholds_ = g("bias", shape=(6,)), g("thresholds", shape=(6,))
+        self.n_still_, self.n_poses_ = g("n_still", kind=int), g("n_poses", kind=int)
+        self.warnings_ = list(g("warnings", kind=list))
 
 
 class VectorSearch(TorqueEstimator):
@@ -131,42 +108,39 @@ class VectorSearch(TorqueEstimator):
 
     FAISS ``IndexFlatL2`` (exact) by default, ``IndexIVFFlat`` as the approximate option.
     As the authors ran it (the authors' baseline notebooks), the features are the raw, unscaled [q1..q6, q̇1..q̇6]
-    and k = 1. ``scaled=True`` z-scores each column with the training mean and std first
-    (our variant, ``vector_search_scaled``).
+    and k = 1. :class:`ScaledVectorSearch` (``vector_search_scaled``, our variant) z-scores each column
+    with the training mean and std first: which of the two an estimator is, is its class (``scaled``).
+    Fitted: ``mean_`` / ``std_`` (12,) (0 and 1 unscaled), ``table_`` (n, 6) float32 efforts, ``index_``.
     """
 
     name, label = "vector_search", "vector search"
+    scaled: ClassVar[bool] = False  #: z-score the features (the class, not an argument)
 
-    def __init__(self, *, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0,
-                 scaled: bool = False):
+    def __init__(self, *, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0):
         if index not in ("flat", "ivf"):
             raise ValueError(f"baselines.vs_index: expected 'flat' or 'ivf', got {index!r}")
-        self.index_kind = index
+        self.index = index
         self.k = check_int("baselines.vs_k", k)
         self.nlist = check_int("baselines.vs_nlist", nlist)
         self.nprobe = check_int("baselines.vs_nprobe", nprobe)
         self.seed = check_int("seed", seed, 0)
-        self.scaled = scaled
-        self.mean = np.zeros(12)
-        self.std = np.ones(12)
-        self.table = np.zeros((0, 6), dtype=np.float32)
-        self.index = None
 
     def _features(self, rec: Recording) -> np.ndarray:
         x = rec.array(S.Q + S.QD)
-        return np.ascontiguousarray(((x - self.mean) / self.std).astype(np.float32))
+        return np.ascontiguousarray(((x - self.mean_) / self.std_).astype(np.float32))
 
     def fit(self, train: Recording, val: Recording | None = None) -> VectorSearch:
-
+        self._clear_fitted()
+        self.mean_, self.std_ = np.zeros(12), np.ones(12)
         if self.scaled:
             x = train.array(S.Q + S.QD)
-            self.mean, self.std = x.mean(axis=0), x.std(axis=0) + 1e-9
+            self.mean_, self.std_ = x.mean(axis=0), x.std(axis=0) + 1e-9
         feats = self._features(train)
         if self.k > len(feats):
             raise ValueError(f"baselines.vs_k: expected at most the table size ({len(feats)} training samples), "
                              f"got {self.k}")
-        self.table = train.array(S.TAU).astype(np.float32)
-        self.index = self._build(feats)
+        self.table_ = train.array(S.TAU).astype(np.float32)
+        self.index_ = self._build(feats)
         self.fitted_ = True
         return self
 
@@ -174,7 +148,7 @@ class VectorSearch(TorqueEstimator):
         import faiss
 
         d = feats.shape[1]
-        if self.index_kind == "flat":
+        if self.index == "flat":
             index = faiss.IndexFlatL2(d)
         else:
             nlist = int(min(self.nlist, max(1, len(feats) // 39)))
@@ -195,77 +169,70 @@ class VectorSearch(TorqueEstimator):
         """
         self.check_fitted()
         feats = np.ascontiguousarray(feats, dtype=np.float32)
-        dist, ids = self.index.search(feats, self.k)
+        dist, ids = self.index_.search(feats, self.k)
         short = (ids < 0).any(axis=1)
-        ivf = faiss_ivf(self.index) if short.any() else None
+        ivf = faiss_ivf(self.index_) if short.any() else None
         if ivf is not None:
             saved = ivf.nprobe
             ivf.nprobe = ivf.nlist
             try:
-                dist[short], ids[short] = self.index.search(np.ascontiguousarray(feats[short]), self.k)
+                dist[short], ids[short] = self.index_.search(np.ascontiguousarray(feats[short]), self.k)
             finally:
                 ivf.nprobe = saved
         return dist, ids
 
+    def neighbour_distance(self, rec: Recording) -> np.ndarray:
+        """(n,) Euclidean distance of each sample of ``rec`` to its nearest table entry (feature units)."""
+        self.check_fitted()
+        return np.sqrt(np.maximum(self.search(self._features(rec))[0][:, 0], 0.0))
+
     def predict_torque(self, rec: Recording) -> np.ndarray:
+        self.check_fitted()
         _, ids = self.search(self._features(rec))
-        return self.table[ids].mean(axis=1).astype(np.float64)
+        return self.table_[ids].mean(axis=1).astype(np.float64)
 
-    def save(self, folder: Path) -> None:
+    def _state(self) -> dict:
+        return {"scaled": self.scaled, "mean": self.mean_.tolist(), "std": self.std_.tolist()}
+
+    def _write_files(self, folder: Path) -> None:
         import faiss
 
-        folder = Path(folder)
-        self._write_json(folder, {"name": self.name, "index": self.index_kind, "k": self.k,
-                                  "nlist": self.nlist, "nprobe": self.nprobe, "seed": self.seed,
-                                  "scaled": self.scaled, "mean": self.mean.tolist(), "std": self.std.tolist()})
-        np.save(folder / "torques.npy", self.table)
-        faiss.write_index(self.index, str(folder / "index.faiss"))
+        np.save(folder / "torques.npy", self.table_)
+        faiss.write_index(self.index_, str(folder / "index.faiss"))
 
-    @classmethod
-    def load(cls, folder: Path) -> VectorSearch:
+    def _restore(self, cfg: dict, folder: Path) -> None:
         import faiss
 
-        folder = Path(folder)
-        cfg = cls._read_json(folder)
-        g = lambda key, **kw: cls._get(cfg, folder, key, **kw)  # noqa: E731
+        if self._get(cfg, folder, "scaled", kind=bool) != self.scaled:
+            raise ModelError(folder / "config.json", "scaled", f"{self.scaled} for {self.name!r}, got {cfg['scaled']}")
+        self.mean_, self.std_ = self._get(cfg, folder, "mean", shape=(12,)), self._get(cfg, folder, "std", shape=(12,))
         try:
-            est = cls(index=g("index", kind=str), k=g("k", kind=int), nlist=g("nlist", kind=int),
-                      nprobe=g("nprobe", kind=int), seed=g("seed", kind=int))
-        except ValueError as exc:
-            raise ModelError(folder / "config.json", "index / k / nlist / nprobe", str(exc)) from None
-        est.scaled = bool(g("scaled", kind=bool))
-        est.mean, est.std = g("mean", shape=(12,)), g("std", shape=(12,))
-        try:
-            est.table = np.load(folder / "torques.npy", allow_pickle=False)
+            self.table_ = np.load(folder / "torques.npy", allow_pickle=False)
         except (OSError, ValueError, EOFError) as exc:
             raise ModelError(folder / "torques.npy", "torques", f"a NumPy array file ({exc})") from None
-        if est.table.ndim != 2 or est.table.shape[1] != 6 or not np.isfinite(est.table).all():
+        if self.table_.ndim != 2 or self.table_.shape[1] != 6 or not np.isfinite(self.table_).all():
             raise ModelError(folder / "torques.npy", "torques",
-                             f"finite efforts of shape (n, 6), got {est.table.shape}")
+                             f"finite efforts of shape (n, 6), got {self.table_.shape}")
         try:
-            est.index = faiss.read_index(str(folder / "index.faiss"))
+            self.index_ = faiss.read_index(str(folder / "index.faiss"))
         except RuntimeError as exc:
             raise ModelError(folder / "index.faiss", "index", "a FAISS index written by forceest "
                              f"({str(exc).splitlines()[-1][:120]})") from None
-        if est.index.d != 12 or est.index.ntotal != len(est.table):
+        if self.index_.d != 12 or self.index_.ntotal != len(self.table_):
             raise ModelError(folder / "index.faiss", "index", f"12-d vectors, one per row of torques.npy "
-                             f"({len(est.table)}), got d={est.index.d}, {est.index.ntotal} vectors")
-        if est.k > est.index.ntotal:
-            raise ModelError(folder / "config.json", "k", f"at most the table size ({est.index.ntotal}), got {est.k}")
-        if est.index_kind == "ivf":
-            faiss_ivf(est.index).nprobe = min(est.nprobe, faiss_ivf(est.index).nlist)
-        est.fitted_ = True
-        return est
+                             f"({len(self.table_)}), got d={self.index_.d}, {self.index_.ntotal} vectors")
+        if self.k > self.index_.ntotal:
+            raise ModelError(folder / "config.json", "k",
+                             f"at most the table size ({self.index_.ntotal}), got {self.k}")
+        if self.index == "ivf":
+            faiss_ivf(self.index_).nprobe = min(self.nprobe, faiss_ivf(self.index_).nlist)
 
 
 class ScaledVectorSearch(VectorSearch):
     """Our variant of vector search: the same index over z-scored (q, q̇) (not the paper's)."""
 
     name, label = "vector_search_scaled", "vector search (scaled)"
-
-    def __init__(self, *, index: str = "flat", k: int = 1, nlist: int = 256, nprobe: int = 8, seed: int = 0,
-                 scaled: bool = True):
-        super().__init__(index=index, k=k, nlist=nlist, nprobe=nprobe, seed=seed, scaled=True)
+    scaled: ClassVar[bool] = True
 
 
 class Oracle(TorqueEstimator):
@@ -289,16 +256,6 @@ class Oracle(TorqueEstimator):
             raise S.RecordingError(rec.meta.get("path", "recording"), "gt_tau_free1",
                                    "the simulator's ground-truth columns (the oracle runs on simulated data only)")
         return rec.array(S.GT_TAU_FREE)
-
-    def save(self, folder: Path) -> None:
-        self._write_json(Path(folder), {"name": self.name})
-
-    @classmethod
-    def load(cls, folder: Path) -> Oracle:
-        cls._read_json(folder)
-        est = cls()
-        est.fitted_ = True
-        return est
 
 
 def faiss_ivf(index):

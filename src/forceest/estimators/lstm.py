@@ -70,52 +70,68 @@ class TrainLog:
 
 
 class LSTMEstimator(TorqueEstimator):
-    """Six JointLSTMs; see the module docstring."""
+    """Six JointLSTMs; see the module docstring. Fitted: ``nets_`` (six JointLSTMs), ``logs_`` (six
+    TrainLogs), ``max_torque_`` (6,) (the Tanh scale of each joint: ``max_torque``, or the training data's)."""
 
     name, label = "lstm", "NN (LSTM)"
+    #: the hyper-parameters of training (config.json's ``hp`` holds them with the run-time ones)
+    TRAINING = ("hidden", "head", "epochs", "batch", "lr", "val_every", "patience", "plateau_patience", "window",
+                "seed")
 
     def __init__(self, *, hidden: int = 128, head: int = 64, epochs: int = 60, batch: int = 8,
                  lr: float = 1e-3, val_every: int = 5, patience: int = 4, plateau_patience: int = 2,
                  window: int = 1000, max_torque: list | None = None, seed: int = 0, threads: int = 2,
                  progress: bool = True, device: str | None = None, precision: str = "fp32"):
-        ints = dict(hidden=hidden, head=head, epochs=epochs, batch=batch, val_every=val_every,
-                    patience=patience, threads=threads)
-        self.hp = {k: check_int(f"lstm.{k}", v) for k, v in ints.items() if k != "threads"}
-        self.hp.update(lr=check_float("lstm.lr", lr), plateau_patience=check_int("lstm.plateau_patience",
-                                                                                  plateau_patience, 0),
-                       window=check_int("data.window", window), seed=check_int("seed", seed, 0))
-        self.hp = {k: self.hp[k] for k in ("hidden", "head", "epochs", "batch", "lr", "val_every", "patience",
-                                          "plateau_patience", "window", "seed")}
+        for key, value in (("hidden", hidden), ("head", head), ("epochs", epochs), ("batch", batch),
+                           ("val_every", val_every), ("patience", patience)):
+            setattr(self, key, check_int(f"lstm.{key}", value))
+        self.lr = check_float("lstm.lr", lr)
+        self.plateau_patience = check_int("lstm.plateau_patience", plateau_patience, 0)
+        self.window, self.seed = check_int("data.window", window), check_int("seed", seed, 0)
         if max_torque is not None:
             mt = np.asarray(max_torque, dtype=float)
             if mt.shape != (6,) or not (np.isfinite(mt) & (mt > 0)).all():
                 raise ValueError(f"max_torque: expected six positive numbers, got {max_torque!r}")
+            max_torque = [float(x) for x in mt]
         if device not in (None, "cpu", "cuda"):
             raise ValueError(f"device: expected 'cpu', 'cuda' or None (auto), got {device!r}")
         if precision not in ("fp32", "bf16"):
             raise ValueError(f"lstm.precision: expected 'fp32' or 'bf16', got {precision!r}")
+        self.max_torque = max_torque  #: a fixed Tanh scale per joint; None: the training data's
         self.precision = precision
-        self.max_torque_param = max_torque
         self.threads, self.progress, self.device = check_int("lstm.threads", threads), progress, device
-        self.nets: list[JointLSTM] = []
-        self.logs: list[TrainLog] = []
-        self.max_torque = np.ones(6)
+
+    @property
+    def hp(self) -> dict:
+        """The hyper-parameters of training, by name (:data:`TRAINING`)."""
+        return {key: getattr(self, key) for key in self.TRAINING}
+
+    @classmethod
+    def from_networks(cls, nets: list[JointLSTM], **params) -> LSTMEstimator:
+        """A fitted estimator made of six trained JointLSTMs (their ``max_torque`` buffers become
+        ``max_torque_``; ``hidden`` and ``head`` are theirs; ``params``: the other hyper-parameters)."""
+        if len(nets) != 6 or not all(isinstance(n, JointLSTM) for n in nets):
+            raise ValueError(f"nets: expected six JointLSTMs, got {len(nets)} objects")
+        est = cls(hidden=nets[0].lstm.hidden_size, head=nets[0].head[0].out_features, **params)
+        est.nets_, est.logs_ = list(nets), []
+        est.max_torque_ = np.array([float(n.max_torque) for n in nets])
+        est.fitted_ = True
+        return est
 
     # --- training -------------------------------------------------------------------------
     def fit(self, train: Recording, val: Recording | None = None) -> LSTMEstimator:
         torch.set_num_threads(self.threads)
-        hp = self.hp
-        X, Y = windows(train, hp["window"])
-        self.fitted_ = False
+        X, Y = windows(train, self.window)
+        self._clear_fitted()
         x_all = train.array(S.Q + S.QD)
         mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
-        self.max_torque = (np.asarray(self.max_torque_param, dtype=float)
-                           if self.max_torque_param is not None else torque_scale(train))
-        self.nets, self.logs = [], []
+        self.max_torque_ = (np.asarray(self.max_torque, dtype=float)
+                            if self.max_torque is not None else torque_scale(train))
+        self.nets_, self.logs_ = [], []
         for j in range(6):
             net, log = self._fit_joint(j, X, Y[:, :, j], val, mean, std)
-            self.nets.append(net)
-            self.logs.append(log)
+            self.nets_.append(net)
+            self.logs_.append(log)
         self.fitted_ = True
         return self
 
@@ -127,16 +143,16 @@ class LSTMEstimator(TorqueEstimator):
         self.check_fitted()
         torch.set_num_threads(self.threads)
         new = copy.copy(self)
-        new.hp = dict(self.hp, epochs=check_int("epochs", epochs))
-        X, Y = windows(train, new.hp["window"])
+        new.epochs = check_int("epochs", epochs)
+        X, Y = windows(train, new.window)
         if max_windows is not None and len(X) > check_int("max_windows", max_windows):
-            pick = np.sort(np.random.default_rng([self.hp["seed"], 7]).choice(len(X), max_windows, replace=False))
+            pick = np.sort(np.random.default_rng([self.seed, 7]).choice(len(X), max_windows, replace=False))
             X, Y = X[pick], Y[pick]
-        new.nets, new.logs = [], []
+        new.nets_, new.logs_ = [], []
         for j in range(6):
-            net, log = new._fit_joint(j, X, Y[:, :, j], val, None, None, init=self.nets[j])
-            new.nets.append(net)
-            new.logs.append(log)
+            net, log = new._fit_joint(j, X, Y[:, :, j], val, None, None, init=self.nets_[j])
+            new.nets_.append(net)
+            new.logs_.append(log)
         new.fitted_ = True
         return new
 
@@ -148,7 +164,7 @@ class LSTMEstimator(TorqueEstimator):
         hp, dev = self.hp, device(self.device)
         torch.manual_seed(hp["seed"] * 100 + j)
         gen = np.random.default_rng([hp["seed"], j])
-        scale = float(self.max_torque[j])
+        scale = float(self.max_torque_[j])
         if init is None:
             net = JointLSTM(hp["hidden"], hp["head"], scale, mean, std).to(dev)
         else:
@@ -218,52 +234,55 @@ class LSTMEstimator(TorqueEstimator):
         return out
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
-        if not self.nets:
-            self.check_fitted()
-        return np.column_stack([self._predict_joint(net, rec) for net in self.nets])
+        self.check_fitted()
+        return np.column_stack([self._predict_joint(net, rec) for net in self.nets_])
 
     # --- persistence ----------------------------------------------------------------------
-    def save(self, folder: Path) -> None:
-        folder = Path(folder)
-        self._write_json(folder, {"name": self.name, "hp": self.hp, "precision": self.precision,
-                                  "max_torque": self.max_torque.tolist(),
-                                  "logs": [{k: v for k, v in asdict(lg).items() if k != "seconds"}
-                                           for lg in self.logs]})  # wall time: not a result
-        for j, net in enumerate(self.nets):
-            torch.save(net.state_dict(), folder / f"joint{j + 1}.pt")
+    def _saved_params(self) -> dict:
+        return {"hp": self.get_params()}
 
     @classmethod
-    def load(cls, folder: Path) -> LSTMEstimator:
-        folder = Path(folder)
-        cfg = cls._read_json(folder)
-        where = folder / "config.json"
+    def _from_saved_params(cls, cfg: dict, folder: Path) -> LSTMEstimator:
         hp = cls._get(cfg, folder, "hp", kind=dict)
         try:
-            est = cls(**hp, progress=False)
+            return cls(**hp)
         except (TypeError, ValueError) as exc:
-            raise ModelError(where, "hp", f"the hyper-parameters forceest wrote ({exc})") from None
-        est.max_torque = cls._get(cfg, folder, "max_torque", shape=(6,))
+            raise ModelError(Path(folder) / "config.json", "hp",
+                             f"the hyper-parameters forceest wrote ({exc})") from None
+
+    def _state(self) -> dict:
+        return {"max_torque": self.max_torque_.tolist(),
+                "logs": [{k: v for k, v in asdict(lg).items() if k != "seconds"}  # wall time: not a result
+                         for lg in self.logs_]}
+
+    def _write_files(self, folder: Path) -> None:
+        for j, net in enumerate(self.nets_):
+            torch.save(net.state_dict(), folder / f"joint{j + 1}.pt")
+
+    def _restore(self, cfg: dict, folder: Path) -> None:
+        where = folder / "config.json"
+        self.max_torque_ = self._get(cfg, folder, "max_torque", shape=(6,))
         try:
-            est.logs = [TrainLog(**lg) for lg in cls._get(cfg, folder, "logs", kind=list)]
+            self.logs_ = [TrainLog(**lg) for lg in self._get(cfg, folder, "logs", kind=list)]
         except TypeError as exc:
             raise ModelError(where, "logs", f"the training logs forceest wrote ({exc})") from None
-        for j in range(6):
-            path = folder / f"joint{j + 1}.pt"
-            if not path.is_file():
-                raise ModelError(path, f"joint{j + 1}.pt", f"the joint-{j + 1} checkpoint (not found)")
-            try:
-                state = torch.load(path, map_location="cpu", weights_only=True)
-                net = JointLSTM(est.hp["hidden"], est.hp["head"], est.max_torque[j])
-                net.load_state_dict(state)
-            except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, … for bad files
-                first = str(exc).strip().splitlines()[0][:160] if str(exc).strip() else type(exc).__name__
-                raise ModelError(path, f"joint{j + 1}.pt", f"a state_dict of JointLSTM(hidden={est.hp['hidden']}, "
-                                 f"head={est.hp['head']}) ({first})") from None
-            saved = float(state["max_torque"])
-            if not np.isclose(saved, est.max_torque[j], rtol=1e-6, atol=0):
-                raise ModelError(where, "max_torque", f"the scale the checkpoint was trained with: joint "
-                                 f"{j + 1} is {est.max_torque[j]:g} here but {saved:g} in {path.name}")
-            net.eval()
-            est.nets.append(net)
-        est.fitted_ = True
-        return est
+        self.nets_ = [self._load_joint(folder, j) for j in range(6)]
+
+    def _load_joint(self, folder: Path, j: int) -> JointLSTM:
+        path = folder / f"joint{j + 1}.pt"
+        if not path.is_file():
+            raise ModelError(path, f"joint{j + 1}.pt", f"the joint-{j + 1} checkpoint (not found)")
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
+            net = JointLSTM(self.hidden, self.head, self.max_torque_[j])
+            net.load_state_dict(state)
+        except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, … for bad files
+            first = str(exc).strip().splitlines()[0][:160] if str(exc).strip() else type(exc).__name__
+            raise ModelError(path, f"joint{j + 1}.pt", f"a state_dict of JointLSTM(hidden={self.hidden}, "
+                             f"head={self.head}) ({first})") from None
+        saved = float(state["max_torque"])
+        if not np.isclose(saved, self.max_torque_[j], rtol=1e-6, atol=0):
+            raise ModelError(folder / "config.json", "max_torque", f"the scale the checkpoint was trained with: "
+                             f"joint {j + 1} is {self.max_torque_[j]:g} here but {saved:g} in {path.name}")
+        net.eval()
+        return net

@@ -58,7 +58,7 @@ def causal_acceleration(rec: Recording, cutoff_hz: float) -> np.ndarray:
     alpha = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz / rate)
     out = np.zeros_like(qd)
     episodes = rec.frame["episode"].to_numpy()
-    for seg in np.split(np.arange(len(qd)), np.flatnonzero(np.diff(episodes) != 0) + 1):
+    for seg in S.episode_segments(episodes):
         if len(seg) < 2:
             continue
         raw = np.diff(qd[seg], axis=0) * rate
@@ -70,7 +70,8 @@ def causal_acceleration(rec: Recording, cutoff_hz: float) -> np.ndarray:
 
 
 class ModelBased(TorqueEstimator):
-    """Identified rigid-body dynamics + friction (see the module docstring)."""
+    """Identified rigid-body dynamics + friction (see the module docstring). Fitted: ``robot_`` (the robot
+    identified), ``theta_`` (84,), ``identifiable_`` (84,), ``rank_``, ``joint_weights_`` (6,)."""
 
     name, label = "model_based", "model-based"
 
@@ -78,25 +79,21 @@ class ModelBased(TorqueEstimator):
         self.coulomb_velocity = check_float("model_based.coulomb_velocity", coulomb_velocity)
         self.accel_cutoff_hz = check_float("model_based.accel_cutoff_hz", accel_cutoff_hz)
         self.rcond = check_float("model_based.rcond", rcond)
-        self.robot = ""
-        self.theta = np.zeros(84)
-        self.identifiable = np.zeros(84)
-        self.rank = 0
-        self.joint_weights = np.ones(6)
-        self._psm = None
+        self._psm = None  # a cache of the robot model, not fitted state
 
-    def _robot(self):
+    def _robot(self, name: str):
         from forceest.robots import PSM
 
-        if self._psm is None or self._psm.name != self.robot:
-            self._psm = PSM.from_name(self.robot)  # the kinematics and gravity direction only
+        if self._psm is None or self._psm.name != name:
+            self._psm = PSM.from_name(name)  # the kinematics and gravity direction only
         return self._psm
 
     BLOCK = 20_000  #: samples per block of the regressor (≈ 80 MB)
 
     def _blocks(self, rec: Recording):
-        """(regressor (m, 6, 84), efforts (m, 6)) of consecutive blocks of samples: τ = W·θ."""
-        model = self._robot().model
+        """(regressor (m, 6, 84), efforts (m, 6)) of consecutive blocks of samples: τ = W·θ (the kinematics of
+        ``rec``'s robot)."""
+        model = self._robot(rec.robot).model
         data = model.createData()
         q, qd, tau = rec.array(S.Q), rec.array(S.QD), rec.array(S.TAU)
         qdd = causal_acceleration(rec, self.accel_cutoff_hz)
@@ -117,7 +114,7 @@ class ModelBased(TorqueEstimator):
         return np.concatenate([W for W, _ in self._blocks(rec)]) if len(rec.frame) else np.zeros((0, 6, 84))
 
     def fit(self, train: Recording, val: Recording | None = None) -> ModelBased:
-        self.robot = train.robot
+        self._clear_fitted()
         weights = np.ones(6)
         theta, rank, vt = self._solve(train, weights)  # ordinary LS
         sq, n = np.zeros(6), 0
@@ -126,8 +123,9 @@ class ModelBased(TorqueEstimator):
             sq, n = sq + (r ** 2).sum(axis=0), n + len(r)
         weights = 1.0 / np.maximum(np.sqrt(sq / max(n, 1)), 1e-9)  # then rows weighted by 1 / that joint's RMS
         theta, rank, vt = self._solve(train, weights)
-        self.theta, self.rank, self.joint_weights = theta, rank, weights / weights.max()
-        self.identifiable = np.linalg.norm(vt[:rank], axis=0)
+        self.robot_ = train.robot
+        self.theta_, self.rank_, self.joint_weights_ = theta, rank, weights / weights.max()
+        self.identifiable_ = np.linalg.norm(vt[:rank], axis=0)
         self.fitted_ = True
         return self
 
@@ -150,38 +148,27 @@ class ModelBased(TorqueEstimator):
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
         self.check_fitted()
-        if rec.robot != self.robot:
-            raise ValueError(f"model_based: identified on the {self.robot}, asked to predict the {rec.robot}")
+        if rec.robot != self.robot_:
+            raise ValueError(f"model_based: identified on the {self.robot_}, asked to predict the {rec.robot}")
         if not len(rec.frame):
             return np.zeros((0, 6))
-        return np.concatenate([W @ self.theta for W, _ in self._blocks(rec)])
+        return np.concatenate([W @ self.theta_ for W, _ in self._blocks(rec)])
 
-    def save(self, folder: Path) -> None:
-        self._write_json(Path(folder), {"name": self.name, "robot": self.robot,
-                                        "coulomb_velocity": self.coulomb_velocity,
-                                        "accel_cutoff_hz": self.accel_cutoff_hz, "rcond": self.rcond,
-                                        "parameters": parameter_names(), "theta": self.theta.tolist(),
-                                        "identifiable": self.identifiable.tolist(), "rank": self.rank,
-                                        "joint_weights": self.joint_weights.tolist()})
+    def _state(self) -> dict:
+        return {"robot": self.robot_, "parameters": parameter_names(), "theta": self.theta_.tolist(),
+                "identifiable": self.identifiable_.tolist(), "rank": self.rank_,
+                "joint_weights": self.joint_weights_.tolist()}
 
-    @classmethod
-    def load(cls, folder: Path) -> ModelBased:
-        cfg = cls._read_json(folder)
-        g = lambda key, **kw: cls._get(cfg, folder, key, **kw)  # noqa: E731
-        try:
-            est = cls(coulomb_velocity=g("coulomb_velocity"), accel_cutoff_hz=g("accel_cutoff_hz"), rcond=g("rcond"))
-        except ValueError as exc:
-            raise ModelError(Path(folder) / "config.json", "model_based", str(exc)) from None
+    def _restore(self, cfg: dict, folder: Path) -> None:
+        g = lambda key, **kw: self._get(cfg, folder, key, **kw)  # noqa: E731
         robot = g("robot", kind=str)
         if robot not in S.ROBOTS:
             raise ModelError(Path(folder) / "config.json", "robot", f"one of {S.ROBOTS}, got {robot!r}")
-        est.robot = robot
-        est.theta = g("theta", shape=(84,))
-        est.identifiable = g("identifiable", shape=(84,))
-        est.joint_weights = g("joint_weights", shape=(6,))
-        est.rank = g("rank", kind=int)
-        est.fitted_ = True
-        return est
+        self.robot_ = robot
+        self.theta_ = g("theta", shape=(84,))
+        self.identifiable_ = g("identifiable", shape=(84,))
+        self.joint_weights_ = g("joint_weights", shape=(6,))
+        self.rank_ = g("rank", kind=int)
 
 
 def with_torque(rec: Recording, tau: np.ndarray) -> Recording:
@@ -192,51 +179,85 @@ def with_torque(rec: Recording, tau: np.ndarray) -> Recording:
 
 
 class Hybrid(TorqueEstimator):
-    """The model-based estimate plus a per-joint LSTM trained on its free-space residual τ − τ̂_model."""
+    """The model-based estimate plus a per-joint LSTM trained on its free-space residual τ − τ̂_model.
+
+    ``model`` / ``lstm``: the keyword arguments of its :class:`ModelBased` and :class:`LSTMEstimator`
+    (checked here: an unknown key or a bad value is a ValueError naming it); held as their full
+    ``get_params()``. Fitted: ``model_`` and ``lstm_``, the two fitted estimators.
+    """
 
     name, label = "hybrid", "hybrid (model + LSTM)"
 
     def __init__(self, *, model: dict | None = None, lstm: dict | None = None):
         from forceest.estimators.lstm import LSTMEstimator
 
-        self.model = ModelBased(**(model or {}))
-        self.lstm = LSTMEstimator(**(lstm or {}))
+        self.model = _part_params("model", ModelBased, model)
+        self.lstm = _part_params("lstm", LSTMEstimator, lstm)
+
+    @staticmethod
+    def _residual(model: ModelBased, rec: Recording | None) -> Recording | None:
+        return None if rec is None else with_torque(rec, rec.array(S.TAU) - model.predict_torque(rec))
 
     def fit(self, train: Recording, val: Recording | None = None) -> Hybrid:
-        self.model.fit(train)
-        res = lambda r: with_torque(r, r.array(S.TAU) - self.model.predict_torque(r))  # noqa: E731
-        self.lstm.fit(res(train), None if val is None else res(val))
+        from forceest.estimators.lstm import LSTMEstimator
+
+        self._clear_fitted()
+        model, lstm = ModelBased(**self.model), LSTMEstimator(**self.lstm)
+        model.fit(train)
+        lstm.fit(self._residual(model, train), self._residual(model, val))
+        self.model_, self.lstm_ = model, lstm
         self.fitted_ = True
         return self
 
-    def fine_tune(self, train: Recording, val: Recording | None, epochs: int, max_windows: int | None = None) -> Hybrid:
-        """A copy re-identified on ``train`` whose residual LSTM continues from this one's weights."""
-        new = Hybrid.__new__(Hybrid)
-        new.model = ModelBased(coulomb_velocity=self.model.coulomb_velocity,
-                               accel_cutoff_hz=self.model.accel_cutoff_hz, rcond=self.model.rcond).fit(train)
-        res = lambda r: with_torque(r, r.array(S.TAU) - new.model.predict_torque(r))  # noqa: E731
-        new.lstm = self.lstm.fine_tune(res(train), None if val is None else res(val), epochs, max_windows)
+    def fine_tune(self, train: Recording, val: Recording | None, epochs: int, max_windows: int | None = None,
+                  *, model: ModelBased | None = None) -> Hybrid:
+        """A copy re-identified on ``train`` whose residual LSTM trains on from this one's weights
+        (:meth:`LSTMEstimator.fine_tune`: at most ``epochs``, on at most ``max_windows`` windows).
+
+        ``model``: the identification already re-fitted on ``train`` (a fitted :class:`ModelBased` with this
+        hybrid's ``model`` hyper-parameters), used as it is instead of being fitted again."""
+        self.check_fitted()
+        if model is None:
+            model = ModelBased(**self.model).fit(train)
+        elif not isinstance(model, ModelBased) or model.get_params() != self.model:
+            raise ValueError(f"model: expected a ModelBased with this hybrid's hyper-parameters {self.model}, "
+                             f"got {model!r:.80}")
+        else:
+            model.check_fitted()
+        new = type(self)(model=self.model, lstm=self.lstm)
+        new.model_ = model
+        new.lstm_ = self.lstm_.fine_tune(self._residual(model, train), self._residual(model, val), epochs,
+                                         max_windows)
         new.fitted_ = True
         return new
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
         self.check_fitted()
-        return self.model.predict_torque(rec) + self.lstm.predict_torque(rec)
+        return self.model_.predict_torque(rec) + self.lstm_.predict_torque(rec)
 
-    def save(self, folder: Path) -> None:
-        folder = Path(folder)
-        self._write_json(folder, {"name": self.name})
-        self.model.save(folder / "model")
-        self.lstm.save(folder / "lstm")
+    def _write_files(self, folder: Path) -> None:
+        self.model_.save(folder / "model")
+        self.lstm_.save(folder / "lstm")
 
-    @classmethod
-    def load(cls, folder: Path) -> Hybrid:
+    def _restore(self, cfg: dict, folder: Path) -> None:
         from forceest.estimators.lstm import LSTMEstimator
 
-        folder = Path(folder)
-        cls._read_json(folder)
-        est = cls.__new__(cls)
-        est.model = ModelBased.load(folder / "model")
-        est.lstm = LSTMEstimator.load(folder / "lstm")
-        est.fitted_ = True
-        return est
+        self.model_ = ModelBased.load(folder / "model")
+        self.lstm_ = LSTMEstimator.load(folder / "lstm")
+        for key, part in (("model", self.model_), ("lstm", self.lstm_)):
+            if part.get_params() != getattr(self, key):
+                raise ModelError(folder / "config.json", key, f"the hyper-parameters of {key}/config.json "
+                                 f"({part.get_params()}), got {getattr(self, key)}")
+
+
+def _part_params(key: str, cls: type[TorqueEstimator], given: dict | None) -> dict:
+    """The full hyper-parameters of one part of the hybrid from the keyword arguments ``given``, checked."""
+    if given is None:
+        given = {}
+    if not isinstance(given, dict):
+        raise ValueError(f"hybrid.{key}: expected a dict of {cls.__name__} arguments, got {given!r:.60}")
+    known = cls._param_names()
+    unknown = [k for k in given if k not in known]
+    if unknown:
+        raise ValueError(f"hybrid.{key}: unknown key {unknown[0]!r} (expected some of {known})")
+    return cls(**given).get_params()

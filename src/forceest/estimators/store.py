@@ -8,7 +8,8 @@ code (the pipeline's ``train`` stage and ``forceest train`` alike)::
 
 The folder appears under its name only when complete (temp folder + rename), so a killed or failed
 ``train`` leaves the old model or none. :func:`load_model` checks the manifest, every file's sha256, the
-robot, the rate and that the paper's four methods are there (unless a subset is asked for).
+robot, the rate and that the paper's four methods are there (unless a subset is asked for). Each method's
+class is the one its own ``config.json`` names (``"name"``), not a guess from the folder's name.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def load_model(folder: str | Path, *, robot: str | None = None, rate_hz: float |
     ``robot`` / ``rate_hz``: what the recording needs (a mismatch is refused). ``methods``: a subset
     to load; without it the folder must hold the paper's four methods.
     """
-    from forceest.estimators import ESTIMATORS, EXTRA_ESTIMATORS
+    from forceest.estimators import ESTIMATORS
 
     folder = Path(folder)
     man = read_manifest(folder)
@@ -79,8 +80,7 @@ def load_model(folder: str | Path, *, robot: str | None = None, rate_hz: float |
     if rate_hz is not None and abs(float(man["rate_hz"]) - float(rate_hz)) > 1e-9:
         raise ModelError(where, "rate_hz", f"the recording's rate after resampling, {rate_hz:g} Hz (the model "
                          f"was trained at {man['rate_hz']:g} Hz)")
-    every = {**ESTIMATORS, **EXTRA_ESTIMATORS}
-    have = [m for m in man["methods"] if m in every]
+    have = [m for m in man["methods"] if isinstance(m, str)]
     if methods:
         unknown = [m for m in methods if m not in have]
         if unknown:
@@ -92,6 +92,12 @@ def load_model(folder: str | Path, *, robot: str | None = None, rate_hz: float |
             raise ModelError(where, "methods", f"the paper's four methods {list(ESTIMATORS)} (a partial model: "
                              f"{missing} missing; pass --methods to use a subset)")
         wanted = have
+    _verify_files(folder, man, wanted)
+    return {name: load_estimator(folder / name, method=name) for name in wanted}, man
+
+
+def _verify_files(folder: Path, man: dict, wanted: list[str]) -> None:
+    """Every file the manifest lists for ``wanted`` is there with its sha256, and no other file is."""
     for rel, digest in man["files"].items():
         if rel.split("/")[0] not in wanted:
             continue
@@ -107,4 +113,22 @@ def load_model(folder: str | Path, *, robot: str | None = None, rate_hz: float |
         extra = sorted(on_disk - listed)
         if extra:
             raise ModelError(folder / extra[0], extra[0], "only the files the manifest lists (this one is not)")
-    return {name: every[name].load(folder / name) for name in wanted}, man
+
+
+def load_estimator(folder: str | Path, method: str | None = None):
+    """The estimator saved in ``folder``, of the class its config.json's ``"name"`` records.
+
+    An unknown name is a ModelError naming the file and the field; so is, with ``method`` (the name the
+    manifest lists it under), a folder of one of forceest's methods that holds another one.
+    """
+    from forceest.estimators import BY_NAME, TorqueEstimator
+
+    folder = Path(folder)
+    path = folder / "config.json"
+    cfg = TorqueEstimator._read_json(folder)
+    name = TorqueEstimator._get(cfg, folder, "name", kind=str)
+    if name not in BY_NAME:
+        raise ModelError(path, "name", f"the name of one of forceest's estimators {sorted(BY_NAME)}, got {name!r:.60}")
+    if method is not None and method in BY_NAME and method != name:
+        raise ModelError(path, "name", f"{method!r}, the method the manifest lists this folder as, got {name!r}")
+    return BY_NAME[name].load(folder)

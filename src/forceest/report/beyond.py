@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from forceest.names import TRANSFER_METHODS
+
 FAMILY_STYLE = {"sma": ("C0", "o", "SMA (paper's filter)"), "ema": ("C1", "s", "exponential (EMA)"),
                 "one_euro": ("C2", "^", "one-euro"), "kalman": ("C3", "D", "Kalman (force + rate)")}
-TRANSFER_METHODS = ("measured_only", "bias", "vector_search", "lstm", "model_based", "hybrid")
 
 
 def fig_filters(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
@@ -141,12 +142,13 @@ def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
     from forceest.data import schema as S
     from forceest.estimators.model_based import ModelBased
     from forceest.robots import spec_for
+    from forceest.sim import SimOptions
 
     rows = []
     for robot in robots:
         est = ModelBased.load(Path(root) / "models" / robot / "model_based")
         spec = spec_for(robot)
-        count = np.asarray(spec.encoder_resolution[:3]) * 1000.0  # one count per 1 ms servo period
+        count = np.asarray(spec.encoder_resolution[:3]) * SimOptions().servo_rate  # one count per servo period
         for name, target in (("free-space test", S.TAU), ("contact", S.GT_TAU_FREE)):
             split = "contact" if name == "contact" else "test"
             rec = S.read_parquet(Path(root) / "data" / "prepared" / robot / f"{split}.parquet")

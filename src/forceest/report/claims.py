@@ -1,7 +1,7 @@
 """The paper's claims (Yang et al. 2024), one row per claim part, checked on our numbers by code.
 
 Every row carries its role (``calibration`` or ``out_of_sample``), the paper's value, ours, the
-tolerance from :data:`forceest.report.paper.TOLERANCE` with its reason, the verdict, and where
+tolerance from :data:`forceest.paper.TOLERANCE` with its reason, the verdict, and where
 ours is an RMSE comparison the 95 % moving-block bootstrap interval of ours (paired across
 methods of one recording) and whether the verdict is the same at both ends of that interval
 (``robust``: the difference the claim relies on is significant at that level).
@@ -14,10 +14,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from forceest.metrics import AXES, block_starts, bootstrap_mean_square, force_range, interval, rmse
-from forceest.report import paper
+from forceest import paper
+from forceest.metrics import block_starts, bootstrap_mean_square, column_rmse, force_range, interval
+from forceest.metrics import xyz as _xyz
+from forceest.names import AXES, BASELINES
+from forceest.paper import protocol_column
 
-BASELINES = ("measured_only", "bias", "vector_search")
 CALIBRATION, OUT_OF_SAMPLE = "calibration", "out_of_sample"
 BLOCK = 200  #: bootstrap block [samples]: 1 s at 200 Hz keeps the error's autocorrelation
 N_BOOT = 500
@@ -41,15 +43,6 @@ class Claim:
     robust: str = "n/a"
 
 
-def _xyz(frame: pd.DataFrame, prefix: str) -> np.ndarray:
-    return frame[[f"{prefix}_{a}" for a in AXES]].to_numpy()
-
-
-def column_rmse(frame: pd.DataFrame, col: str) -> np.ndarray:
-    """Per-axis RMSE [N] of the force columns ``{col}_F{x,y,z}`` against the F/T sensor."""
-    return rmse(_xyz(frame, col), _xyz(frame, "truth"))
-
-
 class Replicates:
     """Paired bootstrap replicates of per-axis RMSE for every method column of one robot's frame."""
 
@@ -68,11 +61,6 @@ class Replicates:
 
     def ave(self, col: str) -> np.ndarray:
         return self.rmse(col).mean(axis=1)
-
-
-def protocol_column(robot: str, method: str) -> str:
-    """The frame column prefix Table II uses for a method on a robot (paper's SMA protocol)."""
-    return f"{method}_sma" if method in paper.SMA_IN_TABLE2.get(robot, ()) else method
 
 
 def _check(kind: str, value, ours: float, target: float | None) -> bool:

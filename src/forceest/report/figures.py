@@ -171,7 +171,7 @@ def fig_filter(frame: pd.DataFrame, meta: dict, stem: Path) -> list[Path]:
 
 def fig_methods(frames: dict, stem: Path) -> list[Path]:
     """Fig. 4: every method against the F/T sensor on each arm, and each method's error norm."""
-    from forceest.report.claims import protocol_column
+    from forceest.paper import protocol_column
 
     robots = list(frames)
     fig, axes = plt.subplots(4, len(robots), figsize=(5.2 * len(robots), 8), squeeze=False, sharex="col",

@@ -7,9 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.report import paper
-
-PAPER_METHODS = ("measured_only", "bias", "vector_search", "lstm")
+from forceest import paper
+from forceest.names import PAPER_METHODS
 
 
 def paper_ave(robot: str) -> dict[str, float]:

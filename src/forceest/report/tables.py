@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io
-from forceest.metrics import AXES, force_range, interval
-from forceest.report import paper
-from forceest.report.claims import BASELINES, Replicates, _xyz, column_rmse, protocol_column
+from forceest import io, paper
+from forceest.metrics import column_rmse, force_range, interval
+from forceest.metrics import xyz as _xyz
+from forceest.names import AXES, BASELINES, EXTENDED_METHODS
+from forceest.paper import protocol_column
+from forceest.report.claims import Replicates
 
 
 def method_rmse(frame: pd.DataFrame, method: str, filtered: bool = False) -> np.ndarray:
@@ -38,7 +40,6 @@ def table2(results: dict[str, pd.DataFrame]) -> pd.DataFrame:
 
 #: Methods of the extended table: the paper's four, our scaled vector search, the model-based baseline and
 #: its hybrid with the LSTM (beyond the paper), the oracle.
-EXTENDED_METHODS = (*BASELINES, "lstm", "vector_search_scaled", "model_based", "hybrid", "oracle")
 
 
 def table2_extended(results: dict[str, pd.DataFrame], seed: int = 0) -> pd.DataFrame:

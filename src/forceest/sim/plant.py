@@ -34,6 +34,11 @@ class SimOptions:
     substeps: int = 2  #: physics steps per 1 kHz servo period
     servo_rate: float = 1000.0  #: servo and recording rate [Hz]
 
+    @classmethod
+    def from_params(cls, sim) -> SimOptions:
+        """The switches that ``params.yaml`` sets (``sim.gravity_feedforward``, ``sim.pwm_ripple``)."""
+        return cls(gravity_feedforward=sim.gravity_feedforward, pwm_ripple=sim.pwm_ripple)
+
 
 class Contact:
     """A stiff shaft held by the tool tip: a bilateral spring–damper to an anchor point.
@@ -125,17 +130,8 @@ class ClosedLoop:
         truth gt_tau_ext, gt_tau_free (motor effort minus contact part) and gt_force (tip on
         the environment, base frame) when ``contact`` is given.
         """
-        robot, spec, E = self.robot, self.robot.spec, self.n_env
-        qsp = np.asarray(qsp, dtype=float)
-        if qsp.ndim != 3 or qsp.shape[0] != E or qsp.shape[2] != 6:
-            raise ValueError(f"qsp: expected setpoints of shape ({E}, T, 6), got {qsp.shape}")
-        outside = ~robot.within_limits(qsp)
-        if outside.any():
-            e, k = np.argwhere(outside)[0]
-            j = int(np.flatnonzero((qsp[e, k] < robot.lower) | (qsp[e, k] > robot.upper))[0])
-            raise ValueError(f"setpoint: joint {j + 1} = {qsp[e, k, j]:.4g} at sample {k} is "
-                             f"outside the {robot.name} limits [{robot.lower[j]:.4g}, "
-                             f"{robot.upper[j]:.4g}]")
+        spec, E = self.robot.spec, self.n_env
+        qsp = self._checked_setpoints(np.asarray(qsp, dtype=float))
         T = qsp.shape[1]
         qdsp = np.zeros_like(qsp) if qdsp is None else np.asarray(qdsp, dtype=float)
         tau_ff = np.zeros_like(qsp) if tau_ff is None else np.asarray(tau_ff, dtype=float)
@@ -148,32 +144,11 @@ class ClosedLoop:
                for k in names} if record else {}
         f_tip = np.zeros((E, 3))
         tau_env = np.zeros((E, 6))
-        jac = np.zeros((E, 3, 6))
-        p_tip = np.zeros((E, 3))
-        aba, model = pin.aba, robot.model
-        f_pwm = spec.ripple_frequency
         for k in range(T):
-            # 1. sense
-            q_enc = self._quantize(self.q)
-            self.v_est += self.alpha_v * ((q_enc - self.q_enc) / self.dt - self.v_est)
-            self.q_enc = q_enc
-            self.phase += f_pwm * self.dt + 0.05 * jitter[k]
-            measured = self.current + self.ripple * _triangle(self.phase) + noise[k]
-            measured = np.round(measured / self.adc_step) * self.adc_step
+            q_enc, measured = self._sense(noise[k], jitter[k])  # 1. sense
             if contact is not None:
-                for e in range(E):
-                    p_tip[e], jac[e] = self._tip(e, self.q[e])
-                v_tip = np.einsum("eij,ej->ei", jac, self.v)
-                f_tip = contact.force_on_tip(p_tip, v_tip)
-                tau_env = np.einsum("eij,ei->ej", jac, f_tip)
-            # 2. control
-            err = qsp[:, k] - q_enc
-            self.integral += err * self.dt
-            cmd = self.kp * err + self.kd * (qdsp[:, k] - self.v_est) + self.ki * self.integral
-            if self.options.gravity_feedforward:
-                cmd += np.stack([robot.gravity(q) for q in q_enc])
-            cmd = np.where(mode, 0.0, cmd) + tau_ff[:, k]
-            cmd = np.clip(cmd, -self.limit, self.limit)
+                f_tip, tau_env = self._contact(contact)
+            cmd = self._control(qsp[:, k] - q_enc, qdsp[:, k], q_enc, mode, tau_ff[:, k])  # 2. control
             if record:
                 out["t"][:, k] = self.t
                 out["q"][:, k], out["qd"][:, k], out["tau"][:, k] = q_enc, self.v_est, measured
@@ -181,19 +156,62 @@ class ClosedLoop:
                 out["gt_tau_ext"][:, k] = -tau_env  # effort the motors add against the contact
                 out["gt_tau_free"][:, k] = self.current + tau_env
                 out["gt_force"][:, k] = -f_tip
-            # 3. physics
-            for s in range(self.options.substeps):
-                self.current += self.beta_i * (cmd - self.current)
-                if contact is not None and s > 0:
-                    for e in range(E):
-                        p_tip[e], jac[e] = self._tip(e, self.q[e])
-                    v_tip = np.einsum("eij,ej->ei", jac, self.v)
-                    tau_env = np.einsum("eij,ei->ej", jac, contact.force_on_tip(p_tip, v_tip))
-                net = self.current - robot.friction(self.v) + tau_env
-                acc = np.empty((E, 6))
-                for e in range(E):
-                    acc[e] = aba(model, self.datas[e], self.q[e], self.v[e], net[e])
-                self.v += acc * self.h
-                self.q += self.v * self.h
+            self._physics(cmd, contact, tau_env)  # 3. physics
             self.t += self.dt
         return out
+
+    def _checked_setpoints(self, qsp: np.ndarray) -> np.ndarray:
+        robot, E = self.robot, self.n_env
+        if qsp.ndim != 3 or qsp.shape[0] != E or qsp.shape[2] != 6:
+            raise ValueError(f"qsp: expected setpoints of shape ({E}, T, 6), got {qsp.shape}")
+        outside = ~robot.within_limits(qsp)
+        if outside.any():
+            e, k = np.argwhere(outside)[0]
+            j = int(np.flatnonzero((qsp[e, k] < robot.lower) | (qsp[e, k] > robot.upper))[0])
+            raise ValueError(f"setpoint: joint {j + 1} = {qsp[e, k, j]:.4g} at sample {k} is "
+                             f"outside the {robot.name} limits [{robot.lower[j]:.4g}, "
+                             f"{robot.upper[j]:.4g}]")
+        return qsp
+
+    def _sense(self, noise: np.ndarray, jitter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Encoders (quantized q, filtered velocity estimate) and the current sensor (ripple, noise, ADC)."""
+        q_enc = self._quantize(self.q)
+        self.v_est += self.alpha_v * ((q_enc - self.q_enc) / self.dt - self.v_est)
+        self.q_enc = q_enc
+        self.phase += self.robot.spec.ripple_frequency * self.dt + 0.05 * jitter
+        measured = self.current + self.ripple * _triangle(self.phase) + noise
+        return q_enc, np.round(measured / self.adc_step) * self.adc_step
+
+    def _contact(self, contact: Contact) -> tuple[np.ndarray, np.ndarray]:
+        """(force on the tip (E, 3) [N], its joint torque (E, 6)) at the current state."""
+        E = self.n_env
+        p_tip, jac = np.zeros((E, 3)), np.zeros((E, 3, 6))
+        for e in range(E):
+            p_tip[e], jac[e] = self._tip(e, self.q[e])
+        v_tip = np.einsum("eij,ej->ei", jac, self.v)
+        f_tip = contact.force_on_tip(p_tip, v_tip)
+        return f_tip, np.einsum("eij,ei->ej", jac, f_tip)
+
+    def _control(self, err: np.ndarray, qdsp: np.ndarray, q_enc: np.ndarray, mode: np.ndarray,
+                 tau_ff: np.ndarray) -> np.ndarray:
+        """The PID (plus gravity feed-forward when switched on) on the sensed state, clipped to the drive."""
+        self.integral += err * self.dt
+        cmd = self.kp * err + self.kd * (qdsp - self.v_est) + self.ki * self.integral
+        if self.options.gravity_feedforward:
+            cmd += np.stack([self.robot.gravity(q) for q in q_enc])
+        cmd = np.where(mode, 0.0, cmd) + tau_ff
+        return np.clip(cmd, -self.limit, self.limit)
+
+    def _physics(self, cmd: np.ndarray, contact: Contact | None, tau_env: np.ndarray) -> None:
+        """One servo period of rigid-body dynamics (ABA) in ``substeps`` semi-implicit Euler steps."""
+        robot, E = self.robot, self.n_env
+        for s in range(self.options.substeps):
+            self.current += self.beta_i * (cmd - self.current)
+            if contact is not None and s > 0:
+                tau_env = self._contact(contact)[1]
+            net = self.current - robot.friction(self.v) + tau_env
+            acc = np.empty((E, 6))
+            for e in range(E):
+                acc[e] = pin.aba(robot.model, self.datas[e], self.q[e], self.v[e], net[e])
+            self.v += acc * self.h
+            self.q += self.v * self.h

@@ -36,6 +36,11 @@ SMA_REDUCTION_PCT = (24.0, 21.0, 10.0)
 #: or any baseline, the authors' baseline notebooks). Our other choices are in table2_extended, never in Table II.
 SMA_IN_TABLE2 = {"classic": (), "si": ("lstm",)}
 
+
+def protocol_column(robot: str, method: str) -> str:
+    """The frame column prefix Table II uses for a method on a robot (the paper's SMA protocol)."""
+    return f"{method}_sma" if method in SMA_IN_TABLE2.get(robot, ()) else method
+
 #: How each claim part is checked: (kind, value, one-line reason). Kinds:
 #: ``order`` — a difference must have the paper's sign (value: unused);
 #: ``interval`` — ours must lie in [lo, hi]; ``relative`` — within ±value × the paper's number;

@@ -1,0 +1,169 @@
+"""The text of the chapter beyond the paper: the model-based baseline, the filter study, unit-to-unit transfer.
+Every ratio and verdict printed here is a row of ``readings.csv`` (:mod:`forceest.report.readings`)."""
+
+from __future__ import annotations
+
+from forceest.book.fmt import _md, ratio
+
+_REPORT = ("report", "notebooks/07_report")
+
+
+def _ratios(tuned, method: str) -> str:
+    """The fine-tuned rows' ratios to matched of one method, by size: ``1.02× / 0.98×``."""
+    return " / ".join(f"{x:.2f}×" for x in tuned.loc[tuned["method"] == method, "ratio_to_matched"])
+
+
+class BeyondChapter:
+    """The studies beyond the paper (a mixin of :class:`forceest.book.context.Context`)."""
+
+    # --- the model-based baseline and the hybrid --------------------------------------------------
+    def identified_md(self) -> str:
+        """The per-joint parameters (rotor inertia, friction, offset) identified against the simulator's."""
+        df = self._tab("identified_parameters")
+        df = df[df["parameter"].str.startswith("joint")].copy()
+        wide = df.pivot_table(index="parameter", columns="robot", values=["true", "identified"], sort=False)
+        wide.columns = [f"{robot} {what}" for what, robot in wide.columns]
+        robots = [r for r in self.params.robots if f"{r} identified" in wide.columns]
+        cols = [c for r in robots for c in (f"{r} true", f"{r} identified") if c in wide.columns]
+        return self.beyond_table(wide[cols].reset_index(), "identified_parameters",
+                                 "Per-joint parameters of the model-based baseline: the simulator's true value and "
+                                 "the one identified from free space (rotor inertia [kg·m²; kg], Coulomb [N·m; N], "
+                                 "viscous [N·m·s/rad; N·s/m], constant offset [N·m; N]; joint 3 is the insertion)",
+                                 *_REPORT, ["tables/identified_parameters.csv", "tables/identified_summary.csv"], ".4g")
+
+    def identified_summary_md(self) -> str:
+        return _md(self._tab("identified_summary").rename(columns={
+            "identifiable_alone": "identifiable alone", "median_abs_rel_error_alone": "median |rel. error|",
+            "median_abs_rel_error_friction": "… friction only"}), ".3g")
+
+    def at_rest_md(self) -> str:
+        return self.beyond_table(self._tab("model_based_at_rest"), "model_based_at_rest",
+                                 "Torque RMSE of the model-based baseline on joints 1–3 [N·m; joint 3 N], the samples "
+                                 "where that joint is at rest (|q̇| below one encoder count per servo period: "
+                                 "0.01 rad/s; 0.001 m/s for the insertion) against those where it moves, and the "
+                                 "share at rest", *_REPORT, ["tables/model_based_at_rest.csv"], ".3g")
+
+    def at_rest_text(self) -> str:
+        """The at-rest split, joint by joint: how often at rest, how much larger the error is there (the
+        ``at_rest_over_moving`` reading), and what share of the squared error it carries."""
+        df = self._tab("model_based_at_rest")
+        parts = []
+        for (robot, name), g in df.groupby(["robot", "set"], sort=False):
+            g = g.sort_values("joint")
+            ratios = " / ".join(ratio(self.readings.value("at_rest_over_moving", robot=robot, set=name, joint=j), 1)
+                                for j in g["joint"])
+            parts.append(f"{robot} {name}, joints {' / '.join(str(j) for j in g['joint'])}: at rest "
+                         + " / ".join(f"{100 * x:.0f} %" for x in g["share_at_rest"]) + " of the samples, the error "
+                         f"there {ratios} the moving one, carrying "
+                         + " / ".join(f"{100 * x:.0f} %" for x in g["share_of_sq_error_at_rest"])
+                         + " of the squared error")
+        return "; ".join(parts) + "."
+
+    @staticmethod
+    def friction_scales() -> str:
+        """The simulator's Stribeck velocities and encoder counts of joints 1–3, from the robot specs."""
+        from forceest.robots import calibrated_spec
+
+        s = calibrated_spec("si")
+        v = ", ".join(f"{x * 1000:g}" for x in s.stribeck_velocity[:3])
+        dt = 1.0 / 1000.0  # the servo period
+        c = ", ".join(f"{x / dt:g}" for x in s.encoder_resolution[:3])
+        return (f"its tanh switches sign over a Stribeck velocity of {v} mrad/s (joints 1, 2; mm/s for the "
+                f"insertion), while one encoder count per 1 ms servo period already reads as {c} rad/s (m/s)")
+
+    def model_based_text(self) -> str:
+        """The extended Table II's Ave rows for the LSTM, the model-based baseline and the hybrid, with the
+        ``model_based_over_nn`` and ``hybrid_over_model_based`` readings."""
+        df = self.t2x_long
+        df = df[df["row"].str.startswith("Ave") & ~df["filtered"]]
+        parts = []
+        for robot in self.params.robots:
+            if not self.readings.has("model_based_over_nn", robot=robot):
+                continue
+            g = df[df["robot"] == robot].set_index("method")["rmse"]
+            parts.append(f"{robot}: NN {g['lstm']:.2f} N, model-based {g['model_based']:.2f} N, hybrid "
+                         f"{g['hybrid']:.2f} N (model-based / NN = "
+                         f"{self.readings.value('model_based_over_nn', robot=robot):.2f}; hybrid / model-based = "
+                         f"{self.readings.value('hybrid_over_model_based', robot=robot):.2f})")
+        return "; ".join(parts) + "."
+
+    # --- the post-filter's trade-off ----------------------------------------------------------------
+    def filters_md(self) -> str:
+        df = self._tab("filters_reading")
+        df = df[["robot", "method", "unfiltered_rmse", "sma30_rmse", "sma30_latency_ms", "dominant",
+                 "dominant_rmse", "dominant_latency_ms"]].rename(columns={
+                     "unfiltered_rmse": "unfiltered", "sma30_rmse": "SMA30", "sma30_latency_ms": "SMA30 ms",
+                     "dominant_rmse": "dominant RMSE", "dominant_latency_ms": "dominant ms"})
+        return self.beyond_table(df, "filters_reading", "Per robot and method: Ave RMSE [N] unfiltered and after the "
+                                 "paper's SMA k = 30 with its measured latency [ms], and the most accurate filter "
+                                 "that dominates it", *_REPORT, ["tables/filters.csv", "tables/filters_reading.csv"],
+                                 ".3g")
+
+    def filters_text(self) -> str:
+        """Which filter dominates SMA k = 30, robot by robot (``filters_reading.csv``), by how much, and the
+        families that do everywhere (``readings.csv``)."""
+        rd = self.readings
+        lines = []
+        for r in self._tab("filters_reading").itertuples():
+            k = {"robot": r.robot, "method": r.method}
+            if isinstance(r.dominant, str):
+                lines.append(f"{r.robot}, {r.method} ({r.role}): **{r.dominant}** dominates the k = 30 SMA — "
+                             f"{r.dominant_rmse:.4g} N at {r.dominant_latency_ms:.0f} ms measured / "
+                             f"{r.dominant_group_delay_ms:.0f} ms DC delay, against {r.sma30_rmse:.4g} N at "
+                             f"{r.sma30_latency_ms:.0f} / {r.sma30_group_delay_ms:.0f} ms "
+                             f"({rd.value('dominant_below_sma30_pct', **k):.1f} % lower RMSE; families that "
+                             f"dominate it: {r.families_dominating})")
+            else:
+                lines.append(f"{r.robot}, {r.method} ({r.role}): no filter of the study dominates the k = 30 SMA")
+            lines.append(f"{r.robot}, {r.method}: the most accurate filter at any latency is {r.lowest_rmse}, "
+                         f"{r.lowest_rmse_value:.4g} N at {r.lowest_rmse_latency_ms:.0f} ms "
+                         f"({rd.value('lowest_below_sma30_pct', **k):.0f} % below the k = 30 SMA, "
+                         f"{rd.value('lowest_latency_over_sma30_ms', **k):+.0f} ms of latency)")
+        every = [k["family"] for k in rd.keys("family_dominates_sma30_everywhere", "yes")]
+        lines.append("A family with a member that dominates the k = 30 SMA in every robot and method: "
+                     + (", ".join(f"**{f}**" for f in every) if every else "none") + ".")
+        return "\n".join(f"- {x}" for x in lines)
+
+    # --- unit-to-unit transfer ----------------------------------------------------------------------
+    def transfer_md(self) -> str:
+        from forceest.names import TRANSFER_METHODS
+
+        df = self._tab("unit_transfer")
+        df = df.assign(case=[f"{s} {a}→{b}" + (f" +{f:g} s" if f else "") for s, a, b, f in
+                             zip(df["scenario"], df["train_unit"], df["test_unit"], df["finetune_s"], strict=True)])
+        wide = df.pivot_table(index="case", columns="method", values="rmse_ave", sort=False)
+        wide = wide[[m for m in TRANSFER_METHODS if m in wide.columns]]
+        return self.beyond_table(wide.reset_index(), "unit_transfer", "Ave RMSE [N] against the F/T sensor, "
+                                 "unfiltered: each unit's own estimators (matched), the other unit's (transfer), "
+                                 "and the other unit's fine-tuned or re-fitted on N s of this unit's free space",
+                                 "transfer", "notebooks/11_transfer",
+                                 ["tables/unit_transfer.csv", "tables/transfer_units.csv"], ".3g", simulated=True)
+
+    def transfer_units_md(self) -> str:
+        return _md(self._tab("transfer_units"), ".4g")
+
+    def transfer_text(self) -> str:
+        """Degradation (transfer / matched) per method and direction, and the data that recovers it (the
+        ``finetuned_within_5pct`` and ``bias_refit_equals_matched`` readings)."""
+        df = self._tab("unit_transfer")
+        lines = []
+        for (a, b), g in df[df["scenario"] != "matched"].groupby(["train_unit", "test_unit"], sort=False):
+            tr = g[g["scenario"] == "transfer"].set_index("method")["ratio_to_matched"]
+            parts = ", ".join(f"{m} {tr[m]:.2f}×" for m in tr.index if m != "measured_only")
+            lines.append(f"{a}→{b}, transferred as is (RMSE / the matched RMSE on unit {b}): {parts}.")
+            tuned = g[g["scenario"] == "fine-tuned"].sort_values("finetune_s", kind="stable")
+            rec = [f"{m} {_ratios(tuned, m)} "
+                   f"({self.readings.result('finetuned_within_5pct', train_unit=a, test_unit=b, method=m)})"
+                   for m in ("lstm", "hybrid")]
+            sizes = " / ".join(f"{x:g} s" for x in sorted(set(tuned["finetune_s"])))
+            lines.append(f"{a}→{b}, fine-tuned from unit {a}'s weights on {sizes} of unit {b} (RMSE / matched): "
+                         + "; ".join(rec) + ".")
+            refit = [f"{m} {_ratios(tuned, m)}" for m in ("model_based", "bias", "vector_search")]
+            lines.append(f"{a}→{b}, re-fitted on unit {b}'s data alone ({sizes}; RMSE / matched, where the matched fit "
+                         f"saw {self.params.transfer.freespace_s:g} s): " + "; ".join(refit) + ".")
+        same = [k["unit"] for k in self.readings.keys("bias_refit_equals_matched", "yes")]
+        if same:
+            lines.append(f"The bias re-fitted on the shortest size equals the matched fit on unit(s) {', '.join(same)} "
+                         "to all digits: the near-static samples it averages all lie in that first stretch of the "
+                         "recording.")
+        return "\n".join(f"- {x}" for x in lines)

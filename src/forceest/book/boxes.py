@@ -1,0 +1,68 @@
+"""Numbered figures and tables, each with its "Reproduce this" box (the stage, its parameters, its inputs)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from forceest.book.fmt import SIM_LABEL, _md, _short
+from forceest.report.registry import figure
+
+#: table → its number in the paper; every table is made by the ``report`` stage
+TABLES = {"table1_filter": "I", "table2_benchmark": "II", "table3_pid_gains": "III"}
+
+
+class Boxes:
+    """Figures, tables and reproduce boxes (a mixin of :class:`forceest.book.context.Context`)."""
+
+    def fig(self, name: str, caption: str) -> str:
+        """A numbered figure (the SVG), its paper number once, and its reproduce-this box."""
+        f = figure(name)
+        paper = f"(paper Fig. {f.paper})" if f.paper else "(ours; the paper has no counterpart)"
+        label = SIM_LABEL if f.always_simulated else self.source_label
+        return (f"```{{figure}} figures/{name}.svg\n:name: {name}\n:width: 100%\n:alt: {name}\n\n"
+                f"{paper} **{label} data.** {caption}\n```\n\n"
+                + self.reproduce(name, [f"figures/{name}.{ext}" for ext in ("png", "svg", "csv")],
+                                 f"notebooks/09_figure_{name}"))
+
+    def table(self, name: str, caption: str, floatfmt: str = ".2f") -> str:
+        df = {"table1_filter": self.t1, "table2_benchmark": self.t2, "table3_pid_gains": self.t3}[name]
+        data = "inputs of the simulator" if name == "table3_pid_gains" else f"{self.source_label} data"
+        return (f":::{{table}} (paper Table {TABLES[name]}) {caption} — {data}\n:name: {name}\n\n"
+                f"{_md(df, floatfmt)}\n:::\n\n"
+                + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
+                                 "notebooks/07_report", what=name))
+
+    def ours_table(self, name: str, caption: str, floatfmt: str = ".4f") -> str:
+        """A numbered table of ours (no counterpart in the paper) made by the report stage."""
+        df = {"torque_space": self.torque}[name]
+        return (f":::{{table}} (ours; the paper has no counterpart) {caption} — {self.source_label} data\n"
+                f":name: {name}\n\n{_md(df, floatfmt)}\n:::\n\n"
+                + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
+                                 "notebooks/07_report", what=name))
+
+    def beyond_table(self, df: pd.DataFrame, name: str, caption: str, stage: str, notebook: str,
+                     files: list[str], floatfmt: str = ".3g", simulated: bool = False) -> str:
+        """A numbered table of a study beyond the paper, with the reproduce box of the stage that made it."""
+        label = SIM_LABEL if simulated else self.source_label
+        return (f":::{{table}} (ours; beyond the paper) {caption} — {label} data\n:name: {name}\n\n"
+                f"{_md(df, floatfmt)}\n:::\n\n" + self.reproduce(stage, files, notebook))
+
+    def reproduce(self, stage: str, files: list[str], notebook: str, what: str | None = None) -> str:
+        """The box under a figure or table: the command that remakes it alone, its parameters with their
+        values (its stage's and every upstream stage's, from dvc.yaml), its inputs, and links."""
+        info = self.graph.upstream(stage)
+        values = "; ".join(f"`{k}` = {_short(v)}" for k, v in info["params"]) or "none"
+        links = " · ".join(f"{{download}}`{Path(f).name} <{f}>`" for f in files)
+        made = f"the `{stage}` stage" + (" (with the other tables and the claims)" if what else "")
+        return (f":::{{admonition}} Reproduce this\n:class: dropdown tip\n\n"
+                f"Remade by {made}, alone, with\n\n```bash\ndvc repro --force --single-item {stage}\n```\n\n"
+                f"(`dvc repro {stage}` re-runs it only if something it depends on changed.) "
+                f"Executed notebook: {{doc}}`{notebook}`. Files: {links}.\n\n"
+                f"Reads: {', '.join(f'`{d}`' for d in info['inputs'])}. "
+                f"Parameters (this stage and every stage upstream): {values}.\n:::\n")
+
+    def notebook_list(self) -> str:
+        """One line per executed notebook: the stage, linked to its page."""
+        return "\n".join(f"- {{doc}}`{Path(nb).stem}`" for nb in self.graph.notebooks())

@@ -1,0 +1,136 @@
+"""Render the chapter templates into ``book/generated`` and build the HTML and the PDF."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from forceest.book import provenance
+from forceest.book.context import Context
+from forceest.config import load_params
+from forceest.report.registry import FIGURES
+
+PROVENANCE = "provenance.md"  #: the one generated page that differs between two builds of the same results
+PDF_NAME = "forceest-book.pdf"
+
+
+def _copy_results(root: Path, gen: Path) -> None:
+    """Only what the pipeline declares: no leftover of a removed stage, no partial or temp file."""
+    (gen / "figures").mkdir()
+    for name in FIGURES:
+        for ext in ("png", "svg", "csv"):
+            shutil.copy(root / "results" / "figures" / f"{name}.{ext}", gen / "figures" / f"{name}.{ext}")
+    shutil.copytree(root / "results" / "tables", gen / "tables", ignore=shutil.ignore_patterns(".*"))
+    shutil.copy(root / "results" / "paper_comparison.csv", gen / "tables" / "paper_comparison.csv")
+    shutil.copy(root / "results" / "claims.csv", gen / "tables" / "claims.csv")
+
+
+def render(root: Path, params_file: Path) -> Path:
+    """Copy results into book/generated and render the chapter templates and the provenance page."""
+    from jinja2 import Environment, FileSystemLoader, StrictUndefined
+
+    root = Path(root)
+    book = root / "book"
+    gen = book / "generated"
+    if gen.exists():
+        shutil.rmtree(gen)
+    (gen / "notebooks").mkdir(parents=True)
+    _copy_results(root, gen)
+    ctx = Context(root, load_params(params_file), Path(params_file))
+    for nb in ctx.graph.notebooks():
+        shutil.copy(root / nb, gen / "notebooks" / Path(nb).name)
+    env = Environment(loader=FileSystemLoader(book / "templates"), undefined=StrictUndefined,
+                      keep_trailing_newline=True)
+    for tpl in sorted((book / "templates").glob("*.md")):
+        text = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
+        dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
+        dest.write_text(text)
+    (gen / PROVENANCE).write_text(provenance.page(root))
+    return gen
+
+
+def _chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+
+
+def _jupyter_book(book: Path, builder: str) -> None:
+    cmd = [str(Path(sys.executable).with_name("jupyter-book")), "build", str(book), "--quiet", "--builder", builder]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        sys.stderr.write(result.stdout[-4000:] + result.stderr[-4000:])
+        raise SystemExit(f"book: jupyter-book build --builder {builder} failed ({result.returncode})")
+
+
+def build_pdf(book: Path, out: Path) -> Path | None:
+    """The whole book as one PDF: a single-page HTML build printed by headless Chromium (offline)."""
+    chromium = _chromium()
+    if chromium is None:
+        print("book: no Chromium found, so no PDF (apt-get install chromium)", file=sys.stderr)
+        return None
+    import tempfile
+
+    from forceest import io
+
+    _jupyter_book(book, "singlehtml")
+    page = book / "_build" / "singlehtml" / "index.html"
+    # print every "Reproduce this" box open: a closed <details> prints as its summary line only
+    page.write_text(page.read_text().replace("<details ", "<details open "))
+    pdf = out / PDF_NAME
+    with tempfile.TemporaryDirectory() as profile, io.atomic(pdf) as tmp:
+        r = subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                            f"--user-data-dir={profile}", "--no-pdf-header-footer",
+                            "--virtual-time-budget=30000", f"--print-to-pdf={tmp}", page.resolve().as_uri()],
+                           capture_output=True, text=True, timeout=600)
+        if r.returncode != 0 or not Path(tmp).is_file() or Path(tmp).stat().st_size < 10_000:
+            raise SystemExit(f"book: Chromium could not print the PDF ({r.stderr[-500:]})")
+    return pdf
+
+
+def manifest(book: Path) -> dict:
+    """sha256 of every rendered source of the book but the provenance page: what DVC tracks."""
+    import hashlib
+
+    files = {}
+    for f in sorted(p for p in (book / "generated").rglob("*") if p.is_file()):
+        rel = f.relative_to(book).as_posix()
+        if f.name != PROVENANCE:
+            files[rel] = hashlib.sha256(f.read_bytes()).hexdigest()
+    for f in ("_config.yml", "_toc.yml", "intro.md", "bibliography.md", "references.bib", "_static/forceest.css"):
+        if (book / f).is_file():
+            files[f] = hashlib.sha256((book / f).read_bytes()).hexdigest()
+    return {"not_tracked": [f"generated/{PROVENANCE}", "_build/html", PDF_NAME], "files": files}
+
+
+def build(root: Path = Path("."), params_file: Path = Path("params.yaml"), pdf: bool = True) -> Path:
+    from forceest import io
+
+    book = Path(root) / "book"
+    built = book / "_build" / "manifest.json"
+    built.unlink(missing_ok=True)
+    render(root, params_file)
+    _jupyter_book(book, "html")
+    out = book / "_build" / "html"
+    if not (out / "index.html").is_file():
+        raise SystemExit(f"book: {out}/index.html was not produced")
+    if pdf:
+        build_pdf(book, out)
+    io.write_json(built, manifest(book))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m forceest.book")
+    ap.add_argument("action", choices=["build", "render"])
+    ap.add_argument("--root", default=".")
+    ap.add_argument("--params", default="params.yaml")
+    ap.add_argument("--no-pdf", action="store_true", help="skip the PDF (it needs Chromium)")
+    args = ap.parse_args(argv)
+    if args.action == "render":
+        print(render(Path(args.root), Path(args.params)))
+    else:
+        print(build(Path(args.root), Path(args.params), pdf=not args.no_pdf))
+    return 0

@@ -1,0 +1,15 @@
+"""What the chapter templates see as ``c``: the results (read once), the boxes and the chapters' text."""
+
+from __future__ import annotations
+
+from forceest.book.beyond_chapter import BeyondChapter
+from forceest.book.boxes import Boxes
+from forceest.book.paper_chapters import PaperChapters
+from forceest.book.results import Results
+
+
+class Context(Results, Boxes, PaperChapters, BeyondChapter):
+    """Everything the chapter templates can use: :class:`Results` loads, the others format.
+
+    No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``
+    (:mod:`forceest.report.readings`) or a column of the table it prints."""

@@ -1,0 +1,149 @@
+"""The text of the chapters that follow the paper: its tables, the claims, the sensitivity sweep, the
+methods' parameters. Every ratio and verdict printed here is read from the results, none is decided here."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pandas as pd
+
+from forceest.book.fmt import _md, _short, num
+from forceest.config import (
+    BaselineParams,
+    DataParams,
+    FilterParams,
+    ForceParams,
+    LSTMParams,
+    ModelBasedParams,
+    SensitivityParams,
+    SimParams,
+    TradeoffParams,
+    TransferParams,
+    field_docs,
+)
+
+#: the parameter sections of ``params.yaml``, in the order the methods chapter lists them
+PARAM_SECTIONS = (("sim", SimParams), ("data", DataParams), ("lstm", LSTMParams), ("baselines", BaselineParams),
+                  ("forces", ForceParams), ("filter", FilterParams), ("sensitivity", SensitivityParams),
+                  ("model_based", ModelBasedParams), ("tradeoff", TradeoffParams), ("transfer", TransferParams))
+
+
+class PaperChapters:
+    """The paper's tables, the claims and the sweep (a mixin of :class:`forceest.book.context.Context`)."""
+
+    num = staticmethod(num)
+
+    def paper_table2(self) -> str:
+        from forceest import paper
+
+        df = pd.DataFrame([{"row": k, **dict(zip(paper.TABLE2_COLUMNS, v, strict=True))}
+                           for k, v in paper.TABLE2.items()])
+        return _md(df)
+
+    def comparison_md(self) -> str:
+        df = self.comparison[self.comparison["paper"].notna()].copy()
+        df["ours"] = df["ours"].astype(float)
+        return _md(df[["item", "paper", "ours", "ratio", "role"]])
+
+    def headline_text(self) -> str:
+        h = self.headline
+        return (f"{h['out_of_sample_hold']} of {h['out_of_sample_total']} out-of-sample claims hold; "
+                f"{h['calibration_reached']} of {h['calibration_total']} calibration targets reached")
+
+    def claims_md(self, role: str) -> str:
+        df = self.claims[self.claims["role"] == role].copy()
+        df["95 % CI"] = [("—" if pd.isna(lo) else f"[{lo:.3g}, {hi:.3g}]")
+                         for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
+        df["robust"] = df["robust"].fillna("—")
+        cols = ["id", "text", "paper", "ours_text", "tolerance", "verdict", "95 % CI", "robust"]
+        return _md(df[cols].rename(columns={"ours_text": "ours", "text": "claim"}))
+
+    @staticmethod
+    def tolerance_md() -> str:
+        """The tolerance table of ``forceest.paper``, one row per rule, with its reason."""
+        from forceest import paper
+
+        return _md(pd.DataFrame([{"rule": k, "kind": kind, "value": _short(v) if not isinstance(v, float)
+                                  else f"{v:.3g}", "reason": reason}
+                                 for k, (kind, v, reason) in paper.TOLERANCE.items()]))
+
+    def bias_summary(self) -> str:
+        parts = []
+        for r in self.params.robots:
+            cfg = self._model_config(r, "bias")
+            warn = f" — warning: {'; '.join(cfg['warnings'])}" if cfg["warnings"] else ""
+            parts.append(f"{r}: {cfg['n_still']} samples at {cfg['n_poses']} poses{warn}")
+        return "; ".join(parts)
+
+    def extended_md(self, filtered: bool) -> str:
+        """One half of the extended Table II: every method unfiltered, or after the SMA (RMSE [N])."""
+        from forceest import paper
+        from forceest.names import EXTENDED_METHODS
+
+        df = self.t2x_long[self.t2x_long["filtered"] == filtered]
+        wide = df.pivot(index="row", columns="method", values="rmse")
+        order = [r for r in paper.ROWS if r in wide.index]
+        cols = [m for m in EXTENDED_METHODS if m in wide.columns]
+        return _md(wide.loc[order, cols].reset_index())
+
+    def oracle_ratios(self) -> str:
+        """The extended Table II's ratio to the oracle (its own column), on the Ave rows Table II shows."""
+        df = self.t2x_long
+        df = df[df["row"].str.startswith("Ave") & (df["protocol"] == "paper")]
+        return "; ".join(f"{r['row']} {r['method']} {r['ratio_to_oracle']:.0f}×" for _, r in df.iterrows()
+                         if pd.notna(r["ratio_to_oracle"]))
+
+    def sensitivity_md(self) -> str:
+        return _md(self.sens)
+
+    def sensitivity_text(self) -> str:
+        """The sweep's readings (``sensitivity_reading.csv``, ``readings.csv``): which factors reproduce the
+        paper's ordering and magnitude."""
+        s = self.sens
+
+        def levels(mask) -> str:
+            return ", ".join(f"`{r.factor}` = {r.level:g}" for r in s[mask].itertuples()) or "no level"
+
+        lines = [f"The paper's whole ordering (NN best on both robots, the Si baselines 2–4× worse than the NN) "
+                 f"holds at: {levels(s['ordering'])}."]
+        for robot in ("classic", "si"):
+            if f"nn_best_{robot}" in s:
+                lines.append(f"The NN is *not* the best method on the {robot} at: {levels(~s[f'nn_best_{robot}'])}.")
+        if {"ratio_to_paper_classic", "ratio_to_paper_si"} <= set(s.columns):
+            both = pd.Series([self.readings.result("within_factor2_of_paper", factor=r.factor, level=r.level) == "yes"
+                              for r in s.itertuples()], index=s.index, dtype=bool)
+            lines.append(f"Errors within a factor 2 of the paper's on both robots (geometric mean over each robot's "
+                         f"four Ave-row cells) at: {levels(both)}.")
+        for factor, grp in s.groupby("factor", sort=False):
+            parts = [f"{r} errors {grp[f'ratio_to_paper_{r}'].min():.2f}–{grp[f'ratio_to_paper_{r}'].max():.2f}× "
+                     "the paper's" for r in ("classic", "si") if f"ratio_to_paper_{r}" in grp]
+            if "si_vs_over_nn" in grp:
+                parts.append(f"Si vector search / NN {grp.si_vs_over_nn.min():.2f}–{grp.si_vs_over_nn.max():.2f}×, "
+                             f"bias / NN {grp.si_bias_over_nn.min():.2f}–{grp.si_bias_over_nn.max():.2f}×")
+            lines.append(f"`{factor}` over its levels: " + "; ".join(parts) + ".")
+        return "\n\n".join(f"- {x}" for x in lines)
+
+    @staticmethod
+    def robot_params() -> str:
+        from forceest.robots import calibrated_spec
+        from forceest.robots.params import SOURCES
+
+        cl, si = calibrated_spec("classic"), calibrated_spec("si")
+        rows = [{"parameter": f.name, "Classic": _short(getattr(cl, f.name)), "Si": _short(getattr(si, f.name)),
+                 "source": SOURCES.get(f.name, "")} for f in dataclasses.fields(cl) if f.name not in ("params", "name")]
+        return _md(pd.DataFrame(rows))
+
+    def config_docs(self) -> str:
+        rows = [{"key": f"{prefix}.{key}", "value": _short(getattr(getattr(self.params, prefix), key)), "meaning": doc}
+                for prefix, cls in PARAM_SECTIONS for key, _default, doc in field_docs(cls)]
+        return _md(pd.DataFrame(rows))
+
+    @staticmethod
+    def canonical_md() -> str:
+        """The canonical column names a lab's files are mapped onto, with their units (from the reader)."""
+        from forceest.data.readers import CANONICAL
+
+        rows = [(f"`{n}`", u.replace("--rate HZ", "`--rate HZ`"), "required" if req else "optional")
+                for n, u, req in CANONICAL if not n.startswith("J")]
+        rows.append(("`J11` … `J66`", "spatial Jacobian entry, row-major (else computed from q)", "optional"))
+        return _md(pd.DataFrame(rows, columns=["name", "unit", "needed"]))

@@ -1,0 +1,192 @@
+"""What the command line's arguments mean: argparse types, and the readers of the small files an argument names
+(a ``--params`` file, a ``--mapping``, a ``--sensor-to-base`` transform), of ``--topic KEY=/name`` pairs, and
+whether a simulated ``--duration`` fits in memory.
+
+Every refusal is one line naming the argument or the file and field (the CLI exits 2 with it). Imports only
+numpy and forceest's errors at load time, so ``forceest --help`` stays quick.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from forceest.errors import RecordingError
+
+#: the streams a rosbag ``--topic`` may rename
+TOPIC_KEYS = ("joints", "jacobian", "wrench")
+
+
+# --- argparse types ----------------------------------------------------------------------------
+
+def positive_number(what: str, upper: float = np.inf):
+    """An argparse type: a finite number in (0, upper], the message naming ``what`` it is."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not np.isfinite(value) or not 0 < value <= upper:
+            bound = f" (≤ {upper:g})" if np.isfinite(upper) else ""
+            raise argparse.ArgumentTypeError(f"expected a positive {what.removeprefix('a ')}{bound}, got {text!r}")
+        return value
+
+    return parse
+
+
+#: a positive duration [s]
+seconds = positive_number("a number of seconds")
+#: a sampling rate [Hz], at most 100 kHz
+rate = positive_number("a sampling rate in Hz", upper=100_000)
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number ≥ 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
+    return value
+
+
+def numbers(count: int, what: str):
+    """An argparse type: ``count`` finite numbers separated by commas or spaces, else one clear line."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(x) for x in text.replace(",", " ").split())
+        except ValueError:
+            values = ()
+        if len(values) != count or not np.isfinite(values).all():
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return values
+
+    return parse
+
+
+#: a joint configuration q1..q6
+six_numbers = numbers(6, "six finite numbers (q1..q6)")
+#: a force FX,FY,FZ [N]
+force3 = numbers(3, "three numbers FX,FY,FZ [N]")
+
+
+def delimiter(text: str) -> str:
+    """An argparse type: one character, or its name (tab, comma, space, semicolon)."""
+    named = {"tab": "\t", "\\t": "\t", "comma": ",", "space": " ", "semicolon": ";"}
+    value = named.get(text, text)
+    if len(value) != 1:
+        raise argparse.ArgumentTypeError(f"expected one character (or tab, comma, space, semicolon), got {text!r}")
+    return value
+
+
+# --- simulate's --duration ---------------------------------------------------------------------
+
+#: memory one simulated servo sample costs: the peak RSS of `forceest simulate` grows ≈ 1.8 kB per sample
+#: for the contact kind (1.8 MB per second at 1 kHz; free space ≈ 0.7 kB), measured with /usr/bin/time
+SIM_BYTES_PER_SAMPLE = 2000
+
+
+def available_memory() -> int:
+    """Bytes of memory available now (MemAvailable), or the physical memory where that is unknown."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import os
+
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_duration(duration: float, rate_hz: float, minimum_s: float) -> None:
+    """A simulated duration must hold a few samples and fit in memory; checked before allocating."""
+    if duration < minimum_s:
+        raise ValueError(f"--duration: expected at least {minimum_s:g} s for this kind, got {duration:g} s")
+    need = duration * rate_hz * SIM_BYTES_PER_SAMPLE
+    have = available_memory()
+    if need > 0.8 * have:
+        raise ValueError(f"--duration: {duration:g} s needs about {need / 2**30:,.1f} GiB; expected at most "
+                         f"{0.8 * have / (rate_hz * SIM_BYTES_PER_SAMPLE):,.0f} s "
+                         f"(80 % of the {have / 2**30:.1f} GiB available)")
+
+
+#: the shortest duration each simulated kind is defined for [s]
+MIN_DURATION = {"freespace": 1.0, "contact": 1.0, "transient": 0.05, "pid_step": 0.05}
+
+
+# --- what an argument names ----------------------------------------------------------------------
+
+def params(path: str | None):
+    """The parameters of ``--params`` (the defaults without one)."""
+    from forceest.config import Params, load_params
+
+    return load_params(path) if path else Params()
+
+
+def topics(items: list[str] | None) -> dict:
+    """``--topic KEY=/topic/name`` pairs → {key: topic}; an empty name skips that stream (None)."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--topic: expected KEY=/topic/name with KEY in joints, jacobian, wrench; got {item!r}")
+        key, name = item.split("=", 1)
+        if key not in TOPIC_KEYS:
+            raise ValueError(f"--topic: unknown stream {key!r}; expected joints, jacobian or wrench")
+        out[key] = name or None
+    return out
+
+
+def transform(path: str | None) -> np.ndarray | None:
+    """The 4×4 sensor-to-base transform of ``--sensor-to-base`` (JSON or CSV), or None without one."""
+    if path is None:
+        return None
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: expected a sensor-to-base transform file (4×4, CSV or JSON)")
+    text = p.read_text()
+    try:
+        arr = np.asarray(json.loads(text), dtype=float)
+    except (json.JSONDecodeError, ValueError):
+        arr = np.loadtxt(p, delimiter=",")
+    if arr.shape != (4, 4):
+        raise ValueError(f"{p}: field 'sensor_to_base': expected a 4×4 transform, got shape {arr.shape}")
+    return arr
+
+
+def _load_yaml(mp: Path) -> dict:
+    """The file's YAML, which must be a mapping."""
+    import yaml
+
+    if not mp.is_file():
+        raise RecordingError(mp, "mapping", "a YAML file: canonical column → your column (not found)")
+    try:
+        mapping = yaml.safe_load(mp.read_text()) or {}
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = " ".join(str(exc).split())[:160]
+        raise RecordingError(mp, "mapping", f"valid YAML ({first})") from None
+    if not isinstance(mapping, dict):
+        raise RecordingError(mp, "mapping", "a mapping canonical column → your column name or 0-based index")
+    return mapping
+
+
+def mapping(path: str | None) -> dict | None:
+    """The ``--mapping`` YAML (canonical column → a column name or 0-based index, each column once), or None."""
+    if not path:
+        return None
+    mp = Path(path)
+    out = _load_yaml(mp)
+    for key, value in out.items():
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (str, int))):
+            raise RecordingError(mp, f"mapping.{key}", f"a column name or a 0-based column index (got {value!r})")
+    used: dict = {}
+    for key, value in out.items():
+        if value is not None and value in used:
+            raise RecordingError(mp, f"mapping.{key}", f"a column of its own (column {value!r} is already "
+                                 f"mapped to {used[value]!r})")
+        used[value] = key
+    return out

@@ -1,0 +1,226 @@
+"""Scoring an estimates file (what ``forceest estimate`` wrote) in one of four modes, and the warnings of an estimate.
+
+- ``sensor``: each method's force against the F/T sensor recorded with it (and as % of its range);
+- ``torque``: τ̂ against the measured τ per joint, on free space (needs ``estimate --torques``);
+- ``reference``: against the difference of the measured-only forces of this run and of an unloaded run of the
+  same trajectory, the two aligned in time by :func:`align_lag`;
+- ``known``: against a constant known force (base frame).
+
+Each mode's function returns ``(rows, extra)``: one row per method (the CSV table; each also goes into the
+JSON under its method's name) and the mode's own entries of the JSON. :func:`evaluate` puts them together.
+A core-level module: it reads the reference run it is given, writes nothing and prints nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from forceest import io
+from forceest.data import schema as S
+from forceest.errors import RecordingError
+from forceest.metrics import force_range, rmse
+from forceest.names import AXES
+
+MODES = ("sensor", "torque", "reference", "known")
+#: the reference mode refuses two runs whose best alignment correlates less than this
+MIN_ALIGNMENT_CORR = 0.9
+
+
+# --- what `forceest estimate` warns about ------------------------------------------------------------
+
+def estimate_warnings(man: dict, rec: S.Recording, ests: dict) -> list[str]:
+    """What makes these estimates less trustworthy than the held-out numbers of the model."""
+    out = []
+    rng = man.get("train_range")
+    if rng:
+        lo, hi = np.asarray(rng["q_min"]), np.asarray(rng["q_max"])
+        q = rec.array(S.Q)
+        pad = 0.02 * np.maximum(hi - lo, 1e-9)
+        outside = (q < lo - pad) | (q > hi + pad)
+        for j in np.flatnonzero(outside.any(axis=0)):
+            out.append(f"extrapolation: q{j + 1} leaves the training range [{lo[j]:.4g}, {hi[j]:.4g}] in "
+                       f"{100 * outside[:, j].mean():.1f} % of the samples; the learned estimators have not seen it")
+    ref = man.get("vs_test_distance")
+    for name in ("vector_search", "vector_search_scaled"):
+        est = ests.get(name)
+        if est is None or not ref or name not in ref:
+            continue
+        dist = est.neighbour_distance(rec)
+        far = float((dist > ref[name]["p99"]).mean())
+        if far > 0.1:
+            out.append(f"{name}: {100 * far:.0f} % of the recording lies farther from the table than 99 % of the "
+                       f"held-out free-space samples did ({ref[name]['p99']:.3g}): the table is small for the "
+                       "range it is queried on")
+    return out
+
+
+# --- the estimates file ----------------------------------------------------------------------------
+
+def check_estimates(frame: pd.DataFrame, meta: dict, where, hint: str = "estimate it first") -> None:
+    """Refuse a file that ``forceest estimate`` did not write (``hint``: what to do instead)."""
+    if "methods" not in meta or "measured_only_Fx" not in frame.columns:
+        raise RecordingError(where, "meta.methods", f"an estimates file written by `forceest estimate` "
+                             f"(this is not one: {hint})")
+
+
+def has_sensor(frame: pd.DataFrame) -> bool:
+    """Whether the estimates carry the F/T sensor's force (truth_Fx..Fz)."""
+    return all(f"truth_{a}" in frame.columns for a in AXES)
+
+
+def default_mode(frame: pd.DataFrame, where) -> str:
+    """``sensor`` when the estimates carry an F/T sensor; without one the mode must be chosen."""
+    if has_sensor(frame):
+        return "sensor"
+    raise ValueError(f"--mode: {where} carries no F/T sensor; choose --mode torque (a free-space run "
+                     "estimated with --torques), reference --reference UNLOADED or known --known-force FX,FY,FZ")
+
+
+def methods(frame: pd.DataFrame, meta: dict) -> list[str]:
+    """The force columns to score: each method, and its SMA-filtered force where the file has it."""
+    return [f"{m}{s}" for m in meta["methods"] for s in ("", "_sma") if f"{m}{s}_Fx" in frame.columns]
+
+
+def force(frame: pd.DataFrame, col: str) -> np.ndarray:
+    """The (n, 3) force of column prefix ``col`` [N]."""
+    return frame[[f"{col}_{a}" for a in AXES]].to_numpy()
+
+
+def force_rows(frame: pd.DataFrame, meta: dict, ref: np.ndarray, idx=slice(None)) -> list[dict]:
+    """Per-axis RMSE of every force column (rows ``idx``) against ``ref``, and their mean ``ave`` [N]."""
+    rows = []
+    for col in methods(frame, meta):
+        e = rmse(force(frame, col)[idx], ref)
+        rows.append({"method": col, **dict(zip(AXES, e.tolist(), strict=True)), "ave": float(e.mean())})
+    return rows
+
+
+# --- the four modes --------------------------------------------------------------------------------
+
+def evaluate_sensor(frame: pd.DataFrame, meta: dict, where) -> tuple[list[dict], dict]:
+    """Against the F/T sensor; each row also as % of the sensor force's mean per-axis range."""
+    if not has_sensor(frame):
+        raise ValueError(f"--mode sensor: {where}: field 'truth_Fx': expected F/T sensor ground truth "
+                         "(the recording had no Fx..Tz columns)")
+    truth = force(frame, "truth")
+    rng = force_range(truth)
+    rows = force_rows(frame, meta, truth)
+    for r in rows:
+        r["pct_of_range"] = 100 * r["ave"] / float(rng.mean())
+    return rows, {"range": dict(zip(AXES, rng.tolist(), strict=True))}
+
+
+def evaluate_torque(frame: pd.DataFrame, meta: dict, where) -> tuple[list[dict], dict]:
+    """τ̂ against the measured τ per joint on free space; ``ave_rot``: the mean over the rotary joints."""
+    if not meta.get("torques"):
+        raise ValueError(f"--mode torque: {where}: field 'tau_hat': expected τ̂ per joint "
+                         "(run `forceest estimate --torques` on a free-space recording)")
+    if has_sensor(frame) or meta.get("kind") == "contact":
+        raise ValueError(f"--mode torque: {where} is a contact recording; torque RMSE is defined on "
+                         "free space (no contact force in the measured τ)")
+    tau = frame[S.TAU].to_numpy()
+    rows = []
+    for m in meta["methods"]:
+        e = rmse(frame[[f"{m}_tau_hat{j}" for j in S.JOINTS]].to_numpy(), tau)
+        rows.append({"method": m, **{f"joint{j}": float(x) for j, x in zip(S.JOINTS, e, strict=True)},
+                     "ave_rot": float(np.mean(e[[0, 1, 3, 4, 5]]))})
+    return rows, {"std_tau": dict(zip(S.TAU, tau.std(axis=0).tolist(), strict=True))}
+
+
+def align_lag(q_a: np.ndarray, q_b: np.ndarray, max_lag: int) -> tuple[int, float]:
+    """Lag L (samples) maximising the correlation of run a's q[t] with run b's q[t + L]: the Pearson
+    correlation over the overlap, per joint, averaged over the joints that move; and that peak (1 = the same
+    trajectory)."""
+    best, best_c = 0, -np.inf
+    for lag in range(-max_lag, max_lag + 1):
+        a0, b0 = max(0, -lag), max(0, lag)
+        n = min(len(q_a) - a0, len(q_b) - b0)
+        if n < 10:
+            continue
+        a, b = q_a[a0:a0 + n], q_b[b0:b0 + n]
+        a, b = a - a.mean(0), b - b.mean(0)
+        sa, sb = np.sqrt((a ** 2).mean(0)), np.sqrt((b ** 2).mean(0))
+        moving = (sa > 1e-12) & (sb > 1e-12)
+        if not moving.any():
+            continue
+        c = float(np.mean((a * b).mean(0)[moving] / (sa * sb)[moving]))
+        if c > best_c + 1e-12:
+            best, best_c = lag, c
+    return best, best_c
+
+
+def read_reference(reference, meta: dict, where) -> pd.DataFrame:
+    """The unloaded run's estimates, refused unless they match the loaded run's robot, rate and frame."""
+    other, ometa = io.read_frame(reference)
+    check_estimates(other, ometa, reference, "estimate the unloaded run with the same model first")
+    if Path(reference).resolve() == Path(where).resolve():
+        raise ValueError("--reference: the same file as --estimates (expected the unloaded run)")
+    for key in ("robot", "rate_hz", "frame"):
+        if ometa.get(key) != meta.get(key):
+            raise RecordingError(reference, f"meta.{key}", f"the same {key} as {where} "
+                                 f"({meta.get(key)!r}); got {ometa.get(key)!r}")
+    return other
+
+
+def evaluate_reference(frame: pd.DataFrame, meta: dict, where, reference, max_lag_s: float
+                       ) -> tuple[list[dict], dict]:
+    """Against the loaded minus the unloaded run's measured-only force, over the overlap of the two aligned runs."""
+    other = read_reference(reference, meta, where)
+    for f_, name in ((frame, where), (other, reference)):
+        if not all(c in f_.columns for c in S.Q) or "measured_only_Fx" not in f_.columns:
+            raise RecordingError(name, "q1", "q1..q6 and measured_only forces (estimates written by this "
+                                 "forceest's `estimate`)")
+    q_a, q_b = frame[S.Q].to_numpy(), other[S.Q].to_numpy()
+    lag, corr = align_lag(q_a, q_b, int(round(max_lag_s * meta["rate_hz"])))
+    if corr < MIN_ALIGNMENT_CORR:
+        raise RecordingError(reference, "q1", f"the same trajectory as {where} (best alignment "
+                             f"correlation {corr:.2f} at lag {lag}; expected ≥ {MIN_ALIGNMENT_CORR:g})")
+    a0, b0 = max(0, -lag), max(0, lag)
+    n = min(len(frame) - a0, len(other) - b0)
+    ref = force(frame, "measured_only")[a0:a0 + n] - force(other, "measured_only")[b0:b0 + n]
+    rows = force_rows(frame, meta, ref, slice(a0, a0 + n))
+    q_err = float(np.sqrt(np.mean((q_a[a0:a0 + n] - q_b[b0:b0 + n]) ** 2)))
+    return rows, dict(reference=str(reference), lag_samples=lag, lag_s=lag / meta["rate_hz"],
+                      alignment_corr=corr, q_rms_difference=q_err, samples=n,
+                      reference_force_mean=dict(zip(AXES, ref.mean(axis=0).tolist(), strict=True)))
+
+
+def evaluate_known(frame: pd.DataFrame, meta: dict, where, known_force) -> tuple[list[dict], dict]:
+    """Against a constant force of the tip on the load (base frame [N]) over every sample."""
+    if not str(meta.get("frame", "")).startswith("base"):
+        raise ValueError(f"--mode known: {where} is in the {meta.get('frame')} frame; --known-force "
+                         "is in the base frame (estimate with forces.frame: base in --params)")
+    ref = np.tile(np.asarray(known_force, dtype=float), (len(frame), 1))
+    return force_rows(frame, meta, ref), {"known_force": list(known_force)}
+
+
+def evaluate(frame: pd.DataFrame, meta: dict, mode: str, where, *, reference=None, max_lag_s: float = 2.0,
+             known_force=None) -> tuple[dict, pd.DataFrame]:
+    """Score the estimates ``frame`` (read from ``where``) in ``mode`` → (the JSON result, the table of rows)."""
+    if mode == "sensor":
+        rows, extra = evaluate_sensor(frame, meta, where)
+    elif mode == "torque":
+        rows, extra = evaluate_torque(frame, meta, where)
+    elif mode == "reference":
+        rows, extra = evaluate_reference(frame, meta, where, reference, max_lag_s)
+    elif mode == "known":
+        rows, extra = evaluate_known(frame, meta, where, known_force)
+    else:
+        raise ValueError(f"--mode: expected one of {MODES}, got {mode!r}")
+    result: dict = {"mode": mode, "robot": meta.get("robot"), "frame": meta.get("frame"),
+                    "estimates": str(where), "source": meta.get("source"), **extra}
+    for r in rows:
+        result[r["method"]] = {k: v for k, v in r.items() if k != "method"}
+    return result, pd.DataFrame(rows)
+
+
+def markdown(table: pd.DataFrame) -> str:
+    """A results table as Markdown (floats to four decimals)."""
+    cols = list(table.columns)
+    lines = ["| " + " | ".join(map(str, cols)) + " |", "|---" * len(cols) + "|"]
+    for row in table.itertuples(index=False):
+        lines.append("| " + " | ".join(f"{v:.4f}" if isinstance(v, float) else str(v) for v in row) + " |")
+    return "\n".join(lines)

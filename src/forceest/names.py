@@ -1,0 +1,48 @@
+"""Names said once: force axes, robots, method sets, the data-source label and the seed streams.
+
+A bottom-layer module (it imports nothing of forceest): every other module takes these from here
+instead of writing ``("Fx", "Fy", "Fz")``, a method list or a seed formula of its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+#: tip-force axes, in the order of every (n, 3) force array [N]
+AXES = ("Fx", "Fy", "Fz")
+#: the two arms of the paper
+ROBOTS = ("classic", "si")
+#: the paper's three baselines, in its column order
+BASELINES = ("measured_only", "bias", "vector_search")
+#: the paper's four methods (Table II's columns)
+PAPER_METHODS = (*BASELINES, "lstm")
+#: every column of the extended Table II: the paper's four, then ours (a variant, identified dynamics, the
+#: hybrid) and the simulator's noise floor (sim recordings only)
+EXTENDED_METHODS = (*PAPER_METHODS, "vector_search_scaled", "model_based", "hybrid", "oracle")
+#: the methods of the unit-to-unit study: the paper's four and the two that identify dynamics
+TRANSFER_METHODS = (*PAPER_METHODS, "model_based", "hybrid")
+
+
+def source_label(sources: Iterable[str | None]) -> str:
+    """``"sim"`` when every recording is simulated, ``"real"`` when none is, ``"mixed"`` otherwise."""
+    kinds = {"sim" if s == "sim" else "real" for s in sources}
+    return "sim" if kinds == {"sim"} else "real" if kinds == {"real"} else "mixed"
+
+
+#: named seed streams: the simulation seed of a recording is ``10 · seed + offset``, so two recordings of
+#: one run never share a noise draw and a new run seed moves all of them
+SEED_STREAMS = {
+    # the pipeline's four recordings per robot
+    "freespace": 0, "contact": 1, "transient": 2, "pid_step": 3,
+    # the sensitivity sweep's own free space and contact set
+    "sensitivity_freespace": 100, "sensitivity_contact": 101,
+    # the unit-to-unit study (both units get the same draws)
+    "transfer_freespace": 200, "transfer_contact": 201,
+}
+
+
+def stream_seed(seed: int, stream: str) -> int:
+    """The seed of one named stream of the run seed ``seed`` (see :data:`SEED_STREAMS`)."""
+    if stream not in SEED_STREAMS:
+        raise KeyError(f"seed stream: expected one of {sorted(SEED_STREAMS)}, got {stream!r}")
+    return 10 * int(seed) + SEED_STREAMS[stream]

@@ -1,0 +1,1 @@
+"""Tables, claims, readings and figures: what the results say, computed once and written beside the tables."""
