@@ -110,6 +110,7 @@ stages:
       deps:
       - notebooks/03_train.ipynb
       - src/forceest/__init__.py
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -147,6 +148,7 @@ stages:
       deps:
       - notebooks/04_estimate.ipynb
       - src/forceest/__init__.py
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -180,6 +182,7 @@ stages:
       deps:
       - notebooks/05_filter.ipynb
       - src/forceest/__init__.py
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -247,6 +250,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/sensitivity.py
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -323,6 +327,7 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transfer.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -369,6 +374,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -422,6 +428,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -465,6 +472,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -511,6 +519,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -556,6 +565,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -601,6 +611,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -647,6 +658,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -693,6 +705,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -736,6 +749,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -779,6 +793,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -823,6 +838,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py

@@ -195,15 +195,16 @@ def test_fine_tuning_on_a_long_recording_uses_the_budget_of_windows(monkeypatch,
     parts = P.split(si_freespace, (0.8, 0.1, 0.1), 200)
     est = LSTMEstimator(hidden=8, head=4, epochs=1, batch=1, window=200, progress=False).fit(parts.val)
     seen = []
-    real = LSTMEstimator._fit_joint
+    real = LSTMEstimator._fit_joints  # what the six joints' workers are given
 
-    def spy(self, j, X, Y, *args, **kw):
-        seen.append(len(X))
-        return real(self, j, X, Y, *args, **kw)
+    def spy(self, X, Y, *args, **kw):
+        seen.append((len(X), Y.shape))
+        return real(self, X, Y, *args, **kw)
 
-    monkeypatch.setattr(LSTMEstimator, "_fit_joint", spy)
-    est.fine_tune(parts.train, None, 1, max_windows=5)
-    assert len(parts.train.frame) // 200 > 5 and seen == [5] * 6
+    monkeypatch.setattr(LSTMEstimator, "_fit_joints", spy)
+    tuned = est.fine_tune(parts.train, None, 1, max_windows=5)
+    assert len(parts.train.frame) // 200 > 5 and seen == [(5, (5, 200, 6))]
+    assert [lg.epochs_run for lg in tuned.logs_] == [1] * 6
 
 
 def test_transfer_study_runs_matched_transfer_and_fine_tuning_on_the_same_trajectories():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import ClassVar
 
@@ -145,6 +146,10 @@ class VectorSearch(TorqueEstimator):
         return self
 
     def _build(self, feats: np.ndarray):
+        with faiss_threads(1):
+            return self._build_index(feats)
+
+    def _build_index(self, feats: np.ndarray):
         import faiss
 
         d = feats.shape[1]
@@ -168,7 +173,10 @@ class VectorSearch(TorqueEstimator):
         pads with id −1); those rows are searched again over every cell, so no id is ever −1.
         """
         self.check_fitted()
-        feats = np.ascontiguousarray(feats, dtype=np.float32)
+        with faiss_threads(1):  # FAISS splits the distance GEMM by thread: a near-tie can fall either way
+            return self._search(np.ascontiguousarray(feats, dtype=np.float32))
+
+    def _search(self, feats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dist, ids = self.index_.search(feats, self.k)
         short = (ids < 0).any(axis=1)
         ivf = faiss_ivf(self.index_) if short.any() else None
@@ -256,6 +264,19 @@ class Oracle(TorqueEstimator):
             raise S.RecordingError(rec.meta.get("path", "recording"), "gt_tau_free1",
                                    "the simulator's ground-truth columns (the oracle runs on simulated data only)")
         return rec.array(S.GT_TAU_FREE)
+
+
+@contextlib.contextmanager
+def faiss_threads(n: int):
+    """FAISS on ``n`` OpenMP threads within the block (its thread count is process-wide: restored after)."""
+    import faiss
+
+    saved = faiss.omp_get_max_threads()
+    faiss.omp_set_num_threads(n)
+    try:
+        yield
+    finally:
+        faiss.omp_set_num_threads(saved)
 
 
 def faiss_ivf(index):

@@ -69,6 +69,35 @@ class TrainLog:
     train_curve: list = field(default_factory=list)  #: (epoch, train RMSE)
 
 
+_POOLS: dict[tuple[int, str], object] = {}
+
+
+def _pool(workers: int, precision: str = "fp32"):
+    """A pool of ``workers`` spawned processes (kept for the next fit), each started in the pinned environment:
+    one thread, and for fp32 the AVX2 kernels (oneDNN has no bf16 LSTM below AVX-512: bf16 keeps this CPU's)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from forceest.compute import THREAD_PINS, pin_process, pinned_env
+
+    key = (workers, precision)
+    if key not in _POOLS:  # the initializer pins a worker before it imports torch (to unpickle a job)
+        env = pinned_env() if precision == "fp32" else dict(THREAD_PINS)
+        _POOLS[key] = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                          initializer=pin_process, initargs=(env,))
+    return _POOLS[key]
+
+
+def _train_joint(est: LSTMEstimator, j: int, X: np.ndarray, Y: np.ndarray, val, mean, std, init):
+    """One joint's training in a worker process (a module-level function: the pool pickles it by name)."""
+    return est._fit_joint(j, X, Y, val, mean, std, init)
+
+
+def _predict_joint(net: JointLSTM, rec: Recording) -> np.ndarray:
+    """One joint's τ̂ in a worker process (pinned like the training, whatever the caller's environment)."""
+    return LSTMEstimator._predict_joint(net, rec)
+
+
 class LSTMEstimator(TorqueEstimator):
     """Six JointLSTMs; see the module docstring. Fitted: ``nets_`` (six JointLSTMs), ``logs_`` (six
     TrainLogs), ``max_torque_`` (6,) (the Tanh scale of each joint: ``max_torque``, or the training data's)."""
@@ -120,18 +149,13 @@ class LSTMEstimator(TorqueEstimator):
 
     # --- training -------------------------------------------------------------------------
     def fit(self, train: Recording, val: Recording | None = None) -> LSTMEstimator:
-        torch.set_num_threads(self.threads)
         X, Y = windows(train, self.window)
         self._clear_fitted()
         x_all = train.array(S.Q + S.QD)
         mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
         self.max_torque_ = (np.asarray(self.max_torque, dtype=float)
                             if self.max_torque is not None else torque_scale(train))
-        self.nets_, self.logs_ = [], []
-        for j in range(6):
-            net, log = self._fit_joint(j, X, Y[:, :, j], val, mean, std)
-            self.nets_.append(net)
-            self.logs_.append(log)
+        self.nets_, self.logs_ = self._fit_joints(X, Y, val, mean, std)
         self.fitted_ = True
         return self
 
@@ -148,13 +172,24 @@ class LSTMEstimator(TorqueEstimator):
         if max_windows is not None and len(X) > check_int("max_windows", max_windows):
             pick = np.sort(np.random.default_rng([self.seed, 7]).choice(len(X), max_windows, replace=False))
             X, Y = X[pick], Y[pick]
-        new.nets_, new.logs_ = [], []
-        for j in range(6):
-            net, log = new._fit_joint(j, X, Y[:, :, j], val, None, None, init=self.nets_[j])
-            new.nets_.append(net)
-            new.logs_.append(log)
+        new.nets_, new.logs_ = new._fit_joints(X, Y, val, None, None, inits=self.nets_)
         new.fitted_ = True
         return new
+
+    def _fit_joints(self, X: np.ndarray, Y: np.ndarray, val: Recording | None, mean, std,
+                    inits: list[JointLSTM] | None = None) -> tuple[list[JointLSTM], list[TrainLog]]:
+        """The six joints: on a GPU one after the other here; on a CPU in ``threads`` worker processes of one
+        thread each, pinned to one code path (:mod:`forceest.compute`), so the weights are the same bytes
+        whatever the load, the thread count or the processor (see the module's note)."""
+        jobs = [(j, X, Y[:, :, j], val, mean, std, None if inits is None else inits[j]) for j in range(6)]
+        if device(self.device).type == "cuda":
+            out = [self._fit_joint(*job) for job in jobs]
+        else:
+            worker = copy.copy(self)
+            worker.nets_ = worker.logs_ = None  # the jobs carry what a worker needs
+            pool = _pool(min(self.threads, 6), self.precision)
+            out = list(pool.map(_train_joint, [worker] * 6, *zip(*jobs, strict=True)))
+        return [net for net, _ in out], [log for _, log in out]
 
     def _fit_joint(self, j: int, X: np.ndarray, Y: np.ndarray, val: Recording | None,
                    mean: np.ndarray | None, std: np.ndarray | None,
@@ -220,8 +255,9 @@ class LSTMEstimator(TorqueEstimator):
         return float(np.sqrt(np.mean((pred - val.array([S.TAU[j]])[:, 0]) ** 2)))
 
     # --- prediction -----------------------------------------------------------------------
+    @staticmethod
     @torch.no_grad()
-    def _predict_joint(self, net: JointLSTM, rec: Recording) -> np.ndarray:
+    def _predict_joint(net: JointLSTM, rec: Recording) -> np.ndarray:
         """Run statefully over each episode from a zero state (causal)."""
         dev = next(net.parameters()).device
         out = np.empty(len(rec.frame))
@@ -234,8 +270,13 @@ class LSTMEstimator(TorqueEstimator):
         return out
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
+        """τ̂ (n, 6), each joint run statefully over each episode; on a CPU in the pinned worker processes,
+        like the training (the same bytes whatever the load, the thread count or the caller's environment)."""
         self.check_fitted()
-        return np.column_stack([self._predict_joint(net, rec) for net in self.nets_])
+        if device(self.device).type == "cuda":
+            return np.column_stack([self._predict_joint(net, rec) for net in self.nets_])
+        pool = _pool(min(self.threads, 6), self.precision)
+        return np.column_stack(list(pool.map(_predict_joint, self.nets_, [rec] * 6)))
 
     # --- persistence ----------------------------------------------------------------------
     def _saved_params(self) -> dict:

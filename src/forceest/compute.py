@@ -1,0 +1,47 @@
+"""Where the numbers are computed: the CPU code path every torch computation of forceest is pinned to.
+
+The same params and seed must give the same bytes on any machine, idle or loaded. Two things break that
+for the LSTM on a CPU: a reduction split across threads (its order depends on the thread count and, with
+dynamic scheduling, on the load), and kernels chosen for the processor (oneDNN's LSTM, MKL's GEMM and
+ATen's vector code each pick AVX-512 or AVX2 at run time). So every training runs one thread per process,
+and on every x86-64 CPU with AVX2 the kernels are capped at AVX2 (``ISA_PINS``; the pipeline's runner sets
+them for every stage's kernel too, so inference follows the same path): the code path of almost any
+x86 machine of the last decade, measured 1.2–1.4× slower per thread than AVX-512 here, which running the
+six joints in parallel processes more than repays. A CPU without AVX2 (or another architecture) keeps its
+own kernels: its numbers are close, not the same bytes.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+#: the variables a process reads at start (torch, MKL, oneDNN read them once, when loaded): the kernels …
+ISA_PINS = {"ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_CBWR": "AVX2", "ATEN_CPU_CAPABILITY": "avx2"}
+#: … and one thread
+THREAD_PINS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def has_avx2() -> bool:
+    """Whether this CPU offers AVX2 (x86-64 Linux: /proc/cpuinfo; elsewhere: no pin)."""
+    try:
+        flags = next((line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags")),
+                     "")
+    except OSError:
+        return False
+    return " avx2" in f" {flags.split(':', 1)[-1]} "
+
+
+def isa_env() -> dict[str, str]:
+    """The kernel pins for this CPU: AVX2 where it is offered, none elsewhere."""
+    return dict(ISA_PINS) if has_avx2() else {}
+
+
+def pinned_env() -> dict[str, str]:
+    """The environment a training process starts with: one thread, and the kernel pins of :func:`isa_env`."""
+    return {**THREAD_PINS, **isa_env()}
+
+
+def pin_process(values: dict[str, str]) -> None:
+    """Set ``values`` in this process's environment: a worker's first act, before it loads torch."""
+    os.environ.update(values)

@@ -1,0 +1,101 @@
+"""Same params and seed → the same bytes: a model trained twice in separate processes, once with both cores
+busy, once with another thread count and another CPU code path as far as it can be emulated here (the ATen,
+oneDNN and MKL instruction caps of an AVX2-only machine), holds identical files; FAISS's thread count does not
+move a vector-search neighbour."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forceest.data import preprocess as P
+from forceest.data import schema as S
+from forceest.sim import simulate
+
+REPO = Path(__file__).resolve().parents[1]
+
+FIT = textwrap.dedent("""
+    import sys
+    from pathlib import Path
+    from forceest.config import params_from_dict
+    from forceest.data import preprocess as P
+    from forceest.data.schema import read_parquet
+    from forceest.estimation import fit_estimators
+    src, out, threads = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3])
+    params = params_from_dict({"data": {"window": 100}, "model_based": {"hybrid_epochs": 1},
+                               "lstm": {"hidden": 16, "head": 8, "epochs": 2, "threads": threads}})
+    for robot in ("classic", "si"):
+        parts = P.split(read_parquet(src / f"{robot}.parquet"), params.data.split_fractions, 100)
+        fit_estimators(params, parts.train, parts.val, out / robot, parts.test, progress=False)
+""")
+
+
+def _fit(src: Path, out: Path, threads: int = 2, env: dict | None = None) -> dict[str, bytes]:
+    full = dict(os.environ, PYTHONPATH=str(REPO / "src"), **(env or {}))
+    r = subprocess.run([sys.executable, "-c", FIT, str(src), str(out), str(threads)], env=full,
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
+
+
+def _busy(n: int, seconds: float) -> list[subprocess.Popen]:
+    loop = f"import time\nt = time.time() + {seconds}\nwhile time.time() < t:\n    pass\n"
+    return [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(n)]
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("recordings")
+    for robot in ("classic", "si"):
+        S.write_parquet(P.resample(simulate(robot, "freespace", 40.0, seed=5), 200.0), folder / f"{robot}.parquet")
+    return folder
+
+
+def test_training_gives_the_same_bytes_idle_loaded_and_on_another_code_path(recordings, tmp_path):
+    idle = _fit(recordings, tmp_path / "idle")
+    assert {"classic/manifest.json", "si/lstm/joint1.pt", "si/vector_search/index.faiss",
+            "si/hybrid/lstm/joint6.pt"} <= set(idle)
+    load = _busy(2, 600)
+    try:
+        t0 = time.perf_counter()
+        loaded = _fit(recordings, tmp_path / "loaded")
+        assert time.perf_counter() - t0 < 600
+    finally:
+        for p in load:
+            p.kill()
+    other = _fit(recordings, tmp_path / "other",
+                 env={"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41",
+                      "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OMP_NUM_THREADS": "2"})
+    for name, run in (("with both cores busy", loaded), ("on another code path", other)):
+        differ = sorted(k for k in idle if run.get(k) != idle[k])
+        assert set(run) == set(idle) and differ == [], f"{name}: {differ}"
+    # lstm.threads sets how many joints train at once; the weights do not depend on it (config.json records it)
+    one = _fit(recordings, tmp_path / "one", threads=1)
+    weights = [k for k in idle if k.endswith((".pt", ".npy", ".faiss"))]
+    assert len(weights) > 20 and [k for k in weights if one[k] != idle[k]] == []
+
+
+def test_vector_search_neighbours_do_not_depend_on_faiss_threads(recordings):
+    import faiss
+
+    from forceest.estimators import VectorSearch
+
+    rec = S.read_parquet(recordings / "classic.parquet")
+    parts = P.split(rec, (0.8, 0.1, 0.1), 100)
+    est = VectorSearch().fit(parts.train)
+    queries = np.vstack([est._features(parts.test), est._features(parts.val)])
+    saved = faiss.omp_get_max_threads()
+    ids = {}
+    for n in (1, 2, 4):
+        faiss.omp_set_num_threads(n)
+        ids[n] = est.search(queries)[1]
+        assert faiss.omp_get_max_threads() == n  # the caller's setting is restored after the search
+    faiss.omp_set_num_threads(saved)
+    assert (ids[1] == ids[2]).all() and (ids[1] == ids[4]).all()
