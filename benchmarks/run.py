@@ -5,6 +5,7 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 2. LSTM training per joint (default network) and the validation RMSE it reaches;
 3. streaming step latency for all six joints: the fast step vs the first implementation vs six torch calls;
 4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries;
+7. the six-joint LSTM fit of one robot: worker processes against the first implementation, idle and loaded;
 6. bf16 autocast against fp32 LSTM training (throughput, validation RMSE), and the paper variant's
    time per joint-epoch;
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
@@ -272,12 +273,72 @@ def bench_integrity(quick: bool) -> list[tuple]:
     return rows
 
 
+def _busy(n: int) -> list:
+    import subprocess
+    import sys
+
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
+def bench_fit(quick: bool) -> list[tuple]:
+    """The six-joint LSTM fit of one robot: worker processes of one pinned thread (the code) against the first
+    implementation (the six joints one after the other in this process on two threads), idle and with both
+    cores kept busy by two other processes."""
+    import torch
+
+    from forceest.config import Params
+    from forceest.data.preprocess import max_torque, resample, split, windows
+    from forceest.estimators.lstm import LSTMEstimator
+    from forceest.sim import simulate
+
+    p = Params()
+    rec = resample(simulate("classic", "freespace", 60.0 if quick else p.sim.freespace_s, 0), p.data.rate_hz)
+    parts = split(rec, p.data.split_fractions, p.data.window)
+    epochs = 2 if quick else 5
+    kw = dict(hidden=p.lstm.hidden, head=p.lstm.head, epochs=epochs, batch=p.lstm.batch, window=p.data.window,
+              val_every=p.lstm.val_every, progress=False, threads=2)
+
+    def workers():
+        LSTMEstimator(**kw).fit(parts.train, parts.val)
+
+    def in_process():  # the first implementation: joint after joint, torch on two threads
+        torch.set_num_threads(2)
+        est = LSTMEstimator(**kw)
+        X, Y = windows(parts.train, est.window)
+        est.max_torque_ = max_torque(parts.train)
+        x = parts.train.array(["q1", "q2", "q3", "q4", "q5", "q6", "qd1", "qd2", "qd3", "qd4", "qd5", "qd6"])
+        for j in range(6):
+            est._fit_joint(j, X, Y[:, :, j], parts.val, x.mean(0), x.std(0) + 1e-6)
+        torch.set_num_threads(1)
+
+    workers()  # start the pool once (a pipeline stage pays it once per process)
+    out, times = [], {}
+    for name, fn in (("workers", workers), ("in-process", in_process)):
+        times[name, "idle"] = _median_time(fn, 1 if quick else 3)[0]
+        load = _busy(2)
+        try:
+            times[name, "loaded"] = _median_time(fn, 1)[0]
+        finally:
+            for proc in load:
+                proc.kill()
+    per_epoch = {k: v / epochs for k, v in times.items()}
+    for name in ("workers", "in-process"):
+        out.append((f"LSTM fit, 6 joints, {len(parts.train.frame) / p.data.rate_hz:.0f} s of data, {name}, idle",
+                    f"{per_epoch[name, 'idle']:.1f} s/epoch",
+                    f"× {p.lstm.epochs} epochs ≈ {per_epoch[name, 'idle'] * p.lstm.epochs:.0f} s"))
+        out.append((f"LSTM fit, {name}, both cores busy", f"{per_epoch[name, 'loaded']:.1f} s/epoch",
+                    f"loaded / idle = {times[name, 'loaded'] / times[name, 'idle']:.1f}×"))
+    ratio = times["in-process", "idle"] / times["workers", "idle"]
+    out.append(("LSTM fit, in-process / workers (idle)", f"{ratio:.2f}×", "the speed-up of the worker processes"))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
-    ap.add_argument("--only", choices=["sim", "train", "bf16", "stream", "vs", "io"], default=None)
+    ap.add_argument("--only", choices=["sim", "train", "fit", "bf16", "stream", "vs", "io"], default=None)
     args = ap.parse_args()
-    parts = {"sim": bench_simulator, "train": bench_training, "bf16": bench_precision,
+    parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
              "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity}
     rows = []
     for key, fn in parts.items():
