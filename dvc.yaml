@@ -16,11 +16,9 @@ stages:
     - src/forceest/errors.py
     - src/forceest/io.py
     - src/forceest/names.py
-    outs:
-    - results/params.ok:
-        cache: false
-    - results/pipeline.yaml:  # a copy of dvc.yaml, for the book's reproduce boxes
-        cache: false
+    outs:  # cached like every output, so that `dvc pull` restores them with the rest
+    - results/params.ok
+    - results/pipeline.yaml  # a copy of dvc.yaml, for the book's reproduce boxes
 
   data:
     foreach: ${robots}

@@ -82,3 +82,20 @@ def test_without_replace_a_folder_that_appeared_meanwhile_is_refused(tmp_path):
     with io.atomic_dir(target, replace=False) as tmp:
         (tmp / "mine.txt").write_text("x")
     assert sorted(p.name for p in target.iterdir()) == ["mine.txt"]
+
+
+def test_train_without_force_refuses_a_model_another_writer_made_meanwhile(tmp_path):
+    """`forceest train` without --force checks --out at start-up; a model written there by a second `train` while
+    this one fitted is refused at rename time (save_model(replace=False)), and left as it is."""
+    from forceest.estimators import MeasuredOnly
+    from forceest.estimators.store import save_model
+    from helpers import synthetic
+
+    est = MeasuredOnly().fit(synthetic(500))
+    out = tmp_path / "model"
+    save_model(out, {"measured_only": est}, robot="si", rate_hz=200.0)  # the first writer finished
+    before = sorted(p.relative_to(out) for p in out.rglob("*"))
+    with pytest.raises(RecordingError, match="another process wrote one here"):
+        save_model(out, {"measured_only": est}, robot="si", rate_hz=200.0, replace=False)
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == before
+    assert [p.name for p in tmp_path.iterdir()] == ["model"]

@@ -156,7 +156,8 @@ def cmd_train(args) -> int:
                              f"{3 * params.data.window} samples at {params.data.rate_hz:g} Hz to split train/val/test "
                              f"(got {len(rec.frame)}); record longer or lower data.window in --params")
     parts = P.split(rec, params.data.split_fractions, params.data.window)
-    summary = fit_estimators(params, parts.train, parts.val, out, parts.test, progress=not args.quiet)
+    summary = fit_estimators(params, parts.train, parts.val, out, parts.test, progress=not args.quiet,
+                             replace=bool(args.force))
     summary.pop("fit_seconds")
     table = _rmse_table(summary)
     print(json.dumps(summary, indent=2))

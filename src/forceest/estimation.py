@@ -58,8 +58,9 @@ def _fit_one(name: str, est, train: S.Recording, val: S.Recording | None, test: 
 
 
 def fit_estimators(params: Params, train: S.Recording, val: S.Recording | None, model_dir: Path,
-                   test: S.Recording | None = None, progress: bool = True) -> dict:
-    """Fit every estimator of ``params`` on free space and save them as one model folder (atomic, with a manifest).
+                   test: S.Recording | None = None, progress: bool = True, replace: bool = True) -> dict:
+    """Fit every estimator of ``params`` on free space and save them as one model folder (atomic, with a manifest;
+    ``replace=False``: refuse a folder another writer made at ``model_dir`` while this one trained).
 
     With ``test`` (the held-out free-space split), each method's per-joint torque RMSE on it goes into
     the manifest and the returned summary. Warnings go to stderr, the summary and the manifest.
@@ -79,7 +80,7 @@ def fit_estimators(params: Params, train: S.Recording, val: S.Recording | None, 
              # held-out free space lies from the vector-search tables (its nearest-neighbour distances)
              "train_range": {"q_min": seen.min(axis=0).tolist(), "q_max": seen.max(axis=0).tolist()},
              "vs_test_distance": {} if test is None else vs_distances(fitted, test)}
-    save_model(model_dir, fitted, robot=train.robot, rate_hz=train.rate_hz, extra=extra)
+    save_model(model_dir, fitted, robot=train.robot, rate_hz=train.rate_hz, extra=extra, replace=replace)
     return summary
 
 

@@ -24,11 +24,13 @@ MANIFEST = "manifest.json"
 MODEL_SCHEMA = "forceest.model/1"
 
 
-def save_model(folder: str | Path, estimators: dict, *, robot: str, rate_hz: float, extra: dict | None = None) -> dict:
-    """Save fitted estimators into ``folder`` atomically; return the manifest written."""
+def save_model(folder: str | Path, estimators: dict, *, robot: str, rate_hz: float, extra: dict | None = None,
+               replace: bool = True) -> dict:
+    """Save fitted estimators into ``folder`` atomically; return the manifest written. ``replace=False``: a
+    folder that another writer put at ``folder`` meanwhile is refused, not replaced (see ``io.atomic_dir``)."""
     import forceest
 
-    with io.atomic_dir(folder) as tmp:
+    with io.atomic_dir(folder, replace=replace) as tmp:
         for name, est in estimators.items():
             est.save(tmp / name)
         files = {p.relative_to(tmp).as_posix(): io.sha256(p) for p in sorted(tmp.rglob("*")) if p.is_file()}
