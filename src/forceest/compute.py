@@ -4,11 +4,12 @@ The same params and seed must give the same bytes on any machine, idle or loaded
 for the LSTM on a CPU: a reduction split across threads (its order depends on the thread count and, with
 dynamic scheduling, on the load), and kernels chosen for the processor (oneDNN's LSTM, MKL's GEMM and
 ATen's vector code each pick AVX-512 or AVX2 at run time). So every training runs one thread per process,
-and on every x86-64 CPU with AVX2 the kernels are capped at AVX2 (``ISA_PINS``; the pipeline's runner sets
-them for every stage's kernel too, so inference follows the same path): the code path of almost any
-x86 machine of the last decade, measured 1.2–1.4× slower per thread than AVX-512 here, which running the
-six joints in parallel processes more than repays. A CPU without AVX2 (or another architecture) keeps its
-own kernels: its numbers are close, not the same bytes.
+and on every x86-64 CPU with AVX2 the kernels are capped at AVX2 (``ISA_PINS``; the LSTM's predictions run
+in the same pinned worker processes, so inference follows the same path whatever the caller's environment):
+the code path of almost any x86 machine of the last decade, measured 1.2–1.4× slower per thread than
+AVX-512 here, which eats most of what running the joints in two processes gains (train stage 176 s against
+179 s before on 2 cores). A CPU without AVX2 (or another architecture) keeps its own kernels: its numbers
+are close, not the same bytes.
 """
 
 from __future__ import annotations
