@@ -6,6 +6,8 @@ Which of them the simulator was calibrated against, and which are out-of-sample 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 #: Table I — dVRK-Si tip-force RMSE [N], LSTM before / after SMA k = 30.
 TABLE1 = {"pre-filtered": (3.27, 3.02, 1.76), "post-filtered": (2.47, 2.41, 1.60)}
 
@@ -65,6 +67,7 @@ TOLERANCE = {
 ROLE = {
     "table2_range": "calibration (operator stroke depth per robot)",
     "table2_rmse": "out-of-sample check (never used to tune simulator or estimators)",
+    "table2_baseline_rmse": "calibration (the measured-only and bias columns; pre-registered split below)",
     "table1": "out-of-sample check",
     "transient": "calibration (current-loop time constants, Si gravity at home)",
     "homing": "calibration (homing offset, Stribeck velocity of joints 1–3)",
@@ -72,3 +75,82 @@ ROLE = {
 
 ROWS = tuple(TABLE2)
 ROBOT_TAG = {"classic": "Cls", "si": "Si"}
+
+
+# --- The pre-registered split (issue 17) ------------------------------------------------------------
+# Committed before the calibration's first run and never moved to fit a result: the simulator's unknown
+# parameters may be calibrated on CALIBRATION_TARGETS only; everything in OUT_OF_SAMPLE is what it is
+# judged on. tests/test_calibration_split.py fails if the calibration objective can read anything else.
+
+@dataclass(frozen=True)
+class Target:
+    """One number the simulator may be calibrated on.
+
+    ``kind``: ``log`` — a positive quantity, compared as log(ours / paper), reached within ±20 %;
+    ``signed`` — compared as ours − paper, reached within ±max(20 % of |paper|, ``floor``).
+    """
+
+    value: float
+    kind: str
+    floor: float
+    source: str
+    group: str
+
+
+REACH = 0.20  #: a calibration target is reached within ±20 % (issue 17), or ± its floor when signed
+
+
+def _table2_targets() -> dict[str, Target]:
+    out = {}
+    for row, values in TABLE2.items():
+        axis, tag = row.split()
+        if axis == "Ave":
+            continue
+        robot = {v: k for k, v in ROBOT_TAG.items()}[tag]
+        for col in ("measured_only", "bias", "range"):
+            out[f"table2_{col}_{robot}_{axis}"] = Target(
+                values[TABLE2_COLUMNS.index(col)], "log", 0.0,
+                f"paper, Table II {row} {col}", f"Table II {col} column")
+    return out
+
+
+def _joints(prefix: str, values, kind: str, floors, source: str, group: str) -> dict[str, Target]:
+    return {f"{prefix}_j{j + 1}": Target(v, kind, f, source, group)
+            for j, (v, f) in enumerate(zip(values, floors, strict=True))}
+
+
+#: In order of independence from Table II: the authors' bias vectors, the Si's free-space torque ranges,
+#: the real Classic's repeatability and effort noise, claims 5–6, the contact force ranges, then the
+#: measured-only and bias columns of Table II.
+CALIBRATION_TARGETS: dict[str, Target] = {
+    **_joints("bias_si", (-0.657, 3.790, -6.162), "signed", (0.1, 0.1, 0.2),
+              "authors' baseline notebooks (zero_v), Si bias vector", "bias vectors (authors' code)"),
+    **_joints("bias_classic", (0.0073, -0.149, -0.796), "signed", (0.02, 0.02, 0.1),
+              "authors' baseline notebooks (zero_v), Classic bias vector", "bias vectors (authors' code)"),
+    **_joints("range_si", (7.9, 23.6, 14.6), "log", (0.0, 0.0, 0.0),
+              "Si free-space torque ranges seen during identification (dVRK)", "Si free-space torque ranges"),
+    "repeatability_classic": Target(0.59, "log", 0.0, "real Classic, two runs of one trajectory: median "
+                                    "tip-force difference (WPI-AIM identification runs)", "Classic repeatability"),
+    **_joints("effort_hf_classic", (0.015, 0.0135, 0.15), "log", (0.0, 0.0, 0.0),
+              "real Classic effort RMS above 10 Hz (WPI-AIM runs; midpoints of 0.011–0.016 N·m, 0.12–0.18 N)",
+              "Classic effort noise"),
+    "transient_settle_classic": Target(0.030, "signed", 0.010, "paper, claim 5", "claims 5–6"),
+    "transient_settle_si": Target(0.010, "signed", 0.010, "paper, claim 5", "claims 5–6"),
+    "hold_si": Target(-1.47, "signed", 0.1, "paper, claim 5", "claims 5–6"),
+    "hold_classic": Target(0.0, "signed", 0.1, "paper, claim 5", "claims 5–6"),
+    "homing_overshoot_si": Target(1.5, "log", 0.0, "paper, claim 6", "claims 5–6"),
+    "homing_settle_si": Target(0.2, "signed", 0.05, "paper, claim 6", "claims 5–6"),
+    **_table2_targets(),
+}
+
+#: What the simulator is judged on and may never be tuned against.
+OUT_OF_SAMPLE = ("Table II vector_search column", "Table II lstm column", "Table II pct_of_range column",
+                 "Table II Ave rows", "Table I (pre- and post-filtered)", "claim 4 SMA gains",
+                 "claims 1–4 and 7")
+
+
+def calibration_target(name: str) -> Target:
+    """The one door through which calibration reads the paper: a calibration target, or an error."""
+    if name not in CALIBRATION_TARGETS:
+        raise KeyError(f"{name!r} is not a calibration target (the pre-registered split in forceest/paper.py)")
+    return CALIBRATION_TARGETS[name]

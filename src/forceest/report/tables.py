@@ -158,7 +158,8 @@ def paper_comparison(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict | None =
         r = _row(t2, name)
         for col, pv in zip(paper.TABLE2_COLUMNS, values, strict=True):
             ours = None if r is None else float(r[col])
-            role = paper.ROLE["table2_range"] if col == "range" else paper.ROLE["table2_rmse"]
+            role = (paper.ROLE["table2_range"] if col == "range" else paper.ROLE["table2_baseline_rmse"]
+                    if col in ("measured_only", "bias") and not name.startswith("Ave") else paper.ROLE["table2_rmse"])
             rows.append({"item": f"Table II {name} {col}", "paper": pv, "ours": ours,
                          "ratio": None if ours is None else ours / pv, "role": role})
     for label, values in paper.TABLE1.items():
