@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.forceest-installed
 
-.PHONY: setup repro test test-fast lint bench smoke paper clean
+.PHONY: setup repro test test-fast lint bench smoke paper clean calibrate
 
 setup: $(STAMP)
 
@@ -45,6 +45,12 @@ lint: setup
 
 bench: setup
 	$(PY) benchmarks/run.py
+
+## Re-run the simulator's calibration (Optuna CMA-ES, two workers, ~25 min on two cores): rewrites
+## src/forceest/calibration.json and the calibrated values of params.yaml; `make repro` then re-checks it.
+calibrate: setup
+	rm -f params/calibration.journal
+	$(PY) -m forceest.calibrate run --workers 2 --storage params/calibration.journal
 
 clean:
 	rm -rf data models results book/_build book/generated

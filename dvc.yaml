@@ -12,13 +12,54 @@ stages:
     always_changed: true
     deps:
     - src/forceest/__init__.py
+    - src/forceest/calibration.json
     - src/forceest/config.py
     - src/forceest/errors.py
     - src/forceest/io.py
     - src/forceest/names.py
+    - src/forceest/world.py
     outs:  # cached like every output, so that `dvc pull` restores them with the rest
     - results/params.ok
     - results/pipeline.yaml  # a copy of dvc.yaml, for the book's reproduce boxes
+
+  calibration:
+    # never re-runs the search (`make calibrate` does, ~25 min): stops when the committed record
+    # (src/forceest/calibration.json) no longer matches its inputs, else re-measures every calibration
+    # target of the pre-registered split on fresh seeds (sim.calibration_seeds) and draws the trace
+    cmd: python -m forceest.calibrate check --params params.yaml --out results/calibration
+    deps:
+    - results/params.ok
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/calibration.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/calibrate.py
+    - src/forceest/calibration.json
+    - src/forceest/compute.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
+    - src/forceest/report/__init__.py
+    - src/forceest/report/figures.py
+    - src/forceest/robots
+    - src/forceest/sim
+    - src/forceest/world.py
+    params:
+    - variant
+    - world
+    - sim.calibration_seeds
+    outs:
+    - results/calibration
 
   data:
     foreach: ${robots}
@@ -33,6 +74,7 @@ stages:
       - results/params.ok
       - notebooks/01_data.ipynb
       - src/forceest/__init__.py
+      - src/forceest/calibration.json
       - src/forceest/config.py
       - src/forceest/data
       - src/forceest/errors.py
@@ -42,6 +84,7 @@ stages:
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
+      - src/forceest/world.py
       params:
       - seed
       - data.source
@@ -54,6 +97,7 @@ stages:
       - sim.pid_step_s
       - sim.gravity_feedforward
       - sim.pwm_ripple
+      - world
       outs:
       - data/raw/${item}_freespace.parquet
       - data/raw/${item}_contact.parquet
@@ -71,6 +115,7 @@ stages:
       deps:
       - notebooks/02_prepare.ipynb
       - src/forceest/__init__.py
+      - src/forceest/calibration.json
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -81,6 +126,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/world.py
       - data/raw/${item}_freespace.parquet
       - data/raw/${item}_contact.parquet
       params:
@@ -108,6 +154,7 @@ stages:
       deps:
       - notebooks/03_train.ipynb
       - src/forceest/__init__.py
+      - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
@@ -125,6 +172,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/world.py
       - data/prepared/${item}
       params:
       - seed
@@ -146,6 +194,7 @@ stages:
       deps:
       - notebooks/04_estimate.ipynb
       - src/forceest/__init__.py
+      - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
@@ -163,6 +212,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/world.py
       - data/prepared/${item}
       - models/${item}
       params:
@@ -180,6 +230,7 @@ stages:
       deps:
       - notebooks/05_filter.ipynb
       - src/forceest/__init__.py
+      - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
@@ -197,6 +248,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/world.py
       - results/estimates/${item}.parquet
       params:
       - filter.k
@@ -214,6 +266,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/ablation.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -227,11 +280,13 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - data/raw
     params:
     - robots
     - seed
     - sim.ablation_s
+    - world
     outs:
     - results/analysis.json
     - results/notebooks/06_analysis.ipynb
@@ -248,6 +303,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/sensitivity.py
+      - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
@@ -266,6 +322,7 @@ stages:
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
+      - src/forceest/world.py
       params:
       - seed
       - robots
@@ -273,6 +330,7 @@ stages:
       - sim.episode_s
       - sim.gravity_feedforward
       - sim.pwm_ripple
+      - world
       - data
       - lstm
       - baselines
@@ -294,6 +352,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/tradeoff.py
+      - src/forceest/calibration.json
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -308,6 +367,7 @@ stages:
       - src/forceest/report/readings.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/world.py
       - results/estimates/${item}.parquet
       params:
       - tradeoff
@@ -325,6 +385,7 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transfer.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -343,6 +404,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     params:
     - seed
     - transfer
@@ -352,6 +414,7 @@ stages:
     - sim.episode_s
     - sim.gravity_feedforward
     - sim.pwm_ripple
+    - world
     - data
     - lstm
     - baselines
@@ -372,6 +435,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -397,6 +461,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/filtered
     - results/analysis.json
     - results/sensitivity
@@ -426,6 +491,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -451,6 +517,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - data/raw
     params:
     - robots
@@ -470,6 +537,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -495,6 +563,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - models
     - data/raw
     params:
@@ -517,6 +586,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -542,6 +612,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/filtered
     params:
     - robots
@@ -563,6 +634,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -588,6 +660,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/filtered
     params:
     - robots
@@ -609,6 +682,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -634,6 +708,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - data/raw
     - results/analysis.json
     params:
@@ -656,6 +731,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -681,6 +757,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - data/raw
     - results/analysis.json
     params:
@@ -703,6 +780,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -728,6 +806,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/analysis.json
     params:
     - robots
@@ -747,6 +826,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -772,6 +852,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/sensitivity
     params:
     - robots
@@ -791,6 +872,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -816,6 +898,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/tradeoff
     - results/estimates  # only the data source, for the title
     params:
@@ -836,6 +919,7 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -861,6 +945,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/world.py
     - results/transfer
     params:
     - robots
@@ -894,6 +979,7 @@ stages:
     - src/forceest/book/paper_chapters.py
     - src/forceest/book/provenance.py
     - src/forceest/book/results.py
+    - src/forceest/calibration.json
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/bags.py
@@ -907,6 +993,7 @@ stages:
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/robots
+    - src/forceest/world.py
     - results/pipeline.yaml
     - results/tables
     - results/paper_comparison.csv

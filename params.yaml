@@ -13,6 +13,7 @@ sim:
   ablation_s: 20
   gravity_feedforward: false   # paper's Si had none
   pwm_ripple: true
+  calibration_seeds: [4, 5, 6]   # fresh seeds on which the calibration targets are re-measured
 data:
   source: sim             # sim | files (then fill data.freespace / data.contact)
   freespace: {}
@@ -68,3 +69,42 @@ transfer:                 # beyond the paper: two simulated units, masses and fr
   freespace_s: 60
   finetune_s: [30, 120, 300]
   finetune_steps: 16       # gradient steps (windows, batch 1) of each fine-tuning, whatever its data
+world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
+  teleop:                 # declared from what teleoperation looks like, never fitted
+    rest: true
+    rest_fraction: 0.3
+    hold_min_s: 0.5
+    hold_max_s: 4.0
+    contact_hold: true
+    contact_hold_prob: 0.5
+    contact_hold_max_s: 2.0
+  friction:
+    lugre: true
+    stiction_ratio: 1.3      # calibrated
+    bristle_rad: 0.001
+    bristle_m: 0.0001
+    bristle_damping: 1.0
+    position: true
+    position_amplitude: 0.15
+    position_period_rad: 0.6
+    position_period_m: 0.02
+    drift: true
+    drift_std: 0.2           # calibrated
+    drift_tau_s: 20.0
+  drive:
+    noise_in_loop: true
+    sense_noise_scale: 1.0   # calibrated
+    encoder_scale: 1.0       # calibrated
+    pwm_hz: 20000.0
+    clock_ppm: 30.0
+    jitter_us: 1.0
+  mass:                      # calibrated
+    si_pitch_com_m: 0.25
+    si_insertion_kg: 0.637
+    classic_insertion_kg: 0.2
+    classic_counter_scale: 1.0
+  contact:                   # calibrated: stroke depth (sides, top) [m]
+    classic: [0.0088, 0.005]
+    si: [0.006, 0.011]
+  backlash: true
+  backlash_rad: 0.001

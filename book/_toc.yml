@@ -5,6 +5,7 @@ parts:
     chapters:
       - file: generated/reproduced
       - file: generated/robots
+      - file: generated/world
       - file: generated/data
       - file: generated/methods
       - file: generated/results

@@ -210,9 +210,14 @@ def stage_entry_modules(cmd: str) -> frozenset[str]:
     return frozenset(out)
 
 
+#: data files a module reads at import (its defaults): a stage running the module depends on them too
+MODULE_DATA = {"forceest.world": "src/forceest/calibration.json"}
+
+
 def files(modules) -> set[str]:
-    """Source files of ``modules`` (a namespace package such as ``forceest.report`` has none)."""
-    return {f.relative_to(REPO).as_posix() for f in map(module_file, modules) if f is not None}
+    """Source files of ``modules`` (a namespace package such as ``forceest.report`` has none), and their data."""
+    out = {f.relative_to(REPO).as_posix() for f in map(module_file, modules) if f is not None}
+    return out | {MODULE_DATA[m] for m in modules if m in MODULE_DATA}
 
 
 def compress(paths: set[str]) -> list[str]:

@@ -10,7 +10,8 @@ def test_no_out_of_sample_number_is_a_calibration_target():
     for forbidden in ("vector_search", "lstm", "pct_of_range", "Ave", "table1", "sma", "post", "pre-"):
         assert not [n for n in names if forbidden.lower() in n.lower()], forbidden
     sources = " ".join(t.source for t in paper.CALIBRATION_TARGETS.values())
-    assert "Table I " not in sources and "vector_search" not in sources and "vector search" not in sources and "lstm" not in sources
+    for word in ("Table I ", "vector_search", "vector search", "lstm"):
+        assert word not in sources, word
 
 
 def test_every_table2_target_is_the_paper_number_of_its_cell():
@@ -34,3 +35,56 @@ def test_targets_are_well_formed():
         assert t.kind in ("log", "signed"), name
         assert t.kind == "signed" or t.value > 0, name
         assert t.floor >= 0 and t.source and t.group, name
+
+
+# --- the calibration objective reads calibration targets only -------------------------------------------
+
+def _fake_measurement(scale: float = 1.0) -> dict[str, float]:
+    return {k: (t.value * scale if t.value else 0.01) for k, t in paper.CALIBRATION_TARGETS.items()}
+
+
+def test_the_objective_module_names_no_out_of_sample_number():
+    """Statically: the calibration code takes nothing from forceest.paper but the split's door and its tolerance."""
+    import ast
+    from pathlib import Path
+
+    import forceest.analysis.calibration as C
+
+    for path in (Path(C.__file__), Path(C.__file__).parents[1] / "calibrate.py"):
+        tree = ast.parse(path.read_text())
+        used = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
+                and isinstance(n.value, ast.Name) and n.value.id == "paper"}
+        assert used <= {"CALIBRATION_TARGETS", "calibration_target", "REACH"}, (path.name, used)
+        imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module == "forceest.paper"
+                    for a in n.names}
+        assert not imported, (path.name, imported)
+
+
+class _Poison:
+    def __getattr__(self, name):
+        raise AssertionError("the calibration objective read an out-of-sample number")
+
+    __getitem__ = __iter__ = __len__ = items = values = keys = get = __contains__ = __getattr__
+
+
+def test_the_objective_runs_with_every_out_of_sample_number_poisoned(monkeypatch):
+    """Dynamically: with the paper's tables, claims' tolerances and SMA gains replaced by objects that fail on any
+    read, the objective and the residuals still compute — and they do not move when those numbers change."""
+    from forceest.analysis import calibration as C
+
+    before = C.objective([_fake_measurement(1.1), _fake_measurement(0.95)])
+    for name in ("TABLE1", "TABLE2", "SMA_REDUCTION_PCT", "TOLERANCE", "TRANSIENT", "HOMING", "SMA_IN_TABLE2"):
+        monkeypatch.setattr(paper, name, _Poison())
+    after = C.objective([_fake_measurement(1.1), _fake_measurement(0.95)])
+    assert after == before
+    res = C.residuals([_fake_measurement(1.0)] * 2)
+    assert set(res) == set(paper.CALIBRATION_TARGETS) and all(r["reached"] for r in res.values())
+
+
+def test_a_missed_target_costs_more_than_a_reached_one():
+    from forceest.analysis import calibration as C
+
+    ok = C.objective([_fake_measurement(1.05)] * 3)
+    off = dict(_fake_measurement(1.05), repeatability_classic=0.59 * 3)
+    assert C.objective([off] * 3) > ok + 1.0
+    assert C.residuals([off] * 3)["repeatability_classic"]["reached"] is False

@@ -44,10 +44,11 @@ def test_bad_values_name_the_key(tmp_path, text, key):
 
 
 def test_every_key_is_documented():
-    from forceest import config
+    from forceest import config, world
 
     for cls in (config.SimParams, config.DataParams, config.LSTMParams, config.BaselineParams,
-                config.ForceParams, config.FilterParams):
+                config.ForceParams, config.FilterParams, world.WorldParams, world.TeleopParams,
+                world.FrictionParams, world.DriveParams, world.MassParams, world.ContactParams):
         for key, _default, doc in field_docs(cls):
             assert doc, f"{cls.__name__}.{key} has no #: doc"
 

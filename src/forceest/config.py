@@ -1,7 +1,5 @@
-"""Typed configuration: every key of ``params.yaml`` is documented once, here, and validated.
-
-Load with :func:`load_params`; unknown keys and wrong types fail with the key's dotted name.
-"""
+"""Typed configuration: every key of ``params.yaml`` documented once, here or (``world:``) in forceest.world, and
+validated. Load with :func:`load_params`; unknown keys and wrong types fail with the key's dotted name."""
 
 from __future__ import annotations
 
@@ -10,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_type_hints
 
+from forceest import world as _world
 from forceest.io import short
 
 
@@ -29,6 +28,7 @@ class SimParams:
     ablation_s: float = 20.0  #: free-space length of each Si noise-ablation variant [s]
     gravity_feedforward: bool = False  #: ablation: gravity feed-forward in the PID (paper: off)
     pwm_ripple: bool = True  #: ablation: PWM current ripple on the Si (paper: on)
+    calibration_seeds: list = field(default_factory=lambda: [4, 5, 6])  #: fresh seeds re-measuring calibration
 
 
 @dataclass
@@ -144,6 +144,7 @@ class Params:
     robots: list = field(default_factory=lambda: ["classic", "si"])  #: arms to process
     variant: str = "default"  #: name shown in the book (default, smoke, paper)
     sim: SimParams = field(default_factory=SimParams)
+    world: _world.WorldParams = field(default_factory=_world.WorldParams)  #: the simulated physics (forceest.world)
     data: DataParams = field(default_factory=DataParams)
     lstm: LSTMParams = field(default_factory=LSTMParams)
     baselines: BaselineParams = field(default_factory=BaselineParams)
@@ -314,6 +315,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     _validate_run(p, bad)
     _validate_methods(p, bad)
     _validate_studies(p, bad)
+    _world.validate(p.world, bad)
     return p
 
 
@@ -336,9 +338,8 @@ def params_from_dict(raw: dict, path: str = "<dict>") -> Params:
 def from_flat(flat: dict[str, Any], path: str = "<notebook parameters>") -> Params:
     """Params from dotted keys (``{"sim.freespace_s": 300}``); the rest keep their defaults.
 
-    The notebooks receive their values from ``dvc.yaml`` as papermill parameters and build
-    their params with this, so DVC sees exactly which keys each stage uses.
-    """
+    The notebooks receive their values from ``dvc.yaml`` as papermill parameters and build their params
+    with this, so DVC sees exactly which keys each stage uses."""
     nested: dict = {}
     for key, value in flat.items():
         node = nested

@@ -38,7 +38,7 @@ def _record(params: Params, robot: str, kind: str, root: Path) -> Path:
     """Simulate one recording of the pipeline (the seed stream named after its kind) into data/raw."""
     from forceest.sim import SimConfig, SimOptions, simulate
 
-    opts = SimOptions.from_params(params.sim)
+    opts = SimOptions.from_params(params.sim, params.world)
     durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
                  "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
     rec = simulate(robot, kind, durations[kind], seed=stream_seed(params.seed, kind),
@@ -160,7 +160,7 @@ def analysis_stage(params: Params, root: Path = Path(".")) -> dict:
         hm_recs[robot] = S.read_parquet(raw_path(root, robot, "pid_step"))
         out["transient"][robot] = transient_response(tr_recs[robot]).as_dict()
         out["homing"][robot] = homing_response(hm_recs[robot]).as_dict()
-    out["ablation"], out["ablation_effects"] = run_ablation(params.sim.ablation_s, params.seed)
+    out["ablation"], out["ablation_effects"] = run_ablation(params.sim.ablation_s, params.seed, world=params.world)
     io.write_json(root / "results" / "analysis.json", out)
     return out
 
@@ -249,6 +249,8 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     io.write_csv(tab / "identified_parameters.csv", ident)
     io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
     io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
+    for name in ("calibration", "calibration_targets"):  # the calibration stage's tables, beside the paper's
+        io.write_csv(tab / f"{name}.csv", pd.read_csv(res / "calibration" / f"{name}.csv"))
     # the readings the book prints (every ratio, threshold and verdict), from the tables above as written
     io.write_csv(tab / "readings.csv", readings.readings({n: pd.read_csv(tab / f"{n}.csv") for n in readings.INPUTS}))
     return {"table1": t1, "table2": t2, "claims": claim_list}

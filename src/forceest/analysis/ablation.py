@@ -20,6 +20,7 @@ from forceest.forces import jacobians, wrench_from_residual
 from forceest.metrics import block_starts, bootstrap_mean_square, interval
 from forceest.robots import PSM
 from forceest.sim import SimOptions, simulate
+from forceest.world import WorldParams
 
 VARIANTS = ("si", "si_no_ripple", "si_gravity_ff", "si_classic_gains", "si_all", "classic")
 #: effect name → the variant that changes only that factor (``all``: the three together)
@@ -27,17 +28,18 @@ EFFECTS = {"no_ripple": "si_no_ripple", "gravity_ff": "si_gravity_ff", "classic_
            "all": "si_all"}
 
 
-def _variant(name: str) -> tuple[PSM, SimOptions]:
+def _variant(name: str, world: WorldParams | None = None) -> tuple[PSM, SimOptions]:
+    world = world if world is not None else WorldParams()
     if name == "classic":
-        return PSM.from_name("classic"), SimOptions()
-    robot = PSM.from_name("si")
-    cl = PSM.from_name("classic").spec
+        return PSM.from_name("classic", world), SimOptions(world=world)
+    robot = PSM.from_name("si", world)
+    cl = PSM.from_name("classic", world).spec
     classic_gains = PSM(dataclasses.replace(robot.spec, kp=cl.kp, kd=cl.kd, ki=cl.ki))
-    return {"si": (robot, SimOptions()),
-            "si_no_ripple": (robot, SimOptions(pwm_ripple=False)),
-            "si_gravity_ff": (robot, SimOptions(gravity_feedforward=True)),
-            "si_classic_gains": (classic_gains, SimOptions()),
-            "si_all": (classic_gains, SimOptions(gravity_feedforward=True, pwm_ripple=False))}[name]
+    return {"si": (robot, SimOptions(world=world)),
+            "si_no_ripple": (robot, SimOptions(pwm_ripple=False, world=world)),
+            "si_gravity_ff": (robot, SimOptions(gravity_feedforward=True, world=world)),
+            "si_classic_gains": (classic_gains, SimOptions(world=world)),
+            "si_all": (classic_gains, SimOptions(gravity_feedforward=True, pwm_ripple=False, world=world))}[name]
 
 
 def force_noise_floor(rec: S.Recording, rate_hz: float = 200.0, cutoff_hz: float = 5.0,
@@ -61,14 +63,15 @@ def force_noise_floor(rec: S.Recording, rate_hz: float = 200.0, cutoff_hz: float
             "force_sq": np.sum(force**2, axis=1)}
 
 
-def run_ablation(duration: float = 20.0, seed: int = 0, n_boot: int = 500, block: int = 200) -> tuple[dict, dict]:
+def run_ablation(duration: float = 20.0, seed: int = 0, n_boot: int = 500, block: int = 200,
+                 world: WorldParams | None = None) -> tuple[dict, dict]:
     """Force-noise floor of every variant on the same seeded free-space motion, and the effect
     of each factor: the drop of the Si's floor [N], with moving-block bootstrap replicates. All
     variants follow the same seeded motion sample for sample, so the replicates are paired (the
     same time blocks for every variant) and a difference is bootstrapped block by block."""
     floors, reps = {}, {}
     for name in VARIANTS:
-        robot, opts = _variant(name)
+        robot, opts = _variant(name, world)
         rec = simulate(robot, "freespace", duration, seed=seed, options=opts)
         res = force_noise_floor(rec)
         sq = res.pop("force_sq")

@@ -38,8 +38,8 @@ FACTORS = {
 METHODS = (*PAPER_METHODS, "oracle")
 
 
-def _robot(name: str, friction: float = 1.0, noise: float = 1.0) -> PSM:
-    spec = PSM.from_name(name).spec
+def _robot(name: str, friction: float = 1.0, noise: float = 1.0, world=None) -> PSM:
+    spec = PSM.from_name(name, world).spec
     coulomb = np.asarray(spec.coulomb, dtype=float)
     coulomb[:3] *= friction
     return PSM(dataclasses.replace(spec, coulomb=tuple(coulomb),
@@ -56,9 +56,13 @@ class _Run:
         self._base_fit = None
         self._base_contact = None
         self._base_fs = None
-        self.options = SimOptions.from_params(params.sim)
+        self.options = SimOptions.from_params(params.sim, params.world)
 
     # --- data ---------------------------------------------------------------------------
+    def arm(self, **kw) -> PSM:
+        """This robot in the run's world, with the factors of ``kw`` (see :func:`_robot`)."""
+        return _robot(self.robot, world=self.params.world, **kw)
+
     def freespace(self, psm: PSM, seconds: float) -> S.Recording:
         cfg = SimConfig(episode_s=min(self.params.sim.episode_s, seconds))
         seed = stream_seed(self.seed, "sensitivity_freespace")
@@ -79,7 +83,7 @@ class _Run:
 
     def base_freespace(self) -> S.Recording:
         if self._base_fs is None:
-            self._base_fs = self.freespace(_robot(self.robot), self.sp.freespace_s)
+            self._base_fs = self.freespace(self.arm(), self.sp.freespace_s)
         return self._base_fs
 
     def base_fit(self) -> dict:
@@ -103,15 +107,15 @@ class _Run:
         sp, base = self.sp, FACTORS[factor][2]
         if factor in ("si_friction", "sense_noise"):
             kw = {"friction" if factor == "si_friction" else "noise": level}
-            psm = _robot(self.robot, **kw)
+            psm = self.arm(**kw)
             if level == base:
                 return self.score(self.base_fit(), self.base_contact())
             return self.score(self.fit(self.freespace(psm, sp.freespace_s), sp.epochs), self.contact(psm))
         if factor == "contact_speed":
-            ct = self.base_contact() if level == base else self.contact(_robot(self.robot), speed=level)
+            ct = self.base_contact() if level == base else self.contact(self.arm(), speed=level)
             return self.score(self.base_fit(), ct)
         if factor == "ft_calibration_deg":
-            ct = self.base_contact() if level == base else self.contact(_robot(self.robot), calib_deg=level)
+            ct = self.base_contact() if level == base else self.contact(self.arm(), calib_deg=level)
             return self.score(self.base_fit(), ct)
         if factor == "freespace_min":
             seconds = 60.0 * level
@@ -119,7 +123,7 @@ class _Run:
                 return self.score(self.base_fit(), self.base_contact())
             # the same number of gradient steps as the base (at least one epoch): fewer epochs, more data
             epochs = max(1, int(round(sp.epochs * sp.freespace_s / seconds)))
-            return self.score(self.fit(self.freespace(_robot(self.robot), seconds), epochs), self.base_contact())
+            return self.score(self.fit(self.freespace(self.arm(), seconds), epochs), self.base_contact())
         if factor == "epochs_x":
             if level == base:
                 return self.score(self.base_fit(), self.base_contact())
@@ -128,7 +132,7 @@ class _Run:
 
     def base_contact(self) -> S.Recording:
         if self._base_contact is None:
-            self._base_contact = self.contact(_robot(self.robot))
+            self._base_contact = self.contact(self.arm())
         return self._base_contact
 
 

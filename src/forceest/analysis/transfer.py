@@ -44,9 +44,9 @@ METHODS = TRANSFER_METHODS
 LEARNED = ("lstm", "hybrid")  #: fine-tuned from their weights; the others are re-fitted
 
 
-def unit(robot: str, spread: float, seed: int) -> tuple[PSM, pd.DataFrame]:
+def unit(robot: str, spread: float, seed: int, world=None) -> tuple[PSM, pd.DataFrame]:
     """Unit B of ``robot`` and the table of its factors against unit A (the calibrated arm)."""
-    spec = PSM.from_name(robot).spec
+    spec = PSM.from_name(robot, world).spec
     rng = np.random.default_rng([seed, 11])
     mass_f = 1.0 + spread * rng.choice([-1.0, 1.0], size=len(spec.bodies))
     coul_f = 1.0 + spread * rng.choice([-1.0, 1.0], size=6)
@@ -78,7 +78,7 @@ def first_seconds(rec: S.Recording, seconds: float) -> S.Recording:
 class Study:
     def __init__(self, params: Params, robot: str):
         self.params, self.robot, self.tp = params, robot, params.transfer
-        self.options = SimOptions.from_params(params.sim)
+        self.options = SimOptions.from_params(params.sim, params.world)
         sp = params.sensitivity
         lstm = dataclasses.replace(params.lstm, epochs=sp.epochs, batch=sp.batch)
         # the hybrid's residual LSTM keeps the main run's ratio to the LSTM: at most model_based.hybrid_epochs
@@ -125,8 +125,8 @@ def run(params: Params, robot: str, timings: dict | None = None) -> tuple[pd.Dat
     """(one row per scenario and method, the units' factors)."""
     tp = params.transfer
     study = Study(params, robot)
-    unit_b, factors = unit(robot, tp.spread, params.seed)
-    units = {"A": PSM.from_name(robot), "B": unit_b}
+    unit_b, factors = unit(robot, tp.spread, params.seed, params.world)
+    units = {"A": PSM.from_name(robot, params.world), "B": unit_b}
     t0 = time.perf_counter()
     data = {name: study.record(psm) for name, psm in units.items()}
     clock = {"simulate": time.perf_counter() - t0}

@@ -23,6 +23,8 @@ def _copy_results(root: Path, gen: Path) -> None:
     for name in FIGURES:
         for ext in ("png", "svg", "csv"):
             shutil.copy(root / "results" / "figures" / f"{name}.{ext}", gen / "figures" / f"{name}.{ext}")
+    for ext in ("png", "svg", "csv"):  # the calibration stage's trace
+        shutil.copy(root / "results" / "calibration" / f"fig_calibration.{ext}", gen / "figures")
     shutil.copytree(root / "results" / "tables", gen / "tables", ignore=shutil.ignore_patterns(".*"))
     shutil.copy(root / "results" / "paper_comparison.csv", gen / "tables" / "paper_comparison.csv")
     shutil.copy(root / "results" / "claims.csv", gen / "tables" / "claims.csv")

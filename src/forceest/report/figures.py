@@ -343,3 +343,16 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
                           "ci_low": ablation[n].get("ci_low"), "ci_high": ablation[n].get("ci_high")}
                          for n in names])
     return save(fig, stem, data)
+
+
+def fig_calibration(trace: pd.DataFrame, stem: Path) -> list[Path]:
+    """The calibration's trace: the objective of every CMA-ES trial and the best so far (SIMULATED)."""
+    fig, ax = plt.subplots(figsize=(6.5, 3.2))
+    ax.semilogy(trace["trial"], trace["objective"], "o", ms=3, color="0.55", label="trial")
+    ax.semilogy(trace["trial"], trace["best_so_far"], "-", color="tab:blue", label="best so far")
+    ax.axhline(1.0, color="tab:green", ls="--", lw=0.8, label="every target at its tolerance")
+    ax.set_xlabel("trial (trial 0: the world before calibration)")
+    ax.set_ylabel("objective (mean z² over target groups)")
+    ax.set_title("Calibration of the simulated world on the calibration targets — SIMULATED data", fontsize=8)
+    ax.legend(fontsize=7)
+    return save(fig, stem, trace)

@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from forceest.robots.params import SI_GRAVITY_TARGET_J1, TOOL_ROTATION, Body, PSMSpec, spec_for
+from forceest.world import MassParams, WorldParams
 
 GRAVITY = 9.81
 
@@ -89,9 +90,9 @@ class PSM:
         self.home = np.array(spec.home)
 
     @classmethod
-    def from_name(cls, name: str) -> PSM:
-        """The calibrated Classic or Si PSM (see :func:`calibrated_spec`)."""
-        return cls(calibrated_spec(name))
+    def from_name(cls, name: str, world: WorldParams | None = None) -> PSM:
+        """The calibrated Classic or Si PSM (see :func:`calibrated_spec`), masses of ``world`` (default: committed)."""
+        return cls(calibrated_spec(name, world))
 
     # --- kinematics ---------------------------------------------------------------------
     def fk(self, q: np.ndarray) -> np.ndarray:
@@ -156,8 +157,12 @@ class PSM:
         return np.all((q >= self.lower - 1e-12) & (q <= self.upper + 1e-12), axis=-1)
 
 
-def _counterbalance(spec: PSMSpec) -> PSMSpec:
-    """Add a counter-mass on the pitch body so bodies 2–6 have their COM on the RCM at home."""
+def _counterbalance(spec: PSMSpec, scale: float = 1.0) -> PSMSpec:
+    """Add a counter-mass on the pitch body so bodies 2–6 have their COM on the RCM at home.
+
+    ``scale`` ≠ 1 leaves a residual: the counter-mass × ``scale`` at the balancing position, so the
+    arm is over- or under-balanced by a pose-dependent gravity torque (a real counterbalance is
+    never exact: the parallelogram's springs and the tool's mass)."""
     model, _ = build_model(spec)
     data = model.createData()
     pin.forwardKinematics(model, data, np.array(spec.home))
@@ -167,7 +172,7 @@ def _counterbalance(spec: PSMSpec) -> PSMSpec:
         moment += inertia.mass * data.oMi[jid].act(inertia.lever)
     mass = 1.5
     local = data.oMi[2].rotation.T @ (-moment / mass)  # frame-2 origin is the RCM
-    return replace(spec, counter_bodies={1: Body(mass, tuple(local), (0.01, 0.01, 0.01))})
+    return replace(spec, counter_bodies={1: Body(mass * scale, tuple(local), (0.01, 0.01, 0.01))})
 
 
 def _calibrate_si_gravity(spec: PSMSpec) -> PSMSpec:
@@ -187,9 +192,19 @@ def _calibrate_si_gravity(spec: PSMSpec) -> PSMSpec:
     return replace(spec, bodies=(spec.bodies[0], body, *spec.bodies[2:]))
 
 
-def calibrated_spec(name: str) -> PSMSpec:
-    """The robot's spec with its calibrations applied (Classic counterbalance, Si gravity)."""
+def _with_mass(spec: PSMSpec, joint: int, mass: float | None = None, com_y: float | None = None) -> PSMSpec:
+    b = spec.bodies[joint]
+    com = b.com if com_y is None else (b.com[0], com_y, b.com[2])
+    body = Body(b.mass if mass is None else mass, com, b.inertia)
+    return replace(spec, bodies=tuple(body if i == joint else x for i, x in enumerate(spec.bodies)))
+
+
+def calibrated_spec(name: str, world: WorldParams | None = None) -> PSMSpec:
+    """The robot's spec with its calibrations applied: the masses of ``world.mass`` (calibrated),
+    the Classic's counterbalance, the Si's gravity at home (claim 5)."""
     spec = spec_for(name)
+    m = world.mass if world is not None else MassParams()
     if spec.name == "classic":
-        return _counterbalance(spec)
+        return _counterbalance(_with_mass(spec, 2, mass=m.classic_insertion_kg), m.classic_counter_scale)
+    spec = _with_mass(_with_mass(spec, 1, com_y=-m.si_pitch_com_m), 2, mass=m.si_insertion_kg)
     return _calibrate_si_gravity(spec)

@@ -39,10 +39,6 @@ class SimConfig:
     episode_s: float = 60.0  #: free-space episode length [s] (one episode ≈ one bag)
     batch: int = 16  #: episodes simulated side by side
     contact_q: tuple[float, ...] = (0.15, 0.10, 0.14, 0.0, 0.0, 0.0)  #: where the shaft is
-    #: operator stroke depth (sides, top) [m] per robot, calibrated to the paper's force
-    #: ranges (Table II "range" column; the RMSE columns are never used to calibrate)
-    contact_depth: dict = field(default_factory=lambda: {"classic": (0.0088, 0.005),
-                                                         "si": (0.006, 0.011)})
     stroke_speed: float = 1.0  #: operator stroke rate in contact, × the default 1.2–3 s strokes
     shaft_stiffness: float = 4000.0  #: shaft + sensor mount stiffness [N/m] (inferred)
     shaft_damping: float = 5.0  #: [N·s/m] (inferred)
@@ -103,7 +99,7 @@ def freespace(robot: PSM, duration: float, seed: int, options: SimOptions = SimO
         lengths.append(min(config.episode_s, left))
         left -= lengths[-1]
     rngs = _rngs(seed, "freespace", len(lengths))
-    sps = [traj.freespace(n, rate, r) for n, r in zip(lengths, rngs, strict=True)]
+    sps = [traj.freespace(n, rate, r, teleop=options.world.teleop) for n, r in zip(lengths, rngs, strict=True)]
     frames = []
     t0s = np.concatenate([[0.0], np.cumsum([len(s.q) / rate for s in sps])[:-1]])
     for start in range(0, len(sps), config.batch):
@@ -149,8 +145,8 @@ def contact(robot: PSM, duration: float, seed: int, options: SimOptions = SimOpt
     n_settle = int(config.settle_s * rate)
     sim.run(np.tile(q_c, (1, n_settle, 1)), record=False)
     anchor = robot.tip_position(sim.q[0])  # the shaft is mounted where the tip rests
-    delta = traj.contact_strokes(duration, rate, rng, config.contact_depth[robot.name],
-                                 robot.model.gravity.linear, config.stroke_speed)
+    delta = traj.contact_strokes(duration, rate, rng, tuple(getattr(options.world.contact, robot.name)),
+                                 robot.model.gravity.linear, config.stroke_speed, options.world.teleop)
     sp = traj.strokes_to_joints(robot, q_c, delta, rate)
     shaft = Contact(anchor[None], config.shaft_stiffness, config.shaft_damping)
     out = sim.run(sp.q[None], sp.qd[None], contact=shaft)
@@ -242,7 +238,7 @@ def simulate(robot: str | PSM, kind: str, duration: float, seed: int = 0,
 
         if robot not in ROBOTS:
             raise ValueError(f"--robot: unknown robot {robot!r}; expected one of {ROBOTS}")
-        robot = PSM.from_name(robot)
+        robot = PSM.from_name(robot, options.world)
     if kind not in KINDS:
         raise ValueError(f"--kind: unknown kind {kind!r}; expected one of {KINDS}")
     if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):

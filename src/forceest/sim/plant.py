@@ -17,12 +17,14 @@ on the quantized, differentiated encoder signal and do move the arm: that noise 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from forceest.robots.psm import PSM
+from forceest.sim.friction import Friction
+from forceest.world import WorldParams
 
 
 @dataclass(frozen=True)
@@ -33,11 +35,13 @@ class SimOptions:
     pwm_ripple: bool = True  #: PWM current ripple on arms with PWM amplifiers
     substeps: int = 2  #: physics steps per 1 kHz servo period
     servo_rate: float = 1000.0  #: servo and recording rate [Hz]
+    world: WorldParams = field(default_factory=WorldParams)  #: the effects beyond the rigid body
 
     @classmethod
-    def from_params(cls, sim) -> SimOptions:
-        """The switches that ``params.yaml`` sets (``sim.gravity_feedforward``, ``sim.pwm_ripple``)."""
-        return cls(gravity_feedforward=sim.gravity_feedforward, pwm_ripple=sim.pwm_ripple)
+    def from_params(cls, sim, world: WorldParams | None = None) -> SimOptions:
+        """The switches that ``params.yaml`` sets (``sim.gravity_feedforward``, ``sim.pwm_ripple``, ``world``)."""
+        return cls(gravity_feedforward=sim.gravity_feedforward, pwm_ripple=sim.pwm_ripple,
+                   world=world if world is not None else WorldParams())
 
 
 class Contact:
@@ -91,15 +95,25 @@ class ClosedLoop:
         self.h = self.dt / options.substeps
         self.kp, self.kd, self.ki = (np.asarray(x) for x in (s.kp, s.kd, s.ki))
         self.limit = np.asarray(s.effort_limit)
-        self.res = np.asarray(s.encoder_resolution)
+        w = options.world
+        self.res = np.asarray(s.encoder_resolution) * w.drive.encoder_scale
         self.adc_step = 2.0 * np.asarray(s.effort_scale) / 2**s.adc_bits
         self.alpha_v = 1.0 - np.exp(-2 * np.pi * s.velocity_cutoff * self.dt)
         self.beta_i = 1.0 - np.exp(-self.h / s.current_tau)
         ripple_on = options.pwm_ripple and s.ripple_frequency > 0
         self.ripple = np.asarray(s.ripple_amplitude) if ripple_on else np.zeros(6)
-        self.phase = np.array([r.uniform(0, 1, 6) for r in rngs])  # ripple phase [cycles]
+        # PWM ripple as the servo samples it: the amplifiers' PWM clock is not locked to the servo
+        # clock, so the sampled ripple beats at |f_pwm − n·f_servo| (a few Hz with a crystal's offset)
+        self.f_ripple = w.drive.pwm_hz * (1.0 + 1e-6 * w.drive.clock_ppm)
+        self.jitter_cycles = self.f_ripple * 1e-6 * w.drive.jitter_us
+        self.phase0 = np.array([r.uniform(0, 1, 6) for r in rngs])  # ripple phase at t = 0 [cycles]
+        self.noise_scale = np.asarray(s.sense_noise) * w.drive.sense_noise_scale
+        self.friction = Friction(robot, w.friction, self.n_env, self.dt)
+        play = w.backlash_rad if w.backlash else 0.0
+        self.play = np.array([0.0, 0.0, 0.0, play, play, play]) / 2  # half-width of the wrist cables' play
         self.q = q_rest
         self.v = np.zeros((self.n_env, 6))
+        self.q_motor = q_rest.copy()  # motor side of the wrist cables (= q on joints 1-3)
         self.q_enc = self._quantize(q_rest)
         self.v_est = np.zeros((self.n_env, 6))
         self.current = np.stack([robot.gravity(q) for q in q_rest])
@@ -130,7 +144,7 @@ class ClosedLoop:
         truth gt_tau_ext, gt_tau_free (motor effort minus contact part) and gt_force (tip on
         the environment, base frame) when ``contact`` is given.
         """
-        spec, E = self.robot.spec, self.n_env
+        E = self.n_env
         qsp = self._checked_setpoints(np.asarray(qsp, dtype=float))
         T = qsp.shape[1]
         qdsp = np.zeros_like(qsp) if qdsp is None else np.asarray(qdsp, dtype=float)
@@ -138,7 +152,8 @@ class ClosedLoop:
         mode = np.zeros(6, bool) if torque_mode is None else np.asarray(torque_mode, bool)
         noise = np.stack([r.standard_normal((T, 6)) for r in self.rngs], axis=1)  # (T, E, 6)
         jitter = np.stack([r.standard_normal((T, 6)) for r in self.rngs], axis=1)
-        noise *= np.asarray(spec.sense_noise)
+        drift = np.stack([r.standard_normal((T, 6)) for r in self.rngs], axis=1)
+        noise *= self.noise_scale
         names = ("t", "q", "qd", "tau", "qsp", "tau_cmd", "gt_tau_ext", "gt_tau_free", "gt_force")
         out = {k: np.zeros((E, T) if k == "t" else (E, T, 3 if k == "gt_force" else 6))
                for k in names} if record else {}
@@ -156,7 +171,8 @@ class ClosedLoop:
                 out["gt_tau_ext"][:, k] = -tau_env  # effort the motors add against the contact
                 out["gt_tau_free"][:, k] = self.current + tau_env
                 out["gt_force"][:, k] = -f_tip
-            self._physics(cmd, contact, tau_env)  # 3. physics
+            self.friction.drift_step(drift[k])
+            self._physics(cmd, contact, tau_env, noise[k])  # 3. physics
             self.t += self.dt
         return out
 
@@ -175,11 +191,12 @@ class ClosedLoop:
 
     def _sense(self, noise: np.ndarray, jitter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Encoders (quantized q, filtered velocity estimate) and the current sensor (ripple, noise, ADC)."""
-        q_enc = self._quantize(self.q)
+        self.q_motor = np.clip(self.q_motor, self.q - self.play, self.q + self.play)  # cable play
+        q_enc = self._quantize(self.q_motor)
         self.v_est += self.alpha_v * ((q_enc - self.q_enc) / self.dt - self.v_est)
         self.q_enc = q_enc
-        self.phase += self.robot.spec.ripple_frequency * self.dt + 0.05 * jitter
-        measured = self.current + self.ripple * _triangle(self.phase) + noise
+        phase = self.phase0 + self.f_ripple * self.t + self.jitter_cycles * jitter
+        measured = self.current + self.ripple * _triangle(phase) + noise
         return q_enc, np.round(measured / self.adc_step) * self.adc_step
 
     def _contact(self, contact: Contact) -> tuple[np.ndarray, np.ndarray]:
@@ -202,14 +219,20 @@ class ClosedLoop:
         cmd = np.where(mode, 0.0, cmd) + tau_ff
         return np.clip(cmd, -self.limit, self.limit)
 
-    def _physics(self, cmd: np.ndarray, contact: Contact | None, tau_env: np.ndarray) -> None:
-        """One servo period of rigid-body dynamics (ABA) in ``substeps`` semi-implicit Euler steps."""
+    def _physics(self, cmd: np.ndarray, contact: Contact | None, tau_env: np.ndarray,
+                 noise: np.ndarray) -> None:
+        """One servo period of rigid-body dynamics (ABA) in ``substeps`` semi-implicit Euler steps.
+
+        With ``world.drive.noise_in_loop`` the current loop drives the *sensed* current to the
+        command, so the motor current is the command minus the sensing noise (within its bandwidth).
+        """
         robot, E = self.robot, self.n_env
+        target = cmd - noise if self.options.world.drive.noise_in_loop else cmd
         for s in range(self.options.substeps):
-            self.current += self.beta_i * (cmd - self.current)
+            self.current += self.beta_i * (target - self.current)
             if contact is not None and s > 0:
                 tau_env = self._contact(contact)[1]
-            net = self.current - robot.friction(self.v) + tau_env
+            net = self.current - self.friction.torque(self.q, self.v, self.h) + tau_env
             acc = np.empty((E, 6))
             for e in range(E):
                 acc[e] = pin.aba(robot.model, self.datas[e], self.q[e], self.v[e], net[e])

@@ -1,0 +1,107 @@
+"""The chapter on the simulated world: its physics beyond the rigid body, the pre-registered split of the
+paper's numbers, and the calibration (its parameters, its trace, its targets re-measured on fresh seeds).
+Every value is read from ``forceest.world``, ``forceest.paper`` and the calibration stage's tables."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from forceest.book.fmt import SIM_LABEL, _md, _short
+
+
+class WorldChapter:
+    """A mixin of :class:`forceest.book.context.Context`."""
+
+    @staticmethod
+    def split_md() -> str:
+        """Every calibration target of the pre-registered split, with its tolerance and source."""
+        from forceest import paper
+
+        rows = [{"target": f"`{k}`", "paper": t.value, "compared as": "log ratio" if t.kind == "log" else "difference",
+                 "reached within": f"±{paper.REACH:.0%}" if t.kind == "log" else
+                 f"±max({paper.REACH:.0%}, {t.floor:g})", "group": t.group, "source": t.source}
+                for k, t in paper.CALIBRATION_TARGETS.items()]
+        return _md(pd.DataFrame(rows), floatfmt=".4g")
+
+    @staticmethod
+    def split_count() -> int:
+        from forceest import paper
+
+        return len(paper.CALIBRATION_TARGETS)
+
+    @staticmethod
+    def out_of_sample_md() -> str:
+        from forceest import paper
+
+        return "\n".join(f"- {x}" for x in paper.OUT_OF_SAMPLE)
+
+    def world_md(self) -> str:
+        """The run's world: every switch and number with its physical range and provenance."""
+        from forceest import world as W
+        from forceest.config import field_docs
+
+        rows = []
+        for section in ("teleop", "friction", "drive", "mass"):
+            obj = getattr(self.params.world, section)
+            for key, _default, doc in field_docs(type(obj)):
+                lo, hi, src = W.RANGES.get(f"{section}.{key}", (None, None, "switch"))
+                rng = "on / off" if lo is None else f"[{lo:g}, {hi:g}]"
+                rows.append({"key": f"world.{section}.{key}", "value": _short(getattr(obj, key)), "range": rng,
+                             "provenance": src, "meaning": doc.replace("(calibrated)", "").strip()})
+        for r in ("classic", "si"):
+            rows.append({"key": f"world.contact.{r}", "value": _short(getattr(self.params.world.contact, r)),
+                         "range": f"[{W.DEPTH_RANGE[0]:g}, {W.DEPTH_RANGE[1]:g}] m each", "provenance": "calibrated",
+                         "meaning": "operator stroke depth in contact (sides, top) [m]"})
+        for key in ("backlash", "backlash_rad"):
+            lo, hi, src = W.RANGES.get(key, (None, None, "switch"))
+            rows.append({"key": f"world.{key}", "value": _short(getattr(self.params.world, key)),
+                         "range": "on / off" if lo is None else f"[{lo:g}, {hi:g}]", "provenance": src,
+                         "meaning": "cable play between the wrist's motor encoders and joints 4–6"})
+        return _md(pd.DataFrame(rows))
+
+    def calibration_md(self) -> str:
+        df = self._tab("calibration")
+        return _md(df[["parameter", "low", "high", "before", "after", "log_scale"]], floatfmt=".4g")
+
+    def calibration_source(self) -> str:
+        return str(self._tab("calibration")["source"].iloc[0])
+
+    def calibration_targets_md(self) -> str:
+        df = self._tab("calibration_targets")
+        df["95 % CI (seeds)"] = [f"[{lo:.4g}, {hi:.4g}]" for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
+        df["reached"] = df["reached"].map({True: "yes", False: "**no**"})
+        return _md(df[["target", "paper", "ours", "95 % CI (seeds)", "tolerance", "reached", "group"]],
+                   floatfmt=".4g")
+
+    def calibration_count(self) -> str:
+        """'N of M' calibration targets reached on the fresh seeds (the table's ``reached`` column)."""
+        df = self._tab("calibration_targets")
+        return f"{int(df['reached'].sum())} of {len(df)}"
+
+    def calibration_missed(self) -> str:
+        df = self._tab("calibration_targets")
+        missed = df[~df["reached"].astype(bool)]
+        if missed.empty:
+            return "every target"
+        return "; ".join(f"{g}: {', '.join(f'`{t}`' for t in grp['target'])}" for g, grp in missed.groupby("group"))
+
+    @staticmethod
+    def calibration_figure() -> str:
+        return ("```{figure} figures/fig_calibration.svg\n:name: fig_calibration\n:width: 90%\n"
+                ":alt: fig_calibration\n\n(ours; the paper has no counterpart) "
+                f"**{SIM_LABEL} data.** The calibration's trace: the objective of every trial (trial 0 is the world "
+                "before calibration) and the best so far. Data: `results/calibration/fig_calibration.csv`.\n```\n")
+
+    def world_record(self) -> dict:
+        from forceest import world as W
+
+        return W.calibration_record() or {}
+
+    def world_switches(self) -> str:
+        w = self.params.world
+        flags = {"teleop.rest": w.teleop.rest, "teleop.contact_hold": w.teleop.contact_hold,
+                 "friction.lugre": w.friction.lugre, "friction.position": w.friction.position,
+                 "friction.drift": w.friction.drift, "drive.noise_in_loop": w.drive.noise_in_loop,
+                 "backlash": w.backlash}
+        return ", ".join(f"`world.{k}: {str(v).lower()}`" for k, v in flags.items())
+

@@ -1,0 +1,259 @@
+"""Calibrate the simulated world, and check the committed calibration (``python -m forceest.calibrate``).
+
+``run`` (``make calibrate``, the one command that re-runs it): Optuna's CMA-ES over
+``forceest.analysis.calibration.SPACE`` in the unit cube (log-scaled where the space says so), started
+at the current values (the first trial), a fixed budget of trials shared by ``--workers`` processes
+through an Optuna journal file (``--storage``; a database URL works across machines). It writes the
+result to ``src/forceest/calibration.json`` (the world's calibrated defaults are read from it, see
+``forceest.world``) and the calibrated values into ``params.yaml``. Parallel workers make the trial order,
+hence the result, depend on timing: the committed record, not a re-run, is the calibration.
+
+``check`` (the ``calibration`` stage of ``dvc repro``, never a re-run): fails when the record no longer
+matches the calibration's inputs (targets, space, seeds, budget, the world's fixed parameters, the code
+the measurement runs) or, in the default variant, when ``params.yaml``'s calibrated values differ from
+it; then re-measures every calibration target on fresh seeds and writes the tables and the trace figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from forceest import world as W
+from forceest.analysis import calibration as C
+from forceest.config import Params, load_params
+from forceest.io import atomic_dir, write_csv, write_text
+
+RESULT = W.CALIBRATION_FILE
+
+
+def _to_values(u: dict[str, float]) -> dict[str, float]:
+    out = {}
+    for key, (lo, hi, log) in C.SPACE.items():
+        x = float(np.clip(u[key], 0.0, 1.0))
+        out[key] = float(np.exp(np.log(lo) + x * (np.log(hi) - np.log(lo)))) if log else lo + x * (hi - lo)
+    return out
+
+
+def _to_unit(values: dict[str, float]) -> dict[str, float]:
+    out = {}
+    for key, (lo, hi, log) in C.SPACE.items():
+        v = values[key]
+        out[key] = float((np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if log else (v - lo) / (hi - lo))
+    return out
+
+
+def _storage(url: str):
+
+    if "://" in url:
+        return url  # an RDB URL: workers on several machines
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    return JournalStorage(JournalFileBackend(url))
+
+
+def _evaluate(params: Params, budget: C.Budget, u: dict[str, float]) -> tuple[float, list[dict]]:
+    world = C.apply(params.world, _to_values(u))
+    measured = [C.measure(params, world, s, budget) for s in C.SEEDS]
+    return C.objective(measured), measured
+
+
+def _worker(params_path: str, storage: str, study: str, budget: C.Budget, index: int) -> int:
+    import optuna
+    from optuna.samplers import CmaEsSampler
+    from optuna.study import MaxTrialsCallback
+
+    from forceest.compute import THREAD_PINS, pin_process
+
+    pin_process(dict(THREAD_PINS))  # one thread per worker: the workers are the parallelism
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    params = loop_params(load_params(params_path))
+    x0 = _to_unit(C.current(params.world))
+    sampler = CmaEsSampler(x0=x0, sigma0=0.2, seed=budget.sampler_seed + index)
+    st = optuna.load_study(study_name=study, storage=_storage(storage), sampler=sampler)
+
+    def fn(trial) -> float:
+        u = {k: trial.suggest_float(k, 0.0, 1.0) for k in C.SPACE}
+        value, measured = _evaluate(params, budget, u)
+        trial.set_user_attr("measured", measured)
+        return value
+
+    st.optimize(fn, callbacks=[MaxTrialsCallback(budget.trials, states=None)])
+    return index
+
+
+def run(params_path: str, storage: str, workers: int, budget: C.Budget, result: Path = RESULT) -> dict:
+    """Search, then write the record (``result``) and the calibrated values into ``params_path``."""
+    import cmaes
+    import optuna
+
+    params = loop_params(load_params(params_path))
+    name = f"world-{C.inputs_hash(params, budget)}"
+    st = optuna.create_study(study_name=name, storage=_storage(storage), direction="minimize", load_if_exists=True)
+    before = C.current(params.world)
+    if not st.trials:
+        st.enqueue_trial(_to_unit(before))  # trial 0: the world as it stands
+    ctx = get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        list(pool.map(_worker, *zip(*[(params_path, storage, name, budget, i) for i in range(workers)],
+                                    strict=True)))
+    done = sorted((t for t in st.get_trials() if t.value is not None), key=lambda t: t.number)[: budget.trials]
+    best = min(done, key=lambda t: t.value)
+    after = {k: float(f"{v:.8g}") for k, v in _to_values(best.params).items()}  # as params.yaml will hold them
+    record = {
+        "inputs_hash": C.inputs_hash(params, budget), "study": name, "optimiser": "optuna CmaEsSampler",
+        "versions": {"optuna": optuna.__version__, "cmaes": cmaes.__version__},
+        "budget": dataclasses.asdict(budget), "seeds": list(C.SEEDS),
+        "space": {k: list(v) for k, v in C.SPACE.items()},
+        "before": before, "after": after, "best_trial": best.number,
+        "objective_before": done[0].value, "objective_after": best.value,
+        "trace": [[t.number, t.value] for t in done],
+        "targets_before": C.residuals(done[0].user_attrs["measured"]),
+        "targets_after": C.residuals(best.user_attrs["measured"]),
+        "world_fixed": C.fixed_world(params.world),
+    }
+    write_text(result, json.dumps(record, indent=1, sort_keys=True) + "\n")
+    write_params(params_path, after)
+    return record
+
+
+def write_params(path: str, values: dict[str, float]) -> None:
+    """Set the calibrated values in ``params.yaml`` (comments and order kept: ruamel round trip)."""
+    from io import StringIO
+
+    from ruamel.yaml import YAML
+
+    yaml = YAML()
+    doc = yaml.load(Path(path).read_text())
+    for key, v in values.items():
+        parts = key.split(".")
+        node = doc["world"]
+        for p in parts[:-1]:
+            node = node[int(p)] if p.isdigit() else node[p]
+        last = parts[-1]
+        node[int(last) if last.isdigit() else last] = float(v)
+    buf = StringIO()
+    yaml.dump(doc, buf)
+    write_text(Path(path), buf.getvalue())
+
+
+# --- check -----------------------------------------------------------------------------------------
+
+class CalibrationError(ValueError):
+    """The committed calibration does not match this run's inputs."""
+
+
+def loop_params(params: Params) -> Params:
+    """What the calibration loop runs with: the default protocol (rates, baselines, forces, experiment
+    lengths) in ``params``'s world, whatever the variant (a smoke run checks the same calibration)."""
+    return Params(world=params.world)
+
+
+def verify(params: Params, record: dict | None) -> list[str]:
+    """Why the record does not apply to ``params`` (empty: it does)."""
+    if record is None:
+        return [f"{RESULT}: no calibration recorded; run `make calibrate`"]
+    problems = []
+    budget = C.Budget(**record["budget"])
+    if record["inputs_hash"] != C.inputs_hash(loop_params(params), budget):
+        changed = [k for k, v in C.fixed_world(params.world).items() if record["world_fixed"].get(k) != v]
+        what = f" (world parameters changed: {', '.join(changed)})" if changed else \
+            " (targets, space, seeds, budget or the measured code changed)"
+        problems.append(f"{RESULT}: the calibration's inputs changed since it ran{what}; re-run `make calibrate`")
+    ours = C.current(params.world)
+    off = [k for k, v in record["after"].items() if not np.isclose(ours[k], v, rtol=1e-5, atol=1e-9)]
+    if off and params.variant == "default":
+        problems.append(f"params.yaml: world.{off[0]}: expected the calibrated {record['after'][off[0]]:.6g} "
+                        f"({RESULT.name}), got {ours[off[0]]:.6g}")
+    return problems
+
+
+def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
+    """Every calibration target re-measured on fresh seeds: mean, 95 % t-interval over seeds, reached."""
+    from scipy import stats
+
+    from forceest import paper
+
+    budget = C.Budget(**record["budget"])
+    measured = [C.measure(loop_params(params), params.world, s, budget) for s in seeds]
+    res = C.residuals(measured)
+    rows = []
+    for name, r in res.items():
+        t = paper.calibration_target(name)
+        vals = np.array([m[name] for m in measured])
+        half = float(stats.t.ppf(0.975, len(vals) - 1) * vals.std(ddof=1) / np.sqrt(len(vals))) if len(vals) > 1 \
+            else float("nan")
+        rows.append({"target": name, "group": t.group, "paper": t.value, "ours": r["ours"],
+                     "ci_low": r["ours"] - half, "ci_high": r["ours"] + half, "kind": t.kind,
+                     "tolerance": r["tolerance"], "reached": r["reached"], "source": t.source})
+    return pd.DataFrame(rows)
+
+
+def parameter_table(record: dict) -> pd.DataFrame:
+    rows = []
+    for key, (lo, hi, log) in record["space"].items():
+        src = W.RANGES.get(key, (0, 0, "calibrated"))[2] if not key.startswith("contact") else "calibrated"
+        rows.append({"parameter": f"world.{key}", "low": lo, "high": hi, "log_scale": bool(log),
+                     "before": record["before"][key], "after": record["after"][key],
+                     "source": f"{src}: Optuna CMA-ES, {len(record['trace'])} trials on seeds "
+                               f"{record['seeds']}, best trial {record['best_trial']}"})
+    return pd.DataFrame(rows)
+
+
+def check(params_path: str, out: Path) -> int:
+    """Verify the record against ``params_path``, then write ``out``/ (atomically, as one folder):
+    calibration.csv (parameters: bounds, before, after, source), calibration_targets.csv (re-measured on
+    fresh seeds) and fig_calibration.{png,svg,csv} (the trace)."""
+    from forceest.report.figures import fig_calibration
+
+    params = load_params(params_path)
+    record = W.calibration_record()
+    problems = verify(params, record)
+    if problems:
+        raise CalibrationError("; ".join(problems))
+    targets = remeasure(params, record, params.sim.calibration_seeds)
+    trace = pd.DataFrame(record["trace"], columns=["trial", "objective"])
+    trace["best_so_far"] = trace["objective"].cummin()
+    with atomic_dir(out, replace=True) as tmp:
+        write_csv(tmp / "calibration_targets.csv", targets)
+        write_csv(tmp / "calibration.csv", parameter_table(record))
+        fig_calibration(trace, tmp / "fig_calibration")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m forceest.calibrate", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="search the calibrated parameters (minutes to an hour)")
+    r.add_argument("--params", default="params.yaml")
+    r.add_argument("--storage", default="params/calibration.journal",
+                   help="Optuna journal file (one machine) or database URL (several)")
+    r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--trials", type=int, default=C.Budget.trials)
+    c = sub.add_parser("check", help="verify the committed calibration, re-measure its targets on fresh seeds")
+    c.add_argument("--params", default="params.yaml")
+    c.add_argument("--out", default="results/calibration")
+    args = ap.parse_args(argv)
+    try:
+        if args.command == "run":
+            Path(args.storage).parent.mkdir(parents=True, exist_ok=True)
+            rec = run(args.params, args.storage, args.workers, C.Budget(trials=args.trials))
+            print(f"objective {rec['objective_before']:.3f} -> {rec['objective_after']:.3f}; wrote {RESULT}")
+            return 0
+        return check(args.params, Path(args.out))
+    except (CalibrationError, ValueError, OSError) as exc:
+        print(f"forceest calibrate {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
