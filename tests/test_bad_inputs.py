@@ -435,6 +435,118 @@ def _case_eval_corrupt(w):
     return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
 
 
+def _case_in_symlink_loop(w):
+    os.symlink(w / "loop_b", w / "loop_a")
+    os.symlink(w / "loop_a", w / "loop_b")
+    return _ingest(w, w / "loop_a")
+
+
+def _lab_frame(w, rows=400):
+    return S.read_parquet(w / "si_fs.parquet").frame.iloc[:rows][["t", *S.Q, *S.QD, *S.TAU]].copy()
+
+
+def _case_csv_t_in_ms(w):
+    f = _lab_frame(w)
+    f["t"] = np.arange(len(f)) * 5.0  # a 200 Hz recording timed in milliseconds
+    f.to_csv(w / "ms.csv", index=False)
+    return _ingest(w, w / "ms.csv", "csv")
+
+
+def _case_csv_one_row(w):
+    _lab_frame(w, 1).to_csv(w / "one.csv", index=False)
+    return _ingest(w, w / "one.csv", "csv")
+
+
+def _case_csv_semicolons(w):
+    _lab_frame(w).to_csv(w / "semi.csv", index=False, sep=";")
+    return _ingest(w, w / "semi.csv", "csv")
+
+
+def _case_csv_duplicate_column(w):
+    f = _lab_frame(w)
+    f.columns = [*f.columns[:-1], "tau5"]  # tau6's header says tau5 again
+    f.to_csv(w / "dup.csv", index=False)
+    return _ingest(w, w / "dup.csv", "csv")
+
+
+def _case_parquet_int_angles(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("q4", f["q4"].round().astype("int64")))
+    return _train(w)
+
+
+def _case_s2b_with_parquet(w):
+    (w / "T.csv").write_text("1,0,0,0\n0,1,0,0\n0,0,1,0\n0,0,0,1\n")
+    return _ingest(w, w / "si_fs.parquet", "parquet", "--sensor-to-base", str(w / "T.csv"))
+
+
+def _transform_case(name, edit):
+    """A case maker for a --sensor-to-base transform: the identity with ``edit`` applied."""
+    def make(w):
+        T = np.eye(4)
+        edit(T)
+        (w / "T.json").write_text(json.dumps(T.tolist()))
+        return _ingest(w, _csv(w), "csv", "--sensor-to-base", str(w / "T.json"))
+
+    make.__name__ = name
+    return make
+
+
+_case_s2b_nan = _transform_case("_case_s2b_nan", lambda T: T.__setitem__((0, 3), np.nan))
+_case_s2b_scaled = _transform_case("_case_s2b_scaled", lambda T: T.__setitem__((slice(0, 3), slice(0, 3)),
+                                                                            1000 * np.eye(3)))
+_case_s2b_reflection = _transform_case("_case_s2b_reflection", lambda T: T.__setitem__((2, 2), -1.0))
+_case_s2b_last_row = _transform_case("_case_s2b_last_row", lambda T: T.__setitem__((3, 0), 0.5))
+
+
+def _case_meta_s2b_scaled(w):
+    def edit(f, m):
+        T = np.array(m["sensor_to_base"])
+        T[:3, :3] *= 1000  # a rotation in mm per m
+        m["sensor_to_base"] = T.tolist()
+
+    _rewrite(w / "si_ct.parquet", edit)
+    return _est(w)
+
+
+def _case_freespace_symlink(w):
+    os.symlink(w / "si_fs.parquet", w / "alias.parquet")
+    return _train(w, "--freespace", str(w / "alias.parquet"))
+
+
+def _case_freespace_hardlink(w):
+    os.link(w / "si_fs.parquet", w / "hard.parquet")
+    return _train(w, "--freespace", str(w / "hard.parquet"))
+
+
+def _case_eval_reference_no_measured_only(w):
+    assert main(_est(w, "model_si", "si_ct.parquet", "--methods", "bias,lstm")) == 0
+    shutil.move(w / "out" / "e.parquet", w / "bl.parquet")
+    return ["evaluate", "--estimates", str(w / "bl.parquet"), "--mode", "reference", "--reference",
+            str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
+
+
+def _case_model_newer_version(w):
+    _edit_json(w / "model_si" / MANIFEST, lambda m: m.__setitem__("forceest", "9.9.0"))
+    return _est(w)
+
+
+def _case_rate_tiny(w):
+    return _ingest(w, _csv(w), "csv", "--rate", "1e-9")
+
+
+def _case_methods_empty(w):
+    return _est(w, "model_si", "si_ct.parquet", "--methods", "")
+
+
+def _case_seed_negative(w):
+    return [*_sim(w, "1"), "--seed", "-1"]
+
+
+def _case_time_duplicated(w):
+    _rewrite(w / "si_fs.parquet", lambda f, m: f.__setitem__("t", np.where(f.index == 10, f["t"][9], f["t"])))
+    return _ingest(w, w / "si_fs.parquet")
+
+
 CASES = [
     ("parquet-random-bytes-ingest", _case_corrupt_ingest, "page checksum"),
     ("parquet-random-bytes-estimate", _case_corrupt_estimate, "si_ct.parquet: field 'path': an intact"),
@@ -500,6 +612,38 @@ CASES = [
     ("recording-slower-than-model", _case_low_rate, "field 'rate_hz': expected ≥ 200 Hz"),
     ("evaluate-no-sensor", _case_eval_no_truth, "carries no F/T sensor; choose --mode torque"),
     ("evaluate-corrupt", _case_eval_corrupt, "est.parquet: field 'path': an intact Parquet"),
+    ("in-symlink-loop", _case_in_symlink_loop, "--in: "),
+    ("csv-t-in-ms", _case_csv_t_in_ms, "ms.csv: field 't': time in seconds giving a sampling rate of 10 Hz .. 10 "
+                                       "kHz (the median step 5 s gives 0.2 Hz: is t in milliseconds?)"),
+    ("csv-one-row", _case_csv_one_row, "one.csv: field 't': at least 2 rows (got 1): a sampling rate cannot"),
+    ("csv-semicolons", _case_csv_semicolons, "semi.csv: field 'header': columns separated by 'comma' (the header "
+                                             "is one column holding semicolons: pass --delimiter semicolon)"),
+    ("csv-duplicate-column", _case_csv_duplicate_column, "dup.csv: field 'tau5': each column name once in the "
+                                                         "header (the column 'tau5' appears 2 times)"),
+    ("parquet-int-angles", _case_parquet_int_angles, "si_fs.parquet: field 'q4': floating-point values (got dtype "
+                                                     "int64"),
+    ("s2b-with-parquet", _case_s2b_with_parquet, "--sensor-to-base: not for --format parquet"),
+    ("s2b-nan", _case_s2b_nan, "T.json: field 'sensor_to_base': a rigid transform of finite numbers"),
+    ("s2b-scaled", _case_s2b_scaled, "T.json: field 'sensor_to_base': a rigid transform: an orthonormal rotation"),
+    ("s2b-reflection", _case_s2b_reflection, "T.json: field 'sensor_to_base': a rigid transform: a rotation with "
+                                             "det +1"),
+    ("s2b-last-row", _case_s2b_last_row, "T.json: field 'sensor_to_base': a rigid transform whose last row is "
+                                         "0 0 0 1"),
+    ("meta-s2b-scaled", _case_meta_s2b_scaled, "si_ct.parquet: field 'meta.sensor_to_base': a rigid transform: "
+                                               "an orthonormal"),
+    ("freespace-symlink", _case_freespace_symlink, "alias.parquet is given twice (the same file as"),
+    ("freespace-hardlink", _case_freespace_hardlink, "hard.parquet is given twice (the same file as"),
+    ("eval-reference-no-measured-only", _case_eval_reference_no_measured_only,
+     "bl.parquet: field 'measured_only_Fx': the measured_only forces, which --mode reference subtracts "
+     "(methods present: ['bias', 'lstm', 'oracle']"),
+    ("model-newer-version", _case_model_newer_version, "manifest.json: field 'forceest': a model written by "
+                                                       "forceest 0.1.x or older (this one was written by "
+                                                       "forceest 9.9.0"),
+    ("rate-1e-9", _case_rate_tiny, "argument --rate: expected a positive sampling rate in Hz in 1 .. 100000"),
+    ("methods-empty", _case_methods_empty, "--methods: expected a comma-separated list of method names"),
+    ("seed-negative", _case_seed_negative, "argument --seed: expected a random seed, a whole number ≥ 0"),
+    ("time-duplicated", _case_time_duplicated, "field 't': strictly increasing time (duplicated at row 10: "
+                                               "0.009 then 0.009 s)"),
 ]
 
 
@@ -521,7 +665,7 @@ def test_bad_input_exits_2_with_one_line_and_leaves_nothing(ctx, capsys, make, n
     lines = [ln for ln in err.splitlines() if ln.strip()]
     if not _argparse_case(argv):
         assert len(lines) == 1 and lines[0].startswith(f"forceest {argv[0]}: error: "), err
-    assert "Traceback" not in err
+    assert "Traceback" not in err and "np.float64" not in err
     after = _listing(ctx)
     assert after == before, f"left behind: {sorted(after - before)}; removed: {sorted(before - after)}"
 
@@ -529,7 +673,7 @@ def test_bad_input_exits_2_with_one_line_and_leaves_nothing(ctx, capsys, make, n
 def _argparse_case(argv) -> bool:
     """Arguments argparse itself rejects (its usage line, then one error line)."""
     text = " ".join(argv)
-    return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0"))
+    return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0", "--rate 1e-9", "--seed -1"))
 
 
 class _nullcontext:
@@ -559,3 +703,41 @@ def test_a_subset_of_a_partial_model_is_used_when_asked(ctx, capsys):
 def test_estimate_records_the_k_it_used(ctx):
     assert main(_est(ctx, "model_si", "si_ct.parquet", "--k", "7")) == 0
     assert io.read_frame(ctx / "out" / "e.parquet")[1]["sma_k"] == 7
+
+
+def test_evaluate_scores_estimates_of_a_subset_of_methods(ctx, capsys):
+    """Estimates without measured_only (``--methods bias,lstm``) are estimates: scored, not 'not one'."""
+    assert main(_est(ctx, "model_si", "si_ct.parquet", "--methods", "bias,lstm")) == 0
+    out = ctx / "out" / "r.json"
+    assert main(["evaluate", "--estimates", str(ctx / "out" / "e.parquet"), "--out", str(out)]) == 0
+    assert "not one" not in capsys.readouterr().err
+    res = json.loads(out.read_text())
+    assert {"bias", "lstm", "bias_sma", "lstm_sma"} <= set(res) and "measured_only" not in res
+
+
+def test_float16_columns_are_widened_to_float64(ctx):
+    """float16 joint values are read as float64 (silently: no value changes); integers are refused (catalogue)."""
+    _rewrite(ctx / "si_fs.parquet", lambda f, m: f.__setitem__("qd2", f["qd2"].astype("float16")))
+    import pyarrow.parquet as pq
+
+    assert str(pq.read_schema(ctx / "si_fs.parquet").field("qd2").type) == "halffloat"
+    rec = S.read_parquet(ctx / "si_fs.parquet")
+    assert rec.frame["qd2"].dtype == np.float64
+    assert main(_ingest(ctx, ctx / "si_fs.parquet")) == 0
+    assert S.read_parquet(ctx / "out" / "i.parquet").frame["qd2"].dtype == np.float64
+
+
+def test_evaluate_in_a_read_only_folder_names_it_and_writes_to_out(ctx, capsys, monkeypatch):
+    """The default place, beside the estimates, refused when not writable; ``--out`` writes elsewhere instead."""
+    real_access = os.access
+    ro = ctx.resolve()
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if (mode & os.W_OK and Path(p).resolve() == ro)
+                        else real_access(p, mode, **kw))  # as root a chmod would not stop the write
+    before = _listing(ctx)
+    assert main(["evaluate", "--estimates", str(ctx / "est.parquet")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--estimates: the results are written beside the estimates, and {ctx} is " \
+        "not writable; pass --out FILE.json" in err
+    assert _listing(ctx) == before
+    assert main(["evaluate", "--estimates", str(ctx / "est.parquet"), "--out", str(ctx / "out" / "r.json")]) == 0
+    assert sorted(_listing(ctx) - before) == ["out/r.csv", "out/r.json"]

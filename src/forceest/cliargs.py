@@ -22,15 +22,15 @@ TOPIC_KEYS = ("joints", "jacobian", "wrench")
 
 # --- argparse types ----------------------------------------------------------------------------
 
-def positive_number(what: str, upper: float = np.inf):
-    """An argparse type: a finite number in (0, upper], the message naming ``what`` it is."""
+def positive_number(what: str, upper: float = np.inf, lower: float = 0.0):
+    """An argparse type: a finite number in (0, upper] (and ≥ ``lower`` when given), the message naming ``what``."""
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if not np.isfinite(value) or not 0 < value <= upper:
-            bound = f" (≤ {upper:g})" if np.isfinite(upper) else ""
+        if not np.isfinite(value) or not 0 < value <= upper or value < lower:
+            bound = f" in {lower:g} .. {upper:g}" if lower > 0 else (f" (≤ {upper:g})" if np.isfinite(upper) else "")
             raise argparse.ArgumentTypeError(f"expected a positive {what.removeprefix('a ')}{bound}, got {text!r}")
         return value
 
@@ -39,8 +39,19 @@ def positive_number(what: str, upper: float = np.inf):
 
 #: a positive duration [s]
 seconds = positive_number("a number of seconds")
-#: a sampling rate [Hz], at most 100 kHz
-rate = positive_number("a sampling rate in Hz", upper=100_000)
+#: a sampling rate [Hz], 1 Hz .. 100 kHz (a dVRK arm streams at 100 Hz .. a few kHz)
+rate = positive_number("a sampling rate in Hz", upper=100_000, lower=1.0)
+
+
+def seed(text: str) -> int:
+    """An argparse type: a whole number ≥ 0 (a random seed)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a random seed, a whole number ≥ 0, got {text!r}")
+    return value
 
 
 def positive_int(text: str) -> int:
@@ -125,6 +136,8 @@ def params(path: str | None):
     """The parameters of ``--params`` (the defaults without one)."""
     from forceest.config import Params, load_params
 
+    if path:
+        check_input(path, "--params")
     return load_params(path) if path else Params()
 
 
@@ -142,20 +155,55 @@ def topics(items: list[str] | None) -> dict:
 
 
 def transform(path: str | None) -> np.ndarray | None:
-    """The 4×4 sensor-to-base transform of ``--sensor-to-base`` (JSON or CSV), or None without one."""
+    """The 4×4 sensor-to-base transform of ``--sensor-to-base`` (JSON or CSV), or None without one; it must be
+    rigid (see :func:`forceest.data.schema.check_transform`)."""
     if path is None:
         return None
+    from forceest.data.schema import check_transform
+
     p = Path(path)
+    check_input(path, "--sensor-to-base")
     if not p.is_file():
         raise FileNotFoundError(f"{p}: expected a sensor-to-base transform file (4×4, CSV or JSON)")
-    text = p.read_text()
     try:
-        arr = np.asarray(json.loads(text), dtype=float)
-    except (json.JSONDecodeError, ValueError):
-        arr = np.loadtxt(p, delimiter=",")
+        text = p.read_text()
+        try:
+            arr = np.asarray(json.loads(text), dtype=float)
+        except (json.JSONDecodeError, ValueError, TypeError):
+            arr = np.loadtxt(p, delimiter=",", ndmin=2)
+    except (ValueError, UnicodeDecodeError):
+        raise RecordingError(p, "sensor_to_base", "a 4×4 transform of numbers (CSV rows or a JSON list of "
+                             "4 rows)") from None
     if arr.shape != (4, 4):
         raise ValueError(f"{p}: field 'sensor_to_base': expected a 4×4 transform, got shape {arr.shape}")
+    check_transform(arr, p, "sensor_to_base")
     return arr
+
+
+def check_input(path, flag: str) -> None:
+    """An input path that is a loop of symbolic links: one line naming ``flag`` (other faults are the readers')."""
+    import errno
+    import os
+
+    try:
+        os.stat(path)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise ValueError(f"{flag}: {path} is a loop of symbolic links (expected a file or folder that "
+                             "exists)") from None
+    except (TypeError, ValueError):
+        pass
+
+
+def method_list(text: str | None) -> list[str] | None:
+    """``--methods a,b`` → ['a', 'b']; None (all methods) without it; an empty list is refused."""
+    if text is None:
+        return None
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    if not names:
+        raise ValueError(f"--methods: expected a comma-separated list of method names, got {text!r} "
+                         "(leave --methods out to use all of the model's methods)")
+    return names
 
 
 def _load_yaml(mp: Path) -> dict:
@@ -178,6 +226,7 @@ def mapping(path: str | None) -> dict | None:
     """The ``--mapping`` YAML (canonical column → a column name or 0-based index, each column once), or None."""
     if not path:
         return None
+    check_input(path, "--mapping")
     mp = Path(path)
     out = _load_yaml(mp)
     for key, value in out.items():
@@ -190,3 +239,40 @@ def mapping(path: str | None) -> dict | None:
                                  f"mapped to {used[value]!r})")
         used[value] = key
     return out
+
+
+def distinct_files(paths: list[str], flag: str) -> None:
+    """Each input file once: the same path twice, or one file through a symbolic or hard link, is refused."""
+    import os
+
+    seen: dict = {}
+    for path in paths:
+        check_input(path, flag)
+        try:
+            st = os.stat(path)
+            key = (st.st_dev, st.st_ino)
+        except OSError:
+            key = ("path", str(Path(path).absolute()))  # not there: the reader names it
+        if key in seen:
+            same = "" if seen[key] == path else f" (the same file as {seen[key]}, through a link)"
+            raise ValueError(f"{flag}: {path} is given twice{same}; expected each recording once")
+        seen[key] = path
+
+
+def eval_paths(estimates: str, mode: str, out: str | None = None) -> tuple[Path, Path]:
+    """Where `evaluate` writes: with ``--out FILE.json`` there and its table beside it as ``FILE.csv``; without,
+    beside the estimates, ``{stem}.eval_{mode}.csv`` and ``.json`` (refused when that folder is not writable)."""
+    import os
+
+    if out and Path(out).suffix == ".csv":
+        raise ValueError(f"--out: {out} is where the JSON goes (its table goes beside it as .csv): "
+                         "expected a .json path")
+    if out:
+        return Path(out).with_suffix(".csv"), Path(out)
+    stem = Path(estimates)
+    folder = stem.parent
+    if folder.is_dir() and not os.access(folder, os.W_OK):
+        raise ValueError(f"--estimates: the results are written beside the estimates, and {folder} is not "
+                         "writable; pass --out FILE.json to write them elsewhere")
+    csv_path, json_path = (stem.with_name(f"{stem.stem}.eval_{mode}.{x}") for x in ("csv", "json"))
+    return csv_path, json_path

@@ -61,6 +61,12 @@ def _check_ingest(args) -> Path:
         raise ValueError("--no-header: needs --mapping with 0-based column indices (see --mapping-template)")
     if args.topic and args.format != "rosbag":
         raise ValueError(f"--topic: only for --format rosbag (this is --format {args.format})")
+    if args.sensor_to_base and args.format == "parquet":
+        raise ValueError("--sensor-to-base: not for --format parquet (a forceest Parquet carries its own "
+                         "meta.sensor_to_base); only for csv, authors-csv and rosbag")
+    for i in args.input:
+        A.check_input(i, "--in")
+    A.check_input(args.out, "--out")
     out = io.check_out(args.out)
     if any(Path(i).resolve() == out.resolve() for i in args.input):
         raise ValueError(f"--out: {out} is also an --in file (write the Parquet elsewhere)")
@@ -122,9 +128,7 @@ def _read_freespace(paths: list[str], robot: str) -> list:
     """The --freespace recordings, each once, of ``robot`` and none of them a contact recording."""
     from forceest.data.schema import read_parquet
 
-    if len(set(paths)) != len(paths):
-        dup = next(f for f in paths if paths.count(f) > 1)
-        raise ValueError(f"--freespace: {dup} is given twice")
+    A.distinct_files(paths, "--freespace")
     recs = []
     for path in paths:
         rec = read_parquet(path)
@@ -216,13 +220,15 @@ def cmd_estimate(args) -> int:
     from forceest.estimators.store import read_manifest
 
     params = A.params(args.params)
+    for flag, path in (("--model", args.model), ("--recording", args.recording), ("--out", args.out)):
+        A.check_input(path, flag)
+    methods = A.method_list(args.methods)
     out = io.check_out(args.out)
     model = Path(args.model)
     if out.resolve() == Path(args.recording).resolve():
         raise ValueError(f"--out: {out} is the --recording itself (write the estimates elsewhere)")
     man = read_manifest(model)
     rate = float(man["rate_hz"])
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
     rec = _recording_for(args.recording, rate, args.k)
     ests = load_estimators(model, robot=rec.robot, rate_hz=rec.rate_hz, methods=methods)
     frame, meta = estimate_forces(params, rec, ests)
@@ -240,13 +246,6 @@ def cmd_estimate(args) -> int:
     print(f"wrote {out}: {len(frame)} samples, methods {meta['methods']}, frame {meta['frame']}"
           f"{', τ̂ and residuals per joint' if args.torques else ''}")
     return 0
-
-
-def _eval_paths(estimates: str, mode: str) -> tuple[Path, Path]:
-    """Where `evaluate` writes: beside the estimates, ``{stem}.eval_{mode}.csv`` and ``.json``."""
-    stem = Path(estimates)
-    csv_path, json_path = (stem.with_name(f"{stem.stem}.eval_{mode}.{x}") for x in ("csv", "json"))
-    return csv_path, json_path
 
 
 def _check_mode_arguments(args, mode: str) -> None:
@@ -267,7 +266,10 @@ def cmd_evaluate(args) -> int:
     from forceest import evaluation as E
     from forceest import io
 
-    for path in (*_eval_paths(args.estimates, args.mode or "sensor"), *([args.out] if args.out else [])):
+    for flag, path in (("--estimates", args.estimates), ("--reference", args.reference), ("--out", args.out)):
+        if path:
+            A.check_input(path, flag)
+    for path in A.eval_paths(args.estimates, args.mode or "sensor", args.out):
         io.check_out(path)  # before anything is written: a bad --out leaves nothing behind
     frame, meta = io.read_frame(args.estimates)
     E.check_estimates(frame, meta, args.estimates)
@@ -275,12 +277,10 @@ def cmd_evaluate(args) -> int:
     _check_mode_arguments(args, mode)
     result, table = E.evaluate(frame, meta, mode, args.estimates, reference=args.reference,
                                max_lag_s=args.max_lag, known_force=args.known_force)
-    csv_path, json_path = _eval_paths(args.estimates, mode)
+    csv_path, json_path = A.eval_paths(args.estimates, mode, args.out)
     text = json.dumps(result, indent=2, sort_keys=True, default=float)
     io.write_csv(csv_path, table)
     io.write_text(json_path, text + "\n")
-    if args.out:
-        io.write_text(args.out, text + "\n")
     print(text)
     print(E.markdown(table))
     print(f"wrote {csv_path} and {json_path}")
@@ -297,7 +297,7 @@ def _add_simulate(sub) -> None:
     p.add_argument("--robot", required=True, choices=ROBOTS)
     p.add_argument("--kind", required=True, choices=KINDS)
     p.add_argument("--duration", required=True, type=A.seconds, help="seconds")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=A.seed, default=0, help="random seed, a whole number ≥ 0")
     p.add_argument("--out", required=True, help="output .parquet file")
     p.add_argument("--contact-q", type=A.six_numbers, default=None,
                    help="configuration where the shaft is mounted (contact kind)")
@@ -378,7 +378,8 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--max-lag", type=A.seconds, default=2.0, help="reference mode: largest time shift searched "
                    "when aligning the two runs [s]")
     p.add_argument("--known-force", type=A.force3, default=None, help="known mode: FX,FY,FZ [N], base frame")
-    p.add_argument("--out", default=None, help="write the JSON here too")
+    p.add_argument("--out", default=None, help="FILE.json: write the JSON here and the table beside it as "
+                   "FILE.csv (default: beside the estimates, {stem}.eval_{mode}.json and .csv)")
     p.set_defaults(func=cmd_evaluate)
 
 

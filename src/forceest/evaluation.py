@@ -61,9 +61,20 @@ def estimate_warnings(man: dict, rec: S.Recording, ests: dict) -> list[str]:
 
 def check_estimates(frame: pd.DataFrame, meta: dict, where, hint: str = "estimate it first") -> None:
     """Refuse a file that ``forceest estimate`` did not write (``hint``: what to do instead)."""
-    if "methods" not in meta or "measured_only_Fx" not in frame.columns:
+    names = meta.get("methods")
+    if not isinstance(names, list) or "t" not in frame.columns:
         raise RecordingError(where, "meta.methods", f"an estimates file written by `forceest estimate` "
                              f"(this is not one: {hint})")
+    missing = [m for m in names if f"{m}_Fx" not in frame.columns]
+    if missing or not names:
+        raise RecordingError(where, f"{(missing or ['methods'])[0]}_Fx", f"the force columns of every method "
+                             f"meta.methods lists ({names}); missing for {missing} (a damaged or edited file)")
+
+
+def _present(frame: pd.DataFrame) -> list[str]:
+    """The methods whose forces an estimates frame holds (from its columns)."""
+    return [c[:-3] for c in frame.columns if c.endswith("_Fx") and not c.startswith(("truth_", "gt_"))
+            and not c.endswith("_sma_Fx")]
 
 
 def has_sensor(frame: pd.DataFrame) -> bool:
@@ -170,9 +181,12 @@ def evaluate_reference(frame: pd.DataFrame, meta: dict, where, reference, max_la
     """Against the loaded minus the unloaded run's measured-only force, over the overlap of the two aligned runs."""
     other = read_reference(reference, meta, where)
     for f_, name in ((frame, where), (other, reference)):
-        if not all(c in f_.columns for c in S.Q) or "measured_only_Fx" not in f_.columns:
-            raise RecordingError(name, "q1", "q1..q6 and measured_only forces (estimates written by this "
-                                 "forceest's `estimate`)")
+        if not all(c in f_.columns for c in S.Q):
+            raise RecordingError(name, "q1", "q1..q6 (estimates written by this forceest's `estimate`)")
+        if "measured_only_Fx" not in f_.columns:
+            raise RecordingError(name, "measured_only_Fx", "the measured_only forces, which --mode reference "
+                                 f"subtracts (methods present: {_present(f_)}; "
+                                 "estimate with measured_only in --methods)")
     q_a, q_b = frame[S.Q].to_numpy(), other[S.Q].to_numpy()
     lag, corr = align_lag(q_a, q_b, int(round(max_lag_s * meta["rate_hz"])))
     if corr < MIN_ALIGNMENT_CORR:

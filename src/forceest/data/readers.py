@@ -36,6 +36,9 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
     """Synchronise streams on the joint clock and build a validated recording."""
     t = np.asarray(t, dtype=float)
     S.check_time(t, where)
+    if len(t) < 2:
+        raise S.RecordingError(where, "t", f"at least 2 rows (got {len(t)}): a sampling rate cannot be derived "
+                               "from fewer, and no estimator can use a single sample")
     for name, arr in (("q", q), ("qd", qd), ("tau", tau)):
         arr = np.asarray(arr)
         if arr.ndim != 2 or arr.shape != (len(t), 6):
@@ -70,14 +73,30 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
     data.update(cols)
     frame = pd.DataFrame(data).loc[keep].reset_index(drop=True)
     if rate_hz is None:
-        rate_hz = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-        if abs(rate_hz - round(rate_hz)) < 1e-3 * rate_hz:  # clock jitter: 999.97 Hz is 1 kHz
-            rate_hz = float(round(rate_hz))
+        rate_hz = _rate_from_t(t, where)
     meta = {"schema": S.SCHEMA, "robot": robot, "source": source, "kind": kind,
             "rate_hz": float(rate_hz), "seed": None, "params_hash": None,
             "sensor_to_base": None if sensor_to_base is None else np.asarray(sensor_to_base).tolist(),
             "origin": str(where), "trimmed_start_s": trimmed, **(extra or {})}
     return S.validate(S.Recording(frame, meta), where)
+
+
+#: the sampling rates a time column may give [Hz]: outside them t is almost surely in another unit
+RATE_FROM_T = (10.0, 10_000.0)
+
+
+def _rate_from_t(t: np.ndarray, where) -> float:
+    """The sampling rate of a time stream [s] (its median step), refused outside ``RATE_FROM_T``."""
+    step = float(np.median(np.diff(t)))
+    rate_hz = 1.0 / step
+    if abs(rate_hz - round(rate_hz)) < 1e-3 * rate_hz:  # clock jitter: 999.97 Hz is 1 kHz
+        rate_hz = float(round(rate_hz))
+    lo, hi = RATE_FROM_T
+    if not lo <= rate_hz <= hi:
+        hint = "is t in milliseconds?" if rate_hz < lo else "is t in seconds, not minutes or hours?"
+        raise S.RecordingError(where, "t", f"time in seconds giving a sampling rate of {lo:g} Hz .. {hi / 1000:g} "
+                               f"kHz (the median step {step:g} s gives {rate_hz:.4g} Hz: {hint})")
+    return rate_hz
 
 
 def _read_numeric_csv(path: Path, n_cols: int, name: str) -> np.ndarray:
@@ -167,9 +186,33 @@ def _read_table(path: Path, header: bool, delimiter: str) -> pd.DataFrame:
     if path.stat().st_size == 0:
         raise S.RecordingError(path, "t", "a CSV with data (the file is empty)")
     try:
-        return pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c")
+        df = pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
         raise S.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:160]})") from None
+    if header:
+        _check_header(path, df, delimiter)
+    return df
+
+
+def _check_header(path: Path, df: pd.DataFrame, delimiter: str) -> None:
+    """A header of one column that holds another separator, or one naming a column twice: one clear line."""
+    import csv
+
+    names = {"\t": "tab", ";": "semicolon", ",": "comma", " ": "space"}
+    if df.shape[1] == 1:
+        for sep in (";", "\t", ","):
+            if sep != delimiter and sep in str(df.columns[0]):
+                raise S.RecordingError(path, "header", f"columns separated by {names.get(delimiter, delimiter)!r} "
+                                       f"(the header is one column holding {names[sep]}s: pass --delimiter "
+                                       f"{names[sep]})")
+    with open(path, newline="", encoding="utf-8", errors="replace") as fh:
+        first = next(csv.reader([fh.readline()], delimiter=delimiter), [])
+    seen: set = set()
+    for name in (n.strip() for n in first):
+        if name in seen:
+            raise S.RecordingError(path, name, f"each column name once in the header (the column {name!r} "
+                                   f"appears {[n.strip() for n in first].count(name)} times)")
+        seen.add(name)
 
 
 def _check_mapping(path: Path, mapping: dict, df: pd.DataFrame, header: bool) -> dict:

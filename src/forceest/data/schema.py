@@ -111,7 +111,31 @@ def check_time(t: np.ndarray, where, fld: str = "t") -> None:
         i = int(np.flatnonzero(dt <= 0)[0])
         what = "duplicated" if dt[i] == 0 else "decreasing"
         raise RecordingError(where, fld, f"strictly increasing time ({what} at row {i + 1}: "
-                             f"{t[i]!r} then {t[i + 1]!r})")
+                             f"{float(t[i]):.15g} then {float(t[i + 1]):.15g} s)")
+
+
+def check_transform(T, where, fld: str = "sensor_to_base", tol: float = 1e-4) -> np.ndarray:
+    """A 4×4 homogeneous rigid transform: finite, last row 0 0 0 1, a rotation block R with RᵀR = I (to ``tol``)
+    and det R = +1 (not a reflection); else one RecordingError naming ``fld``."""
+    try:
+        arr = np.asarray(T, dtype=float)
+    except (TypeError, ValueError):
+        raise RecordingError(where, fld, "a 4×4 homogeneous transform of numbers") from None
+    if arr.shape != (4, 4):
+        raise RecordingError(where, fld, f"a 4×4 homogeneous transform (got shape {arr.shape})")
+    if not np.isfinite(arr).all():
+        raise RecordingError(where, fld, "a rigid transform of finite numbers (it holds NaN or inf)")
+    if not np.allclose(arr[3], [0, 0, 0, 1], atol=1e-9):
+        raise RecordingError(where, fld, f"a rigid transform whose last row is 0 0 0 1 (got {arr[3].tolist()})")
+    R = arr[:3, :3]
+    err = float(np.abs(R.T @ R - np.eye(3)).max())
+    if err > tol:
+        raise RecordingError(where, fld, f"a rigid transform: an orthonormal rotation block (RᵀR differs from I "
+                             f"by {err:.3g}; scaled, sheared or in other units?)")
+    if np.linalg.det(R) < 0:
+        raise RecordingError(where, fld, "a rigid transform: a rotation with det +1 (det is −1: a reflection, "
+                             "e.g. one axis flipped)")
+    return arr
 
 
 #: plausibility on every read and write: a joint may pass its software limit by this fraction of its
@@ -162,6 +186,10 @@ def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recordin
     for col in df.columns:
         if not pd.api.types.is_numeric_dtype(df[col]):
             raise RecordingError(where, col, f"numeric values (got dtype {df[col].dtype})")
+    for col in (*Q, *QD, *TAU):
+        if not pd.api.types.is_float_dtype(df[col]):
+            raise RecordingError(where, col, f"floating-point values (got dtype {df[col].dtype}: joint angles, "
+                                 "velocities and efforts stored as integers have lost their fractions)")
     numeric = list(df.columns)
     bad = df[numeric].isna().any()
     if bad.any():
@@ -195,8 +223,8 @@ def validate(rec: Recording, where: str | os.PathLike | None = None) -> Recordin
                                      f"(median step is {median:.6g} s)")
     check_plausible(df, robot, where)
     s2b = meta.get("sensor_to_base")
-    if s2b is not None and np.asarray(s2b, dtype=float).shape != (4, 4):
-        raise RecordingError(where, "meta.sensor_to_base", "a 4×4 homogeneous transform")
+    if s2b is not None:
+        check_transform(s2b, where, "meta.sensor_to_base")
     meta.setdefault("schema", SCHEMA)
     return rec
 
@@ -228,7 +256,10 @@ def read_meta(path: str | os.PathLike) -> dict:
 
 
 def read_parquet(path: str | os.PathLike) -> Recording:
-    """Read (page checksums verified) and validate a canonical Parquet recording."""
+    """Read (page checksums verified) and validate a canonical Parquet recording.
+
+    float16 and float32 columns are widened to float64 on read (silently: no value changes); integer joint
+    angle, velocity or effort columns are refused by :func:`validate`."""
     path = Path(path)
     table = io.read_table(path)
     raw = (table.schema.metadata or {}).get(META_KEY)
@@ -239,4 +270,8 @@ def read_parquet(path: str | os.PathLike) -> Recording:
         meta = json.loads(raw)
     except json.JSONDecodeError:
         raise RecordingError(path, "meta", "forceest metadata as JSON (it does not parse)") from None
-    return validate(Recording(table.to_pandas(), meta), path)
+    frame = table.to_pandas()
+    narrow = [c for c in frame.columns if frame[c].dtype in (np.float16, np.float32)]
+    if narrow:
+        frame = frame.astype({c: np.float64 for c in narrow})
+    return validate(Recording(frame, meta), path)

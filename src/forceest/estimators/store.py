@@ -61,7 +61,32 @@ def read_manifest(folder: str | Path) -> dict:
     for key, kind in (("robot", str), ("rate_hz", (int, float)), ("methods", list), ("files", dict)):
         if not isinstance(man.get(key), kind):
             raise ModelError(path, key, f"a {getattr(kind, '__name__', 'number')} (got {man.get(key)!r:.60})")
+    _check_version(path, man.get("forceest"))
     return man
+
+
+def _version(text) -> tuple[int, ...] | None:
+    import re
+
+    m = re.match(r"(\d+)\.(\d+)(?:\.(\d+))?", str(text))
+    return None if m is None else tuple(int(x or 0) for x in m.groups())
+
+
+def _check_version(path: Path, written) -> None:
+    """A manifest's ``forceest`` version (the package that wrote it): none (older models) is accepted; a newer
+    major.minor than this package's is refused (its format may differ); patch releases share the format."""
+    import forceest
+
+    if written is None:
+        return
+    got, mine = _version(written), _version(forceest.__version__)
+    if got is None:
+        raise ModelError(path, "forceest", f"the version of forceest that wrote the model, like "
+                         f"{forceest.__version__!r} (got {written!r:.40})")
+    if mine is not None and got[:2] > mine[:2]:
+        raise ModelError(path, "forceest", f"a model written by forceest {'.'.join(map(str, mine[:2]))}.x or "
+                         f"older (this one was written by forceest {written}, a newer format: upgrade forceest "
+                         "or train the model again with this one)")
 
 
 def load_model(folder: str | Path, *, robot: str | None = None, rate_hz: float | None = None,
