@@ -979,6 +979,7 @@ stages:
     - src/forceest/book/paper_chapters.py
     - src/forceest/book/provenance.py
     - src/forceest/book/results.py
+    - src/forceest/book/world_chapter.py
     - src/forceest/calibration.json
     - src/forceest/config.py
     - src/forceest/data/__init__.py
@@ -995,6 +996,7 @@ stages:
     - src/forceest/robots
     - src/forceest/world.py
     - results/pipeline.yaml
+    - results/calibration
     - results/tables
     - results/paper_comparison.csv
     - results/claims.csv
@@ -1018,5 +1020,6 @@ stages:
     - model_based
     - tradeoff
     - transfer
+    - world
     outs:
     - book/_build/manifest.json

@@ -1,7 +1,8 @@
 """forceest benchmarks: a table of figures, medians over repeats, ratios against a baseline run in
 the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 
-1. simulator speed: batched episodes vs one episode at a time, × real time on one core;
+1. simulator speed: batched episodes vs one episode at a time, × real time on one core, and the cost of the
+   world's effects (bristle friction, drift, play, …) against the bare plant;
 2. LSTM training per joint (default network) and the validation RMSE it reaches;
 3. streaming step latency for all six joints: the fast step vs the first implementation vs six torch calls;
 4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries;
@@ -45,10 +46,28 @@ def bench_simulator(quick: bool) -> list[tuple]:
     single, _ = _median_time(lambda: simulate(si, "freespace", 30.0, 0, config=SimConfig(episode_s=30.0, batch=1)),
                              1 if quick else 3)
     rt_batched, rt_single = dur / batched, 30.0 / single
+    bare, _ = _median_time(lambda: simulate(si, "freespace", dur, 0, options=_bare_world(),
+                                            config=SimConfig(episode_s=30.0, batch=16)), 1 if quick else 3)
     return [("simulator, 1 kHz free space, 16 episodes batched", f"{rt_batched:.0f}× real time",
              f"50 min of data in {3000 / rt_batched:.0f} s"),
             ("simulator, one episode at a time (baseline)", f"{rt_single:.1f}× real time",
-             f"batched / single = {rt_batched / rt_single:.1f}×")]
+             f"batched / single = {rt_batched / rt_single:.1f}×"),
+            ("simulator, batched, every world effect off (rigid body + tanh friction)", f"{dur / bare:.0f}× real time",
+             f"the world's effects cost {batched / bare:.2f}× the bare plant")]
+
+
+def _bare_world():
+    """Simulator options with every effect of ``forceest.world`` switched off."""
+    import dataclasses
+
+    from forceest.sim import SimOptions
+    from forceest.world import WorldParams
+
+    w = WorldParams()
+    w = dataclasses.replace(w, teleop=dataclasses.replace(w.teleop, rest=False, contact_hold=False),
+                            friction=dataclasses.replace(w.friction, lugre=False, position=False, drift=False),
+                            drive=dataclasses.replace(w.drive, noise_in_loop=False), backlash=False)
+    return SimOptions(world=w)
 
 
 def bench_training(quick: bool) -> list[tuple]:

@@ -131,7 +131,7 @@ def test_no_page_or_notebook_names_the_projects_private_facts_file():
     texts = [p.read_text() for p in (REPO / "book" / "templates").glob("*.md")]
     texts += [(REPO / "book" / "intro.md").read_text()]
     texts += [p.read_text() for p in (REPO / "notebooks").glob("*.ipynb")]
-    from forceest.robots.params import SOURCES
+    from forceest.robots.sources import SOURCES
 
     texts += list(SOURCES.values())
     assert not [t for t in texts if "FACTS" in t]

@@ -12,6 +12,7 @@ from forceest.analysis.transient import homing_response, transient_response
 from forceest.data import schema as S
 from forceest.robots import PSM
 from forceest.sim import ClosedLoop, SimOptions, simulate
+from forceest.world import DriveParams, WorldParams
 
 
 def _conservative(robot: PSM) -> PSM:
@@ -22,8 +23,9 @@ def _conservative(robot: PSM) -> PSM:
 
 def _energy_drift(robot: PSM, substeps: int) -> tuple[float, float]:
     q0 = np.array([0.3, -0.2, 0.12, 0.5, 0.3, -0.2])
+    world = WorldParams(drive=DriveParams(noise_in_loop=False))  # no motor torque: sensing noise stays out
     sim = ClosedLoop(robot, q0, [np.random.default_rng(0)],
-                     SimOptions(pwm_ripple=False, substeps=substeps))
+                     SimOptions(pwm_ripple=False, substeps=substeps, world=world))
     sim.current[:] = 0.0
     sim.v[:] = [0.4, -0.3, 0.02, 1.0, -0.8, 0.6]
     e0 = robot.energy(sim.q[0], sim.v[0])

@@ -126,7 +126,7 @@ class PaperChapters:
     @staticmethod
     def robot_params() -> str:
         from forceest.robots import calibrated_spec
-        from forceest.robots.params import SOURCES
+        from forceest.robots.sources import SOURCES
 
         cl, si = calibrated_spec("classic"), calibrated_spec("si")
         rows = [{"parameter": f.name, "Classic": _short(getattr(cl, f.name)), "Si": _short(getattr(si, f.name)),

@@ -85,6 +85,27 @@ class WorldChapter:
             return "every target"
         return "; ".join(f"{g}: {', '.join(f'`{t}`' for t in grp['target'])}" for g, grp in missed.groupby("group"))
 
+    def loop_vs_run_md(self) -> str:
+        """The calibration loop's short runs against the main run's full-size ones, for the targets both measure
+        (Table II's measured-only, bias and range cells; the bias vectors): side by side, no verdict."""
+        targets = self._tab("calibration_targets").set_index("target")
+        t2 = self._tab("table2_benchmark").set_index("row")
+        rows = []
+        for name, r in targets.iterrows():
+            main = None
+            if name.startswith("table2_"):
+                col, robot, axis = name[len("table2_"):].rsplit("_", 2)
+                row = f"{axis} {'Cls' if robot == 'classic' else 'Si'}"
+                main = float(t2.loc[row, col]) if row in t2.index else None
+            elif name.startswith("bias_"):
+                _, robot, joint = name.split("_")
+                if robot in self.params.robots:
+                    main = float(self._model_config(robot, "bias")["bias"][int(joint[1:]) - 1])
+            if main is not None:
+                rows.append({"target": f"`{name}`", "paper": r["paper"], "loop (fresh seeds)": r["ours"],
+                             "main run": main})
+        return _md(pd.DataFrame(rows), floatfmt=".4g")
+
     @staticmethod
     def calibration_figure() -> str:
         return ("```{figure} figures/fig_calibration.svg\n:name: fig_calibration\n:width: 90%\n"

@@ -194,44 +194,6 @@ def si_spec() -> PSMSpec:
     )
 
 
-#: Where each field's values come from; the book prints this beside the values.
-SOURCES: dict[str, str] = {
-    "mdh": "dVRK kinematics (sawIntuitiveResearchKit share/kinematic)",
-    "lower": "dVRK kinematics",
-    "upper": "dVRK kinematics",
-    "bodies": "Si: link masses from the dVRK-Si gravity model; pitch COM: 0.25 m along the link (inferred, "
-    "sized so the joint-2 gravity torque stays inside its effort range), along the pitch axis calibrated "
-    "to −1.47 N·m on joint 1 at home "
-    "(paper, claim 5); inertias inferred; Classic: inferred",
-    "counter_bodies": "Classic: solved so the arm is balanced at home (the Classic is mechanically "
-    "counterbalanced; the masses themselves are inferred)",
-    "armature": "inferred (reflected rotor inertia)",
-    "coulomb": "dVRK identification (Classic: WPI-AIM dvrk_dynamics_identification; Si yaw/pitch: OLS); "
-    "Si insertion and wrist: Classic values (inferred)",
-    "viscous": "dVRK identification (Classic: WPI-AIM dvrk_dynamics_identification; Si yaw/pitch: OLS); "
-    "Si insertion and wrist: Classic values (inferred)",
-    "stribeck_velocity": "joints 1–3 calibrated (Si homing settles in ~0.2 s, claim 6); wrist "
-    "inferred (larger, for a stable 2 kHz integration of its tiny inertia)",
-    "kp": "joints 1–3 paper, Table III; wrist inferred",
-    "kd": "joints 1–3 paper, Table III; wrist inferred",
-    "ki": "Classic: none (Table III lists no integral gain). Si joints 1–2: calibrated so that 0.5 s after "
-    "the homing command joint 1 is within 10 % of its starting offset (claim 6; it is still creeping in "
-    "then); a P-D loop without gravity feed-forward stops 3.3 mrad short",
-    "effort_limit": "inferred (2 × ftmax)",
-    "effort_scale": "dVRK arm configuration (ftmax); Si wrist: Classic values",
-    "current_tau": "calibrated (transient: Classic ~30 ms, Si ~10 ms, paper, claim 5)",
-    "ripple_amplitude": "calibrated: 0.2 % of ftmax on the Si PWM amplifiers (0 on linear amps), "
-    "the level at which the 0.1 N·m step of the transient figure stays legible at 100 Hz",
-    "ripple_frequency": "inferred (80 MHz / 4096)",
-    "sense_noise": "inferred (0.12 % / 0.05 % of ftmax, Classic / Si)",
-    "adc_bits": "inferred",
-    "encoder_resolution": "inferred",
-    "velocity_cutoff": "inferred",
-    "base_pitch": "dVRK kinematics (−45° mount)",
-    "home": "inferred (mid insertion)",
-}
-
-
 def spec_for(name: str) -> PSMSpec:
     """Return the specification of ``"classic"`` or ``"si"``; a clear error otherwise."""
     if name == "classic":

@@ -67,8 +67,9 @@ class Friction:
         if not self.p.lugre:
             return fc * np.tanh(v / self.vs) + self.viscous * v
         g = fc * (1.0 + (self.p.stiction_ratio - 1.0) * np.exp(-((v / self.vs) ** 2)))
-        z_ss = np.sign(v) * g / self.sigma0
-        rate = self.sigma0 * np.abs(v) / g
+        live = (g > 0) & (self.sigma0 > 0)  # a joint without Coulomb friction has no bristles
+        z_ss = np.where(live, np.sign(v) * g / np.where(live, self.sigma0, 1.0), 0.0)
+        rate = np.where(live, self.sigma0 * np.abs(v) / np.where(live, g, 1.0), 0.0)
         z_old = self.z
         self.z = z_ss + (z_old - z_ss) * np.exp(-rate * h)
         return self.sigma0 * self.z + self.sigma1 * (self.z - z_old) / h + self.viscous * v

@@ -109,6 +109,8 @@ class ClosedLoop:
         self.phase0 = np.array([r.uniform(0, 1, 6) for r in rngs])  # ripple phase at t = 0 [cycles]
         self.noise_scale = np.asarray(s.sense_noise) * w.drive.sense_noise_scale
         self.friction = Friction(robot, w.friction, self.n_env, self.dt)
+        if w.friction.drift:  # each arm's friction starts where its drift happens to be (stationary draw)
+            self.friction.drift = np.array([r.standard_normal(6) for r in rngs]) * w.friction.drift_std
         play = w.backlash_rad if w.backlash else 0.0
         self.play = np.array([0.0, 0.0, 0.0, play, play, play]) / 2  # half-width of the wrist cables' play
         self.q = q_rest
