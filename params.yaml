@@ -80,7 +80,7 @@ world:                    # the simulated world's physics beyond the rigid body 
     contact_hold_max_s: 2.0
   friction:
     lugre: true
-    stiction_ratio: 1.3      # calibrated
+    stiction_ratio: 1.0330642 # calibrated
     bristle_rad: 0.001
     bristle_m: 0.0001
     bristle_damping: 1.0
@@ -89,22 +89,22 @@ world:                    # the simulated world's physics beyond the rigid body 
     position_period_rad: 0.6
     position_period_m: 0.02
     drift: true
-    drift_std: 0.2           # calibrated
+    drift_std: 0.53966839    # calibrated
     drift_tau_s: 20.0
   drive:
     noise_in_loop: true
-    sense_noise_scale: 1.0   # calibrated
-    encoder_scale: 1.0       # calibrated
+    sense_noise_scale: 5.4639294 # calibrated
+    encoder_scale: 0.75046167 # calibrated
     pwm_hz: 20000.0
     clock_ppm: 30.0
     jitter_us: 1.0
   mass:                      # calibrated
-    si_pitch_com_m: 0.25
-    si_insertion_kg: 0.637
-    classic_insertion_kg: 0.2
-    classic_counter_scale: 1.0
+    si_pitch_com_m: 0.10621456
+    si_insertion_kg: 1.0566116
+    classic_insertion_kg: 0.14200858
+    classic_counter_scale: 0.94394534
   contact:                   # calibrated: stroke depth (sides, top) [m]
-    classic: [0.0088, 0.005]
-    si: [0.006, 0.011]
+    classic: [0.020128972, 0.017807429]
+    si: [0.004982571, 0.012727728]
   backlash: true
   backlash_rad: 0.001
