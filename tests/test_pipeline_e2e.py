@@ -146,6 +146,25 @@ def test_repro_makes_every_declared_output(smoke_repo):
     metrics = json.loads((res / "metrics.json").read_text())
     assert "Ave_Si" in metrics["table2"] and metrics["claims"]
     assert (smoke_repo / "book" / "_build" / "html" / "index.html").is_file()
+    # the calibration stage re-measured every calibration target on the smoke variant's fresh seeds
+    from forceest import paper
+
+    targets = pd.read_csv(res / "tables" / "calibration_targets.csv")
+    assert set(targets["target"]) == set(paper.CALIBRATION_TARGETS) and targets["ours"].notna().all()
+    assert (targets["ci_low"] <= targets["ours"]).all() and (targets["ours"] <= targets["ci_high"]).all()
+    assert len(pd.read_csv(res / "tables" / "calibration.csv")) == 12
+
+
+def test_a_stale_calibration_stops_the_pipeline(smoke_repo, tmp_path):
+    """Change a declared world parameter: the calibration stage stops, naming it and `make calibrate`."""
+    repo = tmp_path / "stale"
+    shutil.copytree(smoke_repo, repo, ignore=shutil.ignore_patterns(".dvc", "data", "models", "results", "book"))
+    text = (repo / "params.yaml").read_text()
+    (repo / "params.yaml").write_text(text + "world: {teleop: {rest_fraction: 0.5}}\n")
+    r = subprocess.run([sys.executable, "-m", "forceest.calibrate", "check", "--params", "params.yaml",
+                        "--out", "cal"], cwd=repo, capture_output=True, text=True, env=_env())
+    assert r.returncode == 2 and "teleop.rest_fraction" in r.stderr and "make calibrate" in r.stderr, r.stderr
+    assert not (repo / "cal").exists()
 
 
 def test_second_repro_runs_only_the_params_check_and_dvc_reads_metrics(smoke_repo):

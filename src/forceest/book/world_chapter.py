@@ -8,6 +8,32 @@ import pandas as pd
 
 from forceest.book.fmt import SIM_LABEL, _md, _short
 
+#: Why a group of calibration targets may stay out of reach, written after the calibration ran (an explanation,
+#: never a change of a target or its tolerance). The chapter prints the entry of every group it reports missed.
+WHY = {
+    "bias vectors (authors' code)": "the Classic's pitch bias needs a counter-mass residual that also moves the "
+    "Classic's Table II cells; the Si's pitch bias trades against its measured-only cells through the same pitch "
+    "COM — one lumped pitch body cannot give the authors' bias and their Table II at once",
+    "Si free-space torque ranges": "the ranges were seen during the dVRK's identification runs, excitation "
+    "trajectories faster and wider than teleoperation; our operator is declared (workspace, speeds, rests) and "
+    "never fitted, so the ranges of its motion stay below those of an excitation run",
+    "Classic effort noise": "the real runs behind the target are excitation trajectories that never rest, while a "
+    "third of our free space is at rest, where stiction holds the encoder still and the PID adds no noise; the "
+    "sensing-noise scale stops at what the other targets tolerate",
+    "claims 5–6": "the homing settles faster than ~0.2 s: the calibrated Stribeck peak went to its lower bound "
+    "(other targets prefer little stiction), and the settling time is what stiction sets",
+    "Table II range column": "the contact depths raise the force range and the baselines' errors together; the "
+    "real Classic's measured-only and bias errors are 8–10 % of its range, ours 1–2 % at any depth, so no depth "
+    "reaches both (something that scales the Classic's error but not its force is still missing: the "
+    "identification's constant friction offsets, left out because the Classic holds ~0 at home, are a candidate)",
+    "Table II measured_only column": "see the range column: on the Classic the error the real arm shows at rest "
+    "is missing; on the Si the measured-only error is the gravity of the pitch and insertion, shared with the bias "
+    "vectors",
+    "Table II bias column": "as the measured-only column: the Classic's bias error is ~1.5 N on the real arm, ~0.6 N "
+    "here — the residual the bias vector cannot remove is larger on the real arm",
+    "Classic repeatability": "",
+}
+
 
 class WorldChapter:
     """A mixin of :class:`forceest.book.context.Context`."""
@@ -79,11 +105,16 @@ class WorldChapter:
         return f"{int(df['reached'].sum())} of {len(df)}"
 
     def calibration_missed(self) -> str:
+        """The targets not reached, by group, each group with why it may stay out of reach (:data:`WHY`)."""
         df = self._tab("calibration_targets")
         missed = df[~df["reached"].astype(bool)]
         if missed.empty:
-            return "every target"
-        return "; ".join(f"{g}: {', '.join(f'`{t}`' for t in grp['target'])}" for g, grp in missed.groupby("group"))
+            return "none."
+        lines = []
+        for g, grp in missed.groupby("group", sort=False):
+            why = WHY.get(g) or "no explanation recorded"
+            lines.append(f"- **{g}**: {', '.join(f'`{t}`' for t in grp['target'])} — {why}.")
+        return "\n" + "\n".join(lines)
 
     def loop_vs_run_md(self) -> str:
         """The calibration loop's short runs against the main run's full-size ones, for the targets both measure
