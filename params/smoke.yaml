@@ -16,3 +16,43 @@ sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, si_friction: 
               epochs_x: [1.0]}
 tradeoff: {k_max: 30}
 transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetune_steps: 2}
+# the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
+world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
+  teleop:                 # declared from what teleoperation looks like, never fitted
+    rest: true
+    rest_fraction: 0.3
+    hold_min_s: 0.5
+    hold_max_s: 4.0
+    contact_hold: true
+    contact_hold_prob: 0.5
+    contact_hold_max_s: 2.0
+  friction:
+    lugre: true
+    stiction_ratio: 1.0330642 # calibrated
+    bristle_rad: 0.001
+    bristle_m: 0.0001
+    bristle_damping: 1.0
+    position: true
+    position_amplitude: 0.15
+    position_period_rad: 0.6
+    position_period_m: 0.02
+    drift: true
+    drift_std: 0.53966839    # calibrated
+    drift_tau_s: 20.0
+  drive:
+    noise_in_loop: true
+    sense_noise_scale: 5.4639294 # calibrated
+    encoder_scale: 0.75046167 # calibrated
+    pwm_hz: 20000.0
+    clock_ppm: 30.0
+    jitter_us: 1.0
+  mass:                      # calibrated
+    si_pitch_com_m: 0.10621456
+    si_insertion_kg: 1.0566116
+    classic_insertion_kg: 0.14200858
+    classic_counter_scale: 0.94394534
+  contact:                   # calibrated: stroke depth (sides, top) [m]
+    classic: [0.020128972, 0.017807429]
+    si: [0.004982571, 0.012727728]
+  backlash: true
+  backlash_rad: 0.001

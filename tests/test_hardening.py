@@ -215,3 +215,52 @@ def test_cli_does_not_swallow_import_errors():
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     assert set(sub.choices) == {"simulate", "ingest", "train", "estimate", "evaluate"}
+
+
+# --- a full disk ---------------------------------------------------------------------------------------
+
+def test_simulate_on_a_full_disk_stops_before_simulating_and_names_the_file(tmp_path, monkeypatch, capsys):
+    """`simulate` checks the free space first: no minutes of simulation before the write fails."""
+    import shutil
+    import time
+
+    from forceest import cli
+
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(10**9, 10**9 - 10**5, 10**5))
+    out = tmp_path / "fs.parquet"
+    t0 = time.perf_counter()
+    code = cli.main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "600", "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and str(out) in err and "MB free" in err, err
+    assert time.perf_counter() - t0 < 5 and list(tmp_path.iterdir()) == []
+
+
+def test_train_when_the_disk_fills_while_saving_names_the_folder_and_keeps_the_old_model(tmp_path, monkeypatch):
+    """torch.save on a full device raises a RuntimeError from deep inside PyTorch: it becomes one ModelError
+    naming the model folder, the old model stays byte for byte, no temp folder is left."""
+    from forceest.config import params_from_dict
+    from forceest.errors import ModelError
+    from forceest.estimation import fit_estimators
+    from forceest.estimators import lstm
+
+    params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
+    model = tmp_path / "model"
+    fit_estimators(params, synthetic(2000), synthetic(400, seed=1), model, progress=False)
+    before = {p.relative_to(model): p.read_bytes() for p in sorted(model.rglob("*")) if p.is_file()}
+
+    def full(self, folder):
+        raise RuntimeError("[enforce fail at inline_container.cc:664] . PytorchStreamWriter failed writing file "
+                           "data/0: file write failed")
+
+    monkeypatch.setattr(lstm.LSTMEstimator, "save", full)
+    with pytest.raises(ModelError, match="disk is full") as info:
+        fit_estimators(params, synthetic(2000, seed=3), synthetic(400, seed=4), model, progress=False)
+    assert str(model) in str(info.value) and "\n" not in str(info.value)
+    after = {p.relative_to(model): p.read_bytes() for p in sorted(model.rglob("*")) if p.is_file()}
+    assert after == before and [p.name for p in tmp_path.iterdir()] == ["model"]
+
+
+def test_a_write_error_that_is_not_a_full_disk_is_not_called_one():
+    assert io.disk_full(OSError(28, "No space left on device"))
+    assert not io.disk_full(OSError(13, "Permission denied"))
+    assert not io.disk_full(RuntimeError("CUDA error"))

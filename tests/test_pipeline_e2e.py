@@ -160,7 +160,8 @@ def test_a_stale_calibration_stops_the_pipeline(smoke_repo, tmp_path):
     repo = tmp_path / "stale"
     shutil.copytree(smoke_repo, repo, ignore=shutil.ignore_patterns(".dvc", "data", "models", "results", "book"))
     text = (repo / "params.yaml").read_text()
-    (repo / "params.yaml").write_text(text + "world: {teleop: {rest_fraction: 0.5}}\n")
+    assert "    rest_fraction: 0.3\n" in text
+    (repo / "params.yaml").write_text(text.replace("    rest_fraction: 0.3\n", "    rest_fraction: 0.5\n"))
     r = subprocess.run([sys.executable, "-m", "forceest.calibrate", "check", "--params", "params.yaml",
                         "--out", "cal"], cwd=repo, capture_output=True, text=True, env=_env())
     assert r.returncode == 2 and "teleop.rest_fraction" in r.stderr and "make calibrate" in r.stderr, r.stderr

@@ -42,18 +42,22 @@ def test_energy_is_conserved_without_friction_and_control(name):
     robot = _conservative(PSM.from_name(name))
     coarse, kinetic0 = _energy_drift(robot, substeps=2)
     fine, _ = _energy_drift(robot, substeps=20)
-    assert coarse < 0.05 * kinetic0  # the default 2 kHz physics
+    # the default 2 kHz physics, frictionless and uncontrolled from fast joint velocities: 1 % (Classic) and 9 %
+    # (the calibrated Si: heavier insertion, pitch COM nearer the RCM; 4 % with the masses before calibration)
+    assert coarse < 0.10 * kinetic0
     assert fine < coarse / 5
     assert fine < 0.01 * kinetic0
 
 
 def test_transient_classic_slow_si_fast():
-    cl = transient_response(simulate("classic", "transient", 0.3, seed=0))
-    si = transient_response(simulate("si", "transient", 0.3, seed=0))
-    assert 0.020 <= cl.t95 <= 0.040
-    assert si.t95 <= 0.012
-    assert si.hold_torque == pytest.approx(-1.47, abs=0.15)  # gravity held at home
-    assert abs(cl.hold_torque) < 0.05  # counterbalanced
+    """The mechanism of claim 5: the Classic's slower current loop; how close each is to the paper's ~30 / ~10 ms
+    is a calibration target, re-measured over seeds in results/tables/calibration_targets.csv."""
+    cl = [transient_response(simulate("classic", "transient", 0.3, seed=s)) for s in (0, 1)]
+    si = [transient_response(simulate("si", "transient", 0.3, seed=s)) for s in (0, 1)]
+    assert np.mean([r.t95 for r in cl]) > 1.5 * np.mean([r.t95 for r in si])
+    assert 0.010 <= np.mean([r.t95 for r in cl]) <= 0.050
+    assert si[0].hold_torque == pytest.approx(-1.47, abs=0.15)  # gravity held at home
+    assert abs(cl[0].hold_torque) < 0.05  # counterbalanced
 
 
 def test_homing_si_returns_home_and_overshoots_classic_barely_moves():
@@ -137,15 +141,20 @@ def test_si_effort_is_noisier_than_classic_in_free_space():
         f = simulate(name, "freespace", 4.0, seed=1).frame
         resid = f[S.TAU].to_numpy() - f[S.GT_TAU_FREE].to_numpy()
         stats[name] = resid[:, 0].std()
-    assert stats["si"] > 3 * stats["classic"]
+    # the inferred sensing noises are 0.12 % / 0.05 % of full scale (× one calibrated scale for both arms), the
+    # Si's full scale is five times the Classic's, and the Si adds its PWM ripple
+    assert stats["si"] > 1.5 * stats["classic"]
 
 
 def test_ablation_switches_change_the_physics():
     base = simulate("si", "freespace", 2.0, seed=2)
     no_ripple = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(pwm_ripple=False))
     gff = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
-    noise = lambda r: (r.array(S.TAU) - r.array(S.GT_TAU_FREE))[:, 0].std()  # noqa: E731
-    assert noise(no_ripple) < 0.7 * noise(base)
+    # the ripple is in the reading only: the same arm motion, an effort reading off by the sampled triangle wave
+    np.testing.assert_array_equal(no_ripple.array(S.Q), base.array(S.Q))
+    ripple = base.array(S.TAU)[:, 0] - no_ripple.array(S.TAU)[:, 0]
+    amp = PSM.from_name("si").spec.ripple_amplitude[0]
+    assert 0.7 * amp / np.sqrt(3) < ripple.std() < 1.3 * amp / np.sqrt(3)
     err = lambda r: np.abs(r.array(S.QSP) - r.array(S.Q))[:, 1].mean()  # noqa: E731
     pd_only = PSM(dataclasses.replace(PSM.from_name("si").spec, ki=(0.0,) * 6))
     base_pd = simulate(pd_only, "freespace", 2.0, seed=2)

@@ -119,8 +119,10 @@ def test_effort_noise_grows_with_the_pid_gains():
     cl = PSM.from_name("classic", world).spec
     sp = traj.freespace(3.0, RATE, np.random.default_rng(7), teleop=TeleopParams(rest=False))
 
-    def noise(spec) -> float:
-        loop = ClosedLoop(PSM(spec), sp.q[0], [np.random.default_rng(8)], SimOptions(world=world, pwm_ripple=False))
+    quiet = dataclasses.replace(world, drive=dataclasses.replace(world.drive, sense_noise_scale=0.25))
+
+    def noise(spec) -> float:  # the current-sense noise at its lowest: what the gains add shows
+        loop = ClosedLoop(PSM(spec), sp.q[0], [np.random.default_rng(8)], SimOptions(world=quiet, pwm_ripple=False))
         return _hf(loop.run(sp.q[None], sp.qd[None])["tau"][0, 500:, 0], cutoff=30.0)
 
     assert noise(si) > 1.2 * noise(dataclasses.replace(si, kp=cl.kp, kd=cl.kd, ki=cl.ki))
@@ -151,7 +153,9 @@ def test_friction_drift_makes_two_runs_of_one_trajectory_differ():
         loop = ClosedLoop(psm, np.stack([sp.q[0]] * 2), [np.random.default_rng(i) for i in (2, 3)],
                           SimOptions(world=world))
         out = loop.run(np.stack([sp.q] * 2), np.stack([sp.qd] * 2))
-        return float(np.median(np.abs(out["tau"][0, :, :3] - out["tau"][1, :, :3])))
+        slow = butter(2, 2.0, fs=RATE, output="sos")  # the drift is slow: below 2 Hz, where sensing noise is small
+        diff = sosfiltfilt(slow, out["tau"][0, :, :3] - out["tau"][1, :, :3], axis=0)
+        return float(np.median(np.abs(diff)))
 
     assert spread(True) > 2 * spread(False)
 

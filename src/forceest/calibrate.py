@@ -247,6 +247,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "run":
             Path(args.storage).parent.mkdir(parents=True, exist_ok=True)
             rec = run(args.params, args.storage, args.workers, C.Budget(trials=args.trials))
+            for variant in sorted(Path(args.params).resolve().parent.glob("params/*.yaml")):
+                write_params(str(variant), rec["after"])  # every committed variant runs the calibrated world
             print(f"objective {rec['objective_before']:.3f} -> {rec['objective_after']:.3f}; wrote {RESULT}")
             return 0
         return check(args.params, Path(args.out))

@@ -35,8 +35,16 @@ def cmd_simulate(args) -> int:
             raise ValueError(f"--contact-q: {args.contact_q} is outside the {args.robot} "
                              f"joint limits {robot.lower.tolist()} .. {robot.upper.tolist()}")
         config = replace(config, contact_q=args.contact_q)
+    # a simulated row is ~90 float64 columns; Parquet rarely compresses noisy floats below half
+    io.check_space(out, 0.5 * 90 * 8 * args.duration * options.servo_rate + 5e6)
     rec = simulate(robot, args.kind, args.duration, args.seed, options, config)
-    write_parquet(rec, out)
+    try:
+        write_parquet(rec, out)
+    except OSError as exc:
+        if not io.disk_full(exc):
+            raise
+        raise RecordingError(out, "out", "room on its device to write the recording (the disk filled while "
+                             "writing; nothing was left behind)") from None
     print(f"wrote {out} ({len(rec.frame)} rows at {rec.rate_hz:g} Hz, {args.robot}, {args.kind})")
     return 0
 
@@ -153,6 +161,9 @@ def cmd_train(args) -> int:
         params.lstm = replace(params.lstm, epochs=args.epochs)
     out = Path(args.out)
     _check_model_out(out, args.force)
+    from forceest import io
+
+    io.check_space(out, 50e6)  # a default model folder is ~10 MB (the vector-search table and six networks)
     recs = _read_freespace(args.freespace, args.robot)
     rec = P.resample(concat_episodes(recs, list(args.freespace)), params.data.rate_hz)
     if len(rec.frame) < 3 * params.data.window:

@@ -101,6 +101,29 @@ def check_out_dir(path: str | os.PathLike) -> Path:
     return path
 
 
+def check_space(path: str | os.PathLike, need_bytes: float, what: str = "out") -> None:
+    """Fail before the work when the device that would hold ``path`` has less than ``need_bytes`` free."""
+    probe = Path(path).absolute()
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    if free < need_bytes:
+        raise RecordingError(path, what, f"about {need_bytes / 1e6:.0f} MB free on its device to write it "
+                             f"(only {free / 1e6:.0f} MB free under {probe}: free some space or write elsewhere)")
+
+
+#: errno values of a full device (ENOSPC) and of an exceeded quota (EDQUOT)
+DISK_FULL = (28, 122)
+
+
+def disk_full(exc: BaseException) -> bool:
+    """Whether ``exc`` is a write that failed for want of space (an OSError, or torch.save's RuntimeError)."""
+    if isinstance(exc, OSError):
+        return exc.errno in DISK_FULL
+    text = str(exc)
+    return isinstance(exc, RuntimeError) and ("file write failed" in text or "No space left" in text)
+
+
 @contextmanager
 def atomic(path: str | os.PathLike):
     """Yield a temporary sibling path; rename it onto ``path`` only if the block succeeds."""

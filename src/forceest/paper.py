@@ -67,7 +67,7 @@ TOLERANCE = {
 ROLE = {
     "table2_range": "calibration (operator stroke depth per robot)",
     "table2_rmse": "out-of-sample check (never used to tune simulator or estimators)",
-    "table2_baseline_rmse": "calibration (the measured-only and bias columns; pre-registered split below)",
+    "table2_baseline_rmse": "calibration (the measured-only and bias columns; the pre-registered split, chapter world)",
     "table1": "out-of-sample check",
     "transient": "calibration (current-loop time constants, Si gravity at home)",
     "homing": "calibration (homing offset, Stribeck velocity of joints 1–3)",

@@ -33,7 +33,7 @@ class BeyondChapter:
 
     def identified_summary_md(self) -> str:
         return _md(self._tab("identified_summary").rename(columns={
-            "identifiable_alone": "identifiable alone", "median_abs_rel_error_alone": "median |rel. error|",
+            "identifiable_alone": "identifiable alone", "median_abs_rel_error_alone": "median abs. rel. error",
             "median_abs_rel_error_friction": "… friction only"}), ".3g")
 
     def at_rest_md(self) -> str:
@@ -163,7 +163,8 @@ class BeyondChapter:
                          f"saw {self.params.transfer.freespace_s:g} s): " + "; ".join(refit) + ".")
         same = [k["unit"] for k in self.readings.keys("bias_refit_equals_matched", "yes")]
         if same:
-            lines.append(f"The bias re-fitted on the shortest size equals the matched fit on unit(s) {', '.join(same)} "
+            units = "unit" if len(same) == 1 else "units"
+            lines.append(f"The bias re-fitted on the shortest size equals the matched fit on {units} {', '.join(same)} "
                          "to all digits: the near-static samples it averages all lie in that first stretch of the "
                          "recording.")
         return "\n".join(f"- {x}" for x in lines)

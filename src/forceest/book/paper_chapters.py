@@ -43,12 +43,13 @@ class PaperChapters:
     def comparison_md(self) -> str:
         df = self.comparison[self.comparison["paper"].notna()].copy()
         df["ours"] = df["ours"].astype(float)
+        df["ratio"] = [("—" if pd.isna(v) else f"{v:.2f}") for v in df["ratio"]]  # no ratio to a paper value of 0
         return _md(df[["item", "paper", "ours", "ratio", "role"]])
 
     def headline_text(self) -> str:
         h = self.headline
         return (f"{h['out_of_sample_hold']} of {h['out_of_sample_total']} out-of-sample claims hold; "
-                f"{h['calibration_reached']} of {h['calibration_total']} calibration targets reached")
+                f"{h['calibration_reached']} of {h['calibration_total']} calibration claims (5–6) reached")
 
     def claims_md(self, role: str) -> str:
         df = self.claims[self.claims["role"] == role].copy()

@@ -16,22 +16,25 @@ WHY = {
     "COM — one lumped pitch body cannot give the authors' bias and their Table II at once",
     "Si free-space torque ranges": "the ranges were seen during the dVRK's identification runs, excitation "
     "trajectories faster and wider than teleoperation; our operator is declared (workspace, speeds, rests) and "
-    "never fitted, so the ranges of its motion stay below those of an excitation run",
+    "never fitted, so the ranges of the pitch and insertion stay below those of an excitation run (the yaw's, "
+    "which gravity drives through the calibrated pitch COM, need not)",
     "Classic effort noise": "the real runs behind the target are excitation trajectories that never rest, while a "
     "third of our free space is at rest, where stiction holds the encoder still and the PID adds no noise; the "
     "sensing-noise scale stops at what the other targets tolerate",
-    "claims 5–6": "the homing settles faster than ~0.2 s: the calibrated Stribeck peak went to its lower bound "
+    "claims 5–6": "the homing settles faster than ~0.2 s: the calibrated Stribeck peak ended near its lower bound "
     "(other targets prefer little stiction), and the settling time is what stiction sets",
-    "Table II range column": "the contact depths raise the force range and the baselines' errors together; the "
-    "real Classic's measured-only and bias errors are 8–10 % of its range, ours 1–2 % at any depth, so no depth "
-    "reaches both (something that scales the Classic's error but not its force is still missing: the "
-    "identification's constant friction offsets, left out because the Classic holds ~0 at home, are a candidate)",
+    "Table II range column": "the contact depths raise the force range and the baselines' errors together, and on "
+    "the Classic our measured-only and bias errors are a smaller share of the range than the paper's at any depth, "
+    "so no depth reaches both (something that scales the Classic's error but not its force is still missing: the "
+    "identification's constant friction offsets, left out because the Classic holds ~0 at home, are a candidate); "
+    "the loop's 20 s contact sets hold few strokes, so their ranges scatter widely between seeds",
     "Table II measured_only column": "see the range column: on the Classic the error the real arm shows at rest "
     "is missing; on the Si the measured-only error is the gravity of the pitch and insertion, shared with the bias "
     "vectors",
-    "Table II bias column": "as the measured-only column: the Classic's bias error is ~1.5 N on the real arm, ~0.6 N "
-    "here — the residual the bias vector cannot remove is larger on the real arm",
-    "Classic repeatability": "",
+    "Table II bias column": "as the measured-only column on the Classic; on the Si the bias error along z is the "
+    "insertion's and the pitch's gravity at the contact pose, which one constant bias vector removes only where it "
+    "was measured — its size follows the calibrated masses, which the bias vectors and the measured-only cells pull "
+    "apart",
 }
 
 
@@ -43,9 +46,8 @@ class WorldChapter:
         """Every calibration target of the pre-registered split, with its tolerance and source."""
         from forceest import paper
 
-        rows = [{"target": f"`{k}`", "paper": t.value, "compared as": "log ratio" if t.kind == "log" else "difference",
-                 "reached within": f"±{paper.REACH:.0%}" if t.kind == "log" else
-                 f"±max({paper.REACH:.0%}, {t.floor:g})", "group": t.group, "source": t.source}
+        rows = [{"target": f"`{k}`", "paper": t.value, "reached within": "×/÷ 1.2 (log ratio)" if t.kind == "log"
+                 else f"±max(20 %, {t.floor:g})", "source": t.source}
                 for k, t in paper.CALIBRATION_TARGETS.items()]
         return _md(pd.DataFrame(rows), floatfmt=".4g")
 
@@ -93,11 +95,14 @@ class WorldChapter:
         return str(self._tab("calibration")["source"].iloc[0])
 
     def calibration_targets_md(self) -> str:
+        """The re-measured targets; the tolerance as the objective uses it (±20 % for positive targets, compared
+        as a log ratio; ± an absolute value for signed ones)."""
         df = self._tab("calibration_targets")
         df["95 % CI (seeds)"] = [f"[{lo:.4g}, {hi:.4g}]" for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
         df["reached"] = df["reached"].map({True: "yes", False: "**no**"})
-        return _md(df[["target", "paper", "ours", "95 % CI (seeds)", "tolerance", "reached", "group"]],
-                   floatfmt=".4g")
+        df["within"] = [f"±{t:.3g}" if k == "signed" else "×/÷ 1.2" for k, t in zip(df["kind"], df["tolerance"],
+                                                                                      strict=True)]
+        return _md(df[["target", "paper", "ours", "95 % CI (seeds)", "within", "reached"]], floatfmt=".4g")
 
     def calibration_count(self) -> str:
         """'N of M' calibration targets reached on the fresh seeds (the table's ``reached`` column)."""

@@ -32,7 +32,13 @@ def save_model(folder: str | Path, estimators: dict, *, robot: str, rate_hz: flo
 
     with io.atomic_dir(folder, replace=replace) as tmp:
         for name, est in estimators.items():
-            est.save(tmp / name)
+            try:
+                est.save(tmp / name)
+            except (OSError, RuntimeError) as exc:
+                if not io.disk_full(exc):
+                    raise
+                raise ModelError(folder, "out", f"room on its device to write the model ({name} failed: the disk "
+                                 "is full; nothing was left behind, the old model, if any, is untouched)") from None
         files = {p.relative_to(tmp).as_posix(): io.sha256(p) for p in sorted(tmp.rglob("*")) if p.is_file()}
         manifest = {"schema": MODEL_SCHEMA, "robot": robot, "rate_hz": float(rate_hz),
                     "methods": list(estimators), "forceest": forceest.__version__, "files": files,
