@@ -1,6 +1,6 @@
-# forceest — every knob of `dvc repro`. Each key is documented in src/forceest/config.py.
-# Default variant: runs end to end in ~15–16 min on 2 CPU cores (measured 994 s, see README) (less data and
-# fewer epochs than the paper; the book says so). Variants: params/smoke.yaml, params/paper.yaml.
+# forceest — every knob of `dvc repro`. Each key is documented in src/forceest/config.py (world: in world.py).
+# Default variant: ~19 min from a fresh clone on 2 CPU cores, install included (measured 1142 s, see README) (less
+# data and fewer epochs than the paper; the book says so). Variants: params/smoke.yaml, params/paper.yaml.
 variant: default
 seed: 0
 robots: [classic, si]
