@@ -261,7 +261,7 @@ def test_the_book_prints_the_transfer_verdicts(context):
             "(within 5 % at 30 s only); hybrid 1.20× / 1.30× (not within 5 % at any size).") in text
     assert ("lstm 1.00× / 1.05× (within 5 % of matched at every size); hybrid 1.06× / 1.01× (within 5 % at 120 s "
             "only)") in text
-    assert "equals the matched fit on unit(s) B to all digits" in text
+    assert "equals the matched fit on unit B to all digits" in text
 
 
 def test_the_book_prints_the_sensitivity_readings(context):
