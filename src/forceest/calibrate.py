@@ -52,7 +52,7 @@ def _to_unit(values: dict[str, float]) -> dict[str, float]:
 
 
 def _storage(url: str):
-
+    """Optuna storage for ``url``: a journal file on one machine, or a database URL for several."""
     if "://" in url:
         return url  # an RDB URL: workers on several machines
     from optuna.storages import JournalStorage

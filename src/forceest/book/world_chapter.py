@@ -150,9 +150,12 @@ class WorldChapter:
                 "before calibration) and the best so far. Data: `results/calibration/fig_calibration.csv`.\n```\n")
 
     def world_record(self) -> dict:
-        from forceest import world as W
+        """The committed calibration record, read once per book (the chapter asks for it seven times)."""
+        if not hasattr(self, "_world_record"):
+            from forceest import world as W
 
-        return W.calibration_record() or {}
+            self._world_record = W.calibration_record() or {}
+        return self._world_record
 
     def world_switches(self) -> str:
         w = self.params.world
