@@ -68,7 +68,7 @@ class BeyondChapter:
         v = ", ".join(f"{x * 1000:g}" for x in s.stribeck_velocity[:3])
         dt = 1.0 / 1000.0  # the servo period
         c = ", ".join(f"{x / dt:g}" for x in s.encoder_resolution[:3])
-        return (f"its tanh switches sign over a Stribeck velocity of {v} mrad/s (joints 1, 2; mm/s for the "
+        return (f"its Stribeck peak decays over a Stribeck velocity of {v} mrad/s (joints 1, 2; mm/s for the "
                 f"insertion), while one encoder count per 1 ms servo period already reads as {c} rad/s (m/s)")
 
     def model_based_text(self) -> str:
