@@ -17,6 +17,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/io.py
     - src/forceest/names.py
+    - src/forceest/study_params.py
     - src/forceest/world.py
     outs:  # cached like every output, so that `dvc pull` restores them with the rest
     - results/params.ok
@@ -53,6 +54,7 @@ stages:
     - src/forceest/report/figures.py
     - src/forceest/robots
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     params:
     - variant
@@ -84,6 +86,7 @@ stages:
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
+      - src/forceest/study_params.py
       - src/forceest/world.py
       params:
       - seed
@@ -126,6 +129,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/study_params.py
       - src/forceest/world.py
       - data/raw/${item}_freespace.parquet
       - data/raw/${item}_contact.parquet
@@ -172,6 +176,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/study_params.py
       - src/forceest/world.py
       - data/prepared/${item}
       params:
@@ -212,6 +217,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/study_params.py
       - src/forceest/world.py
       - data/prepared/${item}
       - models/${item}
@@ -248,6 +254,7 @@ stages:
       - src/forceest/pipeline.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/study_params.py
       - src/forceest/world.py
       - results/estimates/${item}.parquet
       params:
@@ -280,6 +287,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - data/raw
     params:
@@ -322,6 +330,7 @@ stages:
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
+      - src/forceest/study_params.py
       - src/forceest/world.py
       params:
       - seed
@@ -367,6 +376,7 @@ stages:
       - src/forceest/report/readings.py
       - src/forceest/robots
       - src/forceest/runner.py
+      - src/forceest/study_params.py
       - src/forceest/world.py
       - results/estimates/${item}.parquet
       params:
@@ -404,6 +414,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     params:
     - seed
@@ -424,6 +435,59 @@ stages:
     outs:
     - results/transfer
     - results/notebooks/11_transfer.ipynb
+
+  curve:
+    # the NN's learning curve: Table II's RMSE against free-space minutes and epochs, over replicates
+    foreach: ${robots}
+    do:
+      cmd: >-
+        python -m forceest.runner --stage curve@${item} notebooks/12_curve.ipynb results/notebooks/12_curve_${item}.ipynb
+        -p robot ${item}
+      deps:
+      - results/params.ok
+      - notebooks/12_curve.ipynb
+      - src/forceest/__init__.py
+      - src/forceest/analysis/__init__.py
+      - src/forceest/analysis/curve.py
+      - src/forceest/calibration.json
+      - src/forceest/compute.py
+      - src/forceest/config.py
+      - src/forceest/data/__init__.py
+      - src/forceest/data/preprocess.py
+      - src/forceest/data/schema.py
+      - src/forceest/errors.py
+      - src/forceest/estimation.py
+      - src/forceest/estimators
+      - src/forceest/filters.py
+      - src/forceest/forces.py
+      - src/forceest/io.py
+      - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
+      - src/forceest/pipeline.py
+      - src/forceest/robots
+      - src/forceest/runner.py
+      - src/forceest/sim
+      - src/forceest/study_params.py
+      - src/forceest/world.py
+      - data/prepared/${item}/contact.parquet
+      params:
+      - seed
+      - curve
+      - sim.episode_s
+      - sim.contact_s
+      - sim.gravity_feedforward
+      - sim.pwm_ripple
+      - world
+      - data
+      - lstm
+      - baselines
+      - model_based
+      - forces
+      - filter.k
+      outs:
+      - results/curve/${item}.csv
+      - results/notebooks/12_curve_${item}.ipynb
 
   report:
     cmd: >-
@@ -455,6 +519,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/readings.py
     - src/forceest/report/sensitivity.py
@@ -462,18 +527,27 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/filtered
     - results/analysis.json
     - results/sensitivity
     - results/tradeoff
     - results/transfer
+    - results/curve
     - models
     - data/prepared
     params:
     - robots
     - seed
     - filter.k
+    - curve
+    - sim.freespace_s
+    - lstm.epochs
+    - lstm.val_every
+    - model_based.hybrid_epochs
+    - data.window
+    - data.rate_hz
     outs:
     - results/tables
     - results/paper_comparison.csv
@@ -512,6 +586,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -519,6 +594,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - data/raw
     params:
@@ -559,6 +635,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -566,6 +643,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - models
     - data/raw
@@ -609,6 +687,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -616,6 +695,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/filtered
     params:
@@ -658,6 +738,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -665,6 +746,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/filtered
     params:
@@ -707,6 +789,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -714,6 +797,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - data/raw
     - results/analysis.json
@@ -757,6 +841,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -764,6 +849,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - data/raw
     - results/analysis.json
@@ -807,6 +893,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -814,6 +901,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/analysis.json
     params:
@@ -854,6 +942,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -861,6 +950,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/sensitivity
     params:
@@ -901,6 +991,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -908,6 +999,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/tradeoff
     - results/estimates  # only the data source, for the title
@@ -949,6 +1041,7 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -956,6 +1049,7 @@ stages:
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/transfer
     params:
@@ -966,6 +1060,56 @@ stages:
     - results/notebooks/09_figure_fig10_transfer.ipynb
     plots:
     - results/figures/fig10_transfer.csv
+  fig11_curve:
+    cmd: >-
+      python -m forceest.runner --stage fig11_curve notebooks/09_figure.ipynb results/notebooks/09_figure_fig11_curve.ipynb
+      -p name fig11_curve
+    deps:
+    - notebooks/09_figure.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
+    - src/forceest/compute.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/numbers.py
+    - src/forceest/paper.py
+    - src/forceest/pipeline.py
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/tables.py
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/sim
+    - src/forceest/study_params.py
+    - src/forceest/world.py
+    - results/tables/curve_points.csv
+    - results/tables/curve_fit.csv
+    params:
+    - robots
+    outs:
+    - results/figures/fig11_curve.png
+    - results/figures/fig11_curve.svg
+    - results/notebooks/09_figure_fig11_curve.ipynb
+    plots:
+    - results/figures/fig11_curve.csv
   book:
     # The HTML is not hashed into dvc.lock: its provenance page names the commit it was built from,
     # which no run can know in advance. The manifest (sha256 of every rendered source but that page)
@@ -1007,6 +1151,7 @@ stages:
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/robots
+    - src/forceest/study_params.py
     - src/forceest/world.py
     - results/pipeline.yaml
     - results/calibration
@@ -1033,6 +1178,7 @@ stages:
     - model_based
     - tradeoff
     - transfer
+    - curve
     - world
     outs:
     - book/_build/manifest.json

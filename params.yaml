@@ -1,4 +1,4 @@
-# forceest — every knob of `dvc repro`. Each key is documented in src/forceest/config.py (world: in world.py).
+# forceest — every knob of `dvc repro`. Each key is documented in src/forceest/config.py (studies: study_params.py; world: world.py).
 # Default variant: its measured fresh-clone time is in README.md, Variants (one figure, one place) (less
 # data and fewer epochs than the paper; the book says so). Variants: params/smoke.yaml, params/paper.yaml.
 variant: default
@@ -69,6 +69,13 @@ transfer:                 # beyond the paper: two simulated units, masses and fr
   freespace_s: 60
   finetune_s: [30, 120, 300]
   finetune_steps: 16       # gradient steps (windows, batch 1) of each fine-tuning, whatever its data
+curve:                    # the NN's learning curve (free-space minutes x epochs, replicates); params/curve.yaml: to 20 min
+  minutes: [0.75, 1.5]       # sizes fitted [min], beside the main run's sim.freespace_s (the cheap points)
+  replicates: 3              # free-space recordings (and network seeds) per size
+  epochs: [10, 20, 30, 40, 50, 60]   # NN budgets of the epoch axis
+  epoch_minutes: 0.75        # the size the epoch axis is measured at
+  paper_minutes: 50          # extrapolated to: the paper's free space per robot [min]
+  paper_epochs: 1000         # and its epochs
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

@@ -8,7 +8,7 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries;
 7. the six-joint LSTM fit of one robot: worker processes against the first implementation, idle and loaded;
 6. bf16 autocast against fp32 LSTM training (throughput, validation RMSE), and the paper variant's
-   time per joint-epoch;
+   time per joint-epoch; the train stage's CPU projection against the fit it projects (``--only proj``);
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
 """
@@ -352,13 +352,43 @@ def bench_fit(quick: bool) -> list[tuple]:
     return out
 
 
+def bench_projection(quick: bool) -> list[tuple]:
+    """The train stage's CPU projection (one step timed, scaled linearly) against the fit it projects, and what
+    it projects for the paper variant (50 min, 1000 epochs, full batch) against a timed full-batch step."""
+    from forceest.config import Params
+    from forceest.data.preprocess import resample, split, windows
+    from forceest.estimators.lstm import LSTMEstimator
+    from forceest.sim import simulate
+
+    p = Params()
+    rec = resample(simulate("si", "freespace", 60.0 if quick else 120.0, 0), p.data.rate_hz)
+    parts = split(rec, (0.8, 0.1, 0.1), p.data.window)
+    n = len(windows(parts.train, p.data.window)[0])
+    epochs = 5 if quick else 20
+    est = LSTMEstimator(hidden=p.lstm.hidden, head=p.lstm.head, epochs=epochs, batch=p.lstm.batch, lr=p.lstm.lr,
+                        val_every=epochs, patience=epochs, window=p.data.window, progress=False, threads=2)
+    proj = est.projected_seconds(n)
+    t0 = time.perf_counter()
+    est.fit(parts.train, parts.val)
+    actual = time.perf_counter() - t0
+    paper = LSTMEstimator(hidden=p.lstm.hidden, head=p.lstm.head, epochs=1000, batch=32764, window=p.data.window,
+                          progress=False, threads=2)
+    pp = paper.projected_seconds(480)
+    return [(f"train-stage projection, Si, {n} windows × {epochs} epochs × 6 joints, 2 workers",
+             f"{proj['seconds']:.0f} s projected", f"{actual:.0f} s measured (incl. validation): "
+             f"measured / projected = {actual / proj['seconds']:.2f}"),
+            ("train-stage projection for the paper variant (480 windows, 1000 epochs, 2 workers)",
+             f"{pp['seconds'] / 3600:.1f} h projected", f"{pp['ms_per_window_epoch']:.1f} ms per window-epoch "
+             "(4-window steps, scaled linearly; the full-batch row above times the real step)")]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
-    ap.add_argument("--only", choices=["sim", "train", "fit", "bf16", "stream", "vs", "io"], default=None)
+    ap.add_argument("--only", choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io"], default=None)
     args = ap.parse_args()
     parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
-             "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity}
+             "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity}
     rows = []
     for key, fn in parts.items():
         if args.only in (None, key):

@@ -25,6 +25,8 @@ sensitivity:
   epochs_x: [0.5, 1.0, 2.0, 4.0]
 tradeoff: {k_max: 60}
 transfer: {robot: si, spread: 0.1, freespace_s: 300, finetune_s: [30, 120, 300], finetune_steps: 120}
+curve: {minutes: [2.5, 10.0, 25.0], replicates: 2, epochs: [100, 300, 1000],
+        epoch_minutes: 10.0, paper_minutes: 50, paper_epochs: 1000}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted

@@ -27,7 +27,8 @@ pytestmark = pytest.mark.slow
 
 TABLES = ("table1_filter", "table2_benchmark", "table3_pid_gains", "table2_extended_wide")
 FIGURES = ("fig1_setup", "fig2_lstm", "fig3_filter", "fig4_methods", "fig5_transient",
-           "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity", "fig9_filters", "fig10_transfer")
+           "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity", "fig9_filters", "fig10_transfer",
+           "fig11_curve")
 OUTPUTS = ("data", "models", "results", "book/_build", "book/generated", ".dvc/cache")
 
 
@@ -196,6 +197,40 @@ def test_each_stage_loaded_only_code_it_declares(smoke_repo):
     assert checked >= 20
 
 
+def test_the_learning_curve_has_every_point_a_law_and_its_section_in_the_book(smoke_repo):
+    """Issue 22: every (robot, replicate, size, method) of the smoke variant's curve, the NN at every budget of
+    its epoch axis, the main run's cell as a point of the same curve (equal to Table II's), a law per robot with
+    its interval and the paper's cell beside it, and the comparison page's section with the figure, the tables
+    and the statement of what this build did not run."""
+    import yaml
+
+    from forceest.names import TRANSFER_METHODS
+
+    raw = yaml.safe_load((smoke_repo / "params.yaml").read_text())
+    cp = raw["curve"]
+    tab = smoke_repo / "results" / "tables"
+    pts = pd.read_csv(tab / "curve_points.csv", dtype={"replicate": str})
+    cur = pts[pts["replicate"] != "main"]
+    per = cur[cur["data_axis"]].groupby(["robot", "method", "minutes"])["replicate"].nunique()
+    assert len(per) == 2 * len(TRANSFER_METHODS) * len(cp["minutes"]) and (per == cp["replicates"]).all()
+    ep = cur[cur["epoch_axis"]]
+    assert set(ep["epochs"]) == set(cp["epochs"]) | {raw["lstm"]["epochs"]}
+    assert set(ep["minutes"]) == {cp["epoch_minutes"]}
+    t2 = pd.read_csv(tab / "table2_benchmark.csv").set_index("row")
+    main = pts[(pts["replicate"] == "main") & (pts["method"] == "lstm")].set_index("robot")["rmse"]
+    assert main["classic"] == pytest.approx(t2.loc["Ave Cls", "lstm"], abs=1e-12)
+    assert main["si"] == pytest.approx(t2.loc["Ave Si", "lstm"], abs=1e-12)
+    fits = pd.read_csv(tab / "curve_fit.csv")
+    nn = fits[(fits["method"] == "lstm") & (fits["axis"] == "minutes")].set_index("robot")
+    assert set(nn.index) == {"classic", "si"} and (nn["ci_low"] <= nn["ci_high"]).all()
+    assert list(nn.loc[["classic", "si"], "paper"]) == [0.96, 2.16]
+    page = _text((smoke_repo / "book" / "_build" / "html" / "generated" / "comparison.html").read_text())
+    assert "the training budget (a learning curve)" in page and "fig11_curve" in page
+    assert f"Not run here: sizes above {max(cp['minutes']):g} min" in page and "params/curve.yaml" in page
+    for robot in ("Classic", "Si"):
+        assert f"{robot}, NN, 50 min of free space" in page, robot
+
+
 def test_repro_makes_every_declared_output(smoke_repo):
     res = smoke_repo / "results"
     for t in TABLES:
@@ -354,8 +389,10 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
     ran = set(re.findall(r"Running stage '([^']+)'", out))
     # the sensitivity sweep scores the Si NN after the same SMA, so it depends on filter.k too
     # so does the transfer study (its scores after the SMA); the filter study keeps the paper's k = 30
+    # and the learning curve (Table II's protocol: the Si NN after the SMA)
     assert ran == {"params", "filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "transfer",
-                   "report", "fig3_filter", "fig4_methods", "fig8_sensitivity", "fig10_transfer", "book"}, ran
+                   "curve@classic", "curve@si", "report", "fig3_filter", "fig4_methods", "fig8_sensitivity",
+                   "fig10_transfer", "fig11_curve", "book"}, ran
     assert table2.read_text() != before  # k changed the NN column
     _run(["dvc", "repro"], smoke_repo)  # back to k = 30
     assert table2.read_text() == before  # same params and seed → the same table, byte for byte

@@ -99,7 +99,15 @@ def tables() -> dict[str, pd.DataFrame]:
     filters = filters_table()
     return {"model_based_at_rest": at_rest_table(), "table2_extended": extended_table(), "filters": filters,
             "filters_reading": R.filters_reading(filters), "unit_transfer": transfer_table(),
-            "sensitivity_reading": sensitivity_table(), "table1_filter": table1()}
+            "sensitivity_reading": sensitivity_table(), "table1_filter": table1(), "curve_fit": curve_fit_table()}
+
+
+def curve_fit_table() -> pd.DataFrame:
+    """The NN's law on both robots along minutes, and a model-based row (no reading)."""
+    base = {"axis": "minutes", "value": 1.0, "ci_low": 0.8, "ci_high": 1.2, "x_at": 50.0, "largest_measured": 2.0}
+    return pd.DataFrame([{**base, "robot": "classic", "method": "lstm", "paper": 0.96},
+                         {**base, "robot": "si", "method": "lstm", "paper": 2.16},
+                         {**base, "robot": "si", "method": "model_based", "paper": float("nan")}])
 
 
 def _by_key(df: pd.DataFrame, reading: str) -> pd.DataFrame:
@@ -215,7 +223,7 @@ def test_readings_has_one_row_per_reading_with_its_rule_and_survives_the_csv(tmp
     assert list(out.columns) == list(R.COLUMNS)
     assert not out.duplicated(["reading", "key"]).any() and out["rule"].str.len().gt(0).all()
     assert set(out["reads"]) <= set(R.INPUTS)
-    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2
+    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2
     path = tmp_path / "readings.csv"
     out.to_csv(path, index=False)
     back = pd.read_csv(path)

@@ -43,6 +43,15 @@ def pinned_env() -> dict[str, str]:
     return {**THREAD_PINS, **isa_env()}
 
 
+def _quit(signum: int, _frame) -> None:
+    os._exit(128 + signum)
+
+
 def pin_process(values: dict[str, str]) -> None:
-    """Set ``values`` in this process's environment: a worker's first act, before it loads torch."""
+    """Set ``values`` in this process's environment: a worker's first act, before it loads torch. On SIGINT
+    (Ctrl-C, or a Jupyter kernel's shutdown) a worker exits at once and quietly: its job is its parent's to
+    report; before, each worker printed a KeyboardInterrupt traceback at the end of every train stage."""
+    import signal
+
+    signal.signal(signal.SIGINT, _quit)
     os.environ.update(values)

@@ -10,6 +10,14 @@ from typing import Any, get_type_hints
 
 from forceest import world as _world
 from forceest.io import short
+from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
+    CurveParams,
+    SensitivityParams,
+    TradeoffParams,
+    TransferParams,
+    validate_curve,
+    validate_studies,
+)
 
 
 class ConfigError(ValueError):
@@ -103,40 +111,6 @@ class FilterParams:
 
 
 @dataclass
-class SensitivityParams:
-    """The sensitivity sweep (``results/sensitivity``): one factor at a time, smaller sizes."""
-
-    freespace_s: float = 60.0  #: the sweep's free-space data per level [s] (main pipeline: sim.freespace_s)
-    contact_s: float = 30.0  #: the sweep's contact set per level [s]
-    epochs: int = 10  #: the sweep's LSTM epochs at the base level
-    batch: int = 1  #: the sweep's windows per batch (same cost per epoch as larger batches on a CPU, more steps)
-    si_friction: list = field(default_factory=lambda: [0.25, 1.0, 2.0])  #: × Si Coulomb friction (joints 1–3)
-    sense_noise: list = field(default_factory=lambda: [0.5, 1.0, 2.0])  #: × current-sense noise
-    contact_speed: list = field(default_factory=lambda: [0.25, 1.0, 4.0])  #: × operator stroke rate in contact
-    ft_calibration_deg: list = field(default_factory=lambda: [0.0, 0.25, 2.0])  #: sensor-frame calibration error [deg]
-    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 10.0])  #: free-space data [min], equal steps
-    epochs_x: list = field(default_factory=lambda: [0.5, 1.0, 4.0])  #: × the sweep's LSTM epochs
-
-
-@dataclass
-class TradeoffParams:
-    """Beyond the paper: the post-filter's accuracy–latency trade-off (``results/tradeoff``)."""
-
-    k_max: int = 60  #: longest SMA of the sweep [samples]; the other families span the same delays
-
-
-@dataclass
-class TransferParams:
-    """Beyond the paper: unit-to-unit transfer (``results/transfer``), at the sensitivity sweep's sizes."""
-
-    robot: str = "si"  #: the robot whose two simulated units are compared
-    spread: float = 0.1  #: unit B's link masses and friction differ from unit A's by ± this fraction
-    freespace_s: float = 60.0  #: free space each unit's estimators are fitted on [s]
-    finetune_s: list = field(default_factory=lambda: [30.0, 120.0, 300.0])  #: new-unit free space to fine-tune on [s]
-    finetune_steps: int = 16  #: gradient steps (windows, batch 1) of each fine-tuning, whatever its data
-
-
-@dataclass
 class Params:
     """The whole ``params.yaml``."""
 
@@ -154,6 +128,7 @@ class Params:
     sensitivity: SensitivityParams = field(default_factory=SensitivityParams)
     tradeoff: TradeoffParams = field(default_factory=TradeoffParams)
     transfer: TransferParams = field(default_factory=TransferParams)
+    curve: CurveParams = field(default_factory=CurveParams)
 
 
 def _build(cls, values: Any, where: str, path: str):
@@ -207,11 +182,6 @@ def _checker(path: str):
     def bad(key, expected, got):
         raise ConfigError(f"{path}: {key}: expected {expected}, got {short(got)}")
     return bad
-
-
-def _positive_levels(levels, upper: float = float("inf")) -> bool:
-    return bool(levels) and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v < upper
-                                for v in levels)
 
 
 def _validate_run(p: Params, bad) -> None:
@@ -277,44 +247,13 @@ def _validate_methods(p: Params, bad) -> None:
         bad("filter.k", "a window of at least 1 sample", p.filter.k)
 
 
-def _validate_studies(p: Params, bad) -> None:
-    """sensitivity.*, tradeoff.*, transfer.*"""
-    from forceest.names import ROBOTS
-
-    sp = p.sensitivity
-    if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1 and sp.batch >= 1):
-        bad("sensitivity.freespace_s / contact_s / epochs / batch", "positive sizes",
-            (sp.freespace_s, sp.contact_s, sp.epochs, sp.batch))
-    for key in ("si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min", "epochs_x"):
-        if not _positive_levels(getattr(sp, key)):
-            bad(f"sensitivity.{key}", "a non-empty list of non-negative numbers", getattr(sp, key))
-    if not 30 <= p.tradeoff.k_max <= 200:
-        bad("tradeoff.k_max", "an SMA length in [30, 200] (the paper's k = 30 is the reference; the latency "
-            "search stops at 200 samples)", p.tradeoff.k_max)
-    tp = p.transfer
-    if tp.robot not in ROBOTS:
-        bad("transfer.robot", f"one of {ROBOTS}", tp.robot)
-    if not 0 < tp.spread < 1:
-        bad("transfer.spread", "a fraction in (0, 1)", tp.spread)
-    if not (tp.freespace_s > 0 and tp.finetune_steps >= 1):
-        bad("transfer.freespace_s / finetune_steps", "positive sizes", (tp.freespace_s, tp.finetune_steps))
-    if not _positive_levels(tp.finetune_s, 1e5) or min(tp.finetune_s) <= 0:
-        bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
-    window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted
-    if min(tp.finetune_s) < window_s:
-        bad("transfer.finetune_s", f"durations of at least one LSTM window (data.window / data.rate_hz = "
-            f"{window_s:g} s)", tp.finetune_s)
-    if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
-        bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
-            "and below 1e5 s", tp.freespace_s)
-
-
 def validate(p: Params, path: str = "params.yaml") -> Params:
     """Range checks that types alone cannot express: the run and its data, the methods, the studies."""
     bad = _checker(path)
     _validate_run(p, bad)
     _validate_methods(p, bad)
-    _validate_studies(p, bad)
+    validate_studies(p, bad)
+    validate_curve(p, bad)
     _world.validate(p.world, bad)
     return p
 

@@ -23,6 +23,11 @@ EXTENDED_METHODS = (*PAPER_METHODS, "vector_search_scaled", "model_based", "hybr
 TRANSFER_METHODS = (*PAPER_METHODS, "model_based", "hybrid")
 
 
+#: the prefix of a line a stage prints for the person watching, never for the record (a measured time, an
+#: estimate): the runner drops such lines from the executed notebook it keeps
+VOLATILE = "[forceest, not kept] "
+
+
 def source_label(sources: Iterable[str | None]) -> str:
     """``"sim"`` when every recording is simulated, ``"real"`` when none is, ``"mixed"`` otherwise."""
     kinds = {"sim" if s == "sim" else "real" for s in sources}
@@ -38,11 +43,16 @@ SEED_STREAMS = {
     "sensitivity_freespace": 100, "sensitivity_contact": 101,
     # the unit-to-unit study (both units get the same draws)
     "transfer_freespace": 200, "transfer_contact": 201,
+    # the learning curve's free-space recordings, one per replicate
+    "curve_freespace": 300,
 }
+#: replicate r of a stream is offset by r × this (far above any run seed's 10 · seed + offset)
+REPLICATE_STRIDE = 1_000_000
 
 
-def stream_seed(seed: int, stream: str) -> int:
-    """The seed of one named stream of the run seed ``seed`` (see :data:`SEED_STREAMS`)."""
+def stream_seed(seed: int, stream: str, replicate: int = 0) -> int:
+    """The seed of one named stream of the run seed ``seed`` (see :data:`SEED_STREAMS`); ``replicate``: the
+    r-th independent draw of that stream (a study's replicates; 0 is the stream itself)."""
     if stream not in SEED_STREAMS:
         raise KeyError(f"seed stream: expected one of {sorted(SEED_STREAMS)}, got {stream!r}")
-    return 10 * int(seed) + SEED_STREAMS[stream]
+    return 10 * int(seed) + SEED_STREAMS[stream] + REPLICATE_STRIDE * int(replicate)

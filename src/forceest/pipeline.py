@@ -119,10 +119,15 @@ def train_robot(params: Params, robot: str, root: Path = Path("."), progress: bo
     val = load_prepared(root, robot, "val")
     test = load_prepared(root, robot, "test")
     from forceest.estimation import fit_estimators
+    from forceest.estimators.factory import project_training
 
+    projected = project_training(params, train, robot)
     summary = fit_estimators(params, train, val, Path(root) / "models" / robot, test, progress)
-    io.write_json(Path(root) / "results" / "timings" / f"fit_{robot}.json",
-                  {k: round(v, 2) for k, v in summary.pop("fit_seconds").items()})
+    fit_s = {k: round(v, 2) for k, v in summary.pop("fit_seconds").items()}
+    io.write_json(Path(root) / "results" / "timings" / f"fit_{robot}.json", fit_s)
+    if projected is not None:  # the estimate beside what it estimated (timings: never a stage's output)
+        io.write_json(Path(root) / "results" / "timings" / f"projection_{robot}.json",
+                      {**projected, "actual_s": {k: fit_s.get(k) for k in ("lstm", "hybrid")}})
     return summary
 
 
@@ -201,7 +206,51 @@ def transfer_stage(params: Params, root: Path = Path(".")) -> Path:
     return io.write_csv(root / "results" / "transfer" / "unit_transfer.csv", df)
 
 
+def curve_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
+    """The NN's learning curve of one robot, scored on its main contact set → results/curve/{robot}.csv."""
+    from forceest.analysis import curve
+
+    root = Path(root)
+    timings: dict = {}
+    df = curve.run(params, robot, load_prepared(root, robot, "contact"), timings)
+    io.write_json(root / "results" / "timings" / f"curve_points_{robot}.json", timings)
+    return io.write_csv(root / "results" / "curve" / f"{robot}.csv", df)
+
+
 # --- report -----------------------------------------------------------------------------------
+
+def _study_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> None:
+    """The report's tables of the studies: the sensitivity sweep, the filter study, unit-to-unit transfer, the
+    learning curve, the model-based baseline's parameters and the calibration stage's tables."""
+    res, tab = root / "results", root / "results" / "tables"
+    # the sensitivity sweep: one table and its computed reading (Fig. 8 is its own stage)
+    from forceest.report import sensitivity as sens
+
+    sweep = pd.concat([pd.read_csv(res / "sensitivity" / f"{r}.csv") for r in params.robots], ignore_index=True)
+    io.write_csv(tab / "sensitivity.csv", sweep[["factor", "level", "robot", "method", "axis", "rmse",
+                                                  "contact_speed_rad_s", "meaning"]])
+    io.write_csv(tab / "sensitivity_reading.csv", sens.reading(sweep))
+    # beyond the paper: the filter study, unit-to-unit transfer, the model-based baseline's parameters
+    from forceest.report import beyond, readings
+
+    filters = pd.concat([pd.read_csv(res / "tradeoff" / f"{r}.csv") for r in params.robots], ignore_index=True)
+    io.write_csv(tab / "filters.csv", filters)
+    io.write_csv(tab / "filters_reading.csv", readings.filters_reading(filters))
+    io.write_csv(tab / "unit_transfer.csv", pd.read_csv(res / "transfer" / "unit_transfer.csv"))
+    io.write_csv(tab / "transfer_units.csv", pd.read_csv(res / "transfer" / "units.csv"))
+    # the learning curve: its points beside the main run's cells (simulated ones only), the law, its extrapolation
+    from forceest.report import curve as lc
+
+    for name, df in lc.tables(params, _concat_csv(root, "curve", params.robots), ext,
+                              source_label(src.values()) == "sim").items():
+        io.write_csv(tab / f"{name}.csv", df)
+    ident = beyond.identified_parameters(root / "models", params.robots, src)
+    io.write_csv(tab / "identified_parameters.csv", ident)
+    io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
+    io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
+    for name in ("calibration", "calibration_targets"):  # the calibration stage's tables, beside the paper's
+        io.write_csv(tab / f"{name}.csv", pd.read_csv(res / "calibration" / f"{name}.csv"))
+
 
 def report_stage(params: Params, root: Path = Path(".")) -> dict:
     """Tables I–III, the extended Table II, the claims, metrics.json and paper_comparison.csv."""
@@ -230,28 +279,10 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     io.write_csv(res / "claims.csv", claims.claims_frame(claim_list))
     io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, analysis))
     io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list))
-    # the sensitivity sweep: one table and its computed reading (Fig. 8 is its own stage)
-    from forceest.report import sensitivity as sens
-
-    sweep = pd.concat([pd.read_csv(res / "sensitivity" / f"{r}.csv") for r in params.robots], ignore_index=True)
-    io.write_csv(tab / "sensitivity.csv", sweep[["factor", "level", "robot", "method", "axis", "rmse",
-                                                  "contact_speed_rad_s", "meaning"]])
-    io.write_csv(tab / "sensitivity_reading.csv", sens.reading(sweep))
-    # beyond the paper: the filter study, unit-to-unit transfer, the model-based baseline's parameters
-    from forceest.report import beyond, readings
-
-    filters = pd.concat([pd.read_csv(res / "tradeoff" / f"{r}.csv") for r in params.robots], ignore_index=True)
-    io.write_csv(tab / "filters.csv", filters)
-    io.write_csv(tab / "filters_reading.csv", readings.filters_reading(filters))
-    io.write_csv(tab / "unit_transfer.csv", pd.read_csv(res / "transfer" / "unit_transfer.csv"))
-    io.write_csv(tab / "transfer_units.csv", pd.read_csv(res / "transfer" / "units.csv"))
-    ident = beyond.identified_parameters(root / "models", params.robots, src)
-    io.write_csv(tab / "identified_parameters.csv", ident)
-    io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
-    io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
-    for name in ("calibration", "calibration_targets"):  # the calibration stage's tables, beside the paper's
-        io.write_csv(tab / f"{name}.csv", pd.read_csv(res / "calibration" / f"{name}.csv"))
+    _study_tables(params, root, ext, src)
     # the readings the book prints (every ratio, threshold and verdict), from the tables above as written
+    from forceest.report import readings
+
     io.write_csv(tab / "readings.csv", readings.readings({n: pd.read_csv(tab / f"{n}.csv") for n in readings.INPUTS}))
     return {"table1": t1, "table2": t2, "claims": claim_list}
 
@@ -344,11 +375,19 @@ def _fig_transfer(params: Params, root: Path, stem: Path) -> list[Path]:
     return beyond.fig_transfer(pd.read_csv(root / "results" / "transfer" / "unit_transfer.csv"), stem)
 
 
+def _fig_curve(params: Params, root: Path, stem: Path) -> list[Path]:
+    from forceest.report import curve
+
+    tab = root / "results" / "tables"
+    pts = pd.read_csv(tab / "curve_points.csv", dtype={"replicate": str})
+    return curve.fig_curve(pts, pd.read_csv(tab / "curve_fit.csv"), "sim", stem)
+
+
 _FIGURE_MAKERS = {
     "fig1_setup": _fig_setup, "fig2_lstm": _fig_lstm, "fig3_filter": _fig_filter, "fig4_methods": _fig_methods,
     "fig5_transient": _fig_step("transient", "transient"), "fig6_pid_position": _fig_step("pid_step", "homing"),
     "fig7_pid_structure": _fig_pid_structure, "fig8_sensitivity": _fig_sensitivity, "fig9_filters": _fig_filters,
-    "fig10_transfer": _fig_transfer,
+    "fig10_transfer": _fig_transfer, "fig11_curve": _fig_curve,
 }
 
 

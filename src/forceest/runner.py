@@ -25,6 +25,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from forceest.names import VOLATILE
+
 #: keys of papermill's notebook metadata that are the same on every run
 KEEP_PAPERMILL = ("parameters", "input_path", "output_path", "version", "default_parameters")
 #: the kernel gets these so that torch/BLAS use a fixed number of threads and Python hashes are fixed
@@ -68,6 +70,21 @@ def _coalesce(outputs: list) -> list:
     return merged
 
 
+def _drop_volatile(outputs: list) -> list:
+    """Drop the stream lines a stage prints for the person watching (``names.VOLATILE``: a measured time, an
+    estimate): the terminal showed them live; the kept notebook must be the same bytes on every run."""
+    kept = []
+    for out in outputs:
+        if out.get("output_type") == "stream":
+            text = "".join(out["text"]) if isinstance(out["text"], list) else out["text"]
+            text = "".join(line for line in text.splitlines(keepends=True) if not line.startswith(VOLATILE))
+            if not text:
+                continue
+            out = dict(out, text=text)
+        kept.append(out)
+    return kept
+
+
 def modules_cell(path: Path) -> dict:
     """A last cell that writes the sorted forceest modules loaded by the stage to ``path`` (then dropped)."""
     code = ("import json as _json, sys as _sys\n"
@@ -98,7 +115,7 @@ def clean(nb: dict, output: str, stage: str, parameters: dict) -> dict:
             md.pop(key, None)
         if "injected-parameters" in md.get("tags", []):
             cell["id"] = "injected-parameters"  # papermill gives it a random id on every run
-        cell["outputs"] = _coalesce(cell.get("outputs", [])) if cell["cell_type"] == "code" else []
+        cell["outputs"] = _drop_volatile(_coalesce(cell.get("outputs", []))) if cell["cell_type"] == "code" else []
         if cell["cell_type"] != "code":
             cell.pop("outputs", None)
         for out in cell.get("outputs", []):

@@ -10,6 +10,7 @@ import pandas as pd
 from forceest.book.fmt import _md, _short, num, words
 from forceest.config import (
     BaselineParams,
+    CurveParams,
     DataParams,
     FilterParams,
     ForceParams,
@@ -25,7 +26,8 @@ from forceest.config import (
 #: the parameter sections of ``params.yaml``, in the order the methods chapter lists them
 PARAM_SECTIONS = (("sim", SimParams), ("data", DataParams), ("lstm", LSTMParams), ("baselines", BaselineParams),
                   ("forces", ForceParams), ("filter", FilterParams), ("sensitivity", SensitivityParams),
-                  ("model_based", ModelBasedParams), ("tradeoff", TradeoffParams), ("transfer", TransferParams))
+                  ("model_based", ModelBasedParams), ("tradeoff", TradeoffParams), ("transfer", TransferParams),
+                  ("curve", CurveParams))
 
 
 #: the robot parameters printed as their own tables (one row per joint or body), not as one cell
@@ -205,6 +207,101 @@ class PaperChapters:
                 parts.append(f"Si vector search / NN {_span(grp.si_vs_over_nn)}, "
                              f"bias / NN {_span(grp.si_bias_over_nn)}")
             lines.append(f"`{factor}` over its levels: " + "; ".join(parts) + ".")
+        return "\n\n".join(f"- {x}" for x in lines)
+
+    # --- the learning curve -------------------------------------------------------------------------
+    def curve_md(self) -> str:
+        """Per robot and method: the Ave RMSE at each size (mean ± SD over the replicates, n), the main run's cell,
+        the NN at each budget of the epoch axis (``curve.csv``, as the report stage wrote it)."""
+        df = self._tab("curve")
+        main_epochs = self.params.lstm.epochs
+
+        def cell(r) -> str:
+            sd = "" if r.n < 2 or pd.isna(r.sd) else f" ± {r.sd:.2f}"
+            return f"{r.mean:.2f}{sd} (n={r.n})" if r.source == "curve" else f"{r.mean:.2f}"
+
+        data = df[(df["method"] != "lstm") | (df["epochs"] == main_epochs)].copy()
+        data["cell"] = [cell(r) for r in data.itertuples()]
+        data["size"] = [f"{m:g} min" + (" (main run)" if src == "main run" else "")
+                        for m, src in zip(data["minutes"], data["source"], strict=True)]
+        wide = data.pivot_table(index=["robot", "method"], columns="size", values="cell", aggfunc="first", sort=False)
+        wide = wide[sorted(wide.columns, key=lambda c: (float(c.split()[0]), c))].reset_index()
+        wide["robot"] = wide["robot"].map(_arm)
+        return self.beyond_table(wide.fillna("—"), "curve", f"Ave RMSE [N] on the main contact set against the "
+                                 f"free space fitted on (NN: {main_epochs} epochs, the main run's budget): mean ± SD "
+                                 "over the replicates", "report", "notebooks/07_report",
+                                 ["tables/curve.csv", "tables/curve_points.csv"], simulated=True)
+
+    def curve_epochs_md(self) -> str:
+        df = self._tab("curve")
+        cp = self.params.curve
+        ep = df[(df["method"] == "lstm") & (df["minutes"] == cp.epoch_minutes) & (df["source"] == "curve")].copy()
+        ep["NN Ave RMSE [N]"] = [f"{r.mean:.2f}" + ("" if r.n < 2 else f" ± {r.sd:.2f}") + f" (n={r.n})"
+                                 for r in ep.itertuples()]
+        ep["robot"] = ep["robot"].map(_arm)
+        wide = ep.pivot_table(index="epochs", columns="robot", values="NN Ave RMSE [N]", aggfunc="first").reset_index()
+        return _md(wide.rename(columns={"epochs": "epochs (budget)"}))
+
+    def curve_fit_md(self) -> str:
+        df = self._tab("curve_fit")
+        if df.empty:
+            return "*No law fitted: fewer than three sizes (or budgets) were measured.*"
+        out = pd.DataFrame({
+            "robot": df["robot"].map(_arm), "method": df["method"], "along": df["axis"], "held": df["fixed"],
+            "measured": [f"{lo:g}–{hi:g} ({n} sizes, {k} points)" for lo, hi, n, k in
+                         zip(df["x_min"], df["x_max"], df["sizes"], df["points"], strict=True)],
+            "law a + b·x^(−c)": [f"{a:.2f} + {b:.2f}·x^(−{c:.2f})" for a, b, c in zip(df["a"], df["b"], df["c"],
+                                                                                  strict=True)],
+            "at the paper's budget": [f"{v:.2f} [{lo:.2f}, {hi:.2f}] at {at:g}" for v, lo, hi, at in
+                                      zip(df["value"], df["ci_low"], df["ci_high"], df["x_at"], strict=True)],
+            "asymptote a (95 %)": [f"[{lo:.2f}, {hi:.2f}]" for lo, hi in zip(df["asymptote_low"],
+                                                                             df["asymptote_high"], strict=True)],
+            "form set by the points": ["no: c at its bound" if b else "yes" for b in df["c_at_bound"]],
+            "paper": ["—" if pd.isna(v) else f"{v:.2f}" for v in df["paper"]]})
+        cp = self.params.curve
+        return self.beyond_table(out, "curve_fit", f"The saturating law fitted to each method's points, its value at "
+                                 f"the paper's budget ({cp.paper_minutes:g} min of free space; {cp.paper_epochs} "
+                                 "epochs) with the 95 % interval of the replicate bootstrap, and the paper's Ave cell",
+                                 "report", "notebooks/07_report",
+                                 ["tables/curve_fit.csv"], simulated=True)
+
+    def curve_text(self) -> str:
+        """The extrapolation's readings (``curve_extrapolation``), per robot and axis, and what was not run."""
+        cp, lp, lines = self.params.curve, self.params.lstm, []
+        fits = self._tab("curve_fit")
+        for k in self.readings.keys("curve_extrapolation"):
+            robot, axis = k["robot"], k["axis"]
+            f = fits[(fits["robot"] == robot) & (fits["method"] == "lstm") & (fits["axis"] == axis)].iloc[0]
+            verdict = self.readings.result("curve_extrapolation", robot=robot, axis=axis)
+            value = self.readings.value("curve_extrapolation", robot=robot, axis=axis)
+            law = f"**{f['value']:.2f} N** [{f['ci_low']:.2f}, {f['ci_high']:.2f}]"
+            form = (" The exponent c sits at its bound: these points do not determine the law's form, and the "
+                    "number is the form's, not the data's." if f["c_at_bound"] else "")
+            if axis == "minutes":
+                move = ("closes all of it and goes past the paper's value" if value > 1 else
+                        f"closes {100 * value:.0f} % of it" if value >= 0 else "moves away from the paper's value")
+                lines.append(f"{_arm(robot)}, NN, {f['x_at']:g} min of free space at {lp.epochs} epochs: the law gives "
+                             f"{law} against the paper's {f['paper']:.2f} N (its {cp.paper_minutes:g} min, "
+                             f"{cp.paper_epochs} epochs) — the paper's value lies {verdict}. Between our largest "
+                             f"measured point ({f['largest_measured']:.2f} N at {f['x_max']:g} min) and the paper's "
+                             f"cell, more data {move}.{form}")
+            else:
+                lines.append(f"{_arm(robot)}, NN at {cp.epoch_minutes:g} min of free space, {f['x_at']:g} epochs "
+                             f"instead of {f['x_max']:g}: the law gives {law}, {100 * value:+.0f} % — {verdict}. "
+                             f"Early stopping (after {lp.patience} validations without a gain, one every "
+                             f"{lp.val_every} epochs) can end a fit before the largest budgets, which then read the "
+                             f"state it kept.{form}")
+        if not lines:
+            lines.append("No law was fitted (fewer than three sizes or budgets were measured): the points stand alone.")
+        lines.append(f"Measured in this build: {', '.join(f'{m:g}' for m in sorted(cp.minutes))} min of free space "
+                     f"({cp.replicates} replicates each) and the main run's cell; NN budgets "
+                     f"{', '.join(map(str, sorted(cp.epochs)))} epochs at {cp.epoch_minutes:g} min. The main run's "
+                     "point (one recording) is in every bootstrap resample: the interval does not include its own "
+                     "spread. ")
+        lines[-1] += ("This is the learning-curve variant." if self.params.variant == "curve" else
+                      f"Not run here: sizes above {max(cp.minutes):g} min (but the main run's) and budgets above "
+                      f"{max(cp.epochs)} epochs — `params/curve.yaml` runs 0.75–20 min and budgets to 1000 epochs, and "
+                      "the book then shows them.")
         return "\n\n".join(f"- {x}" for x in lines)
 
     @staticmethod

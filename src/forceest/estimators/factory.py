@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from forceest.config import Params
+from forceest.data.schema import Recording
 from forceest.estimators.base import TorqueEstimator
 from forceest.estimators.baselines import BiasCompensation, MeasuredOnly, ScaledVectorSearch, VectorSearch
 from forceest.estimators.lstm import LSTMEstimator
@@ -40,3 +41,29 @@ def from_params(params: Params, progress: bool = True, methods: tuple[str, ...] 
         if unknown:
             raise ValueError(f"methods: expected names from {list(makers)}, got {unknown}")
     return {name: make() for name, make in makers.items() if methods is None or name in methods}
+
+
+def project_training(params: Params, train: Recording, robot: str) -> dict | None:
+    """On a CPU, state what training the LSTM (and the hybrid's residual LSTM) will take before it starts: one
+    step timed in a pinned worker, scaled to this training set and budget
+    (:meth:`~forceest.estimators.lstm.LSTMEstimator.projected_seconds`). Printed for the person watching (the
+    runner keeps it out of the notebook); None on a GPU, where the fit is minutes."""
+    import sys
+
+    from forceest.data.preprocess import windows
+    from forceest.names import VOLATILE
+
+    est = from_params(params, progress=False, methods=("lstm",))["lstm"]
+    n = len(windows(train, params.data.window)[0])
+    proj = est.projected_seconds(n)
+    if proj["seconds"] is None:
+        return None
+    hybrid_epochs = min(params.lstm.epochs, params.model_based.hybrid_epochs)
+    proj["hybrid_seconds"] = proj["seconds"] * hybrid_epochs / params.lstm.epochs
+    hours = (proj["seconds"] + proj["hybrid_seconds"]) / 3600
+    print(f"{VOLATILE}train {robot}: no CUDA GPU, so the CPU: {n} windows × {params.lstm.epochs} epochs × 6 joints "
+          f"on {proj['workers']} worker processes, {proj['ms_per_window_epoch']:.1f} ms per window-epoch (measured "
+          f"now) → about {proj['seconds'] / 60:.1f} min for the LSTM and {proj['hybrid_seconds'] / 60:.1f} min for the "
+          f"hybrid's residual ({hours:.2f} h; early stopping can end it sooner). A CUDA GPU is used when present.",
+          file=sys.__stderr__, flush=True)
+    return {"windows": n, "epochs": params.lstm.epochs, **proj}

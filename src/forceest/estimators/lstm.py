@@ -88,9 +88,28 @@ def _pool(workers: int, precision: str = "fp32"):
     return _POOLS[key]
 
 
-def _train_joint(est: LSTMEstimator, j: int, X: np.ndarray, Y: np.ndarray, val, mean, std, init):
+def _train_joint(est: LSTMEstimator, j: int, X: np.ndarray, Y: np.ndarray, val, mean, std, init, budgets=None):
     """One joint's training in a worker process (a module-level function: the pool pickles it by name)."""
-    return est._fit_joint(j, X, Y, val, mean, std, init)
+    return est._fit_joint(j, X, Y, val, mean, std, init, budgets)
+
+
+def _time_steps(hidden: int, head: int, window: int, windows: int, steps: int) -> float:
+    """Seconds per window of one training step (forward, backward, Adam) of one JointLSTM on random data, the
+    median of ``steps`` after one warm-up: measured in a pinned worker, where the training runs."""
+    torch.manual_seed(0)
+    net = JointLSTM(hidden, head)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    x, y = torch.randn(windows, window, 12), torch.zeros(windows, window)
+    times = []
+    for _ in range(steps + 1):
+        t0 = time.perf_counter()
+        pred, _ = net(x)
+        loss = torch.mean((pred - y) ** 2)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times[1:])) / windows
 
 
 def _predict_joint(net: JointLSTM, rec: Recording) -> np.ndarray:
@@ -148,14 +167,15 @@ class LSTMEstimator(TorqueEstimator):
         return est
 
     # --- training -------------------------------------------------------------------------
-    def fit(self, train: Recording, val: Recording | None = None) -> LSTMEstimator:
+    def fit(self, train: Recording, val: Recording | None = None, budgets: list[int] | None = None
+            ) -> LSTMEstimator:
         X, Y = windows(train, self.window)
         self._clear_fitted()
         x_all = train.array(S.Q + S.QD)
         mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
         self.max_torque_ = (np.asarray(self.max_torque, dtype=float)
                             if self.max_torque is not None else torque_scale(train))
-        self.nets_, self.logs_ = self._fit_joints(X, Y, val, mean, std)
+        self.nets_, self.logs_ = self._fit_joints(X, Y, val, mean, std, budgets=budgets)
         self.fitted_ = True
         return self
 
@@ -176,12 +196,51 @@ class LSTMEstimator(TorqueEstimator):
         new.fitted_ = True
         return new
 
+    def fit_budgets(self, train: Recording, val: Recording | None, budgets: list[int]) -> dict[int, LSTMEstimator]:
+        """Train once for ``max(budgets)`` epochs and return, per budget E, the estimator a fit with ``epochs=E``
+        gives: the best validation state of the first E epochs. The same weights, since the shuffles, the
+        schedule and early stopping depend only on the epochs run so far — for an E that is a multiple of
+        ``val_every`` (a fit's last epoch is always validated; any other E would validate once more). The
+        learning curve's epoch axis (:mod:`forceest.analysis.curve`)."""
+        budgets = sorted({check_int("budget", e) for e in budgets})
+        if any(e % self.val_every and e != budgets[-1] for e in budgets):
+            raise ValueError(f"budgets: expected multiples of lstm.val_every = {self.val_every} (the largest may be "
+                             f"any), got {budgets}")
+        full = copy.copy(self)
+        full.epochs = budgets[-1]
+        full.fit(train, val, budgets=budgets)
+        out = {}
+        for e in budgets:
+            out[e] = est = copy.copy(full)
+            est.epochs, est.nets_ = e, [copy.deepcopy(net) for net in full.nets_]
+            for net, states in zip(est.nets_, full.snapshots_, strict=True):
+                net.load_state_dict(states[e])
+                net.eval()
+        del full.snapshots_
+        return out
+
+    def projected_seconds(self, n_windows: int, steps: int = 3, windows: int = 4) -> dict:
+        """What a CPU fit of six joints on ``n_windows`` windows would take: one step timed in a pinned worker
+        (``windows`` random windows, the median of ``steps``), scaled linearly to the epoch's windows, × ``epochs``
+        × the rounds of six joints over the workers. An upper bound where early stopping ends a joint sooner;
+        validation is left out. On a GPU: no projection (the fit is minutes)."""
+        workers = min(self.threads, 6)
+        if device(self.device).type == "cuda":
+            return {"device": "cuda", "seconds": None}
+        pool = _pool(workers, self.precision)
+        per_window = pool.submit(_time_steps, self.hidden, self.head, self.window, windows, steps).result()
+        rounds = -(-6 // workers)
+        return {"device": "cpu", "workers": workers, "ms_per_window_epoch": 1e3 * per_window,
+                "seconds": per_window * n_windows * self.epochs * rounds}
+
     def _fit_joints(self, X: np.ndarray, Y: np.ndarray, val: Recording | None, mean, std,
-                    inits: list[JointLSTM] | None = None) -> tuple[list[JointLSTM], list[TrainLog]]:
+                    inits: list[JointLSTM] | None = None, budgets: list[int] | None = None
+                    ) -> tuple[list[JointLSTM], list[TrainLog]]:
         """The six joints: on a GPU one after the other here; on a CPU in ``threads`` worker processes of one
         thread each, pinned to one code path (:mod:`forceest.compute`), so the weights are the same bytes
-        whatever the load, the thread count or the processor (see the module's note)."""
-        jobs = [(j, X, Y[:, :, j], val, mean, std, None if inits is None else inits[j]) for j in range(6)]
+        whatever the load, the thread count or the processor (see the module's note). With ``budgets``, each
+        joint's best state at each budget goes to ``snapshots_`` (:meth:`fit_budgets`)."""
+        jobs = [(j, X, Y[:, :, j], val, mean, std, None if inits is None else inits[j], budgets) for j in range(6)]
         if device(self.device).type == "cuda":
             out = [self._fit_joint(*job) for job in jobs]
         else:
@@ -189,32 +248,30 @@ class LSTMEstimator(TorqueEstimator):
             worker.nets_ = worker.logs_ = None  # the jobs carry what a worker needs
             pool = _pool(min(self.threads, 6), self.precision)
             out = list(pool.map(_train_joint, [worker] * 6, *zip(*jobs, strict=True)))
-        return [net for net, _ in out], [log for _, log in out]
+        if budgets is not None:
+            self.snapshots_ = [o[2] for o in out]
+        return [o[0] for o in out], [o[1] for o in out]
 
     def _fit_joint(self, j: int, X: np.ndarray, Y: np.ndarray, val: Recording | None,
                    mean: np.ndarray | None, std: np.ndarray | None,
-                   init: JointLSTM | None = None) -> tuple[JointLSTM, TrainLog]:
+                   init: JointLSTM | None = None, budgets: list[int] | None = None):
         from tqdm.std import tqdm  # not tqdm.auto: in a kernel without ipywidgets it warns
 
         hp, dev = self.hp, device(self.device)
         torch.manual_seed(hp["seed"] * 100 + j)
         gen = np.random.default_rng([hp["seed"], j])
         scale = float(self.max_torque_[j])
-        if init is None:
-            net = JointLSTM(hp["hidden"], hp["head"], scale, mean, std).to(dev)
-        else:
-            net = copy.deepcopy(init).to(dev)
+        net = (JointLSTM(hp["hidden"], hp["head"], scale, mean, std) if init is None else copy.deepcopy(init)).to(dev)
         opt = torch.optim.Adam(net.parameters(), lr=hp["lr"])
-        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5,
-                                                           patience=hp["plateau_patience"])
+        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5, patience=hp["plateau_patience"])
         xt = torch.as_tensor(X, device=dev)
         yt = torch.as_tensor(Y, device=dev) / scale  # loss on a unit scale per joint
         n, bs = len(X), min(hp["batch"], len(X))
         log = TrainLog(joint=j + 1)
         best, best_state, since = float("inf"), copy.deepcopy(net.state_dict()), 0
+        snapshots: dict[int, dict] = {}
         t0 = time.perf_counter()
-        bar = tqdm(range(1, hp["epochs"] + 1), desc=f"joint {j + 1}", disable=not self.progress,
-                   leave=False)
+        bar = tqdm(range(1, hp["epochs"] + 1), desc=f"joint {j + 1}", disable=not self.progress, leave=False)
         for epoch in bar:
             net.train()
             perm = gen.permutation(n)
@@ -243,10 +300,16 @@ class LSTMEstimator(TorqueEstimator):
                     since += 1
                     if since >= hp["patience"]:
                         break
+            if budgets is not None and epoch in budgets:
+                snapshots[epoch] = copy.deepcopy(best_state)
         net.load_state_dict(best_state)
         net.eval()
         log.seconds, log.best_val_rmse = time.perf_counter() - t0, best
-        return net.cpu(), log
+        if budgets is None:
+            return net.cpu(), log
+        # a budget past an early stop: the state the stop kept
+        states = {e: {k: v.cpu() for k, v in snapshots.get(e, best_state).items()} for e in budgets}
+        return net.cpu(), log, states
 
     @torch.no_grad()
     def _val_rmse(self, net: JointLSTM, j: int, val: Recording) -> float:

@@ -25,7 +25,7 @@ import pandas as pd
 COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads
 INPUTS = ("model_based_at_rest", "table2_extended", "filters", "filters_reading", "unit_transfer",
-          "sensitivity_reading", "table1_filter")
+          "sensitivity_reading", "table1_filter", "curve_fit")
 #: "within 5 % of matched": a fine-tuned estimator's RMSE at most this times the matched one's
 WITHIN_MATCHED = 1.05
 #: "within a factor 2 of the paper's": ratio_to_paper inside [1 / FACTOR, FACTOR] on both robots
@@ -241,10 +241,41 @@ def within_factor(sens: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
+# --- the learning curve ---------------------------------------------------------------------------
+
+def curve_extrapolation(fits: pd.DataFrame) -> pd.DataFrame:
+    """Per robot and axis of the NN's fitted learning law (``curve_fit``). Along minutes: where the paper's cell
+    lies against the law's 95 % interval at the paper's free space, and ``value`` = the share of the gap between
+    the largest measured point and the paper's cell that the extrapolation closes (> 1: past the paper's value;
+    < 0: away from it). Along epochs (at one small size, so not comparable with the paper's cell): ``value`` =
+    the relative change from the largest measured budget to the paper's, with the interval's sign as the verdict."""
+    rows = []
+    for r in fits[fits["method"] == "lstm"].itertuples() if "method" in fits else ():
+        inputs = _inputs(largest_measured=r.largest_measured, extrapolated=r.value, ci_low=r.ci_low,
+                         ci_high=r.ci_high, paper=r.paper, at=r.x_at)
+        if r.axis == "minutes":
+            where = ("inside the interval" if r.ci_low <= r.paper <= r.ci_high
+                     else "below the interval" if r.paper < r.ci_low else "above the interval")
+            gap = r.largest_measured - r.paper
+            closed = (r.largest_measured - r.value) / gap if abs(gap) > 1e-12 else float("nan")
+            rows.append(_row("curve_extrapolation", "curve_fit", key(robot=r.robot, axis=r.axis), inputs,
+                             "paper's cell against [ci_low, ci_high] of the law at the paper's free space; value: "
+                             "(largest_measured − extrapolated) / (largest_measured − paper)", closed, where))
+        else:
+            change = r.value / r.largest_measured - 1.0
+            lo, hi = r.ci_low / r.largest_measured - 1.0, r.ci_high / r.largest_measured - 1.0
+            words = "lower" if hi < 0 else "higher" if lo > 0 else "not different (the interval spans zero)"
+            rows.append(_row("curve_extrapolation", "curve_fit", key(robot=r.robot, axis=r.axis), inputs,
+                             "value: extrapolated / largest_measured − 1; verdict: the sign of [ci_low, ci_high] / "
+                             "largest_measured − 1", change, words))
+    return _frame(rows)
+
+
 def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     """Every reading of the book, from the tables named in :data:`INPUTS` (``results/tables/{name}.csv``)."""
     parts = [at_rest(tables["model_based_at_rest"]), model_based(tables["table2_extended"]),
              filter_gains(tables["filters_reading"]), filter_families(tables["filters"]),
              finetuned_within(tables["unit_transfer"]), bias_refit(tables["unit_transfer"]),
-             within_factor(tables["sensitivity_reading"]), filter_effect(tables["table1_filter"])]
+             within_factor(tables["sensitivity_reading"]), filter_effect(tables["table1_filter"]),
+             curve_extrapolation(tables["curve_fit"])]
     return pd.concat([p for p in parts if len(p)], ignore_index=True) if any(len(p) for p in parts) else _frame([])

@@ -32,6 +32,8 @@ FIGURES: dict[str, Figure] = {f.id: f for f in (
     Figure("fig9_filters", None, "the post-filters' accuracy against latency, with the Pareto front",
            ("results/tradeoff", "results/estimates")),
     Figure("fig10_transfer", None, "unit-to-unit transfer and the fine-tuning curve", ("results/transfer",), True),
+    Figure("fig11_curve", None, "the NN's learning curve against free-space minutes and epochs",
+           ("results/tables/curve_points.csv", "results/tables/curve_fit.csv"), True),
 )}
 
 

@@ -1,0 +1,109 @@
+"""The parameters of the studies beyond the main pipeline (``sensitivity:``, ``tradeoff:``, ``transfer:``,
+``curve:`` of ``params.yaml``): their keys, documented once, and their range checks. Part of
+:mod:`forceest.config`, which holds them in :class:`~forceest.config.Params` and re-exports them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class SensitivityParams:
+    """The sensitivity sweep (``results/sensitivity``): one factor at a time, smaller sizes."""
+
+    freespace_s: float = 60.0  #: the sweep's free-space data per level [s] (main pipeline: sim.freespace_s)
+    contact_s: float = 30.0  #: the sweep's contact set per level [s]
+    epochs: int = 10  #: the sweep's LSTM epochs at the base level
+    batch: int = 1  #: the sweep's windows per batch (same cost per epoch as larger batches on a CPU, more steps)
+    si_friction: list = field(default_factory=lambda: [0.25, 1.0, 2.0])  #: × Si Coulomb friction (joints 1–3)
+    sense_noise: list = field(default_factory=lambda: [0.5, 1.0, 2.0])  #: × current-sense noise
+    contact_speed: list = field(default_factory=lambda: [0.25, 1.0, 4.0])  #: × operator stroke rate in contact
+    ft_calibration_deg: list = field(default_factory=lambda: [0.0, 0.25, 2.0])  #: sensor-frame calibration error [deg]
+    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 10.0])  #: free-space data [min], equal steps
+    epochs_x: list = field(default_factory=lambda: [0.5, 1.0, 4.0])  #: × the sweep's LSTM epochs
+
+
+@dataclass
+class TradeoffParams:
+    """Beyond the paper: the post-filter's accuracy–latency trade-off (``results/tradeoff``)."""
+
+    k_max: int = 60  #: longest SMA of the sweep [samples]; the other families span the same delays
+
+
+@dataclass
+class TransferParams:
+    """Beyond the paper: unit-to-unit transfer (``results/transfer``), at the sensitivity sweep's sizes."""
+
+    robot: str = "si"  #: the robot whose two simulated units are compared
+    spread: float = 0.1  #: unit B's link masses and friction differ from unit A's by ± this fraction
+    freespace_s: float = 60.0  #: free space each unit's estimators are fitted on [s]
+    finetune_s: list = field(default_factory=lambda: [30.0, 120.0, 300.0])  #: new-unit free space to fine-tune on [s]
+    finetune_steps: int = 16  #: gradient steps (windows, batch 1) of each fine-tuning, whatever its data
+
+
+@dataclass
+class CurveParams:
+    """The NN's learning curve (``results/curve``): Table II's RMSE against free-space minutes and epochs."""
+
+    minutes: list = field(default_factory=lambda: [0.75, 1.5])  #: free-space sizes fitted [min], beside the main run's
+    replicates: int = 3  #: independent free-space recordings (and network seeds) per size
+    epochs: list = field(default_factory=lambda: [10, 20, 30, 40, 50, 60])  #: NN budgets (epoch axis), × lstm.val_every
+    epoch_minutes: float = 0.75  #: the size of the epoch axis [min] (trains to max(epochs))
+    paper_minutes: float = 50.0  #: where the data axis is extrapolated (the paper's ~50 min per robot)
+    paper_epochs: int = 1000  #: where the epoch axis is extrapolated (the paper's 1000 epochs)
+
+
+def positive_levels(levels, upper: float = float("inf")) -> bool:
+    return bool(levels) and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v < upper
+                                for v in levels)
+
+
+def validate_studies(p, bad) -> None:
+    """sensitivity.*, tradeoff.*, transfer.*"""
+    from forceest.names import ROBOTS
+
+    sp = p.sensitivity
+    if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1 and sp.batch >= 1):
+        bad("sensitivity.freespace_s / contact_s / epochs / batch", "positive sizes",
+            (sp.freespace_s, sp.contact_s, sp.epochs, sp.batch))
+    for key in ("si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min", "epochs_x"):
+        if not positive_levels(getattr(sp, key)):
+            bad(f"sensitivity.{key}", "a non-empty list of non-negative numbers", getattr(sp, key))
+    if not 30 <= p.tradeoff.k_max <= 200:
+        bad("tradeoff.k_max", "an SMA length in [30, 200] (the paper's k = 30 is the reference; the latency "
+            "search stops at 200 samples)", p.tradeoff.k_max)
+    tp = p.transfer
+    if tp.robot not in ROBOTS:
+        bad("transfer.robot", f"one of {ROBOTS}", tp.robot)
+    if not 0 < tp.spread < 1:
+        bad("transfer.spread", "a fraction in (0, 1)", tp.spread)
+    if not (tp.freespace_s > 0 and tp.finetune_steps >= 1):
+        bad("transfer.freespace_s / finetune_steps", "positive sizes", (tp.freespace_s, tp.finetune_steps))
+    if not positive_levels(tp.finetune_s, 1e5) or min(tp.finetune_s) <= 0:
+        bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
+    window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted
+    if min(tp.finetune_s) < window_s:
+        bad("transfer.finetune_s", f"durations of at least one LSTM window (data.window / data.rate_hz = "
+            f"{window_s:g} s)", tp.finetune_s)
+    if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
+        bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
+            "and below 1e5 s", tp.freespace_s)
+
+
+def validate_curve(p, bad) -> None:
+    """curve.*"""
+    cp, lp = p.curve, p.lstm
+    window_s = p.data.window / p.data.rate_hz
+    if not positive_levels(cp.minutes, 1e4) or 60 * min(cp.minutes) < 3 * window_s:
+        bad("curve.minutes", f"a non-empty list of sizes below 1e4 min, each at least 3 LSTM windows "
+            f"({3 * window_s:g} s) to split into train / val / test", cp.minutes)
+    if not 1 <= cp.replicates <= 100:
+        bad("curve.replicates", "a count in [1, 100]", cp.replicates)
+    if (not cp.epochs or not all(isinstance(e, int) and not isinstance(e, bool) and e >= 1 for e in cp.epochs)
+            or any(e % lp.val_every for e in cp.epochs)):
+        bad("curve.epochs", f"a non-empty list of epoch budgets, multiples of lstm.val_every ({lp.val_every})",
+            cp.epochs)
+    if cp.epoch_minutes not in cp.minutes:
+        bad("curve.epoch_minutes", f"one of curve.minutes {cp.minutes}", cp.epoch_minutes)
+    if not (cp.paper_minutes > 0 and cp.paper_epochs >= 1):
+        bad("curve.paper_minutes / paper_epochs", "positive sizes", (cp.paper_minutes, cp.paper_epochs))
