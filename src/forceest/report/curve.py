@@ -163,8 +163,12 @@ def fig_curve(pts: pd.DataFrame, fits: pd.DataFrame, source: str, stem: Path) ->
     dot, the main run a ring) with the fitted law to the paper's budget and its band, the paper's cells as stars;
     below, the NN against its epoch budget (:func:`points`' axes)."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_label
+
+    labels = {**METHOD_LABELS, "model_based": "model-based", "hybrid": "hybrid (model + NN)"}
+    plain = FuncFormatter(lambda v, _pos: f"{v:g}")
 
     robots = [r for r in ROBOTS if r in set(pts["robot"])]
     fig, axes = plt.subplots(2, len(robots), figsize=(4.2 * len(robots), 6.4), squeeze=False)
@@ -181,7 +185,7 @@ def fig_curve(pts: pd.DataFrame, fits: pd.DataFrame, source: str, stem: Path) ->
                 col = colors[method]
                 cur, main = sub[sub["replicate"] != "main"], sub[sub["replicate"] == "main"]
                 ax.plot(cur[axis], cur["rmse"], "o", color=col, ms=3, alpha=0.7,
-                        label=METHOD_LABELS.get(method, method) if (row, j) == (0, 0) else None)
+                        label=labels.get(method, method) if (row, j) == (0, 0) else None)
                 if not main.empty:
                     ax.plot(main[axis], main["rmse"], "o", mfc="none", mec=col, ms=7)
                 f = fits[(fits["robot"] == robot) & (fits["method"] == method) & (fits["axis"] == axis)]
@@ -195,6 +199,9 @@ def fig_curve(pts: pd.DataFrame, fits: pd.DataFrame, source: str, stem: Path) ->
                     ax.plot([at], [paper_cell(robot, method)], "*", color=col, ms=11, mec="k", mew=0.5)
             ax.set_xscale("log")
             ax.set_yscale("log")
+            for axis_ in (ax.xaxis, ax.yaxis):  # 0.5, 1, 10 — not 5×10⁻¹
+                axis_.set_major_formatter(plain)
+                axis_.set_minor_formatter(plain if axis_ is ax.yaxis else FuncFormatter(lambda v, _pos: ""))
             held = pts.loc[pts["epoch_axis"], "minutes"]
             ax.set_xlabel("free-space training data [min]" if axis == "minutes" else "NN training budget [epochs]"
                           + (f" at {held.iloc[0]:g} min of free space" if len(held) else ""), fontsize=8)
