@@ -449,6 +449,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/curve.py
+      - src/forceest/analysis/transfer.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py

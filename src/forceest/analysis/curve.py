@@ -27,6 +27,7 @@ import time
 import numpy as np
 import pandas as pd
 
+from forceest.analysis.transfer import first_seconds
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
@@ -38,12 +39,6 @@ from forceest.sim import SimConfig, SimOptions, simulate
 METHODS = TRANSFER_METHODS
 #: the network seed of replicate r is ``seed + SEED_STRIDE · r``
 SEED_STRIDE = 1000
-
-
-def first_seconds(rec: S.Recording, seconds: float) -> S.Recording:
-    """The recording's first ``seconds`` (rows in time order across its episodes)."""
-    n = int(round(seconds * rec.rate_hz))
-    return S.Recording(rec.frame.iloc[:n].reset_index(drop=True), dict(rec.meta))
 
 
 def replicate_freespace(params: Params, robot: str, replicate: int) -> S.Recording:
