@@ -120,9 +120,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/calibration.json
       - src/forceest/config.py
-      - src/forceest/data/__init__.py
-      - src/forceest/data/preprocess.py
-      - src/forceest/data/schema.py
+      - src/forceest/data
       - src/forceest/errors.py
       - src/forceest/io.py
       - src/forceest/names.py
@@ -138,6 +136,9 @@ stages:
       - data.val_frac
       - data.test_frac
       - data.window
+      - data.source
+      - data.reference
+      - data.known_force
       outs:
       - data/prepared/${item}
       - results/notebooks/02_prepare_${item}.ipynb
@@ -208,6 +209,7 @@ stages:
       - src/forceest/errors.py
       - src/forceest/estimation.py
       - src/forceest/estimators
+      - src/forceest/evaluation.py
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
@@ -245,6 +247,7 @@ stages:
       - src/forceest/errors.py
       - src/forceest/estimation.py
       - src/forceest/estimators
+      - src/forceest/evaluation.py
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
@@ -367,7 +370,9 @@ stages:
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
+      - src/forceest/evaluation.py
       - src/forceest/filters.py
+      - src/forceest/forces.py
       - src/forceest/io.py
       - src/forceest/metrics.py
       - src/forceest/names.py
@@ -490,6 +495,46 @@ stages:
       - results/curve/${item}.csv
       - results/notebooks/12_curve_${item}.ipynb
 
+  units:
+    # a lab's units of one kind (robots: [si_a, si_b] with files): each one's estimators on the others
+    cmd: >-
+      python -m forceest.runner --stage units notebooks/13_units.ipynb results/notebooks/13_units.ipynb
+    deps:
+    - results/params.ok
+    - notebooks/13_units.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/units.py
+    - src/forceest/calibration.json
+    - src/forceest/compute.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
+    - src/forceest/evaluation.py
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
+    - src/forceest/pipeline.py
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/study_params.py
+    - src/forceest/world.py
+    - models
+    - data/prepared
+    params:
+    - robots
+    - forces
+    outs:
+    - results/units
+    - results/notebooks/13_units.ipynb
+
   report:
     cmd: >-
       python -m forceest.runner --stage report notebooks/07_report.ipynb results/notebooks/07_report.ipynb
@@ -509,6 +554,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -524,6 +570,7 @@ stages:
     - src/forceest/report/figures.py
     - src/forceest/report/readings.py
     - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
     - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
@@ -536,6 +583,7 @@ stages:
     - results/tradeoff
     - results/transfer
     - results/curve
+    - results/units
     - models
     - data/prepared
     params:
@@ -576,6 +624,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -584,14 +633,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -625,6 +667,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -633,14 +676,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -677,6 +713,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -685,14 +722,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -728,6 +758,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -736,14 +767,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -779,6 +803,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -787,14 +812,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -831,6 +849,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -839,14 +858,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -883,6 +895,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -891,14 +904,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -932,6 +938,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -940,14 +947,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -981,6 +981,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -989,14 +990,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -1031,6 +1025,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -1039,14 +1034,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -1080,6 +1068,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
@@ -1088,14 +1077,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report/__init__.py
-    - src/forceest/report/beyond.py
-    - src/forceest/report/claims.py
-    - src/forceest/report/curve.py
-    - src/forceest/report/figures.py
-    - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
-    - src/forceest/report/tables.py
+    - src/forceest/report
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -1131,6 +1113,7 @@ stages:
     - src/forceest/book/context.py
     - src/forceest/book/fmt.py
     - src/forceest/book/graph.py
+    - src/forceest/book/lab_chapter.py
     - src/forceest/book/links.py
     - src/forceest/book/paper_chapters.py
     - src/forceest/book/provenance.py

@@ -35,16 +35,17 @@ def synthetic(n: int = 4000, rate: float = 200.0, seed: int = 0, robot: str = "s
 
 
 def lab_csv(path, robot: str = "classic", seed: int = 0, seconds: float = 30.0, rate: float = 200.0,
-            payload=None, drop: int = 0):
+            payload=None, drop: int = 0, fmt: str = "%.17g", psm=None):
     """A file shaped like a public dVRK identification recording: no header, no time column, 21 columns
     (q, q̇, τ of the six joints plus the jaw, in that order), at ``rate``. Generated from the simulator's
     free space; ``payload`` (the force of the tip on a load, base frame [N]) adds Jᵀ·[F, 0] to the measured
-    efforts along the same trajectory; ``drop`` removes the first samples (a run started later)."""
+    efforts along the same trajectory; ``drop`` removes the first samples (a run started later); ``psm``: another
+    arm of the kind (a unit with other masses and friction) instead of the calibrated one."""
     from forceest.data import preprocess as P
     from forceest.robots import PSM
     from forceest.sim import SimConfig, simulate
 
-    rec = P.resample(simulate(robot, "freespace", seconds, seed, config=SimConfig(episode_s=seconds)), rate)
+    rec = P.resample(simulate(psm or robot, "freespace", seconds, seed, config=SimConfig(episode_s=seconds)), rate)
     q, qd, tau = rec.array(S.Q), rec.array(S.QD), rec.array(S.TAU)
     if payload is not None:
         psm = PSM.from_name(robot)
@@ -54,7 +55,7 @@ def lab_csv(path, robot: str = "classic", seed: int = 0, seconds: float = 30.0, 
     jaw = 0.3 + 0.2 * np.sin(2 * np.pi * 0.4 * t)
     cols = [q, jaw[:, None], qd, np.gradient(jaw, 1 / rate)[:, None], tau, 0.01 * jaw[:, None]]
     table = np.hstack(cols)[drop:]
-    np.savetxt(path, table, delimiter=",", fmt="%.17g")
+    np.savetxt(path, table, delimiter=",", fmt=fmt)
     return rec, table
 
 

@@ -90,7 +90,7 @@ def test_the_committed_record_matches_this_checkout():
     record = W.calibration_record()
     assert record is not None, "src/forceest/calibration.json missing: run `make calibrate`"
     assert K.verify(load_params(REPO / "params.yaml"), record) == []
-    for variant in ("smoke", "curve", "paper"):  # every committed variant runs the calibrated world
+    for variant in ("smoke", "curve", "paper", "lab"):  # every committed variant runs the calibrated world
         p = load_params(REPO / "params" / f"{variant}.yaml")
         assert K.verify(dataclasses.replace(p, variant="default"), record) == [], variant
     assert json.loads(W.CALIBRATION_FILE.read_text())["after"] == record["after"]

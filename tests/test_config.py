@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
@@ -10,8 +12,24 @@ from forceest.config import ConfigError, Params, field_docs, from_flat, load_par
 def test_committed_params_files_load():
     for path in ("params.yaml", "params/smoke.yaml", "params/curve.yaml", "params/paper.yaml"):
         p = load_params(path)
-        assert p.robots == ["classic", "si"]
+        assert p.robots == ["classic", "si"] and p.data.source == "sim"
     assert load_params("params/paper.yaml").lstm.epochs == 1000
+    lab = load_params("params/lab.yaml")  # the lab's files: one arm, no F/T sensor, a reference run and a load
+    assert lab.robots == ["classic"] and lab.data.source == "files"
+    assert set(lab.data.reference) == set(lab.data.known_force) == {"classic"}
+
+
+@pytest.mark.parametrize("text, key", [
+    ("data: {source: sim, reference: {classic: a.csv}}", "data.reference.classic"),
+    ("data: {source: files, known_force: {classic: [1, 2]}}", "data.known_force.classic"),
+    ("data: {source: files, known_force: {classic: [1, .nan, 2]}}", "data.known_force.classic"),
+    ("data: {source: files, reference: {ecm: a.csv}}", "data.reference"),
+])
+def test_a_bad_stand_in_is_named(tmp_path, text, key):
+    f = tmp_path / "p.yaml"
+    f.write_text(text)
+    with pytest.raises(ValueError, match=re.escape(key)):
+        load_params(f)
 
 
 @pytest.mark.parametrize("text, key", [

@@ -74,3 +74,24 @@ def test_the_book_lists_the_canonical_names_with_units():
     md = Context.canonical_md()
     for name, unit in (("tau3", "N"), ("tau1", "N·m"), ("qd3", "m/s"), ("q1", "rad"), ("Fx", "N")):
         assert any(line.split("|")[1].strip() == f"`{name}`" and unit in line for line in md.splitlines()[2:]), name
+
+
+def test_units_are_named_by_kind_and_paired_only_within_it():
+    from forceest.analysis.units import pairs
+    from forceest.names import is_robot_name, kind
+
+    assert [kind(r) for r in ("si", "si_b", "classic_lab2")] == ["si", "si", "classic"]
+    assert all(map(is_robot_name, ("classic", "si_a", "si_2"))) and not any(
+        map(is_robot_name, ("ecm", "si_", "si_B", "si_a-b", 3)))
+    assert pairs(["classic", "si"]) == [] and pairs(["si_a", "classic", "si_b"]) == [
+        ("si_a", "si_a"), ("si_a", "si_b"), ("si_b", "si_a"), ("si_b", "si_b")]
+
+
+def test_a_unit_is_not_simulated(tmp_path):
+    from forceest import pipeline
+    from forceest.config import from_flat
+    from forceest.errors import RecordingError
+
+    with pytest.raises(RecordingError, match="robots.*data.source: files"):
+        pipeline.simulate_robot(from_flat({"robots": ["si_b"]}), "si_b", tmp_path)
+    assert not any(tmp_path.iterdir())

@@ -64,7 +64,7 @@ def _run(cmd: list[str], cwd: Path, timeout: int = 900, path: str | None = None)
     return r.stdout + r.stderr
 
 
-def _copy_tree(dest: Path) -> None:
+def _copy_tree(dest: Path, variant: str = "smoke") -> None:
     files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=REPO,
                            capture_output=True, text=True, check=True).stdout.split()
     for f in files:
@@ -72,11 +72,11 @@ def _copy_tree(dest: Path) -> None:
         if src.is_file():
             (dest / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / f)
-    shutil.copy(dest / "params" / "smoke.yaml", dest / "params.yaml")
+    shutil.copy(dest / "params" / f"{variant}.yaml", dest / "params.yaml")
     git = ["git", "-c", "user.name=forceest-test", "-c", "user.email=test@localhost"]
     subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
     subprocess.run(["git", "add", "-A"], cwd=dest, check=True)
-    subprocess.run([*git, "commit", "-q", "-m", "smoke"], cwd=dest, check=True)
+    subprocess.run([*git, "commit", "-q", "-m", variant], cwd=dest, check=True)
 
 
 @pytest.fixture(scope="module")
@@ -274,6 +274,8 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min",
             "epochs_x"} == set(sens["factor"])
     assert sens["rmse"].notna().all() and set(sens["robot"]) == {"classic", "si"}
+    for name in ("reference_run", "known_load", "stand_ins", "recorded_units"):  # a lab's tables: none in sim
+        assert len(pd.read_csv(res / "tables" / f"{name}.csv")) == 0, name
     metrics = json.loads((res / "metrics.json").read_text())
     assert "Ave_Si" in metrics["table2"] and metrics["claims"]
     assert (smoke_repo / "book" / "_build" / "html" / "index.html").is_file()

@@ -99,7 +99,15 @@ def tables() -> dict[str, pd.DataFrame]:
     filters = filters_table()
     return {"model_based_at_rest": at_rest_table(), "table2_extended": extended_table(), "filters": filters,
             "filters_reading": R.filters_reading(filters), "unit_transfer": transfer_table(),
-            "sensitivity_reading": sensitivity_table(), "table1_filter": table1(), "curve_fit": curve_fit_table()}
+            "sensitivity_reading": sensitivity_table(), "table1_filter": table1(), "curve_fit": curve_fit_table(),
+            "reference_run": stand_in_table(), "known_load": stand_in_table(0.5)}
+
+
+def stand_in_table(scale: float = 1.0) -> pd.DataFrame:
+    """A lab run's errors against a stand-in: measured only 2 N, the model-based baseline 0.4 N after the SMA."""
+    rows = [("measured_only", False, 2.0), ("measured_only", True, 1.8), ("lstm", False, 1.0),
+            ("model_based", False, 0.5), ("model_based", True, 0.4)]
+    return pd.DataFrame([{"robot": "classic", "method": m, "filtered": f, "ave": scale * v} for m, f, v in rows])
 
 
 def curve_fit_table() -> pd.DataFrame:
@@ -223,13 +231,20 @@ def test_readings_has_one_row_per_reading_with_its_rule_and_survives_the_csv(tmp
     assert list(out.columns) == list(R.COLUMNS)
     assert not out.duplicated(["reading", "key"]).any() and out["rule"].str.len().gt(0).all()
     assert set(out["reads"]) <= set(R.INPUTS)
-    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2
+    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2 + 2
     path = tmp_path / "readings.csv"
     out.to_csv(path, index=False)
     back = pd.read_csv(path)
     for col in ("reading", "reads", "key", "inputs", "rule", "result"):
         assert list(back[col].fillna("")) == list(out[col].fillna("")), col
     np.testing.assert_array_equal(back["value"], out["value"])  # exactly, NaN where there is none
+
+
+def test_the_best_method_against_a_stand_in_and_its_share_of_measured_only():
+    out = _by_key(R.stand_in_best(stand_in_table(), "reference_run"), "reference_run_best")
+    assert out.loc["robot=classic", "result"] == "model_based + SMA"
+    assert out.loc["robot=classic", "value"] == pytest.approx(0.2)  # 0.4 N over measured only's unfiltered 2 N
+    assert len(R.stand_in_best(stand_in_table().iloc[:0], "known_load")) == 0  # no stand-in: no reading
 
 
 def test_table1_filter_effect_names_the_sign_of_the_reduction_on_each_robot():

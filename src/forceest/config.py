@@ -4,6 +4,7 @@ validated. Load with :func:`load_params`; unknown keys and wrong types fail with
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_type_hints
@@ -45,7 +46,9 @@ class DataParams:
 
     source: str = "sim"  #: "sim" (simulate) or "files" (ingest the recordings listed below)
     freespace: dict = field(default_factory=dict)  #: robot → recording path, {path, format, …}, or a list (episodes)
-    contact: dict = field(default_factory=dict)  #: robot → recording path (source: files)
+    contact: dict = field(default_factory=dict)  #: robot → recording path (source: files); the F/T sensor optional
+    reference: dict = field(default_factory=dict)  #: robot → the contact run's trajectory, unloaded (files, no sensor)
+    known_force: dict = field(default_factory=dict)  #: robot → [Fx, Fy, Fz]: a constant load in contact, base [N]
     rate_hz: float = 200.0  #: rate after down-sampling [Hz]
     val_frac: float = 0.1  #: validation fraction of free space (train = 1 − val − test)
     test_frac: float = 0.1  #: held-out test fraction of free space
@@ -186,11 +189,13 @@ def _checker(path: str):
 
 def _validate_run(p: Params, bad) -> None:
     """seed, robots, sim.*, data.*"""
-    from forceest.names import ROBOTS
+    from forceest.names import ROBOTS, is_robot_name
 
     for r in p.robots:
-        if r not in ROBOTS:
-            bad("robots", f"a list drawn from {ROBOTS}", p.robots)
+        if not is_robot_name(r):
+            bad("robots", f"a list of arms: {ROBOTS}, or units of one kind named kind_label (si_a, si_b)", p.robots)
+    if len(set(p.robots)) != len(p.robots):
+        bad("robots", "each arm once", p.robots)
     for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s", "ablation_s"):
         if not getattr(p.sim, key) > 0:
             bad(f"sim.{key}", "a positive duration in seconds", getattr(p.sim, key))
@@ -207,10 +212,19 @@ def _validate_run(p: Params, bad) -> None:
             bad(f"sim.{key}", "a duration below 1e5 s (about 200 GB of simulated data)", getattr(p.sim, key))
     if p.data.window < 1:
         bad("data.window", "a window of at least 1 sample", p.data.window)
-    for kind in ("freespace", "contact"):
+    for kind in ("freespace", "contact", "reference", "known_force"):
         for robot in getattr(p.data, kind):
-            if robot not in ROBOTS:
-                bad(f"data.{kind}", f"a mapping robot → recording with robots from {ROBOTS}", robot)
+            if not is_robot_name(robot):
+                bad(f"data.{kind}", f"a mapping robot → recording with robots from {ROBOTS} (or units of them)",
+                    robot)
+            if kind in ("reference", "known_force") and p.data.source != "files":
+                bad(f"data.{kind}.{robot}", "data.source: files (a simulated contact set has its F/T sensor)",
+                    p.data.source)
+    for robot, f in p.data.known_force.items():
+        ok = isinstance(f, list | tuple) and len(f) == 3 and all(isinstance(x, int | float) and math.isfinite(x)
+                                                                 and not isinstance(x, bool) for x in f)
+        if not ok:
+            bad(f"data.known_force.{robot}", "[Fx, Fy, Fz]: three finite numbers, base frame [N]", f)
 
 
 def _validate_methods(p: Params, bad) -> None:

@@ -21,6 +21,7 @@ import pandas as pd
 from forceest import io
 from forceest.data import schema as S
 from forceest.errors import RecordingError
+from forceest.forces import to_sensor_frame
 from forceest.metrics import force_range, rmse
 from forceest.names import AXES
 
@@ -163,6 +164,17 @@ def align_lag(q_a: np.ndarray, q_b: np.ndarray, max_lag: int) -> tuple[int, floa
     return best, best_c
 
 
+def align_runs(q_a: np.ndarray, q_b: np.ndarray, max_lag: int, where, reference) -> tuple[int, int, int, int, float]:
+    """Where run a (``where``) and run b (``reference``) overlap once aligned: (a0, b0, n, lag, correlation);
+    refused below :data:`MIN_ALIGNMENT_CORR` (not the same trajectory)."""
+    lag, corr = align_lag(q_a, q_b, max_lag)
+    if corr < MIN_ALIGNMENT_CORR:
+        raise RecordingError(reference, "q1", f"the same trajectory as {where} (best alignment "
+                             f"correlation {corr:.2f} at lag {lag}; expected ≥ {MIN_ALIGNMENT_CORR:g})")
+    a0, b0 = max(0, -lag), max(0, lag)
+    return a0, b0, min(len(q_a) - a0, len(q_b) - b0), lag, corr
+
+
 def read_reference(reference, meta: dict, where) -> pd.DataFrame:
     """The unloaded run's estimates, refused unless they match the loaded run's robot, rate and frame."""
     other, ometa = io.read_frame(reference)
@@ -188,12 +200,7 @@ def evaluate_reference(frame: pd.DataFrame, meta: dict, where, reference, max_la
                                  f"subtracts (methods present: {_present(f_)}; "
                                  "estimate with measured_only in --methods)")
     q_a, q_b = frame[S.Q].to_numpy(), other[S.Q].to_numpy()
-    lag, corr = align_lag(q_a, q_b, int(round(max_lag_s * meta["rate_hz"])))
-    if corr < MIN_ALIGNMENT_CORR:
-        raise RecordingError(reference, "q1", f"the same trajectory as {where} (best alignment "
-                             f"correlation {corr:.2f} at lag {lag}; expected ≥ {MIN_ALIGNMENT_CORR:g})")
-    a0, b0 = max(0, -lag), max(0, lag)
-    n = min(len(frame) - a0, len(other) - b0)
+    a0, b0, n, lag, corr = align_runs(q_a, q_b, int(round(max_lag_s * meta["rate_hz"])), where, reference)
     ref = force(frame, "measured_only")[a0:a0 + n] - force(other, "measured_only")[b0:b0 + n]
     rows = force_rows(frame, meta, ref, slice(a0, a0 + n))
     q_err = float(np.sqrt(np.mean((q_a[a0:a0 + n] - q_b[b0:b0 + n]) ** 2)))
@@ -229,6 +236,49 @@ def evaluate(frame: pd.DataFrame, meta: dict, mode: str, where, *, reference=Non
     for r in rows:
         result[r["method"]] = {k: v for k, v in r.items() if k != "method"}
     return result, pd.DataFrame(rows)
+
+
+# --- the pipeline without an F/T sensor: what stands in for it ------------------------------------------
+
+#: the estimates' columns {name}_F{x,y,z} that stand in for the sensor: the reference run's force, the known load
+STAND_INS = ("reference", "known")
+
+
+def stand_in_columns(frame: pd.DataFrame, meta: dict, rec: S.Recording, reference: tuple | None = None,
+                     max_lag_s: float = 2.0) -> tuple[pd.DataFrame, dict]:
+    """Add to the contact run's estimates ``frame`` what a run without a sensor is scored against.
+
+    ``reference``: (the unloaded run's recording, its estimates with measured_only): ``reference_F*`` is the
+    loaded minus the unloaded measured-only force, aligned in q, NaN outside the two runs' overlap.
+    ``rec.meta["known_force"]`` (base frame [N]): ``known_F*``, the load in the estimates' frame."""
+    out, meta = frame.copy(), dict(meta)
+    if reference is not None:
+        ref_rec, ref_frame = reference
+        where, other = rec.meta.get("origin", "contact"), ref_rec.meta.get("origin", "reference")
+        a0, b0, n, lag, corr = align_runs(rec.array(S.Q), ref_rec.array(S.Q),
+                                          int(round(max_lag_s * meta["rate_hz"])), where, other)
+        target = np.full((len(frame), 3), np.nan)
+        target[a0:a0 + n] = force(frame, "measured_only")[a0:a0 + n] - force(ref_frame, "measured_only")[b0:b0 + n]
+        out[[f"reference_{a}" for a in AXES]] = target
+        q_err = float(np.sqrt(np.mean((rec.array(S.Q)[a0:a0 + n] - ref_rec.array(S.Q)[b0:b0 + n]) ** 2)))
+        meta["reference"] = {"files": other, "lag_samples": lag, "lag_s": lag / meta["rate_hz"],
+                             "alignment_corr": corr, "q_rms_difference": q_err, "samples": n}
+    known = rec.meta.get("known_force")
+    if known is not None:
+        f = np.asarray(known, dtype=float)
+        in_frame = to_sensor_frame(f[None], rec.sensor_to_base)[0] if meta["frame"] == "sensor" else f
+        out[[f"known_{a}" for a in AXES]] = np.tile(in_frame, (len(frame), 1))
+        meta["known_force"] = {"base": f.tolist(), "in_frame": in_frame.tolist()}
+    return out, meta
+
+
+def stand_in_rows(frame: pd.DataFrame, meta: dict, name: str) -> list[dict]:
+    """Every method (unfiltered and after the SMA) against stand-in ``name``, over the samples it covers."""
+    if f"{name}_Fx" not in frame.columns:
+        return []
+    ref = force(frame, name)
+    ok = np.isfinite(ref).all(axis=1)
+    return force_rows(frame, meta, ref[ok], ok)
 
 
 def markdown(table: pd.DataFrame) -> str:

@@ -12,6 +12,23 @@ from collections.abc import Iterable
 AXES = ("Fx", "Fy", "Fz")
 #: the two arms of the paper
 ROBOTS = ("classic", "si")
+#: a unit: one arm of a kind among several of that kind in one run (a lab's files), named ``{kind}_{label}``
+UNIT_LABEL_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789"
+
+
+def kind(robot: str) -> str:
+    """The arm kind (``classic`` / ``si``) of a robot name: the name itself, or a unit's (``si_b`` → ``si``)."""
+    return robot.split("_", 1)[0]
+
+
+def is_robot_name(robot) -> bool:
+    """``classic``, ``si``, or a unit of one: ``{kind}_{label}``, the label lower-case letters and digits."""
+    if not isinstance(robot, str):
+        return False
+    head, _, label = robot.partition("_")
+    return head in ROBOTS and (robot == head or (bool(label) and set(label) <= set(UNIT_LABEL_CHARS)))
+
+
 #: the paper's three baselines, in its column order
 BASELINES = ("measured_only", "bias", "vector_search")
 #: the paper's four methods (Table II's columns)

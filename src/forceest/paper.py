@@ -41,7 +41,7 @@ SMA_IN_TABLE2 = {"classic": (), "si": ("lstm",)}
 
 def protocol_column(robot: str, method: str) -> str:
     """The frame column prefix Table II uses for a method on a robot (the paper's SMA protocol)."""
-    return f"{method}_sma" if method in SMA_IN_TABLE2.get(robot, ()) else method
+    return f"{method}_sma" if method in SMA_IN_TABLE2.get(robot.split("_", 1)[0], ()) else method  # a unit: its kind
 
 #: How each claim part is checked: (kind, value, one-line reason). Kinds:
 #: ``order`` — a difference must have the paper's sign (value: unused);
@@ -75,6 +75,12 @@ ROLE = {
 
 ROWS = tuple(TABLE2)
 ROBOT_TAG = {"classic": "Cls", "si": "Si"}
+
+
+def robot_tag(robot: str) -> str:
+    """A robot's tag in Table II's row names; a unit of a kind (``si_b``): the kind's and the unit's (``Si-b``)."""
+    head, _, unit = robot.partition("_")
+    return f"{ROBOT_TAG[head]}-{unit}" if unit else ROBOT_TAG[head]
 
 
 # --- The pre-registered split (issue 17) ------------------------------------------------------------

@@ -21,6 +21,7 @@ from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.names import BASELINES, source_label, stream_seed
+from forceest.names import kind as arm_kind
 
 # The core (estimators with torch and FAISS, the filter, the force mapping) is imported inside the functions
 # that use it: importing this module loads only what every stage needs, so a stage's declared code in
@@ -41,7 +42,7 @@ def _record(params: Params, robot: str, kind: str, root: Path) -> Path:
     opts = SimOptions.from_params(params.sim, params.world)
     durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
                  "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
-    rec = simulate(robot, kind, durations[kind], seed=stream_seed(params.seed, kind),
+    rec = simulate(arm_kind(robot), kind, durations[kind], seed=stream_seed(params.seed, kind),
                    options=opts, config=SimConfig(episode_s=params.sim.episode_s))
     path = raw_path(root, robot, kind)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -49,39 +50,22 @@ def _record(params: Params, robot: str, kind: str, root: Path) -> Path:
 
 
 def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
-    """Record the four simulated datasets of one robot."""
+    """Record the four simulated datasets of one robot (a kind: two simulated units of one would be one arm)."""
+    if robot != arm_kind(robot):
+        raise S.RecordingError("params.yaml", "robots", f"an arm kind with data.source: sim, got the unit {robot!r} "
+                               "(units of one kind are a lab's recordings: data.source: files)")
     return [_record(params, robot, kind, Path(root)) for kind in KINDS_FOR_PIPELINE]
 
 
 def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
     """Copy a lab's own recordings (any supported format) into data/raw as canonical Parquet."""
-    from forceest.data.readers import concat_episodes, read_any
+    from forceest.data.ingest import read_entry
 
     out = []
-    for kind, table in (("freespace", params.data.freespace), ("contact", params.data.contact)):
-        spec = table.get(robot)
-        if spec is None:
-            raise S.RecordingError("params.yaml", f"data.{kind}.{robot}",
-                                   "a recording path or {path, format, …} (or, for free space, a list of "
-                                   "them) for data.source: files")
-        specs = spec if isinstance(spec, list) else [spec]
-        if kind == "contact" and len(specs) != 1:
-            raise S.RecordingError("params.yaml", f"data.contact.{robot}", "one contact recording")
-        recs, paths = [], []
-        for one in specs:
-            one = {"path": one} if isinstance(one, str) else dict(one)
-            path = one.pop("path", None)
-            if path is None:
-                raise S.RecordingError("params.yaml", f"data.{kind}.{robot}.path", "the recording's path")
-            fmt = one.pop("format", "parquet")
-            s2b = one.pop("sensor_to_base", None)
-            recs.append(read_any(path, fmt, robot=robot, sensor_to_base=s2b, **one))
-            paths.append(path)
-        rec = concat_episodes(recs, paths)  # several free-space files: the episodes of one recording
-        rec.meta["kind"] = kind
+    for kind in ("freespace", "contact"):
         dest = raw_path(root, robot, kind)
         dest.parent.mkdir(parents=True, exist_ok=True)
-        out.append(S.write_parquet(rec, dest))
+        out.append(S.write_parquet(read_entry(params, kind, robot), dest))
     out += [_record(params, robot, kind, Path(root)) for kind in ("transient", "pid_step")]  # stay simulated
     return out
 
@@ -89,18 +73,25 @@ def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Pat
 # --- prepare ----------------------------------------------------------------------------------
 
 def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
-    """Resample free-space and contact data; split free space 80/10/10 in contiguous blocks."""
+    """Resample free-space and contact data; split free space 80/10/10 in contiguous blocks. A lab's contact run
+    without an F/T sensor keeps its known load (``data.known_force``) in its metadata and its unloaded reference
+    run (``data.reference``) goes beside it as ``reference.parquet``."""
     out_dir = Path(root) / "data" / "prepared" / robot
     out_dir.mkdir(parents=True, exist_ok=True)
     fs = P.resample(S.read_parquet(raw_path(root, robot, "freespace")), params.data.rate_hz)
     ct = P.resample(S.read_parquet(raw_path(root, robot, "contact")), params.data.rate_hz)
-    if not ct.has("wrench"):
-        raise S.RecordingError(raw_path(root, robot, "contact"), "Fx",
-                               "F/T sensor columns Fx..Tz in the contact recording (the pipeline scores Table II "
-                               "against them; without a sensor use `forceest evaluate --mode torque|reference|known`)")
+    written = {"contact": ct}
+    if params.data.source == "files":  # a lab's contact run may have no F/T sensor: what stands in for it
+        from forceest.data.ingest import read_entry
+
+        if robot in params.data.known_force:
+            ct.meta["known_force"] = [float(x) for x in params.data.known_force[robot]]
+        ref = read_entry(params, "reference", robot)
+        if ref is not None:
+            written["reference"] = P.resample(ref, params.data.rate_hz)
     parts = P.split(fs, params.data.split_fractions, params.data.window)
     summary = {}
-    for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), ("contact", ct)):
+    for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), *written.items()):
         S.write_parquet(rec, out_dir / f"{name}.parquet")
         summary[name] = {"rows": len(rec.frame), "seconds": len(rec.frame) / rec.rate_hz}
     return summary
@@ -137,6 +128,13 @@ def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     rec = load_prepared(root, robot, "contact")
     ests = load_estimators(Path(root) / "models" / robot, robot=rec.robot, rate_hz=rec.rate_hz)
     frame, meta = estimate_forces(params, rec, ests)
+    if not rec.has("wrench"):  # a lab's run without an F/T sensor: its reference run and known load stand in
+        from forceest.evaluation import stand_in_columns
+
+        ref_path = Path(root) / "data" / "prepared" / robot / "reference.parquet"
+        ref = S.read_parquet(ref_path) if ref_path.exists() else None
+        ref = None if ref is None else (ref, estimate_forces(params, ref, {"measured_only": ests["measured_only"]})[0])
+        frame, meta = stand_in_columns(frame, meta, rec, ref)
     return io.write_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet", frame, meta)
 
 
@@ -163,8 +161,9 @@ def analysis_stage(params: Params, root: Path = Path(".")) -> dict:
     for robot in params.robots:
         tr_recs[robot] = S.read_parquet(raw_path(root, robot, "transient"))
         hm_recs[robot] = S.read_parquet(raw_path(root, robot, "pid_step"))
-        out["transient"][robot] = transient_response(tr_recs[robot]).as_dict()
-        out["homing"][robot] = homing_response(hm_recs[robot]).as_dict()
+        # simulated, so every unit of a kind gives its kind's numbers: keyed by the kind
+        out["transient"][arm_kind(robot)] = transient_response(tr_recs[robot]).as_dict()
+        out["homing"][arm_kind(robot)] = homing_response(hm_recs[robot]).as_dict()
     out["ablation"], out["ablation_effects"] = run_ablation(params.sim.ablation_s, params.seed, world=params.world)
     io.write_json(root / "results" / "analysis.json", out)
     return out
@@ -177,7 +176,7 @@ def sensitivity_robot(params: Params, robot: str, root: Path = Path(".")) -> Pat
     from forceest.analysis import sensitivity
 
     timings: dict = {}
-    rows = sensitivity.run(params, robot, timings)
+    rows = sensitivity.run(params, arm_kind(robot), timings)  # simulated: a unit's sweep is its kind's
     io.write_json(Path(root) / "results" / "timings" / f"sensitivity_levels_{robot}.json", timings)
     return io.write_csv(Path(root) / "results" / "sensitivity" / f"{robot}.csv", rows)
 
@@ -189,7 +188,10 @@ def tradeoff_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     from forceest.analysis import tradeoff
 
     root = Path(root)
+    from forceest.evaluation import has_sensor
+
     frames = {robot: io.read_frame(root / "results" / "estimates" / f"{robot}.parquet")}
+    frames = {r: f for r, f in frames.items() if has_sensor(f[0])}  # scored against the sensor: none, no rows
     return io.write_csv(root / "results" / "tradeoff" / f"{robot}.csv",
                         tradeoff.study(frames, params.tradeoff.k_max, BASELINES))
 
@@ -212,45 +214,22 @@ def curve_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
 
     root = Path(root)
     timings: dict = {}
-    df = curve.run(params, robot, load_prepared(root, robot, "contact"), timings)
+    df = curve.run(params, arm_kind(robot), load_prepared(root, robot, "contact"), timings)  # as the sweep
     io.write_json(root / "results" / "timings" / f"curve_points_{robot}.json", timings)
     return io.write_csv(root / "results" / "curve" / f"{robot}.csv", df)
 
 
+def units_stage(params: Params, root: Path = Path(".")) -> pd.DataFrame:
+    """A lab's units of one kind, each one's estimators on the others → results/units/units.csv (no rows without
+    two units of one kind)."""
+    from forceest.analysis import units
+
+    df = units.run(params, Path(root))
+    io.write_csv(Path(root) / "results" / "units" / "units.csv", df)
+    return df
+
+
 # --- report -----------------------------------------------------------------------------------
-
-def _study_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> None:
-    """The report's tables of the studies: the sensitivity sweep, the filter study, unit-to-unit transfer, the
-    learning curve, the model-based baseline's parameters and the calibration stage's tables."""
-    res, tab = root / "results", root / "results" / "tables"
-    # the sensitivity sweep: one table and its computed reading (Fig. 8 is its own stage)
-    from forceest.report import sensitivity as sens
-
-    sweep = pd.concat([pd.read_csv(res / "sensitivity" / f"{r}.csv") for r in params.robots], ignore_index=True)
-    io.write_csv(tab / "sensitivity.csv", sweep[["factor", "level", "robot", "method", "axis", "rmse",
-                                                  "contact_speed_rad_s", "meaning"]])
-    io.write_csv(tab / "sensitivity_reading.csv", sens.reading(sweep))
-    # beyond the paper: the filter study, unit-to-unit transfer, the model-based baseline's parameters
-    from forceest.report import beyond, readings
-
-    filters = pd.concat([pd.read_csv(res / "tradeoff" / f"{r}.csv") for r in params.robots], ignore_index=True)
-    io.write_csv(tab / "filters.csv", filters)
-    io.write_csv(tab / "filters_reading.csv", readings.filters_reading(filters))
-    io.write_csv(tab / "unit_transfer.csv", pd.read_csv(res / "transfer" / "unit_transfer.csv"))
-    io.write_csv(tab / "transfer_units.csv", pd.read_csv(res / "transfer" / "units.csv"))
-    # the learning curve: its points beside the main run's cells (simulated ones only), the law, its extrapolation
-    from forceest.report import curve as lc
-
-    for name, df in lc.tables(params, _concat_csv(root, "curve", params.robots), ext,
-                              source_label(src.values()) == "sim").items():
-        io.write_csv(tab / f"{name}.csv", df)
-    ident = beyond.identified_parameters(root / "models", params.robots, src)
-    io.write_csv(tab / "identified_parameters.csv", ident)
-    io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
-    io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
-    for name in ("calibration", "calibration_targets"):  # the calibration stage's tables, beside the paper's
-        io.write_csv(tab / f"{name}.csv", pd.read_csv(res / "calibration" / f"{name}.csv"))
-
 
 def report_stage(params: Params, root: Path = Path(".")) -> dict:
     """Tables I–III, the extended Table II, the claims, metrics.json and paper_comparison.csv."""
@@ -262,8 +241,15 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     for robot in params.robots:
         frames[robot], metas[robot] = io.read_frame(res / "filtered" / f"{robot}.parquet")
     analysis = json.loads((res / "analysis.json").read_text())
-    t1, t2, t3 = tables.table1(frames), tables.table2(frames), tables.table3()
-    ext = tables.table2_extended(frames, params.seed)
+    from forceest.evaluation import has_sensor
+
+    # Tables I–II and claims 1–4 score against the F/T sensor: without one they are written empty (the book
+    # says why) and the reference run and the known load stand in for it
+    scored = frames if all(has_sensor(f) for f in frames.values()) else {}
+    for name, df in tables.stand_ins(frames, metas).items():
+        io.write_csv(tab / f"{name}.csv", df)
+    t1, t2, t3 = tables.table1(scored), tables.table2(scored), tables.table3()
+    ext = tables.table2_extended(scored, params.seed)
     src = {r: m.get("source") for r, m in metas.items()}
     tag = {"sim": "simulated", "real": "real", "mixed": "mixed simulated and real"}[source_label(src.values())]
     tables.write_table(t1, tab / "table1_filter", f"LSTM RMSE [N] before/after SMA k={params.filter.k} ({tag})")
@@ -275,11 +261,13 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
                        f"held-out free-space torque RMSE per joint [N·m; joint 3 N] ({tag})", floatfmt=".4f")
     tables.write_table(tables.table2_extended_wide(ext), tab / "table2_extended_wide",
                        f"RMSE [N] of every method, unfiltered and after the SMA ({tag})")
-    claim_list = claims.rmse_claims(frames, params.seed) + claims.experiment_claims(analysis)
+    claim_list = claims.rmse_claims(scored, params.seed) + claims.experiment_claims(analysis)
     io.write_csv(res / "claims.csv", claims.claims_frame(claim_list))
     io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, analysis))
     io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list))
-    _study_tables(params, root, ext, src)
+    from forceest.report.studies import write_tables
+
+    write_tables(params, root, ext, src)
     # the readings the book prints (every ratio, threshold and verdict), from the tables above as written
     from forceest.report import readings
 
@@ -311,7 +299,7 @@ def _fig_setup(params: Params, root: Path, stem: Path) -> list[Path]:
         contact_q[r] = io.read_frame(path, columns=S.Q)[0].iloc[0].to_numpy()  # only the pose
         if "anchor" in meta:
             anchors[r] = meta["anchor"]
-    return figures.fig_setup({r: PSM.from_name(r) for r in params.robots}, contact_q, anchors,
+    return figures.fig_setup({r: PSM.from_name(arm_kind(r)) for r in params.robots}, contact_q, anchors,
                              source_label(sources), stem)
 
 
@@ -324,23 +312,29 @@ def _fig_lstm(params: Params, root: Path, stem: Path) -> list[Path]:
 
 
 def _fig_filter(params: Params, root: Path, stem: Path) -> list[Path]:
+    from forceest.evaluation import has_sensor
     from forceest.report import figures
 
     main = "si" if "si" in params.robots else params.robots[0]
-    return figures.fig_filter(*io.read_frame(root / "results" / "filtered" / f"{main}.parquet"), stem)
+    frame, meta = io.read_frame(root / "results" / "filtered" / f"{main}.parquet")
+    return figures.fig_filter(frame, meta, stem) if has_sensor(frame) else figures.not_made(stem, "Fig. 3")
 
 
 def _fig_methods(params: Params, root: Path, stem: Path) -> list[Path]:
+    from forceest.evaluation import has_sensor
     from forceest.report import figures
 
-    return figures.fig_methods(_frames(root, params.robots), stem)
+    frames = _frames(root, params.robots)
+    if not all(has_sensor(f) for f, _ in frames.values()):
+        return figures.not_made(stem, "Fig. 4")
+    return figures.fig_methods(frames, stem)
 
 
 def _fig_step(kind: str, key: str):
     def make(params: Params, root: Path, stem: Path) -> list[Path]:
         from forceest.report import figures
 
-        recs = {r: S.read_parquet(raw_path(root, r, kind)) for r in params.robots}
+        recs = {arm_kind(r): S.read_parquet(raw_path(root, r, kind)) for r in params.robots}  # simulated: per kind
         maker = figures.fig_transient if kind == "transient" else figures.fig_pid_position
         return maker(recs, _analysis(root)[key], stem)
     return make
@@ -358,15 +352,17 @@ def _concat_csv(root: Path, folder: str, robots: list[str]) -> pd.DataFrame:
 
 def _fig_sensitivity(params: Params, root: Path, stem: Path) -> list[Path]:
     from forceest.report import sensitivity as sens
+    from forceest.report.studies import per_kind
 
-    return sens.fig_sensitivity(_concat_csv(root, "sensitivity", params.robots), "sim", stem)
+    return sens.fig_sensitivity(_concat_csv(root, "sensitivity", per_kind(params.robots)), "sim", stem)
 
 
 def _fig_filters(params: Params, root: Path, stem: Path) -> list[Path]:
-    from forceest.report import beyond
+    from forceest.report import beyond, figures
 
     source = source_label(m.get("source") for _, m in _frames(root, params.robots, "estimates").values())
-    return beyond.fig_filters(_concat_csv(root, "tradeoff", params.robots), source, stem)
+    study = _concat_csv(root, "tradeoff", params.robots)
+    return beyond.fig_filters(study, source, stem) if len(study) else figures.not_made(stem, "Fig. 9")
 
 
 def _fig_transfer(params: Params, root: Path, stem: Path) -> list[Path]:

@@ -169,6 +169,11 @@ def best_baseline(frame: pd.DataFrame, baselines: tuple[str, ...]) -> str:
     return min(baselines, key=lambda m: float(np.mean(rmse(frame[[f"{m}_{a}" for a in AXES]].to_numpy(), truth))))
 
 
+#: the study's columns (a robot without an F/T sensor has no rows)
+COLUMNS = ["robot", "method", "role", "family", "setting", "latency_ms", "group_delay_ms", "rmse_Fx", "rmse_Fy",
+           "rmse_Fz", "rmse_ave", "pareto", "dominates_sma30"]
+
+
 def study(frames: dict[str, tuple[pd.DataFrame, dict]], k_max: int, baselines: tuple[str, ...],
           reference_k: int = 30) -> pd.DataFrame:
     """One row per (robot, method, filter): RMSE, latency, Pareto membership, dominance over SMA k = 30."""
@@ -198,7 +203,7 @@ def study(frames: dict[str, tuple[pd.DataFrame, dict]], k_max: int, baselines: t
                              "group_delay_ms": round(1000.0 * gd / rate, 9) + 0.0,  # the Kalman's ±1e-11: 0
                              **{f"rmse_{a}": float(e) for a, e in zip(AXES, err, strict=True)},
                              "rmse_ave": float(np.mean(err))})
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame(rows, columns=COLUMNS[:-2])
     df["pareto"] = False
     df["dominates_sma30"] = False
     for _, g in df.groupby(["robot", "method"], sort=False):

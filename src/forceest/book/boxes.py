@@ -63,6 +63,17 @@ class Boxes:
                 f"Reads: {', '.join(f'`{d}`' for d in info['inputs'])}. "
                 f"Parameters (this stage and every stage upstream): {values}.\n:::\n")
 
+    def data_line(self) -> str:
+        """The line under every chapter's title: the data's source and, for a lab's files, which files."""
+        if self.simulated:
+            return f"**Data of this build: {SIM_LABEL}.**"
+        kinds = {"freespace": "free space", "contact": "contact", "reference": "unloaded reference"}
+        names = "; ".join(f"{r} {kinds[k]}: " + ", ".join(f"`{f}`" for f in self.files[(r, k)])
+                          for r in self.params.robots for k in kinds if self.files.get((r, k)))
+        return (f"**Data of this build: {self.source_label}** ({names}). The transient, homing and ablation "
+                "experiments, the sensitivity sweep, unit transfer and the learning curve stay simulated: each "
+                "says so where it is shown.")
+
     def notebook_list(self) -> str:
         """One line per executed notebook: the stage, linked to its page."""
         return "\n".join(f"- {{doc}}`{Path(nb).stem}`" for nb in self.graph.notebooks())

@@ -54,7 +54,7 @@ def render(root: Path, params_file: Path) -> Path:
         text = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
         dest.write_text(text)
-    (gen / PROVENANCE).write_text(provenance.page(root))
+    (gen / PROVENANCE).write_text(provenance.page(root, ctx.data_line()))
     return gen
 
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from forceest.book.beyond_chapter import BeyondChapter
 from forceest.book.boxes import Boxes
+from forceest.book.lab_chapter import LabChapter
 from forceest.book.paper_chapters import PaperChapters
 from forceest.book.results import Results
 from forceest.book.world_chapter import WorldChapter
 
 
-class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter):
+class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter):
     """Everything the chapter templates can use: :class:`Results` loads, the others format.
 
     No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``

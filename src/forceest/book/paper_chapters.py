@@ -51,7 +51,9 @@ def _span(values: pd.Series) -> str:
 
 
 def _arm(robot: str) -> str:
-    return {"classic": "Classic", "si": "Si"}.get(robot, robot)
+    head, _, unit = robot.partition("_")
+    arm = {"classic": "Classic", "si": "Si"}.get(head)
+    return robot if arm is None else f"{arm} {unit}" if unit else arm
 
 
 class PaperChapters:
@@ -93,14 +95,12 @@ class PaperChapters:
             f"hold** ({h['out_of_sample_hold_robust']} of them robustly: the same verdict at both ends of the 95 % "
             f"interval); of the {oos_fail} that do not hold, {fail_robust} fail robustly. The calibration claims "
             f"(5–6) are not evidence: {h['calibration_reached']} of {h['calibration_total']} reached.",
-            f"- **Table II** ({h['table2_all_cells']} cells: six axis rows × four methods): "
-            f"**{h['table2_all_within_50pct']} within ±50 %** of the paper's, median factor off "
-            f"**{h['table2_all_median_factor']:.2f}×** — out of sample (vector search, NN) "
-            f"{h['table2_out_of_sample_within_50pct']} of {h['table2_out_of_sample_cells']}, "
-            f"{h['table2_out_of_sample_median_factor']:.2f}×; calibration columns (measured only, bias) "
-            f"{h['table2_calibration_within_50pct']} of {h['table2_calibration_cells']}, "
-            f"{h['table2_calibration_median_factor']:.2f}×.",
         ]
+        if self.sensor:
+            lines.append(self._table2_line(h))
+        else:
+            lines.append(f"- **No F/T sensor** in the contact recording ({self.contact_files()}): Tables I–II and "
+                         f"claims 1–4 were not made; in their place (chapter {{doc}}`results`): {self.stand_in_text()}")
         if self.simulated:
             lines.append(
                 f"- **Calibrated**: {len(self._tab('calibration'))} physical parameters of the simulated world, by "
@@ -108,6 +108,16 @@ class PaperChapters:
                 f"({self.calibration_count()} reached on fresh seeds). **Not calibrated, never tuned against**: "
                 "the vector-search and NN columns of Table II, Table I, the SMA gains, claims 1–4 and 7.")
         return "\n".join(lines)
+
+    @staticmethod
+    def _table2_line(h: dict) -> str:
+        return (f"- **Table II** ({h['table2_all_cells']} cells: six axis rows × four methods): "
+                f"**{h['table2_all_within_50pct']} within ±50 %** of the paper's, median factor off "
+                f"**{h['table2_all_median_factor']:.2f}×** — out of sample (vector search, NN) "
+                f"{h['table2_out_of_sample_within_50pct']} of {h['table2_out_of_sample_cells']}, "
+                f"{h['table2_out_of_sample_median_factor']:.2f}×; calibration columns (measured only, bias) "
+                f"{h['table2_calibration_within_50pct']} of {h['table2_calibration_cells']}, "
+                f"{h['table2_calibration_median_factor']:.2f}×.")
 
     def claims_md(self, role: str) -> str:
         df = self.claims[self.claims["role"] == role].copy()

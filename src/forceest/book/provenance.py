@@ -95,8 +95,8 @@ def timings(root: Path) -> list[dict]:
     return sorted(out, key=lambda t: natural(t["stage"]))
 
 
-def page(root: Path) -> str:
-    """The provenance page (Markdown)."""
+def page(root: Path, data_line: str = "") -> str:
+    """The provenance page (Markdown); ``data_line``: the data's source, as every chapter opens with it."""
     import os
     import platform
     from datetime import UTC, datetime
@@ -105,7 +105,7 @@ def page(root: Path) -> str:
     g, (cpu, gpu), times = git_state(root), hardware(), timings(root)
     total = sum(t["wall time [s]"] for t in times)
     lines = [
-        "# Provenance of this build", "",
+        "# Provenance of this build", "", data_line, "",
         "Generated when the book was built; this page is the only one that changes from build to build (besides the",
         "intro's line on whether this build printed a PDF), and it is left out of the book's manifest",
         "(`book/_build/manifest.json`, the output DVC tracks). No page carries a build date but this one.", "",

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 from forceest.book.fmt import SIM_LABEL
 from forceest.book.graph import StageGraph
@@ -72,10 +73,20 @@ class Results:
                  for r in params.robots for k in ("freespace", "contact")}
         sources = {m.get("source") for (_, k), m in metas.items() if k == "contact"}
         #: minutes of each recording as recorded (its metadata's duration), per (robot, kind)
-        self.minutes = {rk: float(m.get("duration_s", float("nan"))) / 60 for rk, m in metas.items()}
+        self.minutes = {(r, k): float(m["duration_s"]) / 60 if "duration_s" in m else  # a lab's file: rows / rate
+                        pq.read_metadata(self.root / "data" / "raw" / f"{r}_{k}.parquet").num_rows / m["rate_hz"] / 60
+                        for (r, k), m in metas.items()}
         self.simulated = sources == {"sim"}
         self.source_label = (SIM_LABEL if self.simulated
                              else "REAL recordings" if sources == {"real"} else "MIXED simulated and real")
+        #: whether every contact recording carries an F/T sensor (Tables I–II, claims 1–4, Figs 3, 4, 9 need it)
+        self.sensor = all("Fx" in pq.read_schema(self.root / "data" / "raw" / f"{r}_contact.parquet").names
+                          for r in params.robots)
+        #: the files each recording was read from (data.source: files), per (robot, kind)
+        self.files = {rk: [str(f) for f in m.get("origin", [])] if isinstance(m.get("origin"), list)
+                      else [str(m["origin"])] if m.get("origin") else [] for rk, m in metas.items()}
+        for _, row in self._tab("stand_ins").dropna(subset=["reference_files"]).iterrows():
+            self.files[(row["robot"], "reference")] = str(row["reference_files"]).split(", ")
 
     def _tab(self, name: str) -> pd.DataFrame:
         """``results/tables/{name}.csv``, read once (a copy: the caller may change it)."""

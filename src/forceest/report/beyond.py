@@ -147,7 +147,7 @@ def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
     rows = []
     for robot in robots:
         est = ModelBased.load(Path(root) / "models" / robot / "model_based")
-        spec = spec_for(robot)
+        spec = spec_for(robot.split("_", 1)[0])  # a unit (classic_b): its kind's encoders
         count = np.asarray(spec.encoder_resolution[:3]) * SimOptions().servo_rate  # one count per servo period
         for name, target in (("free-space test", S.TAU), ("contact", S.GT_TAU_FREE)):
             split = "contact" if name == "contact" else "test"

@@ -129,7 +129,7 @@ def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
     ave = {r: {m: float(np.mean(column_rmse(f, protocol_column(r, m)))) for m in (*BASELINES, "lstm")}
            for r, f in frames.items()}
     rep_ave = {r: {m: reps[r].ave(protocol_column(r, m)) for m in (*BASELINES, "lstm")} for r in frames}
-    tags = {r: paper.ROBOT_TAG[r] for r in frames}
+    tags = {r: paper.robot_tag(r) for r in frames}
     for r in frames:
         a, ra = ave[r], rep_ave[r]
         best = min(BASELINES, key=a.get)

@@ -21,7 +21,15 @@ plt.rcParams.update({"svg.hashsalt": "forceest", "figure.dpi": 110, "font.size":
                      "axes.grid": True, "grid.alpha": 0.3})
 METHOD_LABELS = {"measured_only": "measured only", "bias": "bias comp.", "vector_search": "vector search",
                  "lstm": "NN (LSTM)", "lstm_sma": "NN + SMA"}
-ROBOT_LABELS = {"classic": "dVRK Classic", "si": "dVRK-Si"}
+class _ArmLabels(dict):
+    """Arm kind → its label; a unit of a kind (``si_b``) reads as the kind's label and the unit's (``dVRK-Si b``)."""
+
+    def __missing__(self, robot: str) -> str:
+        head, _, unit = str(robot).partition("_")
+        return f"{self[head]} {unit}" if unit and head in self else str(robot)
+
+
+ROBOT_LABELS = _ArmLabels({"classic": "dVRK Classic", "si": "dVRK-Si"})
 
 
 def source_label(source: str | None) -> str:
@@ -40,6 +48,20 @@ def save(fig, stem: Path, data: pd.DataFrame) -> list[Path]:
     out.append(io.write_csv(stem.with_suffix(".csv"), data))
     plt.close(fig)
     return out
+
+
+#: why a figure scored against the F/T sensor is not made on a lab's contact run without one
+NO_SENSOR = ("the contact recording has no F/T sensor columns (Fx..Tz), and this figure plots the methods against "
+             "the sensor; the reference-run and known-load tables stand in for it")
+
+
+def not_made(stem: Path, title: str, why: str = NO_SENSOR) -> list[Path]:
+    """A figure this build could not make: the image says so and why; its CSV holds the one line ``why``."""
+    fig, ax = plt.subplots(figsize=(7, 1.6))
+    ax.axis("off")
+    ax.text(0.5, 0.62, f"{title}: not made in this build", ha="center", va="center", fontsize=11, weight="bold")
+    ax.text(0.5, 0.25, why, ha="center", va="center", fontsize=8, wrap=True)
+    return save(fig, stem, pd.DataFrame({"why": [why]}))
 
 
 def fig_setup(robots: dict, contact_q: dict, anchors: dict, source: str, stem: Path) -> list[Path]:

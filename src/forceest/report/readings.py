@@ -25,7 +25,7 @@ import pandas as pd
 COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads
 INPUTS = ("model_based_at_rest", "table2_extended", "filters", "filters_reading", "unit_transfer",
-          "sensitivity_reading", "table1_filter", "curve_fit")
+          "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load")
 #: "within 5 % of matched": a fine-tuned estimator's RMSE at most this times the matched one's
 WITHIN_MATCHED = 1.05
 #: "within a factor 2 of the paper's": ratio_to_paper inside [1 / FACTOR, FACTOR] on both robots
@@ -122,7 +122,13 @@ def filters_reading(df: pd.DataFrame, reference_k: int = 30) -> pd.DataFrame:
         row.update({"lowest_rmse": f"{low['family']} {low['setting']}", "lowest_rmse_value": low["rmse_ave"],
                     "lowest_rmse_latency_ms": low["latency_ms"]})
         rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=FILTERS_READING_COLUMNS)
+
+
+FILTERS_READING_COLUMNS = ["robot", "method", "role", "sma30_rmse", "sma30_latency_ms", "sma30_group_delay_ms",
+                           "unfiltered_rmse", "dominant", "dominant_rmse", "dominant_latency_ms",
+                           "dominant_group_delay_ms", "families_dominating", "lowest_rmse", "lowest_rmse_value",
+                           "lowest_rmse_latency_ms"]
 
 
 def filter_gains(reading: pd.DataFrame) -> pd.DataFrame:
@@ -223,6 +229,24 @@ def filter_effect(t1: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
+# --- a lab's run without an F/T sensor ----------------------------------------------------------------
+
+def stand_in_best(df: pd.DataFrame, table: str) -> pd.DataFrame:
+    """Per robot of ``reference_run`` / ``known_load``: the method (unfiltered or after the SMA) with the lowest
+    Ave RMSE against the stand-in, and that RMSE as a fraction of measured only's (unfiltered)."""
+    rows = []
+    for robot in dict.fromkeys(df["robot"]):
+        g = df[df["robot"] == robot]
+        mo = g[(g["method"] == "measured_only") & ~g["filtered"].astype(bool)]
+        best = g.loc[g["ave"].idxmin()]
+        name = f"{best['method']}{' + SMA' if bool(best['filtered']) else ''}"
+        ratio = float(best["ave"]) / float(mo["ave"].iloc[0]) if len(mo) and float(mo["ave"].iloc[0]) > 0 else None
+        rows.append(_row(f"{table}_best", table, key(robot=robot), _inputs(best=name, ave=float(best["ave"])),
+                         "lowest Ave RMSE over the methods, unfiltered and filtered; value: over measured only's",
+                         ratio, name))
+    return _frame(rows)
+
+
 # --- the sensitivity sweep ------------------------------------------------------------------------
 
 def within_factor(sens: pd.DataFrame) -> pd.DataFrame:
@@ -277,5 +301,6 @@ def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
              filter_gains(tables["filters_reading"]), filter_families(tables["filters"]),
              finetuned_within(tables["unit_transfer"]), bias_refit(tables["unit_transfer"]),
              within_factor(tables["sensitivity_reading"]), filter_effect(tables["table1_filter"]),
-             curve_extrapolation(tables["curve_fit"])]
+             curve_extrapolation(tables["curve_fit"]),
+             *(stand_in_best(tables[t], t) for t in ("reference_run", "known_load"))]
     return pd.concat([p for p in parts if len(p)], ignore_index=True) if any(len(p) for p in parts) else _frame([])

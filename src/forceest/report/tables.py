@@ -26,7 +26,7 @@ def table2(results: dict[str, pd.DataFrame]) -> pd.DataFrame:
     range of the sensor force; NN RMSE % of range."""
     rows = []
     for robot, frame in results.items():
-        tag = paper.ROBOT_TAG[robot]
+        tag = paper.robot_tag(robot)
         errs = {m: method_rmse(frame, protocol_column(robot, m)) for m in (*BASELINES, "lstm")}
         rng = force_range(_xyz(frame, "truth"))
         for i, axis in enumerate(AXES):
@@ -51,7 +51,7 @@ def table2_extended(results: dict[str, pd.DataFrame], seed: int = 0) -> pd.DataF
     """
     rows = []
     for robot, frame in results.items():
-        tag, reps = paper.ROBOT_TAG[robot], Replicates(frame, seed)
+        tag, reps = paper.robot_tag(robot), Replicates(frame, seed)
         for method in EXTENDED_METHODS:
             for filtered in (False, True):
                 col = f"{method}_sma" if filtered else method
@@ -68,14 +68,19 @@ def table2_extended(results: dict[str, pd.DataFrame], seed: int = 0) -> pd.DataF
                     rows.append({"row": f"{axis} {tag}", "robot": robot, "method": method, "filtered": filtered,
                                  "protocol": "paper" if in_paper else "ours", "rmse": value, "ci_low": lo,
                                  "ci_high": hi, "ratio_to_oracle": None if not ref else value / ref})
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=EXTENDED_COLUMNS)
+
+
+EXTENDED_COLUMNS = ["row", "robot", "method", "filtered", "protocol", "rmse", "ci_low", "ci_high", "ratio_to_oracle"]
 
 
 def table2_extended_wide(ext: pd.DataFrame) -> pd.DataFrame:
     """The extended table as one row per Table II row and one column per method/filter (RMSE [N])."""
+    if not len(ext):
+        return pd.DataFrame(columns=["row"])
     key = ext["method"] + np.where(ext["filtered"], " +SMA", "")
     wide = ext.assign(column=key).pivot(index="row", columns="column", values="rmse")
-    order = [r for r in paper.ROWS if r in wide.index]
+    order = [r for r in paper.ROWS if r in wide.index] + sorted(r for r in wide.index if r not in paper.ROWS)  # units
     cols = [f"{m}{f}" for m in EXTENDED_METHODS for f in ("", " +SMA") if f"{m}{f}" in wide.columns]
     return wide.loc[order, cols].reset_index()
 
@@ -106,6 +111,49 @@ def torque_space(manifests: dict[str, dict]) -> pd.DataFrame:
             rows.append({"robot": robot, "method": method, **{f"joint{j}": float(x) for j, x in enumerate(rmse, 1)},
                          "ave_rotary": float(np.mean([rmse[i] for i in (0, 1, 3, 4, 5)]))})
     return pd.DataFrame(rows)
+
+
+#: the tables of a run without an F/T sensor: each method against the reference run, against the known load
+STAND_IN_TABLES = {"reference": "reference_run", "known": "known_load"}
+STAND_IN_COLUMNS = ["robot", "method", "filtered", *AXES, "ave", "samples"]
+
+
+def stand_ins(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> dict[str, pd.DataFrame]:
+    """What a contact run without a sensor is scored against (``forceest.evaluation.stand_in_columns``): per
+    robot, every method unfiltered and after the SMA [N], as ``reference_run`` and ``known_load``, and
+    ``stand_ins``: how each stand-in was made (the runs' alignment, the reference's mean against the load)."""
+    from forceest.evaluation import force, stand_in_rows
+
+    out = {}
+    for name, table in STAND_IN_TABLES.items():
+        rows = []
+        for robot, frame in frames.items():
+            n = int(np.isfinite(force(frame, name)).all(axis=1).sum()) if f"{name}_Fx" in frame else 0
+            for r in stand_in_rows(frame, metas[robot], name):
+                method = r["method"]
+                rows.append({"robot": robot, "method": method.removesuffix("_sma"), "filtered": method.endswith("_sma"),
+                             **{a: r[a] for a in AXES}, "ave": r["ave"], "samples": n})
+        out[table] = pd.DataFrame(rows, columns=STAND_IN_COLUMNS)
+    info = []
+    for robot, frame in frames.items():
+        ref, known = metas[robot].get("reference"), metas[robot].get("known_force")
+        row = {"robot": robot, "reference_files": None, "samples": None, "lag_s": None, "alignment_corr": None,
+               "q_rms_difference": None}
+        if ref is not None:
+            f = force(frame, "reference")
+            files = ref["files"]
+            row.update(reference_files=", ".join(files) if isinstance(files, list) else str(files),
+                       samples=ref["samples"], lag_s=ref["lag_s"], alignment_corr=ref["alignment_corr"],
+                       q_rms_difference=ref["q_rms_difference"],
+                       **{f"reference_mean_{a}": float(np.nanmean(f[:, i])) for i, a in enumerate(AXES)})
+        if known is not None:
+            row.update({f"known_{a}": v for a, v in zip(AXES, known["in_frame"], strict=True)})
+        if ref is not None or known is not None:
+            info.append(row)
+    out["stand_ins"] = pd.DataFrame(info, columns=[
+        "robot", "reference_files", "samples", "lag_s", "alignment_corr", "q_rms_difference",
+        *(f"reference_mean_{a}" for a in AXES), *(f"known_{a}" for a in AXES)])
+    return out
 
 
 def table3() -> pd.DataFrame:
