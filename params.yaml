@@ -18,6 +18,8 @@ data:
   source: sim             # sim | files (then fill data.freespace / data.contact)
   freespace: {}
   contact: {}
+  reference: {}          # files without an F/T sensor: robot → the contact run's trajectory, unloaded
+  known_force: {}        # files without an F/T sensor: robot → [Fx, Fy, Fz], the contact run's load, base [N]
   rate_hz: 200
   val_frac: 0.1
   test_frac: 0.1

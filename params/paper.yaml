@@ -5,7 +5,7 @@ seed: 0
 robots: [classic, si]
 sim: {freespace_s: 3000, contact_s: 150, episode_s: 60, transient_s: 0.3, pid_step_s: 0.6, ablation_s: 60,
       gravity_feedforward: false, pwm_ripple: true}
-data: {source: sim, freespace: {}, contact: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 1000}
+data: {source: sim, freespace: {}, contact: {}, reference: {}, known_force: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 1000}
 lstm: {hidden: 128, head: 64, epochs: 1000, batch: 32764, lr: 0.001, val_every: 5, patience: 20,
        plateau_patience: 4, threads: 2, precision: fp32}
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}

@@ -4,7 +4,7 @@ seed: 0
 robots: [classic, si]
 sim: {freespace_s: 40, contact_s: 20, episode_s: 20, transient_s: 0.3, pid_step_s: 0.6, ablation_s: 3,
       gravity_feedforward: false, pwm_ripple: true, calibration_seeds: [4, 5]}
-data: {source: sim, freespace: {}, contact: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 200}
+data: {source: sim, freespace: {}, contact: {}, reference: {}, known_force: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 200}
 lstm: {hidden: 16, head: 8, epochs: 3, batch: 8, lr: 0.001, val_every: 1, patience: 4, plateau_patience: 2,
        threads: 2, precision: fp32}
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}

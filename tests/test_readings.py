@@ -100,7 +100,14 @@ def tables() -> dict[str, pd.DataFrame]:
     return {"model_based_at_rest": at_rest_table(), "table2_extended": extended_table(), "filters": filters,
             "filters_reading": R.filters_reading(filters), "unit_transfer": transfer_table(),
             "sensitivity_reading": sensitivity_table(), "table1_filter": table1(), "curve_fit": curve_fit_table(),
-            "reference_run": stand_in_table(), "known_load": stand_in_table(0.5)}
+            "reference_run": stand_in_table(), "known_load": stand_in_table(0.5), "stand_ins": stand_ins_table()}
+
+
+def stand_ins_table() -> pd.DataFrame:
+    """The reference run's mean force 0.01 N off the known load on the z axis."""
+    ref, known = (0.8, -0.5, 2.01), (0.8, -0.5, 2.0)
+    return pd.DataFrame([{"robot": "classic", **{f"reference_mean_F{a}": v for a, v in zip("xyz", ref, strict=True)},
+                          **{f"known_F{a}": v for a, v in zip("xyz", known, strict=True)}}])
 
 
 def stand_in_table(scale: float = 1.0) -> pd.DataFrame:
@@ -231,7 +238,7 @@ def test_readings_has_one_row_per_reading_with_its_rule_and_survives_the_csv(tmp
     assert list(out.columns) == list(R.COLUMNS)
     assert not out.duplicated(["reading", "key"]).any() and out["rule"].str.len().gt(0).all()
     assert set(out["reads"]) <= set(R.INPUTS)
-    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2 + 2
+    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2 + 2 + 1
     path = tmp_path / "readings.csv"
     out.to_csv(path, index=False)
     back = pd.read_csv(path)
@@ -245,6 +252,8 @@ def test_the_best_method_against_a_stand_in_and_its_share_of_measured_only():
     assert out.loc["robot=classic", "result"] == "model_based + SMA"
     assert out.loc["robot=classic", "value"] == pytest.approx(0.2)  # 0.4 N over measured only's unfiltered 2 N
     assert len(R.stand_in_best(stand_in_table().iloc[:0], "known_load")) == 0  # no stand-in: no reading
+    agree = _by_key(R.stand_ins_agree(stand_ins_table()), "stand_ins_agree")
+    assert agree.loc["robot=classic", "value"] == pytest.approx(0.01)
 
 
 def test_table1_filter_effect_names_the_sign_of_the_reduction_on_each_robot():

@@ -254,7 +254,8 @@ def stand_in_columns(frame: pd.DataFrame, meta: dict, rec: S.Recording, referenc
     out, meta = frame.copy(), dict(meta)
     if reference is not None:
         ref_rec, ref_frame = reference
-        where, other = rec.meta.get("origin", "contact"), ref_rec.meta.get("origin", "reference")
+        where, other = (", ".join(o) if isinstance(o, list) else str(o) for o in
+                        (rec.meta.get("origin", "contact"), ref_rec.meta.get("origin", "reference")))
         a0, b0, n, lag, corr = align_runs(rec.array(S.Q), ref_rec.array(S.Q),
                                           int(round(max_lag_s * meta["rate_hz"])), where, other)
         target = np.full((len(frame), 3), np.nan)

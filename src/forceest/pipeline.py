@@ -317,7 +317,9 @@ def _fig_filter(params: Params, root: Path, stem: Path) -> list[Path]:
 
     main = "si" if "si" in params.robots else params.robots[0]
     frame, meta = io.read_frame(root / "results" / "filtered" / f"{main}.parquet")
-    return figures.fig_filter(frame, meta, stem) if has_sensor(frame) else figures.not_made(stem, "Fig. 3")
+    if not has_sensor(frame):
+        return figures.not_made(stem, "The SMA on the NN (paper Fig. 3)")
+    return figures.fig_filter(frame, meta, stem)
 
 
 def _fig_methods(params: Params, root: Path, stem: Path) -> list[Path]:
@@ -326,7 +328,7 @@ def _fig_methods(params: Params, root: Path, stem: Path) -> list[Path]:
 
     frames = _frames(root, params.robots)
     if not all(has_sensor(f) for f, _ in frames.values()):
-        return figures.not_made(stem, "Fig. 4")
+        return figures.not_made(stem, "The methods against the sensor (paper Fig. 4)")
     return figures.fig_methods(frames, stem)
 
 
@@ -362,7 +364,7 @@ def _fig_filters(params: Params, root: Path, stem: Path) -> list[Path]:
 
     source = source_label(m.get("source") for _, m in _frames(root, params.robots, "estimates").values())
     study = _concat_csv(root, "tradeoff", params.robots)
-    return beyond.fig_filters(study, source, stem) if len(study) else figures.not_made(stem, "Fig. 9")
+    return beyond.fig_filters(study, source, stem) if len(study) else figures.not_made(stem, "The filter study")
 
 
 def _fig_transfer(params: Params, root: Path, stem: Path) -> list[Path]:

@@ -3,6 +3,8 @@ the tables that stand in for Table II (each method against the reference run and
 
 from __future__ import annotations
 
+import pandas as pd
+
 from forceest.book.fmt import _md, words
 
 #: the outputs that score against the F/T sensor, as the book names them
@@ -13,7 +15,8 @@ NEEDS_SENSOR = ("Table I and Fig. 3 (the filter's effect on the NN)", "Table II 
 STAND_IN_CAPTIONS = {
     "reference_run": "RMSE [N] of every method against the reference: the loaded run's measured-only force minus "
                      "the unloaded run's, the two aligned in q (over their overlap)",
-    "known_load": "RMSE [N] of every method against the known load (data.known_force), in the estimates' frame",
+    "known_load": "RMSE [N] of every method against the known load (data.known_force), in the estimates' frame "
+                  "(the next table's frame column)",
     "stand_ins": "how the stand-ins were made: the runs' alignment, the reference's mean force beside the load [N]",
 }
 
@@ -43,20 +46,30 @@ class LabChapter:
                     + ("no reference run was given (`data.reference`)*" if name == "reference_run"
                        else "no known load was given (`data.known_force`)*" if name == "known_load"
                        else "neither a reference run nor a known load was given*") + "\n")
+        df = df.drop(columns=["reference_files"], errors="ignore")  # named in the page's first line
         if "filtered" in df.columns:
             df["filtered"] = df["filtered"].map({True: "+ SMA", False: "unfiltered"})
         return (f":::{{table}} (ours; the paper has no counterpart) {STAND_IN_CAPTIONS[name]} — "
                 f"{self.source_label} data\n:name: {name}\n\n{_md(df, '.4g')}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.csv"], "notebooks/07_report", what=name))
 
-    def stand_in_text(self) -> str:
-        """The best method against each stand-in (the ``reference_run_best`` / ``known_load_best`` readings)."""
+    def stand_in_text(self, first_only: bool = False) -> str:
+        """The best method against each stand-in (the ``reference_run_best`` / ``known_load_best`` readings), and
+        how far the two stand-ins lie apart (``stand_ins_agree``); ``first_only``: the reference run's, or else
+        the known load's, best (the intro's line)."""
         out = []
         for reading, what in (("reference_run_best", "the reference run"), ("known_load_best", "the known load")):
+            if first_only and out:
+                break
             for k in self.readings.keys(reading):
                 v = self.readings.value(reading, **k)
                 out.append(f"{k['robot']}, against {what}: lowest error **{words(self.readings.result(reading, **k))}**"
                            + ("" if v != v else f" ({100 * v:.0f} % of measured only's)") + ".")
+        if not first_only:
+            for k in self.readings.keys("stand_ins_agree"):
+                out.append(f"On {k['robot']} the reference run's mean force lies within "
+                           f"{self.readings.value('stand_ins_agree', **k):.2g} N of the known load on every axis, so "
+                           "the two tables below score against nearly the same force and read alike.")
         return " ".join(out) or "Neither a reference run nor a known load was given: only the torque-space check."
 
     def recorded_units_md(self) -> str:
@@ -78,7 +91,20 @@ class LabChapter:
                 "kind: `torque` is τ̂ against the unit's measured effort on its held-out free space (mean over the "
                 "rotary joints, N·m), `force` the tip force on its contact run against what it has of a truth "
                 "(`against`: its F/T sensor, its reference run or its known load; mean of the axes, N); "
-                "in brackets, each transferred value over the unit's own estimators' (A → A). Columns: the unit "
-                "fitted → the unit scored.\n\n")
+                "in brackets, each transferred value over the scored unit's own estimators' (A → B over B → B). "
+                "Columns: the unit fitted → the unit scored. A ratio below 1: the other unit's estimators did better "
+                "on this unit than its own (their data differ, not only their arms).\n\n")
         return text + self.beyond_table(wide, "recorded_units", "unit to unit on the recordings, [N·m] and [N]",
                                         "units", "notebooks/13_units", ["tables/recorded_units.csv"])
+
+    def files_md(self) -> str:
+        """The lab's recordings of this build: per robot and set, the minutes read and the files."""
+        kinds = {"freespace": "free space", "contact": "contact", "reference": "unloaded reference"}
+        rows = [{"robot": r, "set": name, "minutes": self.minutes.get((r, k)),
+                 "files": ", ".join(f"`{f}`" for f in self.files[(r, k)])}
+                for r in self.params.robots for k, name in kinds.items() if self.files.get((r, k))]
+        return _md(pd.DataFrame(rows), ".2f")
+
+    def minutes_text(self, kind: str) -> str:
+        """The minutes of one set per robot as read from the files: '1.0 min (classic), 0.5 min (classic_b)'."""
+        return ", ".join(f"{self.minutes[(r, kind)]:.1f} min ({r})" for r in self.params.robots)

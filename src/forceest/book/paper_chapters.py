@@ -71,9 +71,15 @@ class PaperChapters:
     def comparison_md(self) -> str:
         df = self.comparison[self.comparison["paper"].notna()].copy()
         df["ours"] = df["ours"].astype(float)
+        missing = int(df["ours"].isna().sum())
+        if not self.sensor and missing:  # the cells scored against the sensor: not measured in this build
+            df = df[df["ours"].notna()]
         df["ratio"] = [("—" if pd.isna(v) else f"{v:.2f}") for v in df["ratio"]]  # no ratio to a paper value of 0
         df["item"] = df["item"].map(words)
-        return _md(df[["item", "paper", "ours", "ratio", "role"]], floatfmt=".4g")
+        note = (f"\n\n{missing} numbers of the paper's Tables I–II and claim 4 are not listed: they are scored against "
+                "the F/T sensor, which this build's contact recordings do not have." if not self.sensor and missing
+                else "")
+        return _md(df[["item", "paper", "ours", "ratio", "role"]], floatfmt=".4g") + note
 
     def headline_text(self) -> str:
         h = self.headline
@@ -92,7 +98,8 @@ class PaperChapters:
             f"- **Data: {self.source_label}**: free space {mins['freespace']} min ({which}; the paper: ~50 min per "
             f"robot), contact {mins['contact']} min (the paper: 2.5 min).",
             f"- **Claims of the paper, out of sample: {h['out_of_sample_hold']} of {h['out_of_sample_total']} "
-            f"hold** ({h['out_of_sample_hold_robust']} of them robustly: the same verdict at both ends of the 95 % "
+            f"hold**{'' if self.sensor else ' (claim 7 only: the simulated Si ablation; claims 1–4 need the sensor)'} "
+            f"({h['out_of_sample_hold_robust']} of them robustly: the same verdict at both ends of the 95 % "
             f"interval); of the {oos_fail} that do not hold, {fail_robust} fail robustly. The calibration claims "
             f"(5–6) are not evidence: {h['calibration_reached']} of {h['calibration_total']} reached.",
         ]
@@ -100,7 +107,8 @@ class PaperChapters:
             lines.append(self._table2_line(h))
         else:
             lines.append(f"- **No F/T sensor** in the contact recording ({self.contact_files()}): Tables I–II and "
-                         f"claims 1–4 were not made; in their place (chapter {{doc}}`results`): {self.stand_in_text()}")
+                         "claims 1–4 were not made; in their place (chapter {doc}`results`): "
+                         f"{self.stand_in_text(True)}")
         if self.simulated:
             lines.append(
                 f"- **Calibrated**: {len(self._tab('calibration'))} physical parameters of the simulated world, by "
@@ -160,7 +168,7 @@ class PaperChapters:
         for i, r in enumerate(self.params.robots):
             cfg = self._model_config(r, "bias")
             warn = f" (warning: {'; '.join(cfg['warnings'])})" if cfg["warnings"] else ""
-            what = "samples at " if i == 0 else ""
+            what = "samples at " if i == 0 else "at "
             parts.append(f"{cfg['n_still']:,} {what}{cfg['n_poses']} poses on the {_arm(r)}{warn}")
         return " and ".join(parts)
 

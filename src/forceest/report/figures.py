@@ -261,6 +261,8 @@ def fig_transient(recs: dict, results: dict, stem: Path) -> list[Path]:
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.2))
     rows = []
     source = None
+    for ax in axes[len(recs):]:  # a build of one arm kind: no second panel
+        ax.set_visible(False)
     for ax, (name, rec) in zip(axes, recs.items(), strict=False):
         from forceest.analysis.transient import mean_trial
 

@@ -22,10 +22,12 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from forceest.names import AXES
+
 COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads
 INPUTS = ("model_based_at_rest", "table2_extended", "filters", "filters_reading", "unit_transfer",
-          "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load")
+          "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load", "stand_ins")
 #: "within 5 % of matched": a fine-tuned estimator's RMSE at most this times the matched one's
 WITHIN_MATCHED = 1.05
 #: "within a factor 2 of the paper's": ratio_to_paper inside [1 / FACTOR, FACTOR] on both robots
@@ -247,6 +249,23 @@ def stand_in_best(df: pd.DataFrame, table: str) -> pd.DataFrame:
     return _frame(rows)
 
 
+def stand_ins_agree(df: pd.DataFrame) -> pd.DataFrame:
+    """Per robot with both stand-ins: how far the reference run's mean force lies from the known load (the
+    largest axis difference [N]): near 0, the two tables score against the same force."""
+    rows = []
+    for r in df.itertuples():
+        ref = [getattr(r, f"reference_mean_{a}") for a in AXES]
+        known = [getattr(r, f"known_{a}") for a in AXES]
+        if pd.isna(ref).any() or pd.isna(known).any():
+            continue
+        gap = float(np.max(np.abs(np.subtract(ref, known))))
+        rows.append(_row("stand_ins_agree", "stand_ins", key(robot=r.robot), _inputs(
+            **{f"reference_{a}": v for a, v in zip(AXES, ref, strict=True)},
+            **{f"known_{a}": v for a, v in zip(AXES, known, strict=True)}),
+            "largest |reference run's mean − known load| over the axes [N]", gap, None))
+    return _frame(rows)
+
+
 # --- the sensitivity sweep ------------------------------------------------------------------------
 
 def within_factor(sens: pd.DataFrame) -> pd.DataFrame:
@@ -302,5 +321,6 @@ def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
              finetuned_within(tables["unit_transfer"]), bias_refit(tables["unit_transfer"]),
              within_factor(tables["sensitivity_reading"]), filter_effect(tables["table1_filter"]),
              curve_extrapolation(tables["curve_fit"]),
-             *(stand_in_best(tables[t], t) for t in ("reference_run", "known_load"))]
+             *(stand_in_best(tables[t], t) for t in ("reference_run", "known_load")),
+             stand_ins_agree(tables["stand_ins"])]
     return pd.concat([p for p in parts if len(p)], ignore_index=True) if any(len(p) for p in parts) else _frame([])

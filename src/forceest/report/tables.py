@@ -137,8 +137,8 @@ def stand_ins(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> dict[s
     info = []
     for robot, frame in frames.items():
         ref, known = metas[robot].get("reference"), metas[robot].get("known_force")
-        row = {"robot": robot, "reference_files": None, "samples": None, "lag_s": None, "alignment_corr": None,
-               "q_rms_difference": None}
+        row = {"robot": robot, "frame": metas[robot].get("frame"), "reference_files": None, "samples": None,
+               "lag_s": None, "alignment_corr": None, "q_rms_difference": None}
         if ref is not None:
             f = force(frame, "reference")
             files = ref["files"]
@@ -151,7 +151,7 @@ def stand_ins(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> dict[s
         if ref is not None or known is not None:
             info.append(row)
     out["stand_ins"] = pd.DataFrame(info, columns=[
-        "robot", "reference_files", "samples", "lag_s", "alignment_corr", "q_rms_difference",
+        "robot", "frame", "reference_files", "samples", "lag_s", "alignment_corr", "q_rms_difference",
         *(f"reference_mean_{a}" for a in AXES), *(f"known_{a}" for a in AXES)])
     return out
 
