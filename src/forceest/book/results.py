@@ -71,7 +71,7 @@ class Results:
         self.graph = StageGraph(res / "pipeline.yaml", yaml.safe_load(Path(params_file).read_text()))
         metas = {(r, k): S.read_meta(self.root / "data" / "raw" / f"{r}_{k}.parquet")
                  for r in params.robots for k in ("freespace", "contact")}
-        sources = {m.get("source") for (_, k), m in metas.items() if k == "contact"}
+        sources = {m.get("source") for m in metas.values()}  # free space and contact: a mix is MIXED
         #: minutes of each recording as recorded (its metadata's duration), per (robot, kind)
         self.minutes = {(r, k): float(m["duration_s"]) / 60 if "duration_s" in m else  # a lab's file: rows / rate
                         pq.read_metadata(self.root / "data" / "raw" / f"{r}_{k}.parquet").num_rows / m["rate_hz"] / 60

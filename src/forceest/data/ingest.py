@@ -43,4 +43,5 @@ def read_entry(params: Params, kind: str, robot: str) -> S.Recording | None:
         paths.append(path)
     rec = concat_episodes(recs, paths)  # several free-space files: the episodes of one recording
     rec.meta["kind"] = kind
+    rec.meta.setdefault("origin", str(paths[0]))  # a Parquet file keeps no path of its own: the page names it
     return rec
