@@ -95,3 +95,19 @@ def test_a_unit_is_not_simulated(tmp_path):
     with pytest.raises(RecordingError, match="robots.*data.source: files"):
         pipeline.simulate_robot(from_flat({"robots": ["si_b"]}), "si_b", tmp_path)
     assert not any(tmp_path.iterdir())
+
+
+def test_a_reference_run_in_another_sensor_frame_is_refused():
+    import pandas as pd
+
+    from forceest.errors import RecordingError
+    from forceest.evaluation import stand_in_columns
+
+    rec, ref = synthetic(n=400), synthetic(n=400)
+    rec.meta["sensor_to_base"] = np.eye(4).tolist()  # the contact run's transform; the reference run has none
+    frame = pd.DataFrame({f"measured_only_{a}": np.zeros(400) for a in ("Fx", "Fy", "Fz")})
+    with pytest.raises(RecordingError, match="sensor_to_base"):
+        stand_in_columns(frame, {"rate_hz": 200.0, "frame": "sensor"}, rec, (ref, frame))
+    out, meta = stand_in_columns(frame, {"rate_hz": 200.0, "frame": "base"}, ref, (synthetic(n=400), frame))
+    np.testing.assert_allclose(out["reference_Fx"], 0.0)  # the same run twice: no load, no lag
+    assert meta["reference"]["lag_samples"] == 0

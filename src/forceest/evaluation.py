@@ -254,6 +254,10 @@ def stand_in_columns(frame: pd.DataFrame, meta: dict, rec: S.Recording, referenc
     out, meta = frame.copy(), dict(meta)
     if reference is not None:
         ref_rec, ref_frame = reference
+        s2b = [None if r.sensor_to_base is None else np.asarray(r.sensor_to_base).tolist() for r in (rec, ref_rec)]
+        if s2b[0] != s2b[1]:  # else the two runs' forces would be in different frames
+            raise RecordingError(ref_rec.meta.get("origin", "reference"), "sensor_to_base",
+                                 f"the contact run's sensor transform ({s2b[0]}), got {s2b[1]}")
         where, other = (", ".join(o) if isinstance(o, list) else str(o) for o in
                         (rec.meta.get("origin", "contact"), ref_rec.meta.get("origin", "reference")))
         a0, b0, n, lag, corr = align_runs(rec.array(S.Q), ref_rec.array(S.Q),

@@ -111,7 +111,8 @@ def identified_parameters(models: Path, robots: list[str], sources: dict[str, st
     rows = []
     for robot in robots:
         cfg = json.loads((Path(models) / robot / "model_based" / "config.json").read_text())
-        truth = true_parameters(PSM.from_name(robot)) if sources.get(robot) == "sim" else None
+        sim_arm = PSM.from_name(robot.split("_", 1)[0]) if sources.get(robot) == "sim" else None  # a unit: its kind
+        truth = None if sim_arm is None else true_parameters(sim_arm)
         for i, (name, value, ident) in enumerate(zip(cfg["parameters"], cfg["theta"], cfg["identifiable"],
                                                      strict=True)):
             true = None if truth is None else float(truth[i])
