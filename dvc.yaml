@@ -584,6 +584,7 @@ stages:
     - results/transfer
     - results/curve
     - results/units
+    - results/calibration
     - models
     - data/prepared
     params:
