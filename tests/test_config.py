@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import re
-
 import pytest
 
 from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
@@ -17,19 +15,6 @@ def test_committed_params_files_load():
     lab = load_params("params/lab.yaml")  # the lab's files: one arm, no F/T sensor, a reference run and a load
     assert lab.robots == ["classic"] and lab.data.source == "files"
     assert set(lab.data.reference) == set(lab.data.known_force) == {"classic"}
-
-
-@pytest.mark.parametrize("text, key", [
-    ("data: {source: sim, reference: {classic: a.csv}}", "data.reference.classic"),
-    ("data: {source: files, known_force: {classic: [1, 2]}}", "data.known_force.classic"),
-    ("data: {source: files, known_force: {classic: [1, .nan, 2]}}", "data.known_force.classic"),
-    ("data: {source: files, reference: {ecm: a.csv}}", "data.reference"),
-])
-def test_a_bad_stand_in_is_named(tmp_path, text, key):
-    f = tmp_path / "p.yaml"
-    f.write_text(text)
-    with pytest.raises(ValueError, match=re.escape(key)):
-        load_params(f)
 
 
 @pytest.mark.parametrize("text, key", [
@@ -53,6 +38,10 @@ def test_a_bad_stand_in_is_named(tmp_path, text, key):
     ("data: {val_frac: 0.7}", "data.val_frac"),
     ("data: {source: files, freespace: {ecm: a.parquet}}", "data.freespace"),
     ("lstm: {precision: fp16}", "lstm.precision"),
+    ("data: {source: sim, reference: {classic: a.csv}}", "data.reference.classic"),  # a lab's stand-ins
+    ("data: {source: files, known_force: {classic: [1, 2]}}", "data.known_force.classic"),
+    ("data: {source: files, known_force: {classic: [1, .nan, 2]}}", "data.known_force.classic"),
+    ("data: {source: files, reference: {ecm: a.csv}}", "data.reference"),
 ])
 def test_bad_values_name_the_key(tmp_path, text, key):
     path = tmp_path / "params.yaml"

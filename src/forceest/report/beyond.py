@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.names import TRANSFER_METHODS
+from forceest.names import TRANSFER_METHODS, kind
 
 FAMILY_STYLE = {"sma": ("C0", "o", "SMA (paper's filter)"), "ema": ("C1", "s", "exponential (EMA)"),
                 "one_euro": ("C2", "^", "one-euro"), "kalman": ("C3", "D", "Kalman (force + rate)")}
@@ -111,7 +111,7 @@ def identified_parameters(models: Path, robots: list[str], sources: dict[str, st
     rows = []
     for robot in robots:
         cfg = json.loads((Path(models) / robot / "model_based" / "config.json").read_text())
-        sim_arm = PSM.from_name(robot.split("_", 1)[0]) if sources.get(robot) == "sim" else None  # a unit: its kind
+        sim_arm = PSM.from_name(kind(robot)) if sources.get(robot) == "sim" else None  # a unit: its kind
         truth = None if sim_arm is None else true_parameters(sim_arm)
         for i, (name, value, ident) in enumerate(zip(cfg["parameters"], cfg["theta"], cfg["identifiable"],
                                                      strict=True)):
@@ -148,7 +148,7 @@ def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
     rows = []
     for robot in robots:
         est = ModelBased.load(Path(root) / "models" / robot / "model_based")
-        spec = spec_for(robot.split("_", 1)[0])  # a unit (classic_b): its kind's encoders
+        spec = spec_for(kind(robot))  # a unit (classic_b): its kind's encoders
         count = np.asarray(spec.encoder_resolution[:3]) * SimOptions().servo_rate  # one count per servo period
         for name, target in (("free-space test", S.TAU), ("contact", S.GT_TAU_FREE)):
             split = "contact" if name == "contact" else "test"
