@@ -535,6 +535,57 @@ stages:
     - results/units
     - results/notebooks/13_units.ipynb
 
+  replicate:
+    # the main run of each robot again under every seed of replicates.seeds: the claims rest on all of them
+    foreach: ${robots}
+    do:
+      cmd: >-
+        python -m forceest.runner --stage replicate@${item} notebooks/14_replicate.ipynb results/notebooks/14_replicate_${item}.ipynb
+        -p robot ${item}
+      deps:
+      - results/params.ok
+      - notebooks/14_replicate.ipynb
+      - src/forceest/__init__.py
+      - src/forceest/analysis/__init__.py
+      - src/forceest/analysis/ablation.py
+      - src/forceest/analysis/replicates.py
+      - src/forceest/analysis/transient.py
+      - src/forceest/calibration.json
+      - src/forceest/compute.py
+      - src/forceest/config.py
+      - src/forceest/data/__init__.py
+      - src/forceest/data/preprocess.py
+      - src/forceest/data/schema.py
+      - src/forceest/errors.py
+      - src/forceest/estimation.py
+      - src/forceest/estimators
+      - src/forceest/evaluation.py
+      - src/forceest/filters.py
+      - src/forceest/forces.py
+      - src/forceest/io.py
+      - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
+      - src/forceest/robots
+      - src/forceest/runner.py
+      - src/forceest/sim
+      - src/forceest/study_params.py
+      - src/forceest/world.py
+      params:
+      - seed
+      - replicates
+      - sim
+      - world
+      - data
+      - lstm
+      - baselines
+      - model_based
+      - forces
+      - filter
+      outs:
+      - results/replicates/${item}
+      - results/notebooks/14_replicate_${item}.ipynb
+
   report:
     cmd: >-
       python -m forceest.runner --stage report notebooks/07_report.ipynb results/notebooks/07_report.ipynb
@@ -543,6 +594,8 @@ stages:
     - notebooks/07_report.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -569,6 +622,7 @@ stages:
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/readings.py
+    - src/forceest/report/seeds.py
     - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/report/tables.py
@@ -584,6 +638,7 @@ stages:
     - results/transfer
     - results/curve
     - results/units
+    - results/replicates
     - results/calibration
     - models
     - data/prepared
@@ -634,7 +689,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -677,7 +741,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -723,7 +796,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -768,7 +850,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -813,7 +904,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -859,7 +959,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -905,7 +1014,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -948,7 +1066,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -991,7 +1118,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -1035,7 +1171,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -1078,7 +1223,16 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
-    - src/forceest/report
+    - src/forceest/report/__init__.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -1119,6 +1273,7 @@ stages:
     - src/forceest/book/paper_chapters.py
     - src/forceest/book/provenance.py
     - src/forceest/book/results.py
+    - src/forceest/book/seeds_chapter.py
     - src/forceest/book/sphinx_ext.py
     - src/forceest/book/world_chapter.py
     - src/forceest/calibration.json

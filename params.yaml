@@ -78,6 +78,8 @@ curve:                    # the NN's learning curve (free-space minutes x epochs
   epoch_minutes: 0.75        # the size the epoch axis is measured at
   paper_minutes: 50          # extrapolated to: the paper's free space per robot [min]
   paper_epochs: 1000         # and its epochs
+replicates:               # independent replicates of the main run (new recordings, new fits): the claims rest on all
+  count: 2                   # 3 run seeds in all: `seed`, seed + 1000, seed + 2000 (params/seeds.yaml: 5)
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

@@ -79,6 +79,8 @@ curve:                    # the NN's learning curve: to 20 min of free space, to
   epoch_minutes: 2.5
   paper_minutes: 50
   paper_epochs: 1000
+replicates:
+  count: 2
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

@@ -60,6 +60,7 @@ transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetun
 curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [1, 2, 4], epoch_minutes: 0.15, paper_minutes: 50,
         paper_epochs: 1000}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
+replicates: {count: 0}    # a lab's own recordings are one replicate (a replicate re-simulates)
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

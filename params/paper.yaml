@@ -28,6 +28,7 @@ transfer: {robot: si, spread: 0.1, freespace_s: 300, finetune_s: [30, 120, 300],
 curve: {minutes: [2.5, 10.0, 25.0], replicates: 2, epochs: [100, 300, 1000],
         epoch_minutes: 10.0, paper_minutes: 50, paper_epochs: 1000}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
+replicates: {count: 0}      # each replicate at the paper's sizes costs hours: its claims rest on the main run
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

@@ -18,6 +18,7 @@ tradeoff: {k_max: 30}
 transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetune_steps: 2}
 curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [1, 2, 4], epoch_minutes: 0.15, paper_minutes: 50,
         paper_epochs: 1000}
+replicates: {count: 1}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted

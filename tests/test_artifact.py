@@ -105,7 +105,7 @@ def test_params_check_names_an_unknown_key(tmp_path, capsys, text, key):
 
 def test_params_check_passes_the_committed_params_and_stamps_constant_bytes(tmp_path):
     stamps = []
-    for name in ("params.yaml", "params/smoke.yaml", "params/curve.yaml", "params/paper.yaml"):
+    for name in ("params.yaml", "params/smoke.yaml", "params/curve.yaml", "params/paper.yaml", "params/seeds.yaml"):
         stamp = tmp_path / f"{Path(name).stem}.ok"
         assert config_main(["check", str(REPO / name), "--stamp", str(stamp)]) == 0
         stamps.append(stamp.read_bytes())

@@ -8,7 +8,7 @@ from forceest.config import ConfigError, Params, field_docs, from_flat, load_par
 
 
 def test_committed_params_files_load():
-    for path in ("params.yaml", "params/smoke.yaml", "params/curve.yaml", "params/paper.yaml"):
+    for path in ("params.yaml", "params/smoke.yaml", "params/curve.yaml", "params/paper.yaml", "params/seeds.yaml"):
         p = load_params(path)
         assert p.robots == ["classic", "si"] and p.data.source == "sim"
     assert load_params("params/paper.yaml").lstm.epochs == 1000

@@ -165,7 +165,10 @@ def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
     oos = claims[claims["role"] == "out_of_sample"]
     hold = int((oos["verdict"] == "holds").sum())
     robust = int(((oos["verdict"] == "holds") & (oos["robust"] == "yes")).sum())
-    assert f"out of sample: {hold} of {len(oos)} hold ({robust} of them robustly" in head, head
+    seeds = int(oos["seeds"].min())
+    assert seeds == 2 and (oos["seeds"] == seeds).all()  # smoke: the main run and one replicate
+    assert (f"out of sample: {hold} of {len(oos)} hold on the mean over {seeds} run seeds ({robust} of them "
+            "robustly") in head, head
     ext = pd.read_csv(smoke_repo / "results" / "tables" / "table2_extended.csv")
     cells = ext[(ext["protocol"] == "paper") & ext["method"].isin(["measured_only", "bias", "vector_search", "lstm"])
                 & ~ext["row"].str.startswith("Ave")]
@@ -558,3 +561,35 @@ def test_book_renders_in_headless_chromium(smoke_repo, tmp_path):
             loads = re.findall(r'<(?:script|img|link|iframe|source)[^>]+(?:src|href)="(https?://[^"]+)"', text)
             loads += re.findall(r"url\(['\"]?(https?://[^)'\"]+)", text)
             assert not loads, f"{f.relative_to(html)} loads {loads[:3]}"
+
+
+def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_every_seed(smoke_repo):
+    """A replicate is the main pipeline under another seed: at the main run's seed it gives the main run's filtered
+    frame exactly. The claims read the replicate as scored by the same functions (seed 1000 of the smoke run)."""
+    import numpy as np
+
+    from forceest import io
+    from forceest.analysis import replicates
+    from forceest.config import load_params
+    from forceest.report import claims as C
+
+    params = load_params(smoke_repo / "params.yaml")
+    frame, meta, summary = replicates.run_seed(params, "classic", params.seed)
+    main, main_meta = io.read_frame(smoke_repo / "results" / "filtered" / "classic.parquet")
+    pd.testing.assert_frame_equal(frame, main, check_exact=True)
+    assert meta == main_meta and len(summary["lstm"]) == 6
+    frames = {r: replicates.read(smoke_repo, r)[0] for r in params.robots}
+    assert all(list(f) == [1000] for f in frames.values())
+    rep = {c.id: c for c in C.rmse_claims({r: f[1000] for r, f in frames.items()}, 1000)}
+    table = pd.read_csv(smoke_repo / "results" / "claims.csv").set_index("id")
+    for cid in ("1a_classic", "1b_si", "2a", "3b", "4_Fx"):
+        row = table.loc[cid]
+        values = dict(part.split(": ") for part in row["seed_values"].split("; "))
+        assert set(values) == {"0", "1000"} and row["seeds"] == 2
+        assert float(values["1000"]) == pytest.approx(rep[cid].ours, rel=1e-3)
+        assert row["ours"] == pytest.approx(np.mean([float(v) for v in values.values()]), rel=1e-3)
+        assert row["ci_low"] <= row["ours"] <= row["ci_high"] and not np.isnan(row["boot_low"])
+    seeds = pd.read_csv(smoke_repo / "results" / "tables" / "table2_seeds.csv")
+    assert len(seeds) == 8 and {"seed0", "seed1000"} <= set(seeds.columns)
+    unrot = pd.read_csv(smoke_repo / "results" / "tables" / "unrotated.csv")
+    assert list(unrot["robot"]) == ["si", "si"] and unrot["Ave"].iloc[1] != pytest.approx(unrot["Ave"].iloc[0])

@@ -13,10 +13,13 @@ from forceest import world as _world
 from forceest.io import short
 from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
     CurveParams,
+    ReplicateParams,
     SensitivityParams,
     TradeoffParams,
     TransferParams,
+    replicate_seeds,
     validate_curve,
+    validate_replicates,
     validate_studies,
 )
 
@@ -132,6 +135,7 @@ class Params:
     tradeoff: TradeoffParams = field(default_factory=TradeoffParams)
     transfer: TransferParams = field(default_factory=TransferParams)
     curve: CurveParams = field(default_factory=CurveParams)
+    replicates: ReplicateParams = field(default_factory=ReplicateParams)
 
 
 def _build(cls, values: Any, where: str, path: str):
@@ -268,6 +272,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     _validate_methods(p, bad)
     validate_studies(p, bad)
     validate_curve(p, bad)
+    validate_replicates(p, bad)
     _world.validate(p.world, bad)
     return p
 

@@ -83,6 +83,13 @@ def has_sensor(frame: pd.DataFrame) -> bool:
     return all(f"truth_{a}" in frame.columns for a in AXES)
 
 
+def with_rotation(meta: dict, rec) -> dict:
+    """``meta`` with the contact run's sensor-to-base transform (4×4, or None), so the report can put a force back
+    into the base axes (the authors left the Si measured-only forces there: ``forceest.report.tables.unrotated``)."""
+    s2b = rec.sensor_to_base
+    return {**meta, "sensor_to_base": None if s2b is None else np.asarray(s2b, dtype=float).tolist()}
+
+
 def default_mode(frame: pd.DataFrame, where) -> str:
     """``sensor`` when the estimates carry an F/T sensor; without one the mode must be chosen."""
     if has_sensor(frame):

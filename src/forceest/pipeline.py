@@ -127,7 +127,10 @@ def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
 
     rec = load_prepared(root, robot, "contact")
     ests = load_estimators(Path(root) / "models" / robot, robot=rec.robot, rate_hz=rec.rate_hz)
+    from forceest.evaluation import with_rotation
+
     frame, meta = estimate_forces(params, rec, ests)
+    meta = with_rotation(meta, rec)
     if not rec.has("wrench"):  # a lab's run without an F/T sensor: its reference run and known load stand in
         from forceest.evaluation import stand_in_columns
 
@@ -233,7 +236,7 @@ def units_stage(params: Params, root: Path = Path(".")) -> pd.DataFrame:
 
 def report_stage(params: Params, root: Path = Path(".")) -> dict:
     """Tables I–III, the extended Table II, the claims, metrics.json and paper_comparison.csv."""
-    from forceest.report import claims, tables
+    from forceest.report import tables
 
     root = Path(root)
     res, tab = root / "results", root / "results" / "tables"
@@ -261,8 +264,10 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
                        f"held-out free-space torque RMSE per joint [N·m; joint 3 N] ({tag})", floatfmt=".4f")
     tables.write_table(tables.table2_extended_wide(ext), tab / "table2_extended_wide",
                        f"RMSE [N] of every method, unfiltered and after the SMA ({tag})")
-    claim_list = claims.rmse_claims(scored, params.seed) + claims.experiment_claims(analysis)
-    io.write_csv(res / "claims.csv", claims.claims_frame(claim_list))
+    from forceest.report.seeds import write_claims
+
+    claim_list = write_claims(params, root, scored, analysis)  # over every seed, with results/replicates
+    io.write_csv(tab / "unrotated.csv", tables.unrotated(scored, metas))
     io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, analysis))
     io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list))
     from forceest.report.studies import write_tables
@@ -348,22 +353,19 @@ def _fig_pid_structure(params: Params, root: Path, stem: Path) -> list[Path]:
     return figures.fig_pid_structure(tables.table3(), _analysis(root)["ablation"], stem)
 
 
-def _concat_csv(root: Path, folder: str, robots: list[str]) -> pd.DataFrame:
-    return pd.concat([pd.read_csv(root / "results" / folder / f"{r}.csv") for r in robots], ignore_index=True)
-
-
 def _fig_sensitivity(params: Params, root: Path, stem: Path) -> list[Path]:
     from forceest.report import sensitivity as sens
-    from forceest.report.studies import per_kind
+    from forceest.report.studies import concat_csv, per_kind
 
-    return sens.fig_sensitivity(_concat_csv(root, "sensitivity", per_kind(params.robots)), "sim", stem)
+    return sens.fig_sensitivity(concat_csv(root, "sensitivity", per_kind(params.robots)), "sim", stem)
 
 
 def _fig_filters(params: Params, root: Path, stem: Path) -> list[Path]:
     from forceest.report import beyond, figures
+    from forceest.report.studies import concat_csv
 
     source = source_label(m.get("source") for _, m in _frames(root, params.robots, "estimates").values())
-    study = _concat_csv(root, "tradeoff", params.robots)
+    study = concat_csv(root, "tradeoff", params.robots)
     return beyond.fig_filters(study, source, stem) if len(study) else figures.not_made(stem, "The filter study")
 
 

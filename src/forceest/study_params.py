@@ -1,5 +1,5 @@
 """The parameters of the studies beyond the main pipeline (``sensitivity:``, ``tradeoff:``, ``transfer:``,
-``curve:`` of ``params.yaml``): their keys, documented once, and their range checks. Part of
+``curve:``, ``replicates:`` of ``params.yaml``): their keys, documented once, and their range checks. Part of
 :mod:`forceest.config`, which holds them in :class:`~forceest.config.Params` and re-exports them."""
 
 from __future__ import annotations
@@ -51,6 +51,35 @@ class CurveParams:
     epoch_minutes: float = 0.75  #: the size of the epoch axis [min] (trains to max(epochs))
     paper_minutes: float = 50.0  #: where the data axis is extrapolated (the paper's ~50 min per robot)
     paper_epochs: int = 1000  #: where the epoch axis is extrapolated (the paper's 1000 epochs)
+
+
+@dataclass
+class ReplicateParams:
+    """Independent replicates of the main run (``results/replicates``): the claims' unit of inference."""
+
+    #: replicates beside the main run: replicate r (1 … count) is the main run under run seed ``seed + 1000·r``
+    #: (new recordings, the experiments of claims 5–7, every estimator refitted). Simulated data only: with
+    #: ``data.source: files`` there are none (a lab's recordings are one replicate). 0: the claims rest on the main run
+    count: int = 2
+
+
+#: run seed of replicate r: seed + REPLICATE_SEED_STRIDE · r (distinct from the main run's and from each other, so
+#: no two recordings of one run share a noise draw: forceest.names.stream_seed)
+REPLICATE_SEED_STRIDE = 1000
+
+
+def replicate_seeds(p) -> list[int]:
+    """The run seeds of the replicates of params ``p`` ([] for a lab's own recordings)."""
+    if p.data.source != "sim":
+        return []
+    return [p.seed + REPLICATE_SEED_STRIDE * r for r in range(1, p.replicates.count + 1)]
+
+
+def validate_replicates(p, bad) -> None:
+    """replicates.*"""
+    if not 0 <= p.replicates.count <= 50:
+        bad("replicates.count", "a count of replicates in [0, 50] (each costs a main run's data and training)",
+            p.replicates.count)
 
 
 def positive_levels(levels, upper: float = float("inf")) -> bool:

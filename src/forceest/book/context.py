@@ -7,10 +7,11 @@ from forceest.book.boxes import Boxes
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.paper_chapters import PaperChapters
 from forceest.book.results import Results
+from forceest.book.seeds_chapter import SeedsChapter
 from forceest.book.world_chapter import WorldChapter
 
 
-class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter):
+class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter):
     """Everything the chapter templates can use: :class:`Results` loads, the others format.
 
     No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``

@@ -81,9 +81,16 @@ class PaperChapters:
                 else "")
         return _md(df[["item", "paper", "ours", "ratio", "role"]], floatfmt=".4g") + note
 
+    @staticmethod
+    def _seeds_words(h: dict) -> str:
+        lo, hi = h.get("seeds_min", 1), h.get("seeds_max", 1)
+        n = f"{lo}" if lo == hi else f"{lo}–{hi}"
+        return "one run seed" if hi <= 1 else f"the mean over {n} run seeds"
+
     def headline_text(self) -> str:
         h = self.headline
-        return (f"{h['out_of_sample_hold']} of {h['out_of_sample_total']} out-of-sample claims hold; "
+        return (f"{h['out_of_sample_hold']} of {h['out_of_sample_total']} out-of-sample claims hold "
+                f"({self._seeds_words(h)}); "
                 f"{h['calibration_reached']} of {h['calibration_total']} calibration claims (5–6) reached")
 
     def headline_md(self) -> str:
@@ -99,9 +106,11 @@ class PaperChapters:
             f"robot), contact {mins['contact']} min (the paper: 2.5 min).",
             f"- **Claims of the paper, out of sample: {h['out_of_sample_hold']} of {h['out_of_sample_total']} "
             f"hold**{'' if self.sensor else ' (claim 7 only: the simulated Si ablation; claims 1–4 need the sensor)'} "
-            f"({h['out_of_sample_hold_robust']} of them robustly: the same verdict at both ends of the 95 % "
-            f"interval); of the {oos_fail} that do not hold, {fail_robust} fail robustly. The calibration claims "
-            f"(5–6) are not evidence: {h['calibration_reached']} of {h['calibration_total']} reached.",
+            f"on {self._seeds_words(h)} ({h['out_of_sample_hold_robust']} of them robustly: the seeds agree and the "
+            f"verdict is the same at both ends of the 95 % interval); of the {oos_fail} that do not hold, "
+            f"{fail_robust} fail robustly; {h.get('out_of_sample_flip', 0)} flip between seeds. The calibration "
+            f"claims (5–6) hold by construction and are not counted: {h['calibration_reached']} of "
+            f"{h['calibration_total']} reached.",
         ]
         if self.sensor:
             lines.append(self._table2_line(h))
@@ -132,8 +141,9 @@ class PaperChapters:
         df["95 % CI"] = [("—" if pd.isna(lo) else f"[{lo:.3g}, {hi:.3g}]")
                          for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
         df["robust"] = df["robust"].fillna("—")
-        cols = ["id", "text", "paper", "ours_text", "tolerance", "verdict", "95 % CI", "robust"]
-        return _md(df[cols].rename(columns={"ours_text": "ours", "text": "claim"}))
+        df["seeds"] = [f"{k} of {n}" for k, n in zip(df["seeds_hold"], df["seeds"], strict=True)]
+        cols = ["id", "text", "paper", "ours_text", "tolerance", "verdict", "seeds", "95 % CI", "robust"]
+        return _md(df[cols].rename(columns={"ours_text": "ours", "text": "claim", "seeds": "holds in seeds"}))
 
     @staticmethod
     def tolerance_md() -> str:

@@ -42,6 +42,21 @@ class Claim:
     ci_low: float | None = None
     ci_high: float | None = None
     robust: str = "n/a"
+    #: the run seeds the verdict rests on (the main run's and its replicates': :mod:`forceest.report.seeds`),
+    #: in how many of them the claim holds, and ours in each ("seed: value; …")
+    seeds: int = 1
+    seeds_hold: int = 0
+    seed_values: str = ""
+    #: the main run's own 95 % moving-block bootstrap interval (within one recording) and SD of ours
+    boot_low: float | None = None
+    boot_high: float | None = None
+    within_sd: float | None = None
+    between_sd: float | None = None  #: SD of ours between seeds (None: one seed)
+    #: whether the claim counts as evidence: a calibration target holds by construction (the simulator was
+    #: fitted to it), so it does not
+    counted: str = "yes"
+    rule: str = ""  #: the key of its tolerance in :data:`forceest.paper.TOLERANCE`
+    target: float | None = None  #: the paper's number the tolerance is relative to (None: not needed)
 
 
 class Replicates:
@@ -62,6 +77,14 @@ class Replicates:
 
     def ave(self, col: str) -> np.ndarray:
         return self.rmse(col).mean(axis=1)
+
+    def largest(self, col: str, axis: str) -> np.ndarray:
+        """(n_boot,) replicate largest |error| of ``col`` on ``axis``: the largest of each resampled block's."""
+        err = np.abs(self.frame[f"{col}_{axis}"].to_numpy() - self.frame[f"truth_{axis}"].to_numpy())
+        block = max(1, min(self.block, len(err)))
+        wrapped = np.concatenate([err, err[:block]])  # circular, as the RMSE replicates
+        block_max = np.lib.stride_tricks.sliding_window_view(wrapped, block).max(axis=1)[: len(err)]
+        return block_max[self.starts].max(axis=1)
 
 
 def _check(kind: str, value, ours: float, target: float | None) -> bool:
@@ -114,12 +137,27 @@ def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: 
     kind, value, reason = paper.TOLERANCE[tol_key]
     ok = _check(kind, value, ours, target)
     c = Claim(cid, text, role, paper_text, float(ours), ours_text, _tol_text(kind, value, target), reason,
-              "holds" if ok else "does not hold")
+              "holds" if ok else "does not hold", seeds_hold=int(ok),
+              counted="yes" if role == OUT_OF_SAMPLE else "no: a calibration target (holds by construction)",
+              rule=tol_key, target=target)
     if reps is not None:
         lo, hi = interval(reps)
-        c.ci_low, c.ci_high = lo, hi
+        c.ci_low, c.ci_high, c.boot_low, c.boot_high = lo, hi, lo, hi
+        c.within_sd = float(np.std(reps, ddof=1))
         c.robust = "yes" if _robust(kind, value, target, lo, hi) else "no"
     return c
+
+
+def check(tol_key: str, ours: float, target: float | None) -> bool:
+    """Whether ``ours`` passes the tolerance ``tol_key`` (against ``target`` where it needs one)."""
+    kind, value, _ = paper.TOLERANCE[tol_key]
+    return _check(kind, value, ours, target)
+
+
+def robust(tol_key: str, target: float | None, lo: float, hi: float) -> bool:
+    """The verdict of ``tol_key`` is the same everywhere in [lo, hi]."""
+    kind, value, _ = paper.TOLERANCE[tol_key]
+    return _robust(kind, value, target, lo, hi)
 
 
 def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
@@ -170,7 +208,8 @@ def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
         worst = {m: float(np.abs(f[f"{m}_Fx"] - f["truth_Fx"]).max()) for m in BASELINES}
         m = max(worst, key=worst.get)
         out.append(_claim("3b", "3b", "baseline errors on the Si reach 30–40 N on x", OUT_OF_SAMPLE, "30–40 N",
-                          worst[m], f"largest |error| on Fx {fixed(worst[m], 1)} N ({WORDS[m]})"))
+                          worst[m], f"largest |error| on Fx {fixed(worst[m], 1)} N ({WORDS[m]})",
+                          reps=np.max(np.stack([reps["si"].largest(m, "Fx") for m in BASELINES]), axis=0)))
         rep_pre, rep_post = reps["si"].rmse("lstm"), reps["si"].rmse("lstm_sma")
         pre, post = column_rmse(f, "lstm"), column_rmse(f, "lstm_sma")
         for i, (axis, target) in enumerate(zip(AXES, paper.SMA_REDUCTION_PCT, strict=True)):
@@ -245,4 +284,9 @@ def headline(claims: list[Claim]) -> dict:
     return {"out_of_sample_hold": sum(c.verdict == "holds" for c in oos), "out_of_sample_total": len(oos),
             "out_of_sample_robust": sum(c.robust == "yes" for c in oos),
             "out_of_sample_hold_robust": sum(c.verdict == "holds" and c.robust == "yes" for c in oos),
-            "calibration_reached": sum(c.verdict == "holds" for c in cal), "calibration_total": len(cal)}
+            "calibration_reached": sum(c.verdict == "holds" for c in cal), "calibration_total": len(cal),
+            # what the verdicts rest on (forceest.report.seeds): seeds per claim, and the verdicts seeds disagree on
+            "seeds_min": min((c.seeds for c in oos), default=0), "seeds_max": max((c.seeds for c in oos), default=0),
+            "out_of_sample_all_seeds_hold": sum(c.seeds_hold == c.seeds for c in oos),
+            "out_of_sample_flip": sum(0 < c.seeds_hold < c.seeds for c in oos),
+            "out_of_sample_no_seed_holds": sum(c.seeds_hold == 0 for c in oos)}

@@ -156,6 +156,23 @@ def stand_ins(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> dict[s
     return out
 
 
+def unrotated(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> pd.DataFrame:
+    """The authors left the Si measured-only forces unrotated (base axes) against the sensor's axes: that RMSE
+    [N] per axis beside ours (rotated into the sensor axes, as every method), with the paper's cell."""
+    rows = []
+    for robot, frame in frames.items():
+        rot, kind = metas[robot].get("sensor_to_base"), robot.split("_", 1)[0]
+        if kind != "si" or rot is None or metas[robot].get("frame") != "sensor" or "truth_Fx" not in frame:
+            continue
+        ours = _xyz(frame, "measured_only")
+        base = ours @ np.asarray(rot)[:3, :3].T  # F_sensor = F_base · R (forceest.forces.to_sensor_frame)
+        for axes, force in (("sensor (ours)", ours), ("base, unrotated (the authors')", base)):
+            e = np.sqrt(np.mean((force - _xyz(frame, "truth")) ** 2, axis=0))
+            rows.append({"robot": robot, "method": "measured_only", "axes": axes, **dict(zip(AXES, e, strict=True)),
+                         "Ave": float(e.mean()), "paper_Ave": paper.TABLE2["Ave Si"][0]})
+    return pd.DataFrame(rows, columns=["robot", "method", "axes", *AXES, "Ave", "paper_Ave"])
+
+
 def table3() -> pd.DataFrame:
     """Table III: the PID gains the simulator runs with (read from the robot specs)."""
     from forceest.robots import spec_for

@@ -1,0 +1,134 @@
+"""Independent replicates of the main run: the unit of inference of the claims.
+
+A replicate is the main pipeline of one robot under another run seed (``replicates.count`` of them: replicate r
+runs seed + 1000·r, :func:`forceest.config.replicate_seeds`): its own free-space
+and contact recordings (every noise draw, the teleoperation, the contact strokes), its own splits, every estimator
+refitted (the LSTM initialised from that seed), the contact set estimated and filtered — the same functions in the
+same order as the data, prepare, train, estimate and filter stages, each recording written and read back as they
+are — and, simulated beside them, the transient, the homing step and (on the Si) the noise ablation that claims 5–7
+read. Only the scored contact frame and those analysis numbers are kept; the models are dropped.
+
+The report scores each replicate exactly as it scores the main run (:func:`forceest.report.claims.rmse_claims`,
+``experiment_claims``) and reads every claim over the seeds (:func:`forceest.report.claims.over_seeds`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from forceest import io
+from forceest.config import Params, replicate_seeds
+from forceest.data import preprocess as P
+from forceest.data import schema as S
+from forceest.names import kind as arm_kind
+from forceest.names import stream_seed
+
+#: the recordings of one replicate, as the data stage's
+KINDS = ("freespace", "contact", "transient", "pid_step")
+
+
+def _simulated(params: Params, robot: str, tmp: Path) -> dict[str, S.Recording]:
+    """The data stage's four recordings under ``params.seed``, each written and read back as the stage does."""
+    from forceest.sim import SimConfig, SimOptions, simulate
+
+    opts = SimOptions.from_params(params.sim, params.world)
+    durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
+                 "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
+    out = {}
+    for k in KINDS:
+        rec = simulate(arm_kind(robot), k, durations[k], seed=stream_seed(params.seed, k), options=opts,
+                       config=SimConfig(episode_s=params.sim.episode_s))
+        out[k] = S.read_parquet(S.write_parquet(rec, tmp / f"{k}.parquet"))
+    return out
+
+
+def _prepared(params: Params, raw: dict[str, S.Recording], tmp: Path) -> dict[str, S.Recording]:
+    """The prepare stage: resampled, free space split in contiguous blocks, each part written and read back."""
+    fs = P.resample(raw["freespace"], params.data.rate_hz)
+    ct = P.resample(raw["contact"], params.data.rate_hz)
+    parts = P.split(fs, params.data.split_fractions, params.data.window)
+    recs = {"train": parts.train, "val": parts.val, "test": parts.test, "contact": ct}
+    return {n: S.read_parquet(S.write_parquet(r, tmp / f"prepared_{n}.parquet")) for n, r in recs.items()}
+
+
+def _analysis(params: Params, robot: str, raw: dict[str, S.Recording]) -> dict:
+    """The analysis stage's numbers of this robot (its kind's): transient and homing; on the Si, the ablation."""
+    from forceest.analysis.ablation import run_ablation
+    from forceest.analysis.transient import homing_response, transient_response
+
+    k = arm_kind(robot)
+    out: dict = {"transient": {k: transient_response(raw["transient"]).as_dict()},
+                 "homing": {k: homing_response(raw["pid_step"]).as_dict()}}
+    if k == "si":  # the ablation is of the Si (the analysis stage runs it once per run)
+        out["ablation"], out["ablation_effects"] = run_ablation(params.sim.ablation_s, params.seed,
+                                                                world=params.world)
+    return out
+
+
+def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None
+             ) -> tuple[pd.DataFrame, dict, dict]:
+    """One replicate of ``robot`` under run seed ``seed``: (the filtered contact frame and its metadata, as
+    ``results/filtered/{robot}.parquet``; a summary: the analysis numbers and what the LSTM training did)."""
+    from forceest.estimation import estimate_forces, filter_frame, fit_estimators, load_estimators
+    from forceest.evaluation import with_rotation
+
+    p = dataclasses.replace(params, seed=int(seed))
+    timings = {} if timings is None else timings
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix=f"replicate_{robot}_{seed}_") as d:
+        tmp = Path(d)
+        raw = _simulated(p, robot, tmp)
+        t1 = time.perf_counter()
+        rec = _prepared(p, raw, tmp)
+        fit = fit_estimators(p, rec["train"], rec["val"], tmp / "models", rec["test"], progress=False)
+        ests = load_estimators(tmp / "models", robot=rec["contact"].robot, rate_hz=rec["contact"].rate_hz)
+        t2 = time.perf_counter()
+        frame, meta = estimate_forces(p, rec["contact"], ests)
+        meta = with_rotation(meta, rec["contact"])
+        frame, meta = io.read_frame(io.write_frame(tmp / "estimates.parquet", frame, meta))
+        frame, meta = filter_frame(frame, meta, p.filter.k)
+        training = _training(tmp / "models" / "lstm" / "config.json")
+        analysis = _analysis(p, robot, raw)
+    timings[f"seed {seed}"] = {"simulate": round(t1 - t0, 2), "fit": round(t2 - t1, 2),
+                               "estimate, filter, analysis": round(time.perf_counter() - t2, 2)}
+    return frame, meta, {"seed": int(seed), "robot": robot, "analysis": analysis, "lstm": training,
+                         "test_torque_rmse": {m: v.get("test_torque_rmse") for m, v in fit.items()
+                                              if isinstance(v, dict) and "test_torque_rmse" in v}}
+
+
+def _training(config: Path) -> list[dict]:
+    """What the replicate's LSTM training did per joint: epochs run, best epoch, best validation RMSE."""
+    logs = json.loads(config.read_text())["logs"]
+    return [{k: log[k] for k in ("joint", "epochs_run", "best_epoch", "best_val_rmse")} for log in logs]
+
+
+def write(params: Params, robot: str, root: Path = Path(".")) -> list[int]:
+    """Every replicate of ``robot`` into ``results/replicates/{robot}`` (one folder, complete or not at all):
+    ``seed{s}.parquet`` (the filtered contact frame), ``seed{s}.json`` (the summary), ``seeds.json`` (the index,
+    written with no replicate too: ``replicates.count: 0`` or a lab's own recordings); the time of each part to
+    ``results/timings/replicate_{robot}.json``."""
+    seeds = replicate_seeds(params)
+    timings: dict = {}
+    with io.atomic_dir(Path(root) / "results" / "replicates" / robot) as tmp:
+        for s in seeds:
+            frame, meta, summary = run_seed(params, robot, s, timings)
+            io.write_frame(tmp / f"seed{s}.parquet", frame, meta)
+            io.write_json(tmp / f"seed{s}.json", summary)
+        io.write_json(tmp / "seeds.json", {"robot": robot, "main_seed": int(params.seed), "replicates": seeds})
+    io.write_json(Path(root) / "results" / "timings" / f"replicate_{robot}.json", timings)  # not a stage output
+    return seeds
+
+
+def read(root: Path, robot: str) -> tuple[dict[int, pd.DataFrame], dict[int, dict]]:
+    """The replicates of ``robot`` written by :func:`write`: seed → filtered contact frame, seed → summary."""
+    folder = Path(root) / "results" / "replicates" / robot
+    index = json.loads((folder / "seeds.json").read_text())
+    frames = {int(s): io.read_frame(folder / f"seed{s}.parquet")[0] for s in index["replicates"]}
+    summaries = {int(s): json.loads((folder / f"seed{s}.json").read_text()) for s in index["replicates"]}
+    return frames, summaries

@@ -1,0 +1,106 @@
+"""Claims over run seeds (forceest.report.seeds), the replicate parameters, and the authors' unrotated forces."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from forceest.config import ConfigError, from_flat, load_params, params_from_dict, replicate_seeds
+from forceest.report import claims as C
+from forceest.report import seeds as SD
+from forceest.report import tables
+
+
+def _order_claim(cid: str, ours: float, reps=None) -> C.Claim:
+    return C._claim(cid, "1a", "the NN beats every baseline", C.OUT_OF_SAMPLE, "NN below the best baseline", ours,
+                    f"diff {ours}", reps=reps)
+
+
+def test_a_verdict_that_flips_between_seeds_is_never_robust():
+    main = [_order_claim("1a_x", 0.3, reps=np.full(50, 0.3) + np.linspace(-0.01, 0.01, 50))]
+    assert main[0].robust == "yes"  # within one recording, a tight bootstrap
+    out = SD.over_seeds(main, {1000: [_order_claim("1a_x", -0.1)], 2000: [_order_claim("1a_x", 0.2)]}, 0)[0]
+    v = np.array([0.3, -0.1, 0.2])
+    half = stats.t.ppf(0.975, 2) * v.std(ddof=1) / np.sqrt(3)
+    assert (out.seeds, out.seeds_hold) == (3, 2)
+    assert out.ours == pytest.approx(v.mean()) and out.verdict == "holds"  # the mean is above 0
+    assert (out.ci_low, out.ci_high) == pytest.approx((v.mean() - half, v.mean() + half))
+    assert out.robust == "no" and out.between_sd == pytest.approx(v.std(ddof=1))
+    assert (out.boot_low, out.boot_high) == (main[0].boot_low, main[0].boot_high)  # the main run's, kept
+    assert out.seed_values == "0: 0.3; 1000: -0.1; 2000: 0.2"
+
+
+def test_seeds_that_agree_with_a_tight_spread_are_robust_and_one_seed_keeps_the_bootstrap():
+    main = [_order_claim("1a_x", 0.30)]
+    out = SD.over_seeds(main, {1000: [_order_claim("1a_x", 0.31)], 2000: [_order_claim("1a_x", 0.29)]}, 0)[0]
+    assert (out.seeds, out.seeds_hold, out.verdict, out.robust) == (3, 3, "holds", "yes")
+    alone = SD.over_seeds([_order_claim("1a_x", 0.3, reps=np.linspace(0.1, 0.5, 41))], {}, 0)[0]
+    assert (alone.seeds, alone.seeds_hold, alone.between_sd) == (1, 1, None)
+    assert (alone.ci_low, alone.ci_high) == (alone.boot_low, alone.boot_high)
+
+
+def test_a_claim_a_replicate_cannot_make_rests_on_fewer_seeds():
+    main = [_order_claim("1a_x", 0.3), _order_claim("1a_y", -0.2)]
+    out = SD.over_seeds(main, {1000: [_order_claim("1a_x", 0.1)]}, 0)
+    assert [c.seeds for c in out] == [2, 1]
+    h = C.headline(out)
+    assert (h["seeds_min"], h["seeds_max"], h["out_of_sample_all_seeds_hold"], h["out_of_sample_no_seed_holds"]) \
+        == (1, 2, 1, 1)
+
+
+def test_calibration_claims_are_marked_as_not_evidence():
+    cal = C._claim("5b_si", "5b", "hold", C.CALIBRATION, "-1.47 N·m", -1.47, "-1.47", target=-1.47)
+    oos = _order_claim("1a_x", 0.1)
+    assert cal.counted.startswith("no") and "construction" in cal.counted and oos.counted == "yes"
+
+
+def test_the_largest_error_has_a_bootstrap_interval_around_the_recordings():
+    rng = np.random.default_rng(0)
+    n = 2000
+    frame = pd.DataFrame({f"truth_{a}": np.zeros(n) for a in ("Fx", "Fy", "Fz")})
+    err = rng.normal(0, 1, n)
+    err[1234] = 9.0  # one spike
+    frame["bias_Fx"] = err
+    reps = C.Replicates(frame, seed=0, n_boot=200, block=100).largest("bias", "Fx")
+    assert reps.max() == pytest.approx(9.0)  # never above the recording's largest
+    assert 0 < (reps == 9.0).mean() < 1  # in the resamples that drew the spike's block, and not in the others
+    assert np.all(reps >= np.abs(err).min())
+
+
+def test_the_unrotated_measured_only_force_is_the_rotated_one_put_back_into_the_base_axes():
+    rng = np.random.default_rng(1)
+    n = 500
+    c, s = np.cos(np.pi / 2), np.sin(np.pi / 2)
+    rot = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    truth = rng.normal(0, 2, (n, 3))
+    frame = pd.DataFrame({**{f"truth_F{a}": truth[:, i] for i, a in enumerate("xyz")},
+                          **{f"measured_only_F{a}": truth[:, i] for i, a in enumerate("xyz")}})
+    df = tables.unrotated({"si": frame, "classic": frame}, {"si": {"sensor_to_base": rot.tolist(), "frame": "sensor"},
+                                                           "classic": {"sensor_to_base": rot.tolist(),
+                                                                       "frame": "sensor"}})
+    assert list(df["robot"]) == ["si", "si"]  # the Si only: the authors rotated every Classic force
+    ours, theirs = df.iloc[0], df.iloc[1]
+    assert ours["Ave"] == pytest.approx(0.0)
+    base = truth @ rot[:3, :3].T  # Rz(90°): x_base = −y_sensor, y_base = x_sensor
+    assert theirs["Fx"] == pytest.approx(np.sqrt(np.mean((base[:, 0] - truth[:, 0]) ** 2)))
+    assert theirs["Fz"] == pytest.approx(0.0)
+
+
+def test_replicate_seeds_follow_the_count_and_the_run_seed():
+    p = load_params("params.yaml")
+    assert p.replicates.count == 2 and replicate_seeds(p) == [1000, 2000]
+    assert replicate_seeds(dataclasses.replace(p, seed=7)) == [1007, 2007]
+    assert replicate_seeds(load_params("params/seeds.yaml")) == [1000, 2000, 3000, 4000]
+    assert replicate_seeds(load_params("params/lab.yaml")) == []  # a lab's own recordings: one replicate
+    lab_default = from_flat({"data.source": "files"})  # the default count, on files: still none
+    assert lab_default.replicates.count == 2 and replicate_seeds(lab_default) == []
+
+
+@pytest.mark.parametrize("count", [-1, 51, "two", 1.5, True])
+def test_a_bad_replicate_count_names_the_key(count):
+    with pytest.raises(ConfigError, match=r"replicates\.count"):
+        params_from_dict({"replicates": {"count": count}})
