@@ -581,7 +581,6 @@ stages:
       - baselines
       - model_based
       - forces
-      - filter
       outs:
       - results/replicates/${item}
       - results/notebooks/14_replicate_${item}.ipynb
@@ -617,6 +616,7 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
@@ -690,10 +690,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -742,10 +744,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -797,10 +801,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -851,10 +857,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -905,10 +913,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -960,10 +970,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -1015,10 +1027,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -1067,10 +1081,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -1119,10 +1135,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -1172,10 +1190,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -1224,10 +1244,12 @@ stages:
     - src/forceest/paper.py
     - src/forceest/pipeline.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/report/sensitivity.py
@@ -1248,6 +1270,61 @@ stages:
     - results/notebooks/09_figure_fig11_curve.ipynb
     plots:
     - results/figures/fig11_curve.csv
+  fig12_anatomy:
+    cmd: >-
+      python -m forceest.runner --stage fig12_anatomy notebooks/09_figure.ipynb results/notebooks/09_figure_fig12_anatomy.ipynb
+      -p name fig12_anatomy
+    deps:
+    - notebooks/09_figure.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/calibration.json
+    - src/forceest/compute.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
+    - src/forceest/evaluation.py
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/numbers.py
+    - src/forceest/paper.py
+    - src/forceest/pipeline.py
+    - src/forceest/report/__init__.py
+    - src/forceest/report/anatomy.py
+    - src/forceest/report/beyond.py
+    - src/forceest/report/claims.py
+    - src/forceest/report/curve.py
+    - src/forceest/report/figures.py
+    - src/forceest/report/makers.py
+    - src/forceest/report/readings.py
+    - src/forceest/report/registry.py
+    - src/forceest/report/sensitivity.py
+    - src/forceest/report/studies.py
+    - src/forceest/report/tables.py
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/sim
+    - src/forceest/study_params.py
+    - src/forceest/world.py
+    - results/tables/anatomy.csv
+    - results/tables/sma_split.csv
+    params:
+    - robots
+    outs:
+    - results/figures/fig12_anatomy.png
+    - results/figures/fig12_anatomy.svg
+    - results/notebooks/09_figure_fig12_anatomy.ipynb
+    plots:
+    - results/figures/fig12_anatomy.csv
   book:
     # The HTML is not hashed into dvc.lock: its provenance page names the commit it was built from,
     # which no run can know in advance. The manifest (sha256 of every rendered source but that page)

@@ -28,7 +28,7 @@ pytestmark = pytest.mark.slow
 TABLES = ("table1_filter", "table2_benchmark", "table3_pid_gains", "table2_extended_wide")
 FIGURES = ("fig1_setup", "fig2_lstm", "fig3_filter", "fig4_methods", "fig5_transient",
            "fig6_pid_position", "fig7_pid_structure", "fig8_sensitivity", "fig9_filters", "fig10_transfer",
-           "fig11_curve")
+           "fig11_curve", "fig12_anatomy")
 OUTPUTS = ("data", "models", "results", "book/_build", "book/generated", ".dvc/cache")
 
 
@@ -397,7 +397,7 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
     # and the learning curve (Table II's protocol: the Si NN after the SMA)
     assert ran == {"params", "filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "transfer",
                    "curve@classic", "curve@si", "report", "fig3_filter", "fig4_methods", "fig8_sensitivity",
-                   "fig10_transfer", "fig11_curve", "book"}, ran
+                   "fig10_transfer", "fig11_curve", "fig12_anatomy", "book"}, ran
     assert table2.read_text() != before  # k changed the NN column
     _run(["dvc", "repro"], smoke_repo)  # back to k = 30
     assert table2.read_text() == before  # same params and seed → the same table, byte for byte
@@ -564,23 +564,25 @@ def test_book_renders_in_headless_chromium(smoke_repo, tmp_path):
 
 
 def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_every_seed(smoke_repo):
-    """A replicate is the main pipeline under another seed: at the main run's seed it gives the main run's filtered
-    frame exactly. The claims read the replicate as scored by the same functions (seed 1000 of the smoke run)."""
+    """A replicate is the main pipeline under another seed: at the main run's seed it gives the main run's estimates
+    exactly. The claims read the replicate as scored by the same functions (seed 1000 of the smoke run)."""
     import numpy as np
 
     from forceest import io
     from forceest.analysis import replicates
     from forceest.config import load_params
+    from forceest.estimation import filter_frame
     from forceest.report import claims as C
 
     params = load_params(smoke_repo / "params.yaml")
     frame, meta, summary = replicates.run_seed(params, "classic", params.seed)
-    main, main_meta = io.read_frame(smoke_repo / "results" / "filtered" / "classic.parquet")
+    main, main_meta = io.read_frame(smoke_repo / "results" / "estimates" / "classic.parquet")
     pd.testing.assert_frame_equal(frame, main, check_exact=True)
     assert meta == main_meta and len(summary["lstm"]) == 6
     frames = {r: replicates.read(smoke_repo, r)[0] for r in params.robots}
     assert all(list(f) == [1000] for f in frames.values())
-    rep = {c.id: c for c in C.rmse_claims({r: f[1000] for r, f in frames.items()}, 1000)}
+    filtered = {r: filter_frame(*f[1000], params.filter.k)[0] for r, f in frames.items()}
+    rep = {c.id: c for c in C.rmse_claims(filtered, 1000)}
     table = pd.read_csv(smoke_repo / "results" / "claims.csv").set_index("id")
     for cid in ("1a_classic", "1b_si", "2a", "3b", "4_Fx"):
         row = table.loc[cid]

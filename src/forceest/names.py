@@ -73,3 +73,10 @@ def stream_seed(seed: int, stream: str, replicate: int = 0) -> int:
     if stream not in SEED_STREAMS:
         raise KeyError(f"seed stream: expected one of {sorted(SEED_STREAMS)}, got {stream!r}")
     return 10 * int(seed) + SEED_STREAMS[stream] + REPLICATE_STRIDE * int(replicate)
+
+
+def raw_path(root, robot: str, kind: str):
+    """``data/raw/{robot}_{kind}.parquet`` under ``root``: a recording as the data stage writes it."""
+    from pathlib import Path
+
+    return Path(root) / "data" / "raw" / f"{robot}_{kind}.parquet"

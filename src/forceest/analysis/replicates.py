@@ -1,15 +1,16 @@
 """Independent replicates of the main run: the unit of inference of the claims.
 
 A replicate is the main pipeline of one robot under another run seed (``replicates.count`` of them: replicate r
-runs seed + 1000·r, :func:`forceest.config.replicate_seeds`): its own free-space
-and contact recordings (every noise draw, the teleoperation, the contact strokes), its own splits, every estimator
-refitted (the LSTM initialised from that seed), the contact set estimated and filtered — the same functions in the
-same order as the data, prepare, train, estimate and filter stages, each recording written and read back as they
-are — and, simulated beside them, the transient, the homing step and (on the Si) the noise ablation that claims 5–7
-read. Only the scored contact frame and those analysis numbers are kept; the models are dropped.
+runs seed + 1000·r, :func:`forceest.config.replicate_seeds`): its own free-space and contact recordings (every
+noise draw, the teleoperation, the contact strokes), its own splits, every estimator refitted (the LSTM initialised
+from that seed), the contact set estimated — the same functions in the same order as the data, prepare, train and
+estimate stages, each recording written and read back as they are — and, simulated beside them, the transient, the
+homing step and (on the Si) the noise ablation that claims 5–7 read. Only the contact set's forces and those
+analysis numbers are kept; the models are dropped.
 
-The report scores each replicate exactly as it scores the main run (:func:`forceest.report.claims.rmse_claims`,
-``experiment_claims``) and reads every claim over the seeds (:func:`forceest.report.claims.over_seeds`).
+The report filters each replicate as the filter stage does, scores it exactly as it scores the main run
+(:func:`forceest.report.claims.rmse_claims`, ``experiment_claims``) and reads every claim over the seeds
+(:func:`forceest.report.seeds.over_seeds`).
 """
 
 from __future__ import annotations
@@ -73,9 +74,10 @@ def _analysis(params: Params, robot: str, raw: dict[str, S.Recording]) -> dict:
 
 def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None
              ) -> tuple[pd.DataFrame, dict, dict]:
-    """One replicate of ``robot`` under run seed ``seed``: (the filtered contact frame and its metadata, as
-    ``results/filtered/{robot}.parquet``; a summary: the analysis numbers and what the LSTM training did)."""
-    from forceest.estimation import estimate_forces, filter_frame, fit_estimators, load_estimators
+    """One replicate of ``robot`` under run seed ``seed``: (the contact set's forces and their metadata, as
+    ``results/estimates/{robot}.parquet``; a summary: the analysis numbers and what the LSTM training did). The
+    report applies the SMA (``filter.k``), as the filter stage does to the main run's."""
+    from forceest.estimation import estimate_forces, fit_estimators, load_estimators
     from forceest.evaluation import with_rotation
 
     p = dataclasses.replace(params, seed=int(seed))
@@ -92,11 +94,10 @@ def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None
         frame, meta = estimate_forces(p, rec["contact"], ests)
         meta = with_rotation(meta, rec["contact"])
         frame, meta = io.read_frame(io.write_frame(tmp / "estimates.parquet", frame, meta))
-        frame, meta = filter_frame(frame, meta, p.filter.k)
         training = _training(tmp / "models" / "lstm" / "config.json")
         analysis = _analysis(p, robot, raw)
     timings[f"seed {seed}"] = {"simulate": round(t1 - t0, 2), "fit": round(t2 - t1, 2),
-                               "estimate, filter, analysis": round(time.perf_counter() - t2, 2)}
+                               "estimate, analysis": round(time.perf_counter() - t2, 2)}
     return frame, meta, {"seed": int(seed), "robot": robot, "analysis": analysis, "lstm": training,
                          "test_torque_rmse": {m: v.get("test_torque_rmse") for m, v in fit.items()
                                               if isinstance(v, dict) and "test_torque_rmse" in v}}
@@ -110,7 +111,7 @@ def _training(config: Path) -> list[dict]:
 
 def write(params: Params, robot: str, root: Path = Path(".")) -> list[int]:
     """Every replicate of ``robot`` into ``results/replicates/{robot}`` (one folder, complete or not at all):
-    ``seed{s}.parquet`` (the filtered contact frame), ``seed{s}.json`` (the summary), ``seeds.json`` (the index,
+    ``seed{s}.parquet`` (the contact set's forces), ``seed{s}.json`` (the summary), ``seeds.json`` (the index,
     written with no replicate too: ``replicates.count: 0`` or a lab's own recordings); the time of each part to
     ``results/timings/replicate_{robot}.json``."""
     seeds = replicate_seeds(params)
@@ -125,10 +126,11 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> list[int]:
     return seeds
 
 
-def read(root: Path, robot: str) -> tuple[dict[int, pd.DataFrame], dict[int, dict]]:
-    """The replicates of ``robot`` written by :func:`write`: seed → filtered contact frame, seed → summary."""
+def read(root: Path, robot: str) -> tuple[dict[int, tuple[pd.DataFrame, dict]], dict[int, dict]]:
+    """The replicates of ``robot`` written by :func:`write`: seed → (the contact set's forces, their metadata),
+    seed → summary."""
     folder = Path(root) / "results" / "replicates" / robot
     index = json.loads((folder / "seeds.json").read_text())
-    frames = {int(s): io.read_frame(folder / f"seed{s}.parquet")[0] for s in index["replicates"]}
+    frames = {int(s): io.read_frame(folder / f"seed{s}.parquet") for s in index["replicates"]}
     summaries = {int(s): json.loads((folder / f"seed{s}.json").read_text()) for s in index["replicates"]}
     return frames, summaries

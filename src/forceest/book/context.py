@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from forceest.book.anatomy_chapter import AnatomyChapter
 from forceest.book.beyond_chapter import BeyondChapter
 from forceest.book.boxes import Boxes
 from forceest.book.lab_chapter import LabChapter
@@ -11,7 +12,7 @@ from forceest.book.seeds_chapter import SeedsChapter
 from forceest.book.world_chapter import WorldChapter
 
 
-class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter):
+class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter, AnatomyChapter):
     """Everything the chapter templates can use: :class:`Results` loads, the others format.
 
     No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``

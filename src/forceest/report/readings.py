@@ -27,7 +27,8 @@ from forceest.names import AXES
 COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads
 INPUTS = ("model_based_at_rest", "table2_extended", "filters", "filters_reading", "unit_transfer",
-          "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load", "stand_ins")
+          "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load", "stand_ins",
+          "anatomy")
 #: "within 5 % of matched": a fine-tuned estimator's RMSE at most this times the matched one's
 WITHIN_MATCHED = 1.05
 #: "within a factor 2 of the paper's": ratio_to_paper inside [1 / FACTOR, FACTOR] on both robots
@@ -314,6 +315,28 @@ def curve_extrapolation(fits: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
+def anatomy(df: pd.DataFrame) -> pd.DataFrame:
+    """Per robot and method of ``anatomy`` (x, y, z together): the part holding most of the error's mean square
+    (``anatomy_dominant``); per robot, the baseline with the smallest error (``anatomy_best_baseline``)."""
+    parts = ("offset", "slow", "stroke", "fast")
+    rows = []
+    df = df[df["axis"] == "xyz"]
+    for r in df.itertuples():
+        shares = {p: float(getattr(r, f"share_{p}")) for p in parts}
+        top = max(shares, key=shares.get)
+        rows.append(_row("anatomy_dominant", "anatomy", key(robot=r.robot, method=r.method), _inputs(**shares),
+                         "the part of the largest share of the mean square; value: that share", shares[top], top))
+    for robot in dict.fromkeys(df["robot"]):
+        g = df[(df["robot"] == robot) & df["method"].isin(["measured_only", "bias", "vector_search"])]
+        if len(g):
+            best = g.loc[g["rmse"].idxmin()]
+            rows.append(_row("anatomy_best_baseline", "anatomy", key(robot=robot),
+                             _inputs(**dict(zip(g["method"], g["rmse"], strict=True))),
+                             "the baseline of the smallest error RMS (x, y, z); value: that RMS [N]",
+                             float(best["rmse"]), str(best["method"])))
+    return _frame(rows)
+
+
 def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     """Every reading of the book, from the tables named in :data:`INPUTS` (``results/tables/{name}.csv``)."""
     parts = [at_rest(tables["model_based_at_rest"]), model_based(tables["table2_extended"]),
@@ -322,5 +345,5 @@ def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
              within_factor(tables["sensitivity_reading"]), filter_effect(tables["table1_filter"]),
              curve_extrapolation(tables["curve_fit"]),
              *(stand_in_best(tables[t], t) for t in ("reference_run", "known_load")),
-             stand_ins_agree(tables["stand_ins"])]
+             stand_ins_agree(tables["stand_ins"]), anatomy(tables["anatomy"])]
     return pd.concat([p for p in parts if len(p)], ignore_index=True) if any(len(p) for p in parts) else _frame([])

@@ -34,6 +34,8 @@ FIGURES: dict[str, Figure] = {f.id: f for f in (
     Figure("fig10_transfer", None, "unit-to-unit transfer and the fine-tuning curve", ("results/transfer",), True),
     Figure("fig11_curve", None, "the NN's learning curve against free-space minutes and epochs",
            ("results/tables/curve_points.csv", "results/tables/curve_fit.csv"), True),
+    Figure("fig12_anatomy", None, "each method's error by frequency band, and the SMA's smoothing and lag",
+           ("results/tables/anatomy.csv", "results/tables/sma_split.csv")),
 )}
 
 

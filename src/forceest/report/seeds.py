@@ -41,17 +41,19 @@ from forceest.report.claims import (
 )
 
 
-def read_replicates(root: Path, robots: list[str]) -> tuple[dict[int, dict], dict[int, dict]]:
-    """Every replicate in ``results/replicates``: seed → {robot: filtered contact frame}, seed → the analysis
-    numbers of claims 5–7 (transient and homing per kind, the Si ablation), merged over the robots."""
+def read_replicates(root: Path, robots: list[str], k: int) -> tuple[dict[int, dict], dict[int, dict]]:
+    """Every replicate in ``results/replicates``: seed → {robot: its contact forces after the SMA of ``k`` samples,
+    as the filter stage's}, seed → the analysis numbers of claims 5–7 (transient and homing per kind, the Si
+    ablation), merged over the robots."""
     from forceest.analysis.replicates import read
+    from forceest.estimation import filter_frame
 
     frames: dict[int, dict] = {}
     analyses: dict[int, dict] = {}
     for robot in robots:
         fr, summaries = read(root, robot)
-        for seed, frame in fr.items():
-            frames.setdefault(seed, {})[robot] = frame
+        for seed, (frame, meta) in fr.items():
+            frames.setdefault(seed, {})[robot] = filter_frame(frame, meta, k)[0]
             merged = analyses.setdefault(seed, {"transient": {}, "homing": {}})
             part = summaries[seed]["analysis"]
             for key in ("transient", "homing"):
@@ -117,7 +119,7 @@ def write_claims(params, root: Path, scored: dict, analysis: dict) -> list[Claim
     from forceest import io
 
     root = Path(root)
-    frames, analyses = read_replicates(root, params.robots)
+    frames, analyses = read_replicates(root, params.robots, params.filter.k)
     main = rmse_claims(scored, params.seed) + experiment_claims(analysis)
     out = over_seeds(main, seed_claims(frames, analyses, bool(scored)), params.seed)
     io.write_csv(root / "results" / "claims.csv", claims_frame(out))

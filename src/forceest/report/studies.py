@@ -53,5 +53,9 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> No
     io.write_csv(tab / "identified_parameters.csv", ident)
     io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
     io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
+    from forceest.report import anatomy  # where each method's error lives, and what the SMA does to it
+
+    for name, df in anatomy.tables(params, root).items():
+        io.write_csv(tab / f"{name}.csv", df)
     for name in ("calibration", "calibration_targets"):  # the calibration stage's tables, beside the paper's
         io.write_csv(tab / f"{name}.csv", pd.read_csv(res / "calibration" / f"{name}.csv"))

@@ -1,0 +1,61 @@
+"""The book's reading of the error's anatomy (``anatomy.csv``, ``sma_split.csv``, ``quasi_static.csv`` of
+:mod:`forceest.report.anatomy`, and its readings): every number from those tables. A mixin of
+:class:`forceest.book.Context`."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from forceest.book.fmt import _md, words
+
+PART_WORDS = {"offset": "constant offset", "slow": "slow (< 1 Hz)", "stroke": "stroke band (1–3 Hz)",
+              "fast": "fast (> 3 Hz)"}
+
+
+def _split(g: pd.DataFrame, m: str, top: str) -> str:
+    """'(`lstm_sma`, RMS 6.5 N) is 87 % constant offset (then 10 % slow …, 0 % fast …)' for method ``m``."""
+    shares = {p: g.loc[m, f"share_{p}"] for p in PART_WORDS}
+    rest = ", ".join(f"{100 * shares[p]:.0f} % {PART_WORDS[p]}" for p in PART_WORDS if p != top)
+    head = f"(`{g.loc[m, 'column']}`, RMS {g.loc[m, 'rmse']:.3g} N) is {100 * shares[top]:.0f} % {PART_WORDS[top]}"
+    return f"{head} (then {rest})"
+
+
+class AnatomyChapter:
+    def anatomy_md(self) -> str:
+        """Per robot and method: the error's RMS and the share of each part of its mean square (x, y, z)."""
+        df = self._tab("anatomy")
+        df = df[df["axis"] == "xyz"]
+        if df.empty:
+            return "*(no F/T sensor: the error cannot be split)*"
+        out = pd.DataFrame({"robot": df["robot"], "method": df["method"].map(words), "column": df["column"],
+                            "RMS [N]": [f"{v:.3g}" for v in df["rmse"]],
+                            **{PART_WORDS[p]: [f"{100 * v:.0f} %" for v in df[f"share_{p}"]]
+                               for p in ("offset", "slow", "stroke", "fast")}})
+        return _md(out)
+
+    def anatomy_text(self) -> str:
+        """What dominates the NN's and the best baseline's error on each robot, and what the SMA does there."""
+        a, sp, qs = self._tab("anatomy"), self._tab("sma_split"), self._tab("quasi_static")
+        a = a[a["axis"] == "xyz"]
+        if a.empty:
+            return ""
+        lines = []
+        for robot in dict.fromkeys(a["robot"]):
+            g = a[a["robot"] == robot].set_index("method")
+            base = self.readings.result("anatomy_best_baseline", robot=robot)
+            parts = {m: _split(g, m, self.readings.result("anatomy_dominant", robot=robot, method=m))
+                     for m in ("lstm", base)}
+            s = sp[(sp["robot"] == robot) & (sp["axis"] == "Ave") & (sp["method"] == "lstm")]
+            sma = ""
+            if len(s):
+                r = s.iloc[0]
+                sma = (f" The SMA (k = {int(r['k'])}) on the NN: its error alone smoothed goes from {r['raw']:.3g} "
+                       f"to {r['smoothing_only']:.3g} N (Ave), the filter's lag on the true force alone costs "
+                       f"{r['lag_only']:.3g} N, and the two together give {r['filtered']:.3g} N.")
+            q = qs[qs["robot"] == robot]
+            still = (f" Quasi-static samples (every joint below the bias baseline's threshold): "
+                     f"{100 * q['contact_share'].iloc[0]:.0f} % of the contact set against "
+                     f"{100 * q['train_share'].iloc[0]:.0f} % of the training free space." if len(q) else "")
+            lines.append(f"- **{robot}**: the NN's error {parts['lstm']}; the best baseline's, {words(base)} "
+                         f"{parts[base]}.{sma}{still}")
+        return "\n".join(lines)

@@ -1,0 +1,179 @@
+"""The error's anatomy: where each method's force error on the contact set lives, and what the SMA does to it.
+
+- **Bands** (``anatomy.csv``): the error e = F̂ − F_sensor of each method (Table II's column: the paper's protocol)
+  split exactly, by Parseval, into a constant offset (its mean over the contact set), a slow part (< 1 Hz, the
+  episodes' own offsets included), the stroke band (1–3 Hz, where the operator's strokes put the force) and a fast
+  part (> 3 Hz). Each part's mean square sums to the error's: ``ms_*`` [N²] and ``share_*`` (of the total);
+  ``rmse`` = √(total). Per axis, and ``xyz`` (the mean square over the three axes).
+- **The SMA** (``sma_split.csv``): the filtered error SMA(F̂) − F = SMA(e) + (SMA(F) − F): ``smoothing_only`` is
+  the RMSE of SMA(e) (the filter acting on the error alone, as if the force did not move), ``lag_only`` the RMSE of
+  SMA(F) − F (what the filter's lag and smoothing do to the true force alone), ``cross`` the mean square left over
+  (2·mean of their product: negative when the two cancel). ``raw`` and ``filtered`` are the methods' RMSE.
+- **Quasi-static share** (``quasi_static.csv``): the fraction of samples at which every joint moves slower than the
+  bias baseline's near-static thresholds (from its model), on the training free space and on the contact set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from forceest.filters import sma
+from forceest.metrics import xyz
+from forceest.names import AXES, BASELINES, source_label
+from forceest.paper import protocol_column
+
+#: the frequency bands of the error [Hz]: below the first edge slow, between the edges the strokes, above fast
+EDGES_HZ = (1.0, 3.0)
+PARTS = ("offset", "slow", "stroke", "fast")
+METHODS = (*BASELINES, "lstm", "model_based")
+
+
+def band_power(err: np.ndarray, episodes: np.ndarray, rate_hz: float, edges=EDGES_HZ) -> dict[str, np.ndarray]:
+    """Mean square (per column of ``err`` (n, k)) of each part of :data:`PARTS`; they sum to mean(err²)."""
+    err = np.asarray(err, dtype=float).reshape(len(err), -1)
+    offset = err.mean(axis=0)
+    out = {"offset": offset ** 2, **{p: np.zeros(err.shape[1]) for p in PARTS[1:]}}
+    rest = err - offset
+    n = len(err)
+    for ep in pd.unique(episodes):
+        x = rest[episodes == ep]
+        m = len(x)
+        spec = np.abs(np.fft.rfft(x, axis=0)) ** 2
+        weight = np.full(len(spec), 2.0)
+        weight[0] = 1.0
+        if m % 2 == 0:
+            weight[-1] = 1.0
+        power = spec * weight[:, None] / m ** 2 * (m / n)  # this episode's share of the whole mean square
+        f = np.fft.rfftfreq(m, 1.0 / rate_hz)
+        out["slow"] += power[f < edges[0]].sum(axis=0)
+        out["stroke"] += power[(f >= edges[0]) & (f < edges[1])].sum(axis=0)
+        out["fast"] += power[f >= edges[1]].sum(axis=0)
+    return out
+
+
+def bands(frames: dict[str, pd.DataFrame], rate_hz: dict[str, float]) -> pd.DataFrame:
+    """``anatomy.csv`` (see the module docstring) of every robot and method."""
+    rows = []
+    for robot, f in frames.items():
+        truth, eps = xyz(f, "truth"), f["episode"].to_numpy()
+        for m in METHODS:
+            col = protocol_column(robot, m)
+            if f"{col}_Fx" not in f:
+                continue
+            parts = band_power(xyz(f, col) - truth, eps, rate_hz[robot])
+            for i, axis in enumerate((*AXES, "xyz")):
+                ms = {p: float(v[i]) if i < 3 else float(v.mean()) for p, v in parts.items()}
+                total = sum(ms.values())
+                rows.append({"robot": robot, "method": m, "column": col, "axis": axis, "rmse": float(np.sqrt(total)),
+                             **{f"ms_{p}": v for p, v in ms.items()},
+                             **{f"share_{p}": v / total if total > 0 else float("nan") for p, v in ms.items()}})
+    return pd.DataFrame(rows, columns=["robot", "method", "column", "axis", "rmse", *(f"ms_{p}" for p in PARTS),
+                                       *(f"share_{p}" for p in PARTS)])
+
+
+def sma_split(frames: dict[str, pd.DataFrame], k: int) -> pd.DataFrame:
+    """``sma_split.csv`` (see the module docstring): each method's unfiltered column through the causal SMA."""
+    rows = []
+    for robot, f in frames.items():
+        truth, eps = xyz(f, "truth"), f["episode"].to_numpy()
+        lag = sma(truth, k, eps) - truth
+        for m in METHODS:
+            if f"{m}_Fx" not in f or f"{m}_sma_Fx" not in f:
+                continue
+            err = xyz(f, m) - truth
+            smooth = sma(err, k, eps)
+            filtered = xyz(f, f"{m}_sma") - truth
+            cols = {"raw": err, "smoothing_only": smooth, "lag_only": lag, "filtered": filtered}
+            ms = {name: np.mean(v ** 2, axis=0) for name, v in cols.items()}
+            cross = ms["filtered"] - ms["smoothing_only"] - ms["lag_only"]
+            for i, axis in enumerate((*AXES, "Ave")):
+                pick = (lambda v, i=i: float(np.sqrt(v[i]))) if i < 3 else (lambda v: float(np.sqrt(v).mean()))
+                rows.append({"robot": robot, "method": m, "axis": axis, "k": k, **{n: pick(v) for n, v in ms.items()},
+                             "cross_ms": float(cross[i]) if i < 3 else float(cross.mean())})
+    return pd.DataFrame(rows, columns=["robot", "method", "axis", "k", "raw", "smoothing_only", "lag_only", "filtered",
+                                       "cross_ms"])
+
+
+def quasi_static(train_qd: dict[str, np.ndarray], contact_qd: dict[str, np.ndarray],
+                 thresholds: dict[str, list[float]]) -> pd.DataFrame:
+    """``quasi_static.csv``: the share of samples with every |q̇_j| below the bias baseline's threshold j."""
+    rows = []
+    for robot, thr in thresholds.items():
+        t = np.asarray(thr, dtype=float)
+        share = {name: float(np.mean(np.all(np.abs(qd[robot]) < t, axis=1)))
+                 for name, qd in (("train", train_qd), ("contact", contact_qd))}
+        rows.append({"robot": robot, "train_share": share["train"], "contact_share": share["contact"],
+                     "ratio": share["contact"] / share["train"] if share["train"] > 0 else float("nan"),
+                     "thresholds": "; ".join(f"{x:.3g}" for x in t)})
+    return pd.DataFrame(rows, columns=["robot", "train_share", "contact_share", "ratio", "thresholds"])
+
+
+def tables(params, root) -> dict[str, pd.DataFrame]:
+    """The three tables of the module docstring from the report's inputs (no rows without an F/T sensor)."""
+    import json
+    from pathlib import Path
+
+    from forceest import io
+    from forceest.data import schema as S
+
+    root = Path(root)
+    frames, rates, sources, thresholds, train_qd, contact_qd = {}, {}, {}, {}, {}, {}
+    for r in params.robots:
+        f, meta = io.read_frame(root / "results" / "filtered" / f"{r}.parquet")
+        if "truth_Fx" not in f:
+            continue
+        frames[r], rates[r], sources[r] = f, float(meta["rate_hz"]), source_label([meta.get("source")])
+        bias = json.loads((root / "models" / r / "manifest.json").read_text())["summary"].get("bias", {})
+        if "thresholds" in bias:
+            thresholds[r] = bias["thresholds"]
+            train_qd[r], contact_qd[r] = (S.read_parquet(root / "data" / "prepared" / r / f"{n}.parquet").array(S.QD)
+                                          for n in ("train", "contact"))
+    anatomy = bands(frames, rates)
+    return {"anatomy": anatomy.assign(source=[sources[r] for r in anatomy["robot"]]),
+            "sma_split": sma_split(frames, params.filter.k),
+            "quasi_static": quasi_static(train_qd, contact_qd, thresholds)}
+
+
+def fig_anatomy(anatomy: pd.DataFrame, split: pd.DataFrame, stem) -> list:
+    """Each method's error split into its parts (shares of the mean square, per robot) and the SMA's two effects."""
+    import matplotlib.pyplot as plt
+
+    from forceest.report.figures import METHOD_LABELS, not_made, save
+    from forceest.report.figures import source_label as words
+
+    a = anatomy[anatomy["axis"] == "xyz"]
+    if a.empty:
+        return not_made(stem, "The error's anatomy")
+    source = a["source"].iloc[0] if a["source"].nunique() == 1 else "mixed"
+    robots = list(dict.fromkeys(a["robot"]))
+    labels = dict(METHOD_LABELS, model_based="model-based")
+    fig, axes = plt.subplots(2, len(robots), figsize=(4.6 * len(robots), 6.4), squeeze=False)
+    for j, robot in enumerate(robots):
+        g = a[a["robot"] == robot]
+        ax, left = axes[0, j], np.zeros(len(g))
+        for i, p in enumerate(PARTS):  # shares of the mean square: linear, so the stacks add up
+            ax.barh(range(len(g)), g[f"share_{p}"], left=left, color=f"C{i}", label=p if j == 0 else None)
+            left += g[f"share_{p}"].to_numpy()
+        for y, v in enumerate(g["rmse"]):
+            ax.text(1.02, y, f"{v:.3g} N", va="center", fontsize=7)
+        ax.set_yticks(range(len(g)), [labels.get(m, m) for m in g["method"]], fontsize=7)
+        ax.set_xlim(0, 1.18)
+        ax.set_xticks([0, 0.25, 0.5, 0.75, 1.0])
+        ax.set_xlabel("share of the error's mean square (x, y, z); right: its RMS", fontsize=7)
+        ax.set_title(f"{robot}: the error by band", fontsize=9)
+        s = split[(split["robot"] == robot) & (split["axis"] == "Ave")]
+        ax2, width = axes[1, j], 0.2
+        for i, name in enumerate(("raw", "smoothing_only", "lag_only", "filtered")):
+            ax2.bar(np.arange(len(s)) + (i - 1.5) * width, s[name], width, color=f"C{i + 4}",
+                    label=name.replace("_", " ") if j == 0 else None)
+        ax2.set_xticks(range(len(s)), [labels.get(m, m) for m in s["method"]], fontsize=6, rotation=20)
+        ax2.set_ylabel("Ave RMSE [N]", fontsize=7)
+        ax2.set_title(f"{robot}: the SMA k={int(s['k'].iloc[0]) if len(s) else 0}, smoothing and lag", fontsize=9)
+        for x in (ax, ax2):
+            x.tick_params(labelsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    fig.legend(loc="upper center", ncol=8, fontsize=7, bbox_to_anchor=(0.5, 0.955), frameon=False)
+    fig.suptitle(f"The error's anatomy: offset, slow (< {EDGES_HZ[0]:g} Hz), stroke band, fast (> {EDGES_HZ[1]:g} Hz)"
+                 f"; the SMA's effect split — {words(source)}", fontsize=9, y=0.995)
+    return save(fig, stem, pd.concat([a.assign(part="bands"), split.assign(part="sma")], ignore_index=True))
