@@ -1339,6 +1339,7 @@ stages:
     - book/_static
     - src/forceest/__init__.py
     - src/forceest/book/__init__.py
+    - src/forceest/book/anatomy_chapter.py
     - src/forceest/book/beyond_chapter.py
     - src/forceest/book/boxes.py
     - src/forceest/book/builder.py

@@ -100,7 +100,24 @@ def tables() -> dict[str, pd.DataFrame]:
     return {"model_based_at_rest": at_rest_table(), "table2_extended": extended_table(), "filters": filters,
             "filters_reading": R.filters_reading(filters), "unit_transfer": transfer_table(),
             "sensitivity_reading": sensitivity_table(), "table1_filter": table1(), "curve_fit": curve_fit_table(),
-            "reference_run": stand_in_table(), "known_load": stand_in_table(0.5), "stand_ins": stand_ins_table()}
+            "reference_run": stand_in_table(), "known_load": stand_in_table(0.5), "stand_ins": stand_ins_table(),
+            "anatomy": anatomy_table(), "joints": joints_table()}
+
+
+def anatomy_table() -> pd.DataFrame:
+    """The Classic's bias error mostly slow, its NN's mostly offset (x, y, z rows only: the readings use those)."""
+    rows = [("classic", "bias", "xyz", 0.5, (0.2, 0.6, 0.15, 0.05)),
+            ("classic", "lstm", "xyz", 0.4, (0.7, 0.2, 0.05, 0.05))]
+    return pd.DataFrame([{"robot": r, "method": m, "column": m, "axis": a, "rmse": v,
+                          **{f"share_{p}": x for p, x in zip(("offset", "slow", "stroke", "fast"), sh, strict=True)}}
+                         for r, m, a, v, sh in rows])
+
+
+def joints_table() -> pd.DataFrame:
+    """Joint 2 gives 60 % of the Classic NN's force error."""
+    shares = (0.1, 0.6, 0.28, 0.01, 0.005, 0.005)
+    return pd.DataFrame([{"robot": "classic", "method": "lstm", "joint": j + 1, "rms": 0.1, "torque_rms": 0.01,
+                          "share": x, "total_rms": 0.3} for j, x in enumerate(shares)])
 
 
 def stand_ins_table() -> pd.DataFrame:
@@ -238,7 +255,12 @@ def test_readings_has_one_row_per_reading_with_its_rule_and_survives_the_csv(tmp
     assert list(out.columns) == list(R.COLUMNS)
     assert not out.duplicated(["reading", "key"]).any() and out["rule"].str.len().gt(0).all()
     assert set(out["reads"]) <= set(R.INPUTS)
-    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2 + 2 + 1
+    assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2 + 2 + 1 + 3 + 1
+    by = {(r, k): (v, res)
+          for r, k, v, res in zip(out["reading"], out["key"], out["value"], out["result"], strict=True)}
+    assert by[("anatomy_dominant", "robot=classic; method=bias")] == (0.6, "slow")
+    assert by[("anatomy_best_baseline", "robot=classic")] == (0.5, "bias")
+    assert by[("anatomy_joint", "robot=classic; method=lstm")] == (0.6, "joint 2")
     path = tmp_path / "readings.csv"
     out.to_csv(path, index=False)
     back = pd.read_csv(path)

@@ -33,6 +33,17 @@ class AnatomyChapter:
                                for p in ("offset", "slow", "stroke", "fast")}})
         return _md(out)
 
+    def joints_md(self) -> str:
+        """Per robot and method: the force error each joint's torque error gives through J⁻ᵀ (RMS [N], share)."""
+        df = self._tab("joints")
+        if df.empty:
+            return "*(a recorded contact set: the true external torque that this split needs is not known)*"
+        cell = {(r.robot, r.method, int(r.joint)): f"{r.rms:.3g} ({100 * r.share:.0f} %)" for r in df.itertuples()}
+        keys = list(dict.fromkeys(zip(df["robot"], df["method"], df["total_rms"], strict=True)))
+        return _md(pd.DataFrame([{"robot": r, "method": words(m),
+                                  **{f"joint {j}": cell[(r, m, j)] for j in range(1, 7)}, "all joints [N]": f"{t:.3g}"}
+                                 for r, m, t in keys]))
+
     def anatomy_text(self) -> str:
         """What dominates the NN's and the best baseline's error on each robot, and what the SMA does there."""
         a, sp, qs = self._tab("anatomy"), self._tab("sma_split"), self._tab("quasi_static")
@@ -56,6 +67,13 @@ class AnatomyChapter:
             still = (f" Quasi-static samples (every joint below the bias baseline's threshold): "
                      f"{100 * q['contact_share'].iloc[0]:.0f} % of the contact set against "
                      f"{100 * q['train_share'].iloc[0]:.0f} % of the training free space." if len(q) else "")
+            joint = ""
+            if self.readings.has("anatomy_joint", robot=robot, method="lstm"):
+                joint = (f" Through J⁻ᵀ the NN's force error comes most from "
+                         f"{self.readings.result('anatomy_joint', robot=robot, method='lstm')} "
+                         f"({100 * self.readings.value('anatomy_joint', robot=robot, method='lstm'):.0f} %), the best "
+                         f"baseline's from {self.readings.result('anatomy_joint', robot=robot, method=base)} "
+                         f"({100 * self.readings.value('anatomy_joint', robot=robot, method=base):.0f} %).")
             lines.append(f"- **{robot}**: the NN's error {parts['lstm']}; the best baseline's, {words(base)} "
-                         f"{parts[base]}.{sma}{still}")
+                         f"{parts[base]}.{joint}{sma}{still}")
         return "\n".join(lines)

@@ -9,6 +9,12 @@
   the RMSE of SMA(e) (the filter acting on the error alone, as if the force did not move), ``lag_only`` the RMSE of
   SMA(F) − F (what the filter's lag and smoothing do to the true force alone), ``cross`` the mean square left over
   (2·mean of their product: negative when the two cancel). ``raw`` and ``filtered`` are the methods' RMSE.
+- **Joints** (``joints.csv``, simulated contact sets only: it needs the simulator's true external torque): each
+  joint's share of the force error through J⁻ᵀ. A method's torque error e = τ_measured − τ̂ − τ_ext,true (its
+  error on the free-space torque, measurement noise included) maps to the force error F̂ − F_true = J⁻ᵀ e, the sum
+  over the joints of J⁻ᵀ[:, j] e_j; ``rms`` is the RMS of joint j's term [N] (mean over x, y, z; in the estimates'
+  frame), ``torque_rms`` that of e_j [N·m; N], ``share`` its mean square over the sum of the six (the terms are
+  not orthogonal: ``total_rms`` is the RMS of their sum). Unfiltered forces (the NN before the SMA).
 - **Quasi-static share** (``quasi_static.csv``): the fraction of samples at which every joint moves slower than the
   bias baseline's near-static thresholds (from its model), on the training free space and on the contact set.
 """
@@ -109,6 +115,47 @@ def quasi_static(train_qd: dict[str, np.ndarray], contact_qd: dict[str, np.ndarr
     return pd.DataFrame(rows, columns=["robot", "train_share", "contact_share", "ratio", "thresholds"])
 
 
+def joint_maps(rec, damping: float, cond_threshold: float) -> np.ndarray:
+    """(n, 3, 6): column j is the base-frame force a unit torque error on joint j gives (J⁻ᵀ, damped as the
+    estimates are: :func:`forceest.forces.wrench_from_residual`, linear in the residual)."""
+    from forceest.forces import jacobians, wrench_from_residual
+
+    jac = jacobians(rec)
+    unit = np.zeros((len(jac), 6))
+    cols = []
+    for j in range(6):
+        unit[:] = 0.0
+        unit[:, j] = 1.0
+        cols.append(wrench_from_residual(unit, jac, damping, cond_threshold)[:, :3])
+    return np.stack(cols, axis=2)
+
+
+def joints(params, root, robots: list[str]) -> pd.DataFrame:
+    """``joints.csv`` (see the module docstring): re-predicts every method's τ̂ on each simulated contact set."""
+    from forceest.data import schema as S
+    from forceest.estimation import load_estimators
+
+    rows = []
+    for robot in robots:
+        rec = S.read_parquet(root / "data" / "prepared" / robot / "contact.parquet")
+        if not rec.has("gt_tau_ext"):
+            continue
+        ests = load_estimators(root / "models" / robot, robot=rec.robot, rate_hz=rec.rate_hz, methods=list(METHODS))
+        maps = joint_maps(rec, params.forces.damping, params.forces.cond_threshold)
+        if params.forces.frame == "sensor" and rec.sensor_to_base is not None:  # the estimates' frame
+            rot = np.asarray(rec.sensor_to_base, dtype=float)[:3, :3]
+            maps = np.einsum("nij,ik->nkj", maps, rot)  # F_sensor = F_base · R, per joint column
+        for m, est in ests.items():
+            err = rec.array(S.TAU) - est.predict_torque(rec) - rec.array(S.GT_TAU_EXT)
+            parts = maps * err[:, None, :]  # (n, 3, 6): joint j's force error
+            ms = np.mean(parts ** 2, axis=(0, 1))
+            total = float(np.sqrt(np.mean(parts.sum(axis=2) ** 2)))
+            rows += [{"robot": robot, "method": m, "joint": j + 1, "rms": float(np.sqrt(ms[j])),
+                      "torque_rms": float(np.sqrt(np.mean(err[:, j] ** 2))), "share": float(ms[j] / ms.sum()),
+                      "total_rms": total} for j in range(6)]
+    return pd.DataFrame(rows, columns=["robot", "method", "joint", "rms", "torque_rms", "share", "total_rms"])
+
+
 def tables(params, root) -> dict[str, pd.DataFrame]:
     """The three tables of the module docstring from the report's inputs (no rows without an F/T sensor)."""
     import json
@@ -132,7 +179,8 @@ def tables(params, root) -> dict[str, pd.DataFrame]:
     anatomy = bands(frames, rates)
     return {"anatomy": anatomy.assign(source=[sources[r] for r in anatomy["robot"]]),
             "sma_split": sma_split(frames, params.filter.k),
-            "quasi_static": quasi_static(train_qd, contact_qd, thresholds)}
+            "quasi_static": quasi_static(train_qd, contact_qd, thresholds),
+            "joints": joints(params, root, list(frames))}
 
 
 def fig_anatomy(anatomy: pd.DataFrame, split: pd.DataFrame, stem) -> list:

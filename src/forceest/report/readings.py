@@ -28,7 +28,7 @@ COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads
 INPUTS = ("model_based_at_rest", "table2_extended", "filters", "filters_reading", "unit_transfer",
           "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load", "stand_ins",
-          "anatomy")
+          "anatomy", "joints")
 #: "within 5 % of matched": a fine-tuned estimator's RMSE at most this times the matched one's
 WITHIN_MATCHED = 1.05
 #: "within a factor 2 of the paper's": ratio_to_paper inside [1 / FACTOR, FACTOR] on both robots
@@ -337,6 +337,18 @@ def anatomy(df: pd.DataFrame) -> pd.DataFrame:
     return _frame(rows)
 
 
+def anatomy_joint(df: pd.DataFrame) -> pd.DataFrame:
+    """Per robot and method of ``joints``: the joint whose torque error gives the largest share of the force error."""
+    rows = []
+    for (robot, method), g in df.groupby(["robot", "method"], sort=False):
+        top = g.loc[g["share"].idxmax()]
+        rows.append(_row("anatomy_joint", "joints", key(robot=robot, method=method),
+                         _inputs(**{f"j{int(j)}": v for j, v in zip(g["joint"], g["share"], strict=True)}),
+                         "the joint of the largest share of the force error's mean square through J⁻ᵀ; value: "
+                         "that share", float(top["share"]), f"joint {int(top['joint'])}"))
+    return _frame(rows)
+
+
 def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     """Every reading of the book, from the tables named in :data:`INPUTS` (``results/tables/{name}.csv``)."""
     parts = [at_rest(tables["model_based_at_rest"]), model_based(tables["table2_extended"]),
@@ -345,5 +357,5 @@ def readings(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
              within_factor(tables["sensitivity_reading"]), filter_effect(tables["table1_filter"]),
              curve_extrapolation(tables["curve_fit"]),
              *(stand_in_best(tables[t], t) for t in ("reference_run", "known_load")),
-             stand_ins_agree(tables["stand_ins"]), anatomy(tables["anatomy"])]
+             stand_ins_agree(tables["stand_ins"]), anatomy(tables["anatomy"]), anatomy_joint(tables["joints"])]
     return pd.concat([p for p in parts if len(p)], ignore_index=True) if any(len(p) for p in parts) else _frame([])
