@@ -83,7 +83,9 @@ def table2_seeds(main: dict, replicates: dict[int, dict], main_seed: int) -> pd.
             rows.append({"robot": robot, "method": m, "column": col, "seeds": len(v),
                          **{f"seed{s}": x for s, x in per.items()}, "mean": float(v.mean()), "between_sd": between,
                          "within_sd": within, "between_over_within": between / within if within > 0 else float("nan")})
-    return pd.DataFrame(rows)
+    seed_cols = [f"seed{s}" for s in runs]
+    return pd.DataFrame(rows, columns=["robot", "method", "column", "seeds", *seed_cols, "mean", "between_sd",
+                                       "within_sd", "between_over_within"])
 
 
 def _values_text(values: dict[int, float]) -> str:
