@@ -55,7 +55,7 @@ def test_a_claim_a_replicate_cannot_make_rests_on_fewer_seeds():
 def test_calibration_claims_are_marked_as_not_evidence():
     cal = C._claim("5b_si", "5b", "hold", C.CALIBRATION, "-1.47 N·m", -1.47, "-1.47", target=-1.47)
     oos = _order_claim("1a_x", 0.1)
-    assert cal.counted.startswith("no") and "construction" in cal.counted and oos.counted == "yes"
+    assert cal.counted.startswith("no") and "calibration target" in cal.counted and oos.counted == "yes"
 
 
 def test_the_largest_error_has_a_bootstrap_interval_around_the_recordings():
@@ -104,3 +104,10 @@ def test_replicate_seeds_follow_the_count_and_the_run_seed():
 def test_a_bad_replicate_count_names_the_key(count):
     with pytest.raises(ConfigError, match=r"replicates\.count"):
         params_from_dict({"replicates": {"count": count}})
+
+
+def test_the_mean_over_seeds_reads_in_the_unit_of_its_claim():
+    cal = C._claim("5a_si", "5a", "transient", C.CALIBRATION, "~10 ms", 0.0009, "0.9 ms", target=0.010)
+    out = SD.over_seeds([cal], {1000: [dataclasses.replace(cal, ours=0.0003)]}, 0)[0]
+    assert out.ours_text.startswith("0.6 ms (mean of 2 seeds); seed 0: 0.9 ms")
+    assert C.shown("5b", -1.4725) == "−1.472 N·m" and C.shown("2a", 19.2) == "19.20×"

@@ -16,7 +16,8 @@ def _split(g: pd.DataFrame, m: str, top: str) -> str:
     """'(`lstm_sma`, RMS 6.5 N) is 87 % constant offset (then 10 % slow …, 0 % fast …)' for method ``m``."""
     shares = {p: g.loc[m, f"share_{p}"] for p in PART_WORDS}
     rest = ", ".join(f"{100 * shares[p]:.0f} % {PART_WORDS[p]}" for p in PART_WORDS if p != top)
-    head = f"(`{g.loc[m, 'column']}`, RMS {g.loc[m, 'rmse']:.3g} N) is {100 * shares[top]:.0f} % {PART_WORDS[top]}"
+    head = (f"(`{g.loc[m, 'column']}`, pooled RMS {g.loc[m, 'rmse']:.3g} N) is {100 * shares[top]:.0f} % "
+            f"{PART_WORDS[top]}")
     return f"{head} (then {rest})"
 
 
@@ -27,21 +28,21 @@ class AnatomyChapter:
         df = df[df["axis"] == "xyz"]
         if df.empty:
             return "*(no F/T sensor: the error cannot be split)*"
-        out = pd.DataFrame({"robot": df["robot"], "method": df["method"].map(words), "column": df["column"],
-                            "RMS [N]": [f"{v:.3g}" for v in df["rmse"]],
+        out = pd.DataFrame({"robot": df["robot"], "method": df["method"].map(words), "Table II column": df["column"],
+                            "pooled RMS [N]": df["rmse"],
                             **{PART_WORDS[p]: [f"{100 * v:.0f} %" for v in df[f"share_{p}"]]
                                for p in ("offset", "slow", "stroke", "fast")}})
-        return _md(out)
+        return _md(out, floatfmt="#.3g")
 
     def joints_md(self) -> str:
         """Per robot and method: the force error each joint's torque error gives through J⁻ᵀ (RMS [N], share)."""
         df = self._tab("joints")
         if df.empty:
             return "*(a recorded contact set: the true external torque that this split needs is not known)*"
-        cell = {(r.robot, r.method, int(r.joint)): f"{r.rms:.3g} ({100 * r.share:.0f} %)" for r in df.itertuples()}
+        cell = {(r.robot, r.method, int(r.joint)): f"{r.rms:#.3g} ({100 * r.share:.0f} %)" for r in df.itertuples()}
         keys = list(dict.fromkeys(zip(df["robot"], df["method"], df["total_rms"], strict=True)))
         return _md(pd.DataFrame([{"robot": r, "method": words(m),
-                                  **{f"joint {j}": cell[(r, m, j)] for j in range(1, 7)}, "all joints [N]": f"{t:.3g}"}
+                                  **{f"joint {j}": cell[(r, m, j)] for j in range(1, 7)}, "all joints [N]": f"{t:#.3g}"}
                                  for r, m, t in keys]))
 
     def anatomy_text(self) -> str:
@@ -60,9 +61,11 @@ class AnatomyChapter:
             sma = ""
             if len(s):
                 r = s.iloc[0]
-                sma = (f" The SMA (k = {int(r['k'])}) on the NN: its error alone smoothed goes from {r['raw']:.3g} "
-                       f"to {r['smoothing_only']:.3g} N (Ave), the filter's lag on the true force alone costs "
-                       f"{r['lag_only']:.3g} N, and the two together give {r['filtered']:.3g} N.")
+                sma = (f" The SMA (k = {int(r['k'])}) on the NN (Ave RMSE): unfiltered {r['raw']:.3g} N, after the "
+                       f"SMA {r['filtered']:.3g} N; of that, the error smoothed alone would be "
+                       f"{r['smoothing_only']:.3g} N and the filter's lag on the true force alone "
+                       f"{r['lag_only']:.3g} N — RMSEs of two terms that partly cancel (their cross term "
+                       f"{r['cross_ms']:.3g} N², `sma_split.csv`), so they do not add.")
             q = qs[qs["robot"] == robot]
             still = (f" Quasi-static samples (every joint below the bias baseline's threshold): "
                      f"{100 * q['contact_share'].iloc[0]:.0f} % of the contact set against "

@@ -108,9 +108,10 @@ class PaperChapters:
             f"hold**{'' if self.sensor else ' (claim 7 only: the simulated Si ablation; claims 1–4 need the sensor)'} "
             f"on {self._seeds_words(h)} ({h['out_of_sample_hold_robust']} of them robustly: the seeds agree and the "
             f"verdict is the same at both ends of the 95 % interval); of the {oos_fail} that do not hold, "
-            f"{fail_robust} fail robustly; {h.get('out_of_sample_flip', 0)} flip between seeds. The calibration "
-            f"claims (5–6) hold by construction and are not counted: {h['calibration_reached']} of "
-            f"{h['calibration_total']} reached.",
+            f"{fail_robust} fail robustly; {h.get('out_of_sample_flip', 0)} "
+            f"{'flips' if h.get('out_of_sample_flip', 0) == 1 else 'flip'} between seeds. The calibration claims "
+            f"(5–6) were calibration targets, so reaching them is not evidence and they are not counted: "
+            f"{h['calibration_reached']} of {h['calibration_total']} reached.",
         ]
         if self.sensor:
             lines.append(self._table2_line(h))

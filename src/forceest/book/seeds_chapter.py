@@ -3,9 +3,11 @@ and the authors' unrotated Si measured-only forces (``unrotated.csv``). A mixin 
 
 from __future__ import annotations
 
-import pandas as pd
-
 from forceest.book.fmt import _md, words
+
+
+def _verb(n: int) -> str:
+    return "holds" if n == 1 else "hold"
 
 
 class SeedsChapter:
@@ -19,11 +21,15 @@ class SeedsChapter:
                     "recording, which a new seed can move by more than the interval admits (`params/seeds.yaml` "
                     "runs five).")
         seeds = f"{n_lo}" if n_lo == n_hi else f"{n_lo}–{n_hi}"
+        oos = self.claims[self.claims["role"] == "out_of_sample"]
+        flips = [f"{i} ({k} of {n})" for i, k, n in zip(oos["id"], oos["seeds_hold"], oos["seeds"], strict=True)
+                 if 0 < k < n]
+        n_all, n_flip, n_none = (h["out_of_sample_all_seeds_hold"], h["out_of_sample_flip"],
+                                 h["out_of_sample_no_seed_holds"])
         return (f"Every out-of-sample verdict rests on **{seeds} run seeds** (the main run and its replicates, "
-                f"each a new recording and a new fit: notebook 14): a claim's ours is the mean over the seeds and its "
-                f"interval the 95 % t interval of that mean. **{h['out_of_sample_all_seeds_hold']}** hold in every "
-                f"seed, **{h['out_of_sample_flip']}** hold in some seeds and not in others (never called robust), "
-                f"**{h['out_of_sample_no_seed_holds']}** hold in none.")
+                f"each a new recording and a new fit: notebook 14). **{n_all}** {_verb(n_all)} in every seed, "
+                f"**{n_flip}** {_verb(n_flip)} in some seeds and not in others (never called robust"
+                f"{': ' + ', '.join(flips) if flips else ''}), **{n_none}** in none.")
 
     def seeds_md(self) -> str:
         """Table II's Ave cells on every seed, with the between-seed and within-recording SDs."""
@@ -32,12 +38,10 @@ class SeedsChapter:
             return "*(no F/T sensor: Table II is not made, so neither is its spread over seeds)*"
         seed_cols = [c for c in df.columns if c.startswith("seed") and c != "seeds"]
         df["method"] = df["method"].map(words)
-        for c in [*seed_cols, "mean", "between_sd", "within_sd"]:
-            df[c] = [("—" if pd.isna(v) else f"{v:.3f}") for v in df[c]]
-        df["between_over_within"] = [("—" if pd.isna(v) else f"{v:.1f}×") for v in df["between_over_within"]]
-        cols = ["robot", "method", *seed_cols, "mean", "between_sd", "within_sd", "between_over_within"]
-        return _md(df[cols].rename(columns={"between_sd": "SD between seeds", "within_sd": "bootstrap SD (main)",
-                                            "between_over_within": "ratio"}))
+        cols = ["robot", "method", "column", *seed_cols, "mean", "between_sd", "within_sd", "between_over_within"]
+        return _md(df[cols].rename(columns={**{c: f"seed {c[4:]}" for c in seed_cols}, "column": "Table II column",
+                                            "between_sd": "SD between seeds", "within_sd": "bootstrap SD (seed 0)",
+                                            "between_over_within": "SD between ÷ bootstrap SD"}), floatfmt=".3f")
 
     def unrotated_text(self) -> str:
         """The authors' unrotated Si measured-only forces against ours, from ``unrotated.csv``."""

@@ -138,7 +138,7 @@ def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: 
     ok = _check(kind, value, ours, target)
     c = Claim(cid, text, role, paper_text, float(ours), ours_text, _tol_text(kind, value, target), reason,
               "holds" if ok else "does not hold", seeds_hold=int(ok),
-              counted="yes" if role == OUT_OF_SAMPLE else "no: a calibration target (holds by construction)",
+              counted="yes" if role == OUT_OF_SAMPLE else "no: a calibration target (the simulator was fitted to it)",
               rule=tol_key, target=target)
     if reps is not None:
         lo, hi = interval(reps)
@@ -265,6 +265,20 @@ def experiment_claims(analysis: dict) -> list[Claim]:
                           f"{fixed(ab['all']['reduction'], 3)} N (all three); a negative drop: the floor rose",
                           reps=reps))
     return out
+
+
+#: how a claim's ours reads, by its tolerance rule: (scale, format) — the mean over seeds is printed in the unit
+#: and precision its per-seed text uses
+SHOWN = {"1a": (1, "{:.2f} N"), "1b": (1, "{:.2f} N"), "2a": (1, "{:.2f}×"), "2b_cls": (1, "{:.2f} %"),
+         "2b_si": (1, "{:.2f} %"), "3a": (1, "{:.2f}×"), "3b": (1, "{:.1f} N"), "4": (1, "{:.1f} %"),
+         "5a": (1e3, "{:.1f} ms"), "5b": (1, "{:.3f} N·m"), "6_overshoot": (1, "{:.2f} N·m"),
+         "6_settle": (1, "{:.2f} s"), "6_classic": (1, "{:.2f}×"), "7": (1, "{:.3f} N")}
+
+
+def shown(rule: str, value: float) -> str:
+    """``value`` of a claim of tolerance rule ``rule`` in the unit and precision of its text (``SHOWN``)."""
+    scale, fmt = SHOWN.get(rule, (1, "{:.3g}"))
+    return fmt.format(scale * value).replace("-", "−")
 
 
 #: an arm and a method as a claim's text names them

@@ -28,7 +28,6 @@ from scipy import stats
 
 from forceest.metrics import column_rmse
 from forceest.names import BASELINES
-from forceest.numbers import fixed
 from forceest.paper import protocol_column
 from forceest.report.claims import (
     Claim,
@@ -38,6 +37,7 @@ from forceest.report.claims import (
     experiment_claims,
     rmse_claims,
     robust,
+    shown,
 )
 
 
@@ -108,12 +108,11 @@ def over_seeds(main: list[Claim], replicates: dict[int, list[Claim]], main_seed:
             ok = check(c.rule, mean, c.target)
             agree = holds in (0, n)
             new = dataclasses.replace(
-                new, ours=mean, ours_text=f"{fixed(mean, 3)} (mean of {n} seeds); seed {main_seed}: {c.ours_text}",
+                new, ours=mean, ours_text=f"{shown(c.rule, mean)} (mean of {n} seeds); seed {main_seed}: {c.ours_text}",
                 verdict="holds" if ok else "does not hold", ci_low=mean - half, ci_high=mean + half, between_sd=sd,
                 robust="yes" if agree and robust(c.rule, c.target, mean - half, mean + half) else "no")
         out.append(new)
     return out
-
 
 
 def write_claims(params, root: Path, scored: dict, analysis: dict) -> list[Claim]:
