@@ -47,7 +47,8 @@ class SeedsChapter:
         """The authors' unrotated Si measured-only forces against ours, from ``unrotated.csv``."""
         df = self._tab("unrotated")
         if df.empty:
-            return ""
+            return ("*(not made in this build: it needs a Si contact set with an F/T sensor and its sensor-to-base "
+                    "transform)*")
         ours = df[df["axes"].str.startswith("sensor")].iloc[0]
         theirs = df[~df["axes"].str.startswith("sensor")].iloc[0]
         return (f"The authors left the Si measured-only forces unrotated (base axes, against the sensor's). Ours are "
