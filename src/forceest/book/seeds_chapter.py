@@ -55,4 +55,6 @@ class SeedsChapter:
                 f"rotated into the sensor axes like every other method: Ave **{ours['Ave']:.2f} N**; left unrotated as "
                 f"theirs, **{theirs['Ave']:.2f} N** (Fx {theirs['Fx']:.2f}, Fy {theirs['Fy']:.2f}, Fz "
                 f"{theirs['Fz']:.2f} N; the paper's Ave {ours['paper_Ave']:.2f} N). Table II and the claims keep the "
-                f"rotated forces; {{download}}`unrotated.csv <tables/unrotated.csv>`.")
+                f"rotated forces: the Si measured-only cells are calibration targets, calibrated on the rotated "
+                f"forces, so following the authors here would move a calibration target after the fact. "
+                f"{{download}}`unrotated.csv <tables/unrotated.csv>`.")
