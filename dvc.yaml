@@ -653,6 +653,9 @@ stages:
     - model_based.hybrid_epochs
     - data.window
     - data.rate_hz
+    - forces.damping
+    - forces.cond_threshold
+    - forces.frame
     outs:
     - results/tables
     - results/paper_comparison.csv

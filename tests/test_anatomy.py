@@ -26,6 +26,8 @@ def test_the_bands_add_up_to_the_mean_square_and_put_each_tone_in_its_band():
 
 
 def _frame(n=3000, rate=200.0, seed=0):
+    from forceest.estimation import filter_frame
+
     rng = np.random.default_rng(seed)
     t = np.arange(n) / rate
     truth = np.column_stack([np.sin(2 * np.pi * 1.5 * t), np.cos(2 * np.pi * 0.7 * t), 0.2 * t])
@@ -35,18 +37,20 @@ def _frame(n=3000, rate=200.0, seed=0):
     for i, a in enumerate(("Fx", "Fy", "Fz")):
         f[f"truth_{a}"] = truth[:, i]
         f[f"bias_{a}"] = est[:, i]
-    filtered = sma(est, k, f["episode"].to_numpy())
-    for i, a in enumerate(("Fx", "Fy", "Fz")):
-        f[f"bias_sma_{a}"] = filtered[:, i]
-    return f, k
+    return filter_frame(f, {"methods": ["bias"], "rate_hz": rate}, k)[0], k  # the filter stage's own SMA
 
 
 def test_the_sma_split_is_smoothing_plus_lag_plus_their_cross_term():
     f, k = _frame()
     df = A.sma_split({"classic": f}, k)
-    for r in df[df["axis"] != "Ave"].itertuples():
-        assert r.filtered ** 2 == pytest.approx(r.smoothing_only ** 2 + r.lag_only ** 2 + r.cross_ms, rel=1e-9)
+    eps = f["episode"].to_numpy()
+    truth = f[["truth_Fx", "truth_Fy", "truth_Fz"]].to_numpy()
+    err = f[["bias_Fx", "bias_Fy", "bias_Fz"]].to_numpy() - truth
+    cross = 2 * np.mean(sma(err, k, eps) * (sma(truth, k, eps) - truth), axis=0)  # computed apart
+    for i, r in enumerate(df[df["axis"] != "Ave"].itertuples()):
+        assert r.cross_ms == pytest.approx(cross[i], rel=1e-9, abs=1e-12)
         assert r.smoothing_only < r.raw  # white noise: the SMA removes most of it
+        assert r.lag_only == pytest.approx(np.sqrt(np.mean((sma(truth, k, eps) - truth)[:, i] ** 2)))
     ave = df[df["axis"] == "Ave"].iloc[0]
     assert ave["raw"] == pytest.approx(np.mean(df[df["axis"] != "Ave"]["raw"]))
 

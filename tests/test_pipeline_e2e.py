@@ -167,7 +167,7 @@ def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
     robust = int(((oos["verdict"] == "holds") & (oos["robust"] == "yes")).sum())
     seeds = int(oos["seeds"].min())
     assert seeds == 2 and (oos["seeds"] == seeds).all()  # smoke: the main run and one replicate
-    assert (f"out of sample: {hold} of {len(oos)} hold on the mean over {seeds} run seeds ({robust} of them "
+    assert (f"out of sample: {hold} of {len(oos)} hold on every one of {seeds} run seeds ({robust} of them "
             "robustly") in head, head
     ext = pd.read_csv(smoke_repo / "results" / "tables" / "table2_extended.csv")
     cells = ext[(ext["protocol"] == "paper") & ext["method"].isin(["measured_only", "bias", "vector_search", "lstm"])
@@ -579,6 +579,10 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
     main, main_meta = io.read_frame(smoke_repo / "results" / "estimates" / "classic.parquet")
     pd.testing.assert_frame_equal(frame, main, check_exact=True)
     assert meta == main_meta and len(summary["lstm"]) == 6
+    analysis = json.loads((smoke_repo / "results" / "analysis.json").read_text())
+    si = replicates.run_seed(params, "si", params.seed)[2]["analysis"]  # the Si: with the ablation of claim 7
+    assert si["transient"]["si"] == analysis["transient"]["si"] and si["homing"]["si"] == analysis["homing"]["si"]
+    assert si["ablation_effects"] == analysis["ablation_effects"]
     frames = {r: replicates.read(smoke_repo, r)[0] for r in params.robots}
     assert all(list(f) == [1000] for f in frames.values())
     filtered = {r: filter_frame(*f[1000], params.filter.k)[0] for r, f in frames.items()}
@@ -590,7 +594,8 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
         assert set(values) == {"0", "1000"} and row["seeds"] == 2
         assert float(values["1000"]) == pytest.approx(rep[cid].ours, rel=1e-3)
         assert row["ours"] == pytest.approx(np.mean([float(v) for v in values.values()]), rel=1e-3)
-        assert row["ci_low"] <= row["ours"] <= row["ci_high"] and not np.isnan(row["boot_low"])
+        assert row["ci_low"] <= row["ours"] <= row["ci_high"]
+        assert np.isnan(row["boot_low"]) == (cid == "3b")  # a largest error has no bootstrap interval
     seeds = pd.read_csv(smoke_repo / "results" / "tables" / "table2_seeds.csv")
     assert len(seeds) == 8 and {"seed0", "seed1000"} <= set(seeds.columns)
     unrot = pd.read_csv(smoke_repo / "results" / "tables" / "unrotated.csv")

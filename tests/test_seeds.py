@@ -20,18 +20,36 @@ def _order_claim(cid: str, ours: float, reps=None) -> C.Claim:
                     f"diff {ours}", reps=reps)
 
 
-def test_a_verdict_that_flips_between_seeds_is_never_robust():
+def test_a_verdict_that_flips_between_seeds_is_mixed_and_never_robust():
     main = [_order_claim("1a_x", 0.3, reps=np.full(50, 0.3) + np.linspace(-0.01, 0.01, 50))]
     assert main[0].robust == "yes"  # within one recording, a tight bootstrap
     out = SD.over_seeds(main, {1000: [_order_claim("1a_x", -0.1)], 2000: [_order_claim("1a_x", 0.2)]}, 0)[0]
     v = np.array([0.3, -0.1, 0.2])
     half = stats.t.ppf(0.975, 2) * v.std(ddof=1) / np.sqrt(3)
     assert (out.seeds, out.seeds_hold) == (3, 2)
-    assert out.ours == pytest.approx(v.mean()) and out.verdict == "holds"  # the mean is above 0
+    assert out.ours == pytest.approx(v.mean()) and out.verdict == "mixed"  # the mean is above 0: not enough
     assert (out.ci_low, out.ci_high) == pytest.approx((v.mean() - half, v.mean() + half))
     assert out.robust == "no" and out.between_sd == pytest.approx(v.std(ddof=1))
+    assert C.headline([out])["out_of_sample_hold"] == 0 and C.headline([out])["out_of_sample_mixed"] == 1
     assert (out.boot_low, out.boot_high) == (main[0].boot_low, main[0].boot_high)  # the main run's, kept
     assert out.seed_values == "0: 0.3; 1000: -0.1; 2000: 0.2"
+
+
+def test_no_seed_holding_is_does_not_hold_even_when_the_mean_would():
+    cl = [C._claim("3b", "3b", "largest", C.OUT_OF_SAMPLE, "30–40 N", v, f"{v} N") for v in (25.0, 45.0)]
+    out = SD.over_seeds([cl[0]], {1000: [cl[1]]}, 0)[0]
+    assert out.ours == pytest.approx(35.0) and out.verdict == "does not hold" and out.seeds_hold == 0
+
+
+def test_the_interval_is_never_narrower_than_one_recordings_bootstrap():
+    rng = np.random.default_rng(2)
+    wide = [_order_claim("1a_x", v, reps=v + rng.normal(0, 0.2, 400)) for v in (0.50, 0.51, 0.49)]
+    out = SD.over_seeds([wide[0]], {1000: [wide[1]], 2000: [wide[2]]}, 0)[0]
+    within = np.mean([c.within_sd for c in wide])
+    assert out.between_sd < within  # three close seeds: their SD alone would claim more than one recording shows
+    assert out.ci_high - out.ci_low == pytest.approx(2 * stats.t.ppf(0.975, 2) * within / np.sqrt(3))
+    same = SD.over_seeds([_order_claim("1a_x", 0.2)], {1000: [_order_claim("1a_x", 0.2)]}, 0)[0]
+    assert same.robust == "n/a" and same.ci_low == same.ci_high == 0.2  # no spread at all: nothing to read
 
 
 def test_seeds_that_agree_with_a_tight_spread_are_robust_and_one_seed_keeps_the_bootstrap():
@@ -58,17 +76,11 @@ def test_calibration_claims_are_marked_as_not_evidence():
     assert cal.counted.startswith("no") and "calibration target" in cal.counted and oos.counted == "yes"
 
 
-def test_the_largest_error_has_a_bootstrap_interval_around_the_recordings():
-    rng = np.random.default_rng(0)
-    n = 2000
-    frame = pd.DataFrame({f"truth_{a}": np.zeros(n) for a in ("Fx", "Fy", "Fz")})
-    err = rng.normal(0, 1, n)
-    err[1234] = 9.0  # one spike
-    frame["bias_Fx"] = err
-    reps = C.Replicates(frame, seed=0, n_boot=200, block=100).largest("bias", "Fx")
-    assert reps.max() == pytest.approx(9.0)  # never above the recording's largest
-    assert 0 < (reps == 9.0).mean() < 1  # in the resamples that drew the spike's block, and not in the others
-    assert np.all(reps >= np.abs(err).min())
+def test_the_largest_error_has_no_bootstrap_interval_only_the_seeds_one():
+    cl = [C._claim("3b", "3b", "largest", C.OUT_OF_SAMPLE, "30–40 N", v, f"{v} N") for v in (25.4, 29.4, 39.8)]
+    assert cl[0].ci_low is None and cl[0].robust == "n/a"  # a resampled maximum cannot exceed the recorded one
+    out = SD.over_seeds([cl[0]], {1000: [cl[1]], 2000: [cl[2]]}, 0)[0]
+    assert out.ci_low < 25.4 and out.ci_high > 39.8 and out.verdict == "mixed"
 
 
 def test_the_unrotated_measured_only_force_is_the_rotated_one_put_back_into_the_base_axes():
@@ -85,9 +97,15 @@ def test_the_unrotated_measured_only_force_is_the_rotated_one_put_back_into_the_
     assert list(df["robot"]) == ["si", "si"]  # the Si only: the authors rotated every Classic force
     ours, theirs = df.iloc[0], df.iloc[1]
     assert ours["Ave"] == pytest.approx(0.0)
-    base = truth @ rot[:3, :3].T  # Rz(90°): x_base = −y_sensor, y_base = x_sensor
-    assert theirs["Fx"] == pytest.approx(np.sqrt(np.mean((base[:, 0] - truth[:, 0]) ** 2)))
+    # Rz(90°) maps sensor axes to base axes: a force along sensor x points along base y, so the unrotated x
+    # component is minus the sensor's y: its RMSE against the sensor's x is that of (−y − x)
+    assert theirs["Fx"] == pytest.approx(np.sqrt(np.mean((-truth[:, 1] - truth[:, 0]) ** 2)))
+    assert theirs["Fy"] == pytest.approx(np.sqrt(np.mean((truth[:, 0] - truth[:, 1]) ** 2)))
     assert theirs["Fz"] == pytest.approx(0.0)
+    from forceest.forces import to_sensor_frame
+
+    back = to_sensor_frame(np.column_stack([-truth[:, 1], truth[:, 0], truth[:, 2]]), rot)  # base → sensor
+    assert back == pytest.approx(truth)
 
 
 def test_replicate_seeds_follow_the_count_and_the_run_seed():

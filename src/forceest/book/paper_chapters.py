@@ -85,7 +85,7 @@ class PaperChapters:
     def _seeds_words(h: dict) -> str:
         lo, hi = h.get("seeds_min", 1), h.get("seeds_max", 1)
         n = f"{lo}" if lo == hi else f"{lo}–{hi}"
-        return "one run seed" if hi <= 1 else f"the mean over {n} run seeds"
+        return "one run seed" if hi <= 1 else f"every one of {n} run seeds"
 
     def headline_text(self) -> str:
         h = self.headline
@@ -99,7 +99,7 @@ class PaperChapters:
         h, robots = self.headline, self.params.robots
         mins = {k: " / ".join(f"{self.minutes[(r, k)]:.1f}" for r in robots) for k in ("freespace", "contact")}
         which = " / ".join(_arm(r) for r in robots)
-        oos_fail = h["out_of_sample_total"] - h["out_of_sample_hold"]
+        oos_fail = h["out_of_sample_total"] - h["out_of_sample_hold"] - h.get("out_of_sample_mixed", 0)
         fail_robust = h["out_of_sample_robust"] - h["out_of_sample_hold_robust"]
         lines = [
             f"- **Data: {self.source_label}**: free space {mins['freespace']} min ({which}; the paper: ~50 min per "
@@ -108,8 +108,9 @@ class PaperChapters:
             f"hold**{'' if self.sensor else ' (claim 7 only: the simulated Si ablation; claims 1–4 need the sensor)'} "
             f"on {self._seeds_words(h)} ({h['out_of_sample_hold_robust']} of them robustly: the seeds agree and the "
             f"verdict is the same at both ends of the 95 % interval); of the {oos_fail} that do not hold, "
-            f"{fail_robust} fail robustly; {h.get('out_of_sample_flip', 0)} "
-            f"{'flips' if h.get('out_of_sample_flip', 0) == 1 else 'flip'} between seeds. The calibration claims "
+            f"{fail_robust} fail robustly; {h.get('out_of_sample_mixed', 0)} "
+            f"{'is' if h.get('out_of_sample_mixed', 0) == 1 else 'are'} mixed (holding in some seeds, not in others: "
+            f"counted neither way). The calibration claims "
             f"(5–6) were calibration targets, so reaching them is not evidence and they are not counted: "
             f"{h['calibration_reached']} of {h['calibration_total']} reached.",
         ]

@@ -28,7 +28,7 @@ class SeedsChapter:
                                  h["out_of_sample_no_seed_holds"])
         return (f"Every out-of-sample verdict rests on **{seeds} run seeds** (the main run and its replicates, "
                 f"each a new recording and a new fit: notebook 14). **{n_all}** {_verb(n_all)} in every seed, "
-                f"**{n_flip}** {_verb(n_flip)} in some seeds and not in others (never called robust"
+                f"**{n_flip}** {_verb(n_flip)} in some seeds and not in others (\"mixed\", never robust"
                 f"{': ' + ', '.join(flips) if flips else ''}), **{n_none}** in none.")
 
     def seeds_md(self) -> str:
@@ -39,9 +39,10 @@ class SeedsChapter:
         seed_cols = [c for c in df.columns if c.startswith("seed") and c != "seeds"]
         df["method"] = df["method"].map(words)
         cols = ["robot", "method", "column", *seed_cols, "mean", "between_sd", "within_sd", "between_over_within"]
-        return _md(df[cols].rename(columns={**{c: f"seed {c[4:]}" for c in seed_cols}, "column": "Table II column",
-                                            "between_sd": "SD between seeds", "within_sd": "bootstrap SD (seed 0)",
-                                            "between_over_within": "SD between ÷ bootstrap SD"}), floatfmt=".3f")
+        names = {**{c: f"seed {c[4:]}" for c in seed_cols}, "column": "Table II column",
+                 "between_sd": "SD between seeds", "within_sd": f"bootstrap SD (seed {self.params.seed})",
+                 "between_over_within": "SD between ÷ bootstrap SD"}
+        return _md(df[cols].rename(columns=names), floatfmt=".3f")
 
     def unrotated_text(self) -> str:
         """The authors' unrotated Si measured-only forces against ours, from ``unrotated.csv``."""

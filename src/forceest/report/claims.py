@@ -78,13 +78,6 @@ class Replicates:
     def ave(self, col: str) -> np.ndarray:
         return self.rmse(col).mean(axis=1)
 
-    def largest(self, col: str, axis: str) -> np.ndarray:
-        """(n_boot,) replicate largest |error| of ``col`` on ``axis``: the largest of each resampled block's."""
-        err = np.abs(self.frame[f"{col}_{axis}"].to_numpy() - self.frame[f"truth_{axis}"].to_numpy())
-        block = max(1, min(self.block, len(err)))
-        wrapped = np.concatenate([err, err[:block]])  # circular, as the RMSE replicates
-        block_max = np.lib.stride_tricks.sliding_window_view(wrapped, block).max(axis=1)[: len(err)]
-        return block_max[self.starts].max(axis=1)
 
 
 def _check(kind: str, value, ours: float, target: float | None) -> bool:
@@ -148,12 +141,6 @@ def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: 
     return c
 
 
-def check(tol_key: str, ours: float, target: float | None) -> bool:
-    """Whether ``ours`` passes the tolerance ``tol_key`` (against ``target`` where it needs one)."""
-    kind, value, _ = paper.TOLERANCE[tol_key]
-    return _check(kind, value, ours, target)
-
-
 def robust(tol_key: str, target: float | None, lo: float, hi: float) -> bool:
     """The verdict of ``tol_key`` is the same everywhere in [lo, hi]."""
     kind, value, _ = paper.TOLERANCE[tol_key]
@@ -208,8 +195,9 @@ def rmse_claims(frames: dict[str, pd.DataFrame], seed: int = 0) -> list[Claim]:
         worst = {m: float(np.abs(f[f"{m}_Fx"] - f["truth_Fx"]).max()) for m in BASELINES}
         m = max(worst, key=worst.get)
         out.append(_claim("3b", "3b", "baseline errors on the Si reach 30–40 N on x", OUT_OF_SAMPLE, "30–40 N",
-                          worst[m], f"largest |error| on Fx {fixed(worst[m], 1)} N ({WORDS[m]})",
-                          reps=np.max(np.stack([reps["si"].largest(m, "Fx") for m in BASELINES]), axis=0)))
+                          worst[m], f"largest |error| on Fx {fixed(worst[m], 1)} N ({WORDS[m]})"))
+        # no within-recording interval: a resampled maximum can never exceed the recorded one, so a bootstrap of it
+        # is too narrow; 3b's interval comes from the seeds alone (forceest.report.seeds)
         rep_pre, rep_post = reps["si"].rmse("lstm"), reps["si"].rmse("lstm_sma")
         pre, post = column_rmse(f, "lstm"), column_rmse(f, "lstm_sma")
         for i, (axis, target) in enumerate(zip(AXES, paper.SMA_REDUCTION_PCT, strict=True)):
@@ -303,4 +291,5 @@ def headline(claims: list[Claim]) -> dict:
             "seeds_min": min((c.seeds for c in oos), default=0), "seeds_max": max((c.seeds for c in oos), default=0),
             "out_of_sample_all_seeds_hold": sum(c.seeds_hold == c.seeds for c in oos),
             "out_of_sample_flip": sum(0 < c.seeds_hold < c.seeds for c in oos),
+            "out_of_sample_mixed": sum(c.verdict == "mixed" for c in oos),
             "out_of_sample_no_seed_holds": sum(c.seeds_hold == 0 for c in oos)}

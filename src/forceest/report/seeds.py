@@ -3,15 +3,18 @@
 Each replicate is scored exactly as the main run (:func:`~forceest.report.claims.rmse_claims`,
 :func:`~forceest.report.claims.experiment_claims`). Per claim, with n seeds:
 
-- ``ours`` is the mean over the seeds of ours, and the verdict is the tolerance's check of that mean;
-- ``seeds_hold`` counts the seeds whose own verdict holds; ``seed_values`` lists ours per seed;
-- ``ci_low``/``ci_high`` is the 95 % t interval of that mean (between-seed SD / √n, Student's t with n − 1
-  degrees of freedom). Every seed is a new recording, so the between-seed spread already holds the
-  within-recording noise that the moving-block bootstrap measures: the two are not added. The main run's
-  bootstrap interval and SD stay beside it (``boot_low``, ``boot_high``, ``within_sd``), and ``between_sd`` is
-  the seeds' SD, so a reader sees how much of the spread one recording cannot show;
-- ``robust`` is "yes" only when the seeds agree (all hold or none) **and** the verdict is the same at both ends of
-  the interval: a verdict that flips between seeds is never robust.
+- ``verdict`` is "holds" when the claim holds in every seed, "does not hold" in none, and "mixed" otherwise
+  (counted neither way); ``seeds_hold`` counts the seeds whose own verdict holds; ``seed_values`` lists ours per
+  seed; ``ours`` is the mean over the seeds;
+- ``ci_low``/``ci_high`` is the 95 % t interval of that mean (SD / √n, Student's t with n − 1 degrees of freedom).
+  Every seed is a new recording, so in expectation the spread between seeds holds the within-recording noise that
+  the moving-block bootstrap measures, and the two are not added; with few seeds the between-seed SD can still
+  come out below it, so the SD used is the larger of the between-seed SD and the seeds' mean bootstrap SD (a
+  guard). The main run's bootstrap interval and SD stay beside it (``boot_low``, ``boot_high``, ``within_sd``),
+  and ``between_sd`` is the seeds' own SD, so a reader sees how much of the spread one recording cannot show;
+- ``robust`` is "yes" only when the seeds agree **and** the verdict is the same at both ends of the interval (a
+  verdict that flips between seeds is never robust), "n/a" when the seeds give one value exactly and no bootstrap
+  exists (no spread to read).
 
 With one seed (no replicates, or a claim a replicate cannot make) the row is the main run's, bootstrap interval
 and all, and says it rests on one seed.
@@ -32,7 +35,6 @@ from forceest.paper import protocol_column
 from forceest.report.claims import (
     Claim,
     Replicates,
-    check,
     claims_frame,
     experiment_claims,
     rmse_claims,
@@ -88,6 +90,10 @@ def table2_seeds(main: dict, replicates: dict[int, dict], main_seed: int) -> pd.
                                        "within_sd", "between_over_within"])
 
 
+#: the verdict of a claim that holds in some seeds and not in others
+MIXED = "mixed"
+
+
 def _values_text(values: dict[int, float]) -> str:
     return "; ".join(f"{s}: {v:.4g}" for s, v in values.items())
 
@@ -103,14 +109,16 @@ def over_seeds(main: list[Claim], replicates: dict[int, list[Claim]], main_seed:
         new = dataclasses.replace(c, seeds=n, seeds_hold=holds, seed_values=_values_text(values))
         if n >= 2:
             v = np.array(list(values.values()), dtype=float)
-            mean, sd = float(v.mean()), float(v.std(ddof=1))
+            mean, between = float(v.mean()), float(v.std(ddof=1))
+            within = [r.within_sd for r in runs.values() if r.within_sd is not None]
+            sd = max(between, float(np.mean(within)) if within else 0.0)  # the guard: see the module docstring
             half = float(stats.t.ppf(0.975, n - 1)) * sd / np.sqrt(n)
-            ok = check(c.rule, mean, c.target)
-            agree = holds in (0, n)
+            verdict = "holds" if holds == n else "does not hold" if holds == 0 else MIXED
+            rob = ("n/a" if sd == 0 else "yes" if verdict != MIXED and robust(c.rule, c.target, mean - half,
+                                                                              mean + half) else "no")
             new = dataclasses.replace(
                 new, ours=mean, ours_text=f"{shown(c.rule, mean)} (mean of {n} seeds); seed {main_seed}: {c.ours_text}",
-                verdict="holds" if ok else "does not hold", ci_low=mean - half, ci_high=mean + half, between_sd=sd,
-                robust="yes" if agree and robust(c.rule, c.target, mean - half, mean + half) else "no")
+                verdict=verdict, ci_low=mean - half, ci_high=mean + half, between_sd=between, robust=rob)
         out.append(new)
     return out
 
