@@ -31,7 +31,7 @@ class AnatomyChapter:
         out = pd.DataFrame({"robot": df["robot"], "method": df["method"].map(words), "Table II column": df["column"],
                             "pooled RMS [N]": df["rmse"],
                             **{PART_WORDS[p]: [f"{100 * v:.0f} %" for v in df[f"share_{p}"]]
-                               for p in ("offset", "slow", "stroke", "fast")}})
+                               for p in PART_WORDS}})
         return _md(out, floatfmt="#.3g")
 
     def joints_md(self) -> str:

@@ -22,7 +22,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from forceest.names import AXES
+from forceest.names import AXES, BASELINES
 
 COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads
@@ -318,7 +318,7 @@ def curve_extrapolation(fits: pd.DataFrame) -> pd.DataFrame:
 def anatomy(df: pd.DataFrame) -> pd.DataFrame:
     """Per robot and method of ``anatomy`` (x, y, z together): the part holding most of the error's mean square
     (``anatomy_dominant``); per robot, the baseline with the smallest error (``anatomy_best_baseline``)."""
-    parts = ("offset", "slow", "stroke", "fast")
+    parts = ("offset", "slow", "stroke", "fast")  # report.anatomy.PARTS: not imported, it loads the estimators
     rows = []
     df = df[df["axis"] == "xyz"]
     for r in df.itertuples():
@@ -327,7 +327,7 @@ def anatomy(df: pd.DataFrame) -> pd.DataFrame:
         rows.append(_row("anatomy_dominant", "anatomy", key(robot=r.robot, method=r.method), _inputs(**shares),
                          "the part of the largest share of the mean square; value: that share", shares[top], top))
     for robot in dict.fromkeys(df["robot"]):
-        g = df[(df["robot"] == robot) & df["method"].isin(["measured_only", "bias", "vector_search"])]
+        g = df[(df["robot"] == robot) & df["method"].isin(BASELINES)]
         if len(g):
             best = g.loc[g["rmse"].idxmin()]
             rows.append(_row("anatomy_best_baseline", "anatomy", key(robot=robot),

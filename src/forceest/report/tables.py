@@ -11,6 +11,7 @@ from forceest import io, paper
 from forceest.metrics import column_rmse, force_range, interval
 from forceest.metrics import xyz as _xyz
 from forceest.names import AXES, BASELINES, EXTENDED_METHODS
+from forceest.names import kind as arm_kind
 from forceest.paper import protocol_column
 from forceest.report.claims import Replicates
 
@@ -161,8 +162,8 @@ def unrotated(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> pd.Dat
     [N] per axis beside ours (rotated into the sensor axes, as every method), with the paper's cell."""
     rows = []
     for robot, frame in frames.items():
-        rot, kind = metas[robot].get("sensor_to_base"), robot.split("_", 1)[0]
-        if kind != "si" or rot is None or metas[robot].get("frame") != "sensor" or "truth_Fx" not in frame:
+        rot = metas[robot].get("sensor_to_base")
+        if arm_kind(robot) != "si" or rot is None or metas[robot].get("frame") != "sensor" or "truth_Fx" not in frame:
             continue
         ours = _xyz(frame, "measured_only")
         base = ours @ np.asarray(rot)[:3, :3].T  # F_sensor = F_base · R (forceest.forces.to_sensor_frame)
