@@ -585,6 +585,58 @@ stages:
       - results/replicates/${item}
       - results/notebooks/14_replicate_${item}.ipynb
 
+  factorial:
+    # the sensitivity design: a replicated 2^(6-1) fractional factorial whose base corner is the main run
+    foreach: ${robots}
+    do:
+      cmd: >-
+        python -m forceest.runner --stage factorial@${item} notebooks/15_factorial.ipynb results/notebooks/15_factorial_${item}.ipynb
+        -p robot ${item}
+      deps:
+      - results/params.ok
+      - notebooks/15_factorial.ipynb
+      - src/forceest/__init__.py
+      - src/forceest/analysis/__init__.py
+      - src/forceest/analysis/ablation.py
+      - src/forceest/analysis/factorial.py
+      - src/forceest/analysis/replicates.py
+      - src/forceest/analysis/transient.py
+      - src/forceest/calibration.json
+      - src/forceest/compute.py
+      - src/forceest/config.py
+      - src/forceest/data/__init__.py
+      - src/forceest/data/preprocess.py
+      - src/forceest/data/schema.py
+      - src/forceest/errors.py
+      - src/forceest/estimation.py
+      - src/forceest/estimators
+      - src/forceest/evaluation.py
+      - src/forceest/filters.py
+      - src/forceest/forces.py
+      - src/forceest/io.py
+      - src/forceest/metrics.py
+      - src/forceest/names.py
+      - src/forceest/paper.py
+      - src/forceest/robots
+      - src/forceest/runner.py
+      - src/forceest/sim
+      - src/forceest/study_params.py
+      - src/forceest/world.py
+      params:
+      - seed
+      - factorial
+      - sim
+      - world
+      - data
+      - lstm
+      - baselines
+      - model_based
+      - forces
+      - filter
+      outs:
+      - results/factorial/${item}
+      - results/notebooks/15_factorial_${item}.ipynb
+
   report:
     cmd: >-
       python -m forceest.runner --stage report notebooks/07_report.ipynb results/notebooks/07_report.ipynb
@@ -594,6 +646,7 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
@@ -620,6 +673,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/readings.py
     - src/forceest/report/seeds.py
@@ -639,6 +693,7 @@ stages:
     - results/curve
     - results/units
     - results/replicates
+    - results/factorial
     - results/calibration
     - models
     - data/prepared
@@ -672,6 +727,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -697,6 +755,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -726,6 +785,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -751,6 +813,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -783,6 +846,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -808,6 +874,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -839,6 +906,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -864,6 +934,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -895,6 +966,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -920,6 +994,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -952,6 +1027,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -977,6 +1055,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1009,6 +1088,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -1034,6 +1116,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1063,6 +1146,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -1088,6 +1174,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1117,6 +1204,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -1142,6 +1232,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1172,6 +1263,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -1197,6 +1291,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1226,6 +1321,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -1251,6 +1349,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1281,6 +1380,9 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
+    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
@@ -1306,6 +1408,7 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
+    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1347,6 +1450,7 @@ stages:
     - src/forceest/book/boxes.py
     - src/forceest/book/builder.py
     - src/forceest/book/context.py
+    - src/forceest/book/factorial_chapter.py
     - src/forceest/book/fmt.py
     - src/forceest/book/graph.py
     - src/forceest/book/lab_chapter.py

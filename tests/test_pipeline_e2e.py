@@ -600,3 +600,29 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
     assert len(seeds) == 8 and {"seed0", "seed1000"} <= set(seeds.columns)
     unrot = pd.read_csv(smoke_repo / "results" / "tables" / "unrotated.csv")
     assert list(unrot["robot"]) == ["si", "si"] and unrot["Ave"].iloc[1] != pytest.approx(unrot["Ave"].iloc[0])
+
+
+def test_the_factorial_base_corner_is_the_main_run_and_its_claims_are_rmse_claims(smoke_repo):
+    """Corner 0 of replicate 0 (every factor at the main run's level, the run seed) gives the main run's Table II Ave
+    cells, and the claims computed from its cells are those rmse_claims computes from the main run's contact sets.
+    The smoke run has no factorial replicate: its stage wrote the design with no row, the report empty tables."""
+    from forceest import io
+    from forceest.analysis import factorial as F
+    from forceest.config import load_params
+    from forceest.report import claims as C
+    from forceest.report import factorial as R
+
+    params = load_params(smoke_repo / "params.yaml")
+    cells = {r: pd.DataFrame(F.run_corner(params, r, 0, 0)) for r in params.robots}
+    base = R.base_check(R.table2_cells(cells), pd.read_csv(smoke_repo / "results" / "tables" / "table2_benchmark.csv"))
+    assert len(base) == 8 and (base["difference"].abs() <= 1e-12).all(), base
+    frames = {r: io.read_frame(smoke_repo / "results" / "filtered" / f"{r}.parquet")[0] for r in params.robots}
+    ours = {c.id: c.ours for c in C.rmse_claims(frames, params.seed)}
+    values = R.claim_values(cells)
+    assert set(values) == set(R.RULES) and set(values) <= set(ours)
+    for cid, v in values.items():
+        assert v == pytest.approx(ours[cid], rel=1e-12, abs=1e-12), cid
+    for r in params.robots:
+        written, about = F.read(smoke_repo, r)
+        assert len(written) == 0 and about["replicates"] == 0 and about["generator"].startswith("F = ABCDE")
+    assert pd.read_csv(smoke_repo / "results" / "tables" / "factorial_effects.csv").empty

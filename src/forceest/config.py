@@ -13,12 +13,14 @@ from forceest import world as _world
 from forceest.io import short
 from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
     CurveParams,
+    FactorialParams,
     ReplicateParams,
     SensitivityParams,
     TradeoffParams,
     TransferParams,
     replicate_seeds,
     validate_curve,
+    validate_factorial,
     validate_replicates,
     validate_studies,
 )
@@ -136,6 +138,7 @@ class Params:
     transfer: TransferParams = field(default_factory=TransferParams)
     curve: CurveParams = field(default_factory=CurveParams)
     replicates: ReplicateParams = field(default_factory=ReplicateParams)
+    factorial: FactorialParams = field(default_factory=FactorialParams)
 
 
 def _build(cls, values: Any, where: str, path: str):
@@ -273,6 +276,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     validate_studies(p, bad)
     validate_curve(p, bad)
     validate_replicates(p, bad)
+    validate_factorial(p, bad)
     _world.validate(p.world, bad)
     return p
 

@@ -1,6 +1,6 @@
 """The parameters of the studies beyond the main pipeline (``sensitivity:``, ``tradeoff:``, ``transfer:``,
-``curve:``, ``replicates:`` of ``params.yaml``): their keys, documented once, and their range checks. Part of
-:mod:`forceest.config`, which holds them in :class:`~forceest.config.Params` and re-exports them."""
+``curve:``, ``replicates:``, ``factorial:`` of ``params.yaml``): their keys, documented once, and their range checks.
+Part of :mod:`forceest.config`, which holds them in :class:`~forceest.config.Params` and re-exports them."""
 
 from __future__ import annotations
 
@@ -61,6 +61,46 @@ class ReplicateParams:
     #: (new recordings, the experiments of claims 5–7, every estimator refitted). Simulated data only: with
     #: ``data.source: files`` there are none (a lab's recordings are one replicate). 0: the claims rest on the main run
     count: int = 2
+
+
+@dataclass
+class FactorialParams:
+    """The sensitivity design (``results/factorial``): a replicated 2^(6−1) fractional factorial over six factors,
+    each at two levels, the first of which is the main run's (so the all-first corner is the main run)."""
+
+    #: replicates of each of the 32 corners (replicate r runs seed + 1000·r, the seeds of ``replicates:``); each
+    #: corner costs about a main run's data and training of both arms. 0: the design is not run (default)
+    replicates: int = 0
+    friction: list = field(default_factory=lambda: [1.0, 2.0])  #: × Coulomb friction of joints 1–3 (both arms)
+    effort_noise: list = field(default_factory=lambda: [1.0, 2.0])  #: × current-sense (effort) noise
+    rests: list = field(default_factory=lambda: [True, False])  #: the operator's holds in free space and contact
+    contact_speed: list = field(default_factory=lambda: [1.0, 0.25])  #: × operator stroke rate in contact
+    mass_scale: list = field(default_factory=lambda: [1.0, 1.2])  #: × every link's mass and inertia (gravity load)
+    epochs_x: list = field(default_factory=lambda: [1.0, 0.5])  #: × lstm.epochs (the training budget)
+
+
+#: factor → the main run's level, which must be the factor's first (the rests' is the world's: world.teleop.rest)
+FACTORIAL_BASE = {"friction": 1.0, "effort_noise": 1.0, "contact_speed": 1.0, "mass_scale": 1.0, "epochs_x": 1.0}
+
+
+def validate_factorial(p, bad) -> None:
+    """factorial.*"""
+    fp = p.factorial
+    if not 0 <= fp.replicates <= 10:
+        bad("factorial.replicates", "a count in [0, 10] (each replicate is 32 corners, each about a main run)",
+            fp.replicates)
+    for key, base in FACTORIAL_BASE.items():
+        levels = getattr(fp, key)
+        if not (positive_levels(levels, 1e3) and len(levels) == 2 and levels[0] == base and levels[1] != base):
+            bad(f"factorial.{key}", f"two levels [main run's, other]: the first {base:g} (the main run), the "
+                "second another non-negative number below 1e3", levels)
+    if fp.contact_speed[1] <= 0 or fp.mass_scale[1] <= 0 or round(p.lstm.epochs * fp.epochs_x[1]) < 1:
+        bad("factorial.contact_speed / mass_scale / epochs_x", "second levels > 0 (and at least one epoch)",
+            (fp.contact_speed, fp.mass_scale, fp.epochs_x))
+    rest = p.world.teleop.rest
+    if not (len(fp.rests) == 2 and all(isinstance(v, bool) for v in fp.rests) and fp.rests == [rest, not rest]):
+        bad("factorial.rests", f"[{str(rest).lower()}, {str(not rest).lower()}]: the main run's world.teleop.rest "
+            "first, then the other", fp.rests)
 
 
 #: run seed of replicate r: seed + REPLICATE_SEED_STRIDE · r (distinct from the main run's and from each other, so

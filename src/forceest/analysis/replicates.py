@@ -34,17 +34,21 @@ from forceest.names import stream_seed
 KINDS = ("freespace", "contact", "transient", "pid_step")
 
 
-def _simulated(params: Params, robot: str, tmp: Path) -> dict[str, S.Recording]:
-    """The data stage's four recordings under ``params.seed``, each written and read back as the stage does."""
+def _simulated(params: Params, robot: str, tmp: Path, arm=None, contact_speed: float = 1.0,
+               kinds: tuple[str, ...] = KINDS) -> dict[str, S.Recording]:
+    """The data stage's recordings under ``params.seed`` (``kinds``: all four), each written and read back as the
+    stage does; ``arm`` (a :class:`~forceest.robots.PSM`) and ``contact_speed`` change the arm and the operator's
+    stroke rate in contact (the factorial design's corners; None and 1: the data stage's)."""
     from forceest.sim import SimConfig, SimOptions, simulate
 
     opts = SimOptions.from_params(params.sim, params.world)
     durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
                  "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
     out = {}
-    for k in KINDS:
-        rec = simulate(arm_kind(robot), k, durations[k], seed=stream_seed(params.seed, k), options=opts,
-                       config=SimConfig(episode_s=params.sim.episode_s))
+    for k in kinds:
+        cfg = SimConfig(episode_s=params.sim.episode_s, stroke_speed=contact_speed if k == "contact" else 1.0)
+        rec = simulate(arm_kind(robot) if arm is None else arm, k, durations[k], seed=stream_seed(params.seed, k),
+                       options=opts, config=cfg)
         out[k] = S.read_parquet(S.write_parquet(rec, tmp / f"{k}.parquet"))
     return out
 
@@ -72,11 +76,12 @@ def _analysis(params: Params, robot: str, raw: dict[str, S.Recording]) -> dict:
     return out
 
 
-def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None
-             ) -> tuple[pd.DataFrame, dict, dict]:
+def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None, arm=None,
+             contact_speed: float = 1.0, analysis: bool = True) -> tuple[pd.DataFrame, dict, dict]:
     """One replicate of ``robot`` under run seed ``seed``: (the contact set's forces and their metadata, as
     ``results/estimates/{robot}.parquet``; a summary: the analysis numbers and what the LSTM training did). The
-    report applies the SMA (``filter.k``), as the filter stage does to the main run's."""
+    report applies the SMA (``filter.k``), as the filter stage does to the main run's. ``arm``, ``contact_speed``:
+    see :func:`_simulated`; ``analysis=False``: free space and contact only, no transient, homing or ablation."""
     from forceest.estimation import estimate_forces, fit_estimators, load_estimators
     from forceest.evaluation import with_rotation
 
@@ -85,7 +90,7 @@ def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix=f"replicate_{robot}_{seed}_") as d:
         tmp = Path(d)
-        raw = _simulated(p, robot, tmp)
+        raw = _simulated(p, robot, tmp, arm, contact_speed, KINDS if analysis else KINDS[:2])
         t1 = time.perf_counter()
         rec = _prepared(p, raw, tmp)
         fit = fit_estimators(p, rec["train"], rec["val"], tmp / "models", rec["test"], progress=False)
@@ -95,10 +100,10 @@ def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None
         meta = with_rotation(meta, rec["contact"])
         frame, meta = io.read_frame(io.write_frame(tmp / "estimates.parquet", frame, meta))
         training = _training(tmp / "models" / "lstm" / "config.json")
-        analysis = _analysis(p, robot, raw)
+        numbers = _analysis(p, robot, raw) if analysis else {}
     timings[f"seed {seed}"] = {"simulate": round(t1 - t0, 2), "fit": round(t2 - t1, 2),
                                "estimate, analysis": round(time.perf_counter() - t2, 2)}
-    return frame, meta, {"seed": int(seed), "robot": robot, "analysis": analysis, "lstm": training,
+    return frame, meta, {"seed": int(seed), "robot": robot, "analysis": numbers, "lstm": training,
                          "test_torque_rmse": {m: v.get("test_torque_rmse") for m, v in fit.items()
                                               if isinstance(v, dict) and "test_torque_rmse" in v}}
 

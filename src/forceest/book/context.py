@@ -5,6 +5,7 @@ from __future__ import annotations
 from forceest.book.anatomy_chapter import AnatomyChapter
 from forceest.book.beyond_chapter import BeyondChapter
 from forceest.book.boxes import Boxes
+from forceest.book.factorial_chapter import FactorialChapter
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.paper_chapters import PaperChapters
 from forceest.book.results import Results
@@ -12,7 +13,8 @@ from forceest.book.seeds_chapter import SeedsChapter
 from forceest.book.world_chapter import WorldChapter
 
 
-class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter, AnatomyChapter):
+class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter, AnatomyChapter,
+              FactorialChapter):
     """Everything the chapter templates can use: :class:`Results` loads, the others format.
 
     No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``

@@ -141,6 +141,12 @@ def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: 
     return c
 
 
+def holds(tol_key: str, ours: float, target: float | None = None) -> bool:
+    """The verdict of ``tol_key`` (a key of :data:`forceest.paper.TOLERANCE`) on ``ours``."""
+    kind, value, _ = paper.TOLERANCE[tol_key]
+    return _check(kind, value, ours, target)
+
+
 def robust(tol_key: str, target: float | None, lo: float, hi: float) -> bool:
     """The verdict of ``tol_key`` is the same everywhere in [lo, hi]."""
     kind, value, _ = paper.TOLERANCE[tol_key]

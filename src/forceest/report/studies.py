@@ -1,5 +1,6 @@
 """The report stage's tables of the studies (the sensitivity sweep, the filter study, unit-to-unit transfer, the
-learning curve, the model-based baseline's parameters, the calibration stage's tables), from their stages' files."""
+learning curve, the error's anatomy, the factorial design, the model-based baseline's parameters, the calibration
+stage's tables), from their stages' files."""
 
 from __future__ import annotations
 
@@ -56,6 +57,10 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> No
     from forceest.report import anatomy  # where each method's error lives, and what the SMA does to it
 
     for name, df in anatomy.tables(params, root).items():
+        io.write_csv(tab / f"{name}.csv", df)
+    from forceest.report import factorial  # the factorial design's cells, effects, claims and conclusion
+
+    for name, df in factorial.tables(params.robots, root).items():
         io.write_csv(tab / f"{name}.csv", df)
     for name in ("calibration", "calibration_targets"):  # the calibration stage's tables, beside the paper's
         io.write_csv(tab / f"{name}.csv", pd.read_csv(res / "calibration" / f"{name}.csv"))

@@ -1,0 +1,166 @@
+"""A sensitivity design that explains: a replicated two-level fractional factorial over six factors.
+
+The factors (``params.factorial``, each at two levels, the first the main run's):
+
+- ``friction`` — × the Coulomb friction of joints 1–3 (both arms);
+- ``effort_noise`` — × the current-sense (effort) noise;
+- ``rests`` — the operator's holds: on (the world's ``teleop`` as configured) or off (no hold in free space or in
+  contact: ``world.teleop.rest`` and ``contact_hold`` false);
+- ``contact_speed`` — × the operator's stroke rate in contact;
+- ``mass_scale`` — × every link's mass and inertia (the gravity and inertial load);
+- ``epochs_x`` — × ``lstm.epochs`` (the training budget).
+
+The design is the 2^(6−1) half fraction with generator F = ABCDE (defining relation I = ABCDEF, resolution VI):
+32 corners, every main effect aliased only with a five-factor interaction and every two-factor interaction with a
+four-factor one, so main effects and two-factor interactions are estimated clear of each other. Coded −1 is the
+main run's level; the all-(−1) corner is in the fraction (the product of five −1 is −1), and at it every factor is
+at the main run's level, so corner 0 under the run seed **is** the main run — the same functions in the same order
+(:func:`forceest.analysis.replicates.run_seed`), tested against ``results/tables/table2_benchmark.csv``.
+
+Replicate r of every corner runs under seed + 1000·r (the seeds of ``replicates:``): the corners of one replicate
+share their random numbers (common random numbers, so the effects are estimated within a replicate and the
+seed-to-seed noise enters only the residual), and corner 0 of replicate r is replicate r of the main run.
+
+Each corner keeps, per method column (unfiltered and after the SMA of ``filter.k``) and axis, the RMSE against the
+F/T sensor, the contact set's force range and each column's largest |error| on x: what Table II and claims 1–4 are
+computed from (:mod:`forceest.report.factorial` fits the effects). Simulated data only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from forceest import io
+from forceest.config import Params
+from forceest.names import AXES
+from forceest.names import kind as arm_kind
+from forceest.study_params import REPLICATE_SEED_STRIDE
+
+FACTORS = ("friction", "effort_noise", "rests", "contact_speed", "mass_scale", "epochs_x")
+LETTERS = "ABCDEF"
+MEANING = {
+    "friction": "Coulomb friction of joints 1–3, × the identified value",
+    "effort_noise": "current-sense (effort) noise, × the calibrated value",
+    "rests": "the operator's holds (free space and contact): on as configured, or off",
+    "contact_speed": "operator stroke rate in contact, × the default",
+    "mass_scale": "every link's mass and inertia, × (the gravity and inertial load)",
+    "epochs_x": "LSTM training budget, × lstm.epochs",
+}
+GENERATOR = "F = ABCDE (I = ABCDEF, resolution VI)"
+
+
+def design() -> np.ndarray:
+    """The 32 × 6 coded design (−1: the main run's level, +1: the other), corner 0 all −1: A–E a full 2^5 in
+    standard order (A the fastest), F = ABCDE."""
+    base = np.array([[-1 if (c >> j) & 1 == 0 else 1 for j in range(5)] for c in range(32)], dtype=int)
+    return np.column_stack([base, base.prod(axis=1)])
+
+
+def levels(params: Params, codes) -> dict:
+    """The factors' levels at one corner (its codes, −1/+1 in the order of :data:`FACTORS`)."""
+    fp = params.factorial
+    return {f: getattr(fp, f)[0 if c < 0 else 1] for f, c in zip(FACTORS, codes, strict=True)}
+
+
+def corner_params(params: Params, lv: dict) -> Params:
+    """``params`` with a corner's levels of the factors that params carry: the training budget and the rests."""
+    p = params
+    if lv["epochs_x"] != 1.0:
+        p = dataclasses.replace(p, lstm=dataclasses.replace(p.lstm, epochs=int(round(p.lstm.epochs * lv["epochs_x"]))))
+    if lv["rests"] != params.world.teleop.rest:
+        teleop = dataclasses.replace(p.world.teleop, rest=bool(lv["rests"]),
+                                     contact_hold=bool(lv["rests"]) and p.world.teleop.contact_hold)
+        p = dataclasses.replace(p, world=dataclasses.replace(p.world, teleop=teleop))
+    return p
+
+
+def corner_arm(params: Params, robot: str, lv: dict):
+    """The arm of a corner (friction, effort noise and masses scaled), or None at the main run's levels (the data
+    stage's arm, built as it builds it)."""
+    if lv["friction"] == 1.0 and lv["effort_noise"] == 1.0 and lv["mass_scale"] == 1.0:
+        return None
+    from forceest.robots import PSM
+
+    spec = PSM.from_name(arm_kind(robot), params.world).spec
+    coulomb = np.asarray(spec.coulomb, dtype=float)
+    coulomb[:3] *= lv["friction"]
+    s = float(lv["mass_scale"])
+
+    def scaled(b):
+        return dataclasses.replace(b, mass=b.mass * s, inertia=tuple(float(v) * s for v in b.inertia))
+
+    return PSM(dataclasses.replace(spec, coulomb=tuple(coulomb),
+                                   sense_noise=tuple(np.asarray(spec.sense_noise, dtype=float) * lv["effort_noise"]),
+                                   bodies=tuple(scaled(b) for b in spec.bodies),
+                                   counter_bodies={j: scaled(b) for j, b in spec.counter_bodies.items()}))
+
+
+def cells(frame: pd.DataFrame, meta: dict, k: int) -> list[dict]:
+    """What Table II and claims 1–4 read from one contact set: per method column (unfiltered and after the SMA of
+    ``k`` samples, as the filter stage's) and axis its RMSE against the sensor, its largest |error| on x, and the
+    sensor force's range per axis."""
+    from forceest.estimation import filter_frame
+    from forceest.metrics import column_rmse, force_range
+
+    f, _ = filter_frame(frame, meta, k)
+    truth = f[[f"truth_{a}" for a in AXES]].to_numpy()
+    rows = [{"quantity": "range", "column": "truth", "axis": a, "value": float(v)}
+            for a, v in zip(AXES, force_range(truth), strict=True)]
+    for m in meta["methods"]:
+        for col in (m, f"{m}_sma"):
+            rows += [{"quantity": "rmse", "column": col, "axis": a, "value": float(v)}
+                     for a, v in zip(AXES, column_rmse(f, col), strict=True)]
+            rows.append({"quantity": "max_abs", "column": col, "axis": AXES[0],
+                         "value": float(np.abs(f[f"{col}_{AXES[0]}"] - f[f"truth_{AXES[0]}"]).max())})
+    return rows
+
+
+def run_corner(params: Params, robot: str, corner: int, replicate: int, timings: dict | None = None) -> list[dict]:
+    """One corner of one replicate: its rows (:func:`cells`), each with the corner's codes and seed."""
+    from forceest.analysis.replicates import run_seed
+
+    codes = design()[corner]
+    lv = levels(params, codes)
+    seed = params.seed + REPLICATE_SEED_STRIDE * replicate
+    frame, meta, _ = run_seed(corner_params(params, lv), robot, seed, timings, arm=corner_arm(params, robot, lv),
+                              contact_speed=float(lv["contact_speed"]), analysis=False)
+    head = {"corner": corner, "replicate": replicate, "seed": seed, **dict(zip(FACTORS, codes.tolist(), strict=True))}
+    return [{**head, **r} for r in cells(frame, meta, params.filter.k)]
+
+
+def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
+    """Every corner of every replicate of ``robot`` into ``results/factorial/{robot}.csv`` (no row with
+    ``factorial.replicates: 0`` or a lab's own recordings), the design's description beside it
+    (``{robot}.json``); each corner's time to ``results/timings/factorial_{robot}.json``."""
+    n = params.factorial.replicates if params.data.source == "sim" else 0
+    timings: dict = {}
+    rows = []
+    for r, c in itertools.product(range(n), range(len(design()))):
+        t0 = time.perf_counter()
+        rows += run_corner(params, robot, c, r, {})
+        timings[f"r{r} corner {c}"] = round(time.perf_counter() - t0, 2)
+        print(f"factorial {robot}: replicate {r}, corner {c} done ({timings[f'r{r} corner {c}']:.0f} s)")
+    cols = ["corner", "replicate", "seed", *FACTORS, "quantity", "column", "axis", "value"]
+    table = pd.DataFrame(rows, columns=cols)
+    about = {"robot": robot, "generator": GENERATOR, "replicates": n, "factors": list(FACTORS),
+             "levels": {f: getattr(params.factorial, f) for f in FACTORS}, "meaning": MEANING,
+             "seeds": [params.seed + REPLICATE_SEED_STRIDE * r for r in range(n)], "filter_k": params.filter.k}
+    with io.atomic_dir(Path(root) / "results" / "factorial" / robot) as tmp:
+        io.write_csv(tmp / "cells.csv", table)
+        io.write_json(tmp / "design.json", about)
+    io.write_json(Path(root) / "results" / "timings" / f"factorial_{robot}.json", timings)  # not a stage output
+    return table
+
+
+def read(root: Path, robot: str) -> tuple[pd.DataFrame, dict]:
+    """The cells and the design's description written by :func:`write`."""
+    import json
+
+    folder = Path(root) / "results" / "factorial" / robot
+    return pd.read_csv(folder / "cells.csv"), json.loads((folder / "design.json").read_text())

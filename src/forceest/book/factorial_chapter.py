@@ -1,0 +1,88 @@
+"""The book's text on the factorial design (``factorial_*.csv`` of :mod:`forceest.report.factorial`): what it is,
+that its base corner is the main run, what moves Table II and the claims. A mixin of :class:`forceest.book.Context`;
+it formats only: every effect, interval and count is a column of the tables it prints."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from forceest.book.fmt import _md, words
+
+
+def _cell(response: str) -> str:
+    robot, _, method = response.partition(" ")
+    return f"{'Classic' if robot == 'classic' else 'Si'} {words(method)}"
+
+
+class FactorialChapter:
+    def factorial_run(self) -> bool:
+        return not self._tab("factorial_cells").empty
+
+    def factorial_text(self) -> str:
+        """Whether the design ran, its size and that its base corner is the main run (``factorial_base.csv``)."""
+        fp = self.params.factorial
+        if not self.factorial_run():
+            why = ("a lab's own recordings have no simulated corners" if self.params.data.source != "sim"
+                   else "`factorial.replicates: 0` in this build's `params.yaml`")
+            return (f"**Not run in this build** ({why}). Each of the 32 corners is a main run of both arms (new "
+                    f"recordings at the corner's levels, every estimator refitted), so one replicate costs about 32 "
+                    f"main runs' data and training; `params/factorial.yaml` runs two replicates of the default "
+                    f"run (`cp params/factorial.yaml params.yaml && make repro`), and this section then shows the "
+                    f"effects, their intervals and the conclusion computed from them.")
+        base = self._tab("factorial_base")
+        cells = self._tab("factorial_cells")
+        gap = float(base["difference"].abs().max())
+        same = "equal to" if gap == 0 else f"within {gap:.2g} N of"
+        return (f"**{fp.replicates} replicate(s) of the 32 corners** ({len(cells['robot'].unique())} arms, "
+                f"{len(cells) // 4} corner runs in all), replicate r under seed + 1000·r. Corner 0 of replicate 0 "
+                f"has every factor at the main run's level: its Table II Ave cells are **{same}** the main run's "
+                f"(`factorial_base.csv`, {len(base)} cells), so the effects below are measured from the main run.")
+
+    def factorial_cells_md(self) -> str:
+        """Per Table II Ave cell: how many terms move it and the largest, as × the RMSE with 95 % intervals."""
+        con = self._tab("factorial_conclusion")
+        con = con[con["kind"] == "table2"]
+        if con.empty:
+            return ""
+        df = pd.DataFrame({"Table II Ave cell": [_cell(r) for r in con["response"]],
+                           "terms that move it": con["moving_terms"],
+                           "of them interactions": con["moving_interactions"],
+                           "largest (× RMSE from the main run's level, 95 % interval)": con["largest"]})
+        return _md(df)
+
+    def factorial_claims_md(self) -> str:
+        """Per claim: in how many corner runs it holds, at the base corner, and what moves its value most."""
+        con = self._tab("factorial_conclusion")
+        con = con[con["kind"] == "claim"]
+        if con.empty:
+            return ""
+        df = pd.DataFrame({"claim": con["response"],
+                           "holds in (corner runs)": [f"{h:.0f} of {n:.0f}" for h, n in zip(con["holds_runs"],
+                                                                                          con["runs"], strict=True)],
+                           "corners where every replicate holds": [f"{c:.0f} of 32" for c in con["holds_corners"]],
+                           "at the base corner": [f"{h:.0f} of {n:.0f}" for h, n in zip(con["base_holds"],
+                                                                                      con["base_runs"], strict=True)],
+                           "largest effects on its value (95 % interval)": con["largest"]})
+        return _md(df)
+
+    def factorial_conclusion(self) -> str:
+        """The chapter's conclusion, from ``factorial_terms.csv``: the terms that move Table II, largest reach first,
+        and the claims whose verdict a factor's level decides."""
+        if not self.factorial_run():
+            return ""
+        t = self._tab("factorial_terms")
+        moving = t[t["cells_moved"] > 0].sort_values(["cells_moved", "ratio_max"], ascending=False)
+        n = int(t["cells"].max())
+        mains = [f"`{r.term}` ({r.cells_moved} of {n} cells, ×{r.ratio_min:.2f}–{r.ratio_max:.2f})"
+                 for r in moving[moving["order"] == 1].itertuples()]
+        inter = [f"`{r.term}` ({r.cells_moved} of {n}, ×{r.ratio_min:.2f}–{r.ratio_max:.2f})"
+                 for r in moving[moving["order"] == 2].itertuples()]
+        flips = [f"`{r.term}`: {r.verdicts_changed}" for r in t.itertuples()
+                 if isinstance(r.verdicts_changed, str) and r.verdicts_changed]
+        lines = [f"Main effects that move Table II (interval excluding 1): {', '.join(mains) or 'none'}.",
+                 f"Two-factor interactions that move it: {', '.join(inter) or 'none'}"
+                 + (" — the factors do not act alone." if inter else " — at this resolution the factors act "
+                    "additively on log RMSE."),
+                 "Claims whose verdict one factor's level decides (share of runs holding at the main run's level → "
+                 f"the other): {'; '.join(flips) or 'none'}."]
+        return "\n\n".join(f"- {x}" for x in lines)
