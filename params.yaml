@@ -81,13 +81,13 @@ curve:                    # the NN's learning curve (free-space minutes x epochs
 replicates:               # independent replicates of the main run (new recordings, new fits): the claims rest on all
   count: 2                   # 3 run seeds in all: `seed`, seed + 1000, seed + 2000 (params/seeds.yaml: 5)
 factorial:                # the sensitivity design: 2^(6-1) fractional factorial, [main run's level, other]
-  replicates: 0              # 0: not run (32 corners per replicate, each ~ a main run: ~2 h on 2 cores); params/factorial.yaml: 2
+  replicates: 0              # 0: not run, else >= 2 (32 corners per replicate, each ~ a main run: ~2.3 h on 2 cores)
   friction: [1.0, 2.0]       # x Coulomb friction of joints 1-3 (both arms)
   effort_noise: [1.0, 2.0]   # x current-sense noise
   rests: [true, false]       # the operator's holds in free space and contact (first: world.teleop.rest)
   contact_speed: [1.0, 0.25] # x operator stroke rate in contact
   mass_scale: [1.0, 1.2]     # x every link's mass and inertia
-  epochs_x: [1.0, 0.5]       # x lstm.epochs
+  epochs_x: [1.0, 0.25]      # x lstm.epochs (early stopping keeps the best epoch, often far below 60)
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

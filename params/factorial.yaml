@@ -1,6 +1,6 @@
 # Factorial variant: the default run and the sensitivity design over six factors at the main run's sizes, two
-# replicates of its 32 corners (64 corner runs of both arms: each about a main run's data and training, ~4.5 h on
-# 2 cores; the default run's replicate timings give the cost per corner): `cp params/factorial.yaml params.yaml && make repro`.
+# replicates of its 32 corners (64 corner runs of both arms, each about a main run's data and training: ~4.6 h more
+# than the default on 2 cores, README, Variants): `cp params/factorial.yaml params.yaml && make repro`.
 variant: factorial
 seed: 0
 robots: [classic, si]
@@ -87,7 +87,7 @@ factorial:                # the sensitivity design: 2^(6-1) fractional factorial
   rests: [true, false]       # the operator's holds in free space and contact (first: world.teleop.rest)
   contact_speed: [1.0, 0.25] # x operator stroke rate in contact
   mass_scale: [1.0, 1.2]     # x every link's mass and inertia
-  epochs_x: [1.0, 0.5]       # x lstm.epochs
+  epochs_x: [1.0, 0.25]      # x lstm.epochs (early stopping keeps the best epoch, often far below 60)
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

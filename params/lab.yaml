@@ -62,7 +62,7 @@ curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [1, 2, 4], epoch_minutes: 0
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
 replicates: {count: 0}    # a lab's own recordings are one replicate (a replicate re-simulates)
 factorial: {replicates: 0, friction: [1.0, 2.0], effort_noise: [1.0, 2.0], rests: [true, false], contact_speed: [1.0, 0.25],
-            mass_scale: [1.0, 1.2], epochs_x: [1.0, 0.5]}
+            mass_scale: [1.0, 1.2], epochs_x: [1.0, 0.25]}
 world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true

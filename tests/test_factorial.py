@@ -33,9 +33,9 @@ def test_a_corner_sets_its_levels_and_the_base_corner_changes_nothing():
     assert F.corner_params(p, base) is p and F.corner_arm(p, "si", base) is None
     lv = F.levels(p, np.ones(6, dtype=int))
     assert lv == {"friction": 2.0, "effort_noise": 2.0, "rests": False, "contact_speed": 0.25, "mass_scale": 1.2,
-                  "epochs_x": 0.5}
+                  "epochs_x": 0.25}
     q = F.corner_params(p, lv)
-    assert q.lstm.epochs == p.lstm.epochs // 2 and not q.world.teleop.rest and not q.world.teleop.contact_hold
+    assert q.lstm.epochs == p.lstm.epochs // 4 and not q.world.teleop.rest and not q.world.teleop.contact_hold
     from forceest.robots import PSM
 
     ref, arm = PSM.from_name("classic", p.world).spec, F.corner_arm(p, "classic", lv).spec
@@ -45,23 +45,34 @@ def test_a_corner_sets_its_levels_and_the_base_corner_changes_nothing():
     assert arm.counter_bodies[1].mass == pytest.approx(1.2 * ref.counter_bodies[1].mass)
 
 
-def _synthetic(replicates: int, seed: int = 3):
-    """log RMSE = 0.5 + 0.4·friction − 0.2·rests·epochs_x + noise (SD 0.02), effects 2·b."""
+def _synthetic(replicates: int, seed: int = 3, shift: float = 0.1):
+    """log RMSE = 0.5 + 0.4·friction − 0.2·rests·epochs_x + a shift per replicate (SD ``shift``, the seed's) + noise
+    (SD 0.02), effects 2·b; returns the codes, y and each run's replicate."""
     rng = np.random.default_rng(seed)
     d = np.vstack([F.design()] * replicates)
+    block = np.repeat(np.arange(replicates), 32)
     i = {f: k for k, f in enumerate(F.FACTORS)}
-    y = 0.5 + 0.4 * d[:, i["friction"]] - 0.2 * d[:, i["rests"]] * d[:, i["epochs_x"]] + rng.normal(0, 0.02, len(d))
-    return d, y
+    y = (0.5 + 0.4 * d[:, i["friction"]] - 0.2 * d[:, i["rests"]] * d[:, i["epochs_x"]]
+         + rng.normal(0, shift, replicates)[block] + rng.normal(0, 0.02, len(d)))
+    return d, y, block
 
 
-@pytest.mark.parametrize("replicates", [1, 2])
+@pytest.mark.parametrize("replicates", [1, 2, 3])
 def test_the_effects_recover_a_known_model_and_its_interaction_with_intervals(replicates):
-    d, y = _synthetic(replicates)
-    e = R.effects(d, y).set_index("term")
-    assert e["dof"].iloc[0] == 32 * replicates - 22
+    d, y, block = _synthetic(replicates)
+    e = R.effects(d, y, block).set_index("term")
+    assert e["dof"].iloc[0] == 32 * replicates - 22 - (replicates - 1)  # one shift per replicate after the first
     assert e.loc["friction", "low"] <= 0.8 <= e.loc["friction", "high"]
     assert e.loc["rests × epochs_x", "low"] <= -0.4 <= e.loc["rests × epochs_x", "high"]
-    assert (e["high"] - e["low"]).max() < 0.1
+    assert e.loc["friction", "moves"] and e.loc["rests × epochs_x", "moves"]
+    assert (e["high"] - e["low"]).max() < 0.1  # the replicates' shifts (SD 0.1) are not in the error
+
+
+def test_without_the_replicate_shift_the_seed_would_widen_every_interval():
+    d, y, block = _synthetic(3)
+    with_block, without = R.effects(d, y, block), R.effects(d, y)
+    assert np.allclose(with_block["effect"], without["effect"])  # every replicate holds the whole fraction
+    assert (without["high"] - without["low"]).min() > 2 * (with_block["high"] - with_block["low"]).max()
 
 
 @pytest.mark.parametrize("replicates", [1, 2])
@@ -69,13 +80,33 @@ def test_the_intervals_cover_the_true_effects_95_times_in_100(replicates):
     """Over 300 synthetic designs, each of the 21 intervals covers its true effect (0.8, −0.4 or 0) at close to
     the nominal 95 %: the residual's degrees of freedom are counted right."""
     truth = {"friction": 0.8, "rests × epochs_x": -0.4}
-    covered = []
+    covered, any_false = [], []
     for seed in range(300):
         e = R.effects(*_synthetic(replicates, seed))
         true = e["term"].map(truth).fillna(0.0)
         covered.append(((e["low"] <= true) & (true <= e["high"])).to_numpy())
-    rate = np.mean(covered)
-    assert 0.93 <= rate <= 0.97, rate
+        any_false.append(bool(e[true == 0]["moves"].any()))
+    assert 0.93 <= np.mean(covered) <= 0.97, np.mean(covered)
+    assert np.mean(any_false) <= 0.08  # Holm: the chance that any of 19 null terms moves stays near 5 %
+
+
+def test_holm_adjusts_step_down():
+    assert R.holm(np.array([0.01, 0.04, 0.03, 0.5])).tolist() == pytest.approx([0.04, 0.09, 0.09, 0.5])
+
+
+def test_a_response_the_factors_determine_exactly_gets_no_false_movement():
+    e = R.effects(F.design(), np.full(32, 2.5))
+    assert not e["moves"].any() and (e["se"] == 0).all()
+    d = F.design()
+    e = R.effects(d, 1.0 + 0.3 * d[:, 0]).set_index("term")  # exact, no noise: only friction moves it
+    assert e["moves"].sum() == 1 and e.loc["friction", "effect"] == pytest.approx(0.6)
+
+
+def test_a_non_finite_response_is_refused():
+    y = np.zeros(32)
+    y[5] = np.nan
+    with pytest.raises(ValueError, match="1 of 32 responses are not finite"):
+        R.effects(F.design(), y)
 
 
 def test_too_few_runs_for_the_model_are_refused():
@@ -86,7 +117,7 @@ def test_too_few_runs_for_the_model_are_refused():
 def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
     """write → read → the report's tables, with each corner's cells from a known model (no simulation)."""
     p = dataclasses.replace(Params(), factorial=dataclasses.replace(Params().factorial, replicates=2))
-    d, y = _synthetic(2)
+    d, y, _ = _synthetic(2)
 
     def fake(params, robot, corner, replicate, timings=None):
         rm = float(np.exp(y[replicate * 32 + corner])) * (2.0 if robot == "si" else 1.0)
@@ -105,8 +136,11 @@ def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
     for robot in ("classic", "si"):
         assert len(F.write(p, robot, tmp_path)) == 64 * 35  # 35 rows per corner (4 methods), 64 corners
     (tmp_path / "results" / "tables").mkdir(parents=True, exist_ok=True)
-    pd.DataFrame({"row": ["Ave Cls", "Ave Si"], "measured_only": [0, 0], "bias": [0, 0], "vector_search": [0, 0],
-                  "lstm": [0, 0]}).to_csv(tmp_path / "results" / "tables" / "table2_benchmark.csv", index=False)
+    cells = R.table2_cells({r: F.read(tmp_path, r)[0] for r in ("classic", "si")})
+    main = cells[(cells["corner"] == 0) & (cells["replicate"] == 0)].pivot(index="robot", columns="method",
+                                                                             values="rmse")
+    main.index = ["Ave Cls" if r == "classic" else "Ave Si" for r in main.index]
+    main.rename_axis("row").reset_index().to_csv(tmp_path / "results" / "tables" / "table2_benchmark.csv", index=False)
     t = R.tables(["classic", "si"], tmp_path)
     eff = t["factorial_effects"].set_index(["response", "term"])
     for resp in ("classic lstm", "si bias"):  # log RMSE: the same effects whatever the cell's scale
@@ -117,12 +151,61 @@ def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
     con = t["factorial_conclusion"].set_index("response")
     assert con.loc["classic lstm", "largest"].startswith("friction ×2.2")
     assert con.loc["1a_si", "holds_runs"] == 64 and con.loc["1a_si", "base_runs"] == 2
-    assert len(t["factorial_base"]) == 8 and (t["factorial_base"]["main_run"] == 0).all()
+    assert len(t["factorial_base"]) == 8 and (t["factorial_base"]["difference"] == 0).all()
     terms = t["factorial_terms"].set_index("term")
     assert terms.loc["friction", "cells_moved"] == 8 and terms.loc["rests × epochs_x", "cells_moved"] == 8
     assert terms.loc["friction", "ratio_min"] == pytest.approx(np.exp(0.8), rel=0.05)
     false_alarms = terms.drop(["friction", "rests × epochs_x"])
     assert (false_alarms["cells_moved"] > 0).sum() <= 3  # of 19 null terms at 5 % each (one draw moves all 8 cells)
+
+
+def test_a_base_corner_that_is_not_the_main_run_is_refused():
+    t2 = pd.DataFrame({"robot": ["si"], "corner": [0], "replicate": [0], "method": ["lstm"], "rmse": [6.5]})
+    table2 = pd.DataFrame({"row": ["Ave Si"], "lstm": [6.4]})
+    with pytest.raises(ValueError, match="corner 0 of replicate 0 is not the main run: si lstm 6.5 N"):
+        R.base_check(t2, table2)
+    assert R.base_check(t2, pd.DataFrame({"row": ["Ave Si"], "lstm": [6.5]}))["difference"].tolist() == [0.0]
+
+
+def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch):
+    """The all-other corner: the simulator gets the scaled arm, the world without rests and the slower strokes,
+    and the fit gets the smaller budget (both stopped before any work)."""
+    from forceest import sim
+    from forceest.analysis import replicates
+
+    seen = []
+
+    def fake_simulate(robot, kind, duration, seed=0, options=None, config=None):
+        seen.append((robot, kind, options.world.teleop, config.stroke_speed))
+        raise RuntimeError("stop")
+
+    monkeypatch.setattr(sim, "simulate", fake_simulate)
+    p = Params()
+    with pytest.raises(RuntimeError, match="stop"):
+        F.run_corner(p, "si", 31, 1)
+    arm, kind, teleop, speed = seen[0]
+    assert kind == "freespace" and not teleop.rest and not teleop.contact_hold
+    from forceest.robots import PSM
+
+    base = PSM.from_name("si", p.world).spec
+    assert np.allclose(arm.spec.coulomb[:3], 2 * np.asarray(base.coulomb[:3]))
+    assert np.allclose(arm.spec.sense_noise, 2 * np.asarray(base.sense_noise))
+    seen.clear()
+    monkeypatch.setattr(replicates, "KINDS", ("contact",) * 4)  # record the contact set first
+    with pytest.raises(RuntimeError, match="stop"):
+        F.run_corner(p, "si", 31, 1)
+    assert seen[0][1] == "contact" and seen[0][3] == 0.25
+
+    budgets = []
+
+    def fake_run_seed(params, robot, seed, timings=None, arm=None, contact_speed=1.0, analysis=True):
+        budgets.append((params.lstm.epochs, seed, contact_speed, analysis))
+        raise RuntimeError("stop")
+
+    monkeypatch.setattr(replicates, "run_seed", fake_run_seed)
+    with pytest.raises(RuntimeError, match="stop"):
+        F.run_corner(p, "si", 31, 1)
+    assert budgets == [(15, 1000, 0.25, False)]
 
 
 def test_no_replicate_writes_the_design_with_no_row_and_the_report_has_empty_tables(tmp_path):
@@ -136,6 +219,7 @@ def test_no_replicate_writes_the_design_with_no_row_and_the_report_has_empty_tab
 
 @pytest.mark.parametrize("text, key", [
     ("factorial: {replicates: -1}", "factorial.replicates"),
+    ("factorial: {replicates: 1}", "factorial.replicates"),
     ("factorial: {friction: [2.0, 1.0]}", "factorial.friction"),
     ("factorial: {mass_scale: [1.0]}", "factorial.mass_scale"),
     ("factorial: {rests: [false, true]}", "factorial.rests"),

@@ -69,14 +69,16 @@ class FactorialParams:
     each at two levels, the first of which is the main run's (so the all-first corner is the main run)."""
 
     #: replicates of each of the 32 corners (replicate r runs seed + 1000·r, the seeds of ``replicates:``); each
-    #: corner costs about a main run's data and training of both arms. 0: the design is not run (default)
+    #: corner costs about a main run's data and training of both arms. 0: the design is not run (default); else ≥ 2
     replicates: int = 0
     friction: list = field(default_factory=lambda: [1.0, 2.0])  #: × Coulomb friction of joints 1–3 (both arms)
     effort_noise: list = field(default_factory=lambda: [1.0, 2.0])  #: × current-sense (effort) noise
     rests: list = field(default_factory=lambda: [True, False])  #: the operator's holds in free space and contact
     contact_speed: list = field(default_factory=lambda: [1.0, 0.25])  #: × operator stroke rate in contact
     mass_scale: list = field(default_factory=lambda: [1.0, 1.2])  #: × every link's mass and inertia (gravity load)
-    epochs_x: list = field(default_factory=lambda: [1.0, 0.5])  #: × lstm.epochs (the training budget)
+    #: × lstm.epochs (the training budget; early stopping keeps the best epoch, in the default run 5–15 of 60 on
+    #: five of the Si's six joints, so a budget that binds is well below half)
+    epochs_x: list = field(default_factory=lambda: [1.0, 0.25])
 
 
 #: factor → the main run's level, which must be the factor's first (the rests' is the world's: world.teleop.rest)
@@ -86,16 +88,16 @@ FACTORIAL_BASE = {"friction": 1.0, "effort_noise": 1.0, "contact_speed": 1.0, "m
 def validate_factorial(p, bad) -> None:
     """factorial.*"""
     fp = p.factorial
-    if not 0 <= fp.replicates <= 10:
-        bad("factorial.replicates", "a count in [0, 10] (each replicate is 32 corners, each about a main run)",
-            fp.replicates)
+    if not (fp.replicates == 0 or 2 <= fp.replicates <= 10):
+        bad("factorial.replicates", "0 (not run) or a count in [2, 10]: each replicate is 32 corners, each about a "
+            "main run, and one replicate leaves no seed-to-seed error to put intervals on", fp.replicates)
     for key, base in FACTORIAL_BASE.items():
         levels = getattr(fp, key)
         if not (positive_levels(levels, 1e3) and len(levels) == 2 and levels[0] == base and levels[1] != base):
             bad(f"factorial.{key}", f"two levels [main run's, other]: the first {base:g} (the main run), the "
                 "second another non-negative number below 1e3", levels)
-    if fp.contact_speed[1] <= 0 or fp.mass_scale[1] <= 0 or round(p.lstm.epochs * fp.epochs_x[1]) < 1:
-        bad("factorial.contact_speed / mass_scale / epochs_x", "second levels > 0 (and at least one epoch)",
+    if fp.contact_speed[1] <= 0 or fp.mass_scale[1] <= 0 or fp.epochs_x[1] <= 0:
+        bad("factorial.contact_speed / mass_scale / epochs_x", "second levels > 0",
             (fp.contact_speed, fp.mass_scale, fp.epochs_x))
     rest = p.world.teleop.rest
     if not (len(fp.rests) == 2 and all(isinstance(v, bool) for v in fp.rests) and fp.rests == [rest, not rest]):

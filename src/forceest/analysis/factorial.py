@@ -17,9 +17,13 @@ main run's level; the all-(−1) corner is in the fraction (the product of five 
 at the main run's level, so corner 0 under the run seed **is** the main run — the same functions in the same order
 (:func:`forceest.analysis.replicates.run_seed`), tested against ``results/tables/table2_benchmark.csv``.
 
-Replicate r of every corner runs under seed + 1000·r (the seeds of ``replicates:``): the corners of one replicate
-share their random numbers (common random numbers, so the effects are estimated within a replicate and the
-seed-to-seed noise enters only the residual), and corner 0 of replicate r is replicate r of the main run.
+Replicate r of every corner runs under seed + 1000·r (the seeds of ``replicates:``), and corner 0 of replicate r is
+replicate r of the main run. The corners of one replicate start from the same random streams (common random
+numbers: the report takes each replicate's shift out of the error), but only partly share them: with the rests off
+or another stroke rate the operator draws fewer or other numbers, and every draw after those differs, so corners
+that differ in ``rests`` or ``contact_speed`` see other noise. The effects stay unbiased; they are just less
+sharpened by the common numbers than a full sharing would make them. ``contact_speed`` keeps ``sim.contact_s``: a
+slower stroke gives fewer strokes in the same contact set (and another force range).
 
 Each corner keeps, per method column (unfiltered and after the SMA of ``filter.k``) and axis, the RMSE against the
 F/T sensor, the contact set's force range and each column's largest |error| on x: what Table II and claims 1–4 are
@@ -72,7 +76,8 @@ def corner_params(params: Params, lv: dict) -> Params:
     """``params`` with a corner's levels of the factors that params carry: the training budget and the rests."""
     p = params
     if lv["epochs_x"] != 1.0:
-        p = dataclasses.replace(p, lstm=dataclasses.replace(p.lstm, epochs=int(round(p.lstm.epochs * lv["epochs_x"]))))
+        epochs = max(1, int(round(p.lstm.epochs * lv["epochs_x"])))  # at least one
+        p = dataclasses.replace(p, lstm=dataclasses.replace(p.lstm, epochs=epochs))
     if lv["rests"] != params.world.teleop.rest:
         teleop = dataclasses.replace(p.world.teleop, rest=bool(lv["rests"]),
                                      contact_hold=bool(lv["rests"]) and p.world.teleop.contact_hold)

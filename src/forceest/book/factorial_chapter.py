@@ -29,14 +29,15 @@ class FactorialChapter:
                     f"main runs' data and training; `params/factorial.yaml` runs two replicates of the default "
                     f"run (`cp params/factorial.yaml params.yaml && make repro`), and this section then shows the "
                     f"effects, their intervals and the conclusion computed from them.")
-        base = self._tab("factorial_base")
+        base = self._tab("factorial_base")  # the report refuses a base corner that is not the main run
         cells = self._tab("factorial_cells")
         gap = float(base["difference"].abs().max())
         same = "equal to" if gap == 0 else f"within {gap:.2g} N of"
-        return (f"**{fp.replicates} replicate(s) of the 32 corners** ({len(cells['robot'].unique())} arms, "
-                f"{len(cells) // 4} corner runs in all), replicate r under seed + 1000·r. Corner 0 of replicate 0 "
-                f"has every factor at the main run's level: its Table II Ave cells are **{same}** the main run's "
-                f"(`factorial_base.csv`, {len(base)} cells), so the effects below are measured from the main run.")
+        runs = len(cells[["corner", "replicate"]].drop_duplicates())
+        return (f"**{fp.replicates} replicates of the 32 corners**: {runs} corner runs, each of both arms, "
+                f"replicate r under seed + 1000·r. Corner 0 of replicate 0 has every factor at the main run's level: "
+                f"its Table II Ave cells are **{same}** the main run's (`factorial_base.csv`, {len(base)} cells), so "
+                f"the effects below are measured from the main run.")
 
     def factorial_cells_md(self) -> str:
         """Per Table II Ave cell: how many terms move it and the largest, as × the RMSE with 95 % intervals."""
@@ -79,10 +80,12 @@ class FactorialChapter:
                  for r in moving[moving["order"] == 2].itertuples()]
         flips = [f"`{r.term}`: {r.verdicts_changed}" for r in t.itertuples()
                  if isinstance(r.verdicts_changed, str) and r.verdicts_changed]
-        lines = [f"Main effects that move Table II (interval excluding 1): {', '.join(mains) or 'none'}.",
+        lines = [f"Main effects that move Table II (Holm-adjusted p < 0.05; × the RMSE over the cells they move): "
+                 f"{', '.join(mains) or 'none'}.",
                  f"Two-factor interactions that move it: {', '.join(inter) or 'none'}"
-                 + (" — the factors do not act alone." if inter else " — at this resolution the factors act "
-                    "additively on log RMSE."),
-                 "Claims whose verdict one factor's level decides (share of runs holding at the main run's level → "
-                 f"the other): {'; '.join(flips) or 'none'}."]
+                 + (" — these factors do not act alone." if inter else " — no interaction is detected at this "
+                    "design's power (which is not evidence that there is none)."),
+                 "Claims whose verdict a factor's level changes (held in at least half of the runs at one level and "
+                 "in at most a quarter at the other; share of runs holding at the main run's level → at the other): "
+                 f"{'; '.join(flips) or 'none'}."]
         return "\n\n".join(f"- {x}" for x in lines)

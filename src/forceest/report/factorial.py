@@ -4,13 +4,16 @@ Per response — the log of a Table II Ave cell (robot × method, scored as Tabl
 (claims 1–4, computed from the corner's cells exactly as :func:`forceest.report.claims.rmse_claims` computes them
 from a contact set) — one least-squares fit over every corner and replicate of the model
 
-    y = b0 + Σ_i b_i x_i + Σ_{i<j} b_ij x_i x_j,   x = ±1 (−1: the main run's level),
+    y = b0 + Σ_i b_i x_i + Σ_{i<j} b_ij x_i x_j + Σ_r c_r [replicate = r],   x = ±1 (−1: the main run's level),
 
-22 terms. An effect is 2·b: the change of y when the factor goes from the main run's level to the other (for an
-interaction: half the difference between one factor's effect at the other's two levels, doubled). On log RMSE, exp
-of an effect is the factor by which the RMSE is multiplied. The residual (32·R − 22 degrees of freedom: the pure
-replicate error and the ten aliased three-factor interactions, taken as noise) gives each effect's standard error
-2·σ/√n and its 95 % t interval; an effect "moves" a response when its interval excludes 0.
+22 terms and one shift per replicate after the first (a replicate's corners share its seed, so its own offset is
+taken out of the error rather than left in it). An effect is 2·b: the change of y when the factor goes from the
+main run's level to the other (for an interaction: how much one factor's effect changes between the other's two
+levels, halved). On log RMSE, exp of an effect is the factor by which the RMSE is multiplied. The residual
+(32·R − 21 − R degrees of freedom: the replicates' own scatter and the ten three-factor interactions each
+aliased with another, taken as noise) gives each effect's standard error 2·σ/√n, its 95 % t interval and a p
+value; over the 21 terms of one response the p values are Holm-adjusted, and a term "moves" a response when its
+adjusted p is below 0.05 (so the chance that any of a response's 21 null terms is called moving is ≤ 5 %).
 """
 
 from __future__ import annotations
@@ -35,28 +38,53 @@ def term_name(term: tuple) -> str:
     return " × ".join(term)
 
 
-def model_matrix(codes: np.ndarray) -> np.ndarray:
-    """(n, 22): the intercept, six main-effect columns, fifteen two-factor products (codes in FACTORS order)."""
+def model_matrix(codes: np.ndarray, block=None) -> np.ndarray:
+    """(n, 22 + R − 1): the intercept, six main-effect columns, fifteen two-factor products (codes in FACTORS
+    order) and, with ``block`` (each run's replicate), one indicator per replicate after the first."""
     idx = {f: i for i, f in enumerate(FACTORS)}
     cols = [np.ones(len(codes))] + [np.prod(codes[:, [idx[f] for f in t]], axis=1) for t in TERMS]
+    if block is not None:
+        block = np.asarray(block)
+        cols += [(block == b).astype(float) for b in np.unique(block)[1:]]
     return np.column_stack(cols).astype(float)
 
 
-def effects(codes: np.ndarray, y: np.ndarray) -> pd.DataFrame:
-    """Every term's effect (2·b) with its standard error and 95 % t interval, from an OLS fit (see the module)."""
-    x = model_matrix(np.asarray(codes, dtype=float))
+def effects(codes: np.ndarray, y: np.ndarray, block=None) -> pd.DataFrame:
+    """Every term's effect (2·b) with its standard error, 95 % t interval and Holm-adjusted p value over the 21
+    terms, from one OLS fit (see the module); ``moves``: the Holm-adjusted p is below 0.05. A response the factors
+    determine exactly (no residual) gets no interval: its terms move it when their effect is not zero."""
+    x = model_matrix(np.asarray(codes, dtype=float), block)
     y = np.asarray(y, dtype=float)
+    if not np.isfinite(y).all():
+        raise ValueError(f"factorial: {int((~np.isfinite(y)).sum())} of {len(y)} responses are not finite")
     beta, *_ = np.linalg.lstsq(x, y, rcond=None)
     dof = len(y) - x.shape[1]
     if dof < 1:
         raise ValueError(f"factorial: {len(y)} runs cannot fit {x.shape[1]} terms with a residual")
+    k = len(TERMS)
+    b = beta[1:k + 1]
     sigma2 = float(np.sum((y - x @ beta) ** 2) / dof)
-    se = 2 * np.sqrt(sigma2 * np.diag(np.linalg.inv(x.T @ x)))
+    scale = max(1.0, float(np.max(np.abs(y))))
+    if sigma2 <= (1e-12 * scale) ** 2:  # exact: rounding would decide the intervals
+        se, p = np.zeros(k), np.where(np.abs(2 * b) > 1e-9 * scale, 0.0, 1.0)
+    else:
+        se = 2 * np.sqrt(sigma2 * np.diag(np.linalg.inv(x.T @ x))[1:k + 1])
+        p = 2 * stats.t.sf(np.abs(2 * b) / se, dof)
     t = float(stats.t.ppf(0.975, dof))
-    rows = [{"term": term_name(term), "order": len(term), "effect": 2 * b, "se": s, "low": 2 * b - t * s,
-             "high": 2 * b + t * s, "dof": dof} for term, b, s in zip(TERMS, beta[1:], se[1:], strict=True)]
-    out = pd.DataFrame(rows)
-    out["moves"] = (out["low"] > 0) | (out["high"] < 0)
+    out = pd.DataFrame({"term": [term_name(term) for term in TERMS], "order": [len(term) for term in TERMS],
+                        "effect": 2 * b, "se": se, "low": 2 * b - t * se, "high": 2 * b + t * se, "dof": dof,
+                        "p": p, "p_holm": holm(p)})
+    out["moves"] = out["p_holm"] < 0.05
+    return out
+
+
+def holm(p: np.ndarray) -> np.ndarray:
+    """Holm's step-down adjustment of the p values of one response's terms (family-wise error ≤ the level)."""
+    p = np.asarray(p, dtype=float)
+    order = np.argsort(p)
+    adj = np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order])
+    out = np.empty_like(p)
+    out[order] = np.minimum(adj, 1.0)
     return out
 
 
@@ -125,23 +153,33 @@ def claims_table(cells: dict[str, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _finite(g: pd.DataFrame, col: str, what: str) -> None:
+    bad = g[~np.isfinite(g[col].astype(float))]
+    if len(bad):
+        r = bad.iloc[0]
+        raise ValueError(f"results/factorial: {what}: no finite value at corner {int(r['corner'])}, replicate "
+                         f"{int(r['replicate'])} (a method column missing from the corner's cells?)")
+
+
 def effects_table(t2: pd.DataFrame, claims: pd.DataFrame) -> pd.DataFrame:
     """Every term's effect on every response: the log of each Table II Ave cell (``ratio``: × the RMSE, with its
     interval) and each claim's value (in the claim's unit)."""
     parts = []
     for (robot, method), g in t2.groupby(["robot", "method"], sort=False):
-        e = effects(g[list(FACTORS)].to_numpy(), np.log(g["rmse"].to_numpy()))
+        _finite(g, "rmse", f"{robot} {method}")
+        e = effects(g[list(FACTORS)].to_numpy(), np.log(g["rmse"].to_numpy()), g["replicate"].to_numpy())
         e.insert(0, "response", f"{robot} {method}")
         e.insert(1, "kind", "table2")
         e["ratio"], e["ratio_low"], e["ratio_high"] = np.exp(e["effect"]), np.exp(e["low"]), np.exp(e["high"])
         parts.append(e)
     for cid, g in claims.groupby("claim", sort=False):
-        e = effects(g[list(FACTORS)].to_numpy(), g["value"].to_numpy())
+        _finite(g, "value", f"claim {cid}")
+        e = effects(g[list(FACTORS)].to_numpy(), g["value"].to_numpy(), g["replicate"].to_numpy())
         e.insert(0, "response", cid)
         e.insert(1, "kind", "claim")
         parts.append(e)
-    cols = ["response", "kind", "term", "order", "effect", "se", "low", "high", "dof", "moves", "ratio",
-            "ratio_low", "ratio_high"]
+    cols = ["response", "kind", "term", "order", "effect", "se", "low", "high", "dof", "p", "p_holm", "moves",
+            "ratio", "ratio_low", "ratio_high"]
     return pd.concat(parts, ignore_index=True).reindex(columns=cols) if parts else pd.DataFrame(columns=cols)
 
 
@@ -155,7 +193,15 @@ def base_check(t2: pd.DataFrame, table2: pd.DataFrame) -> pd.DataFrame:
         main = float(tab.loc[f"Ave {paper.robot_tag(r['robot'])}", r["method"]])
         rows.append({"robot": r["robot"], "method": r["method"], "corner0": float(r["rmse"]), "main_run": main,
                      "difference": float(r["rmse"]) - main})
-    return pd.DataFrame(rows, columns=["robot", "method", "corner0", "main_run", "difference"])
+    out = pd.DataFrame(rows, columns=["robot", "method", "corner0", "main_run", "difference"])
+    off = out[~(out["difference"].abs() <= 1e-9)]
+    if len(off):
+        r = off.iloc[0]
+        raise ValueError(f"results/factorial: corner 0 of replicate 0 is not the main run: {r['robot']} "
+                         f"{r['method']} {float(r['corner0'])!r} N against Table II's {float(r['main_run'])!r} N "
+                         "(the design's base point must be the main run: were the factorial cells made with other "
+                         "params?)")
+    return out
 
 
 def _shown(row) -> str:
