@@ -63,8 +63,8 @@ def test_the_effects_recover_a_known_model_and_its_interaction_with_intervals(re
     e = R.effects(d, y, block).set_index("term")
     assert e["dof"].iloc[0] == 32 * replicates - 22 - (replicates - 1)  # one shift per replicate after the first
     assert e.loc["friction", "low"] <= 0.8 <= e.loc["friction", "high"]
-    assert e.loc["rests × epochs_x", "low"] <= -0.4 <= e.loc["rests × epochs_x", "high"]
-    assert e.loc["friction", "moves"] and e.loc["rests × epochs_x", "moves"]
+    assert e.loc["rests:epochs_x", "low"] <= -0.4 <= e.loc["rests:epochs_x", "high"]
+    assert e.loc["friction", "moves"] and e.loc["rests:epochs_x", "moves"]
     assert (e["high"] - e["low"]).max() < 0.1  # the replicates' shifts (SD 0.1) are not in the error
 
 
@@ -79,7 +79,7 @@ def test_without_the_replicate_shift_the_seed_would_widen_every_interval():
 def test_the_intervals_cover_the_true_effects_95_times_in_100(replicates):
     """Over 300 synthetic designs, each of the 21 intervals covers its true effect (0.8, −0.4 or 0) at close to
     the nominal 95 %: the residual's degrees of freedom are counted right."""
-    truth = {"friction": 0.8, "rests × epochs_x": -0.4}
+    truth = {"friction": 0.8, "rests:epochs_x": -0.4}
     covered, any_false = [], []
     for seed in range(300):
         e = R.effects(*_synthetic(replicates, seed))
@@ -149,13 +149,13 @@ def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
     claims = t["factorial_claims"]
     assert len(claims) == 64 * len(R.RULES) and claims.query("claim == '1a_classic'")["holds"].all()
     con = t["factorial_conclusion"].set_index("response")
-    assert con.loc["classic lstm", "largest"].startswith("friction ×2.2")
+    assert con.loc["classic lstm", "largest"].startswith("`friction` ×2.2")
     assert con.loc["1a_si", "holds_runs"] == 64 and con.loc["1a_si", "base_runs"] == 2
     assert len(t["factorial_base"]) == 8 and (t["factorial_base"]["difference"] == 0).all()
     terms = t["factorial_terms"].set_index("term")
-    assert terms.loc["friction", "cells_moved"] == 8 and terms.loc["rests × epochs_x", "cells_moved"] == 8
+    assert terms.loc["friction", "cells_moved"] == 8 and terms.loc["rests:epochs_x", "cells_moved"] == 8
     assert terms.loc["friction", "ratio_min"] == pytest.approx(np.exp(0.8), rel=0.05)
-    false_alarms = terms.drop(["friction", "rests × epochs_x"])
+    false_alarms = terms.drop(["friction", "rests:epochs_x"])
     assert (false_alarms["cells_moved"] > 0).sum() <= 3  # of 19 null terms at 5 % each (one draw moves all 8 cells)
 
 

@@ -24,10 +24,12 @@ class FactorialChapter:
         if not self.factorial_run():
             why = ("a lab's own recordings have no simulated corners" if self.params.data.source != "sim"
                    else "`factorial.replicates: 0` in this build's `params.yaml`")
-            return (f"**Not run in this build** ({why}). Each of the 32 corners is a main run of both arms (new "
-                    f"recordings at the corner's levels, every estimator refitted), so one replicate costs about 32 "
-                    f"main runs' data and training; `params/factorial.yaml` runs two replicates of the default "
-                    f"run (`cp params/factorial.yaml params.yaml && make repro`), and this section then shows the "
+            return (f"**Not run in this build** ({why}): no effect is shown. Each of the 32 corners is a main run "
+                    f"of both arms (new recordings at the corner's levels, every estimator refitted), so one "
+                    f"replicate costs about 32 main runs' data and training; `params/factorial.yaml` runs two "
+                    f"replicates of the default run, about 4.6 h more than the default on 2 CPU cores (README, "
+                    f"Variants): `cp params/factorial.yaml params.yaml && make repro` (the copy replaces the "
+                    f"committed `params.yaml`: `git checkout params.yaml` restores it). This section then shows the "
                     f"effects, their intervals and the conclusion computed from them.")
         base = self._tab("factorial_base")  # the report refuses a base corner that is not the main run
         cells = self._tab("factorial_cells")
@@ -52,18 +54,19 @@ class FactorialChapter:
         return _md(df)
 
     def factorial_claims_md(self) -> str:
-        """Per claim: in how many corner runs it holds, at the base corner, and what moves its value most."""
+        """Per claim: in how many corner runs it holds, at the main run's corner, and what moves its value most."""
         con = self._tab("factorial_conclusion")
         con = con[con["kind"] == "claim"]
         if con.empty:
             return ""
-        df = pd.DataFrame({"claim": con["response"],
+        df = pd.DataFrame({"claim": con["response"], "unit": con["unit"],
                            "holds in (corner runs)": [f"{h:.0f} of {n:.0f}" for h, n in zip(con["holds_runs"],
                                                                                           con["runs"], strict=True)],
                            "corners where every replicate holds": [f"{c:.0f} of 32" for c in con["holds_corners"]],
-                           "at the base corner": [f"{h:.0f} of {n:.0f}" for h, n in zip(con["base_holds"],
-                                                                                      con["base_runs"], strict=True)],
-                           "largest effects on its value (95 % interval)": con["largest"]})
+                           "main run's corner: replicates holding": [
+                               f"{h:.0f} of {n:.0f}" for h, n in zip(con["base_holds"], con["base_runs"], strict=True)],
+                           "terms that move it": con["moving_terms"],
+                           "largest (additive change in the claim's value, 95 % interval)": con["largest"]})
         return _md(df)
 
     def factorial_conclusion(self) -> str:
@@ -74,18 +77,27 @@ class FactorialChapter:
         t = self._tab("factorial_terms")
         moving = t[t["cells_moved"] > 0].sort_values(["cells_moved", "ratio_max"], ascending=False)
         n = int(t["cells"].max())
-        mains = [f"`{r.term}` ({r.cells_moved} of {n} cells, ×{r.ratio_min:.2f}–{r.ratio_max:.2f})"
-                 for r in moving[moving["order"] == 1].itertuples()]
-        inter = [f"`{r.term}` ({r.cells_moved} of {n}, ×{r.ratio_min:.2f}–{r.ratio_max:.2f})"
-                 for r in moving[moving["order"] == 2].itertuples()]
+
+        def reach(r) -> str:
+            lo, hi = f"×{r.ratio_min:.2f}", f"×{r.ratio_max:.2f}"
+            return f"`{r.term}` ({r.cells_moved} of {n} cells, {lo if lo == hi else lo + '–' + hi[1:]})"
+
+        mains = [reach(r) for r in moving[moving["order"] == 1].itertuples()]
+        inter = [reach(r) for r in moving[moving["order"] == 2].itertuples()]
+        still = [f"`{r.term}`" for r in t[(t["order"] == 1) & (t["cells_moved"] == 0)].itertuples()]
         flips = [f"`{r.term}`: {r.verdicts_changed}" for r in t.itertuples()
                  if isinstance(r.verdicts_changed, str) and r.verdicts_changed]
+        con = self._tab("factorial_conclusion").dropna(subset=["runs"])
+        most = con.loc[(con["holds_runs"] / con["runs"]).idxmax()] if len(con) else None
         lines = [f"Main effects that move Table II (Holm-adjusted p < 0.05; × the RMSE over the cells they move): "
-                 f"{', '.join(mains) or 'none'}.",
+                 f"{', '.join(mains) or 'none'}; moving no cell: {', '.join(still) or 'none'}.",
                  f"Two-factor interactions that move it: {', '.join(inter) or 'none'}"
                  + (" — these factors do not act alone." if inter else " — no interaction is detected at this "
                     "design's power (which is not evidence that there is none)."),
                  "Claims whose verdict a factor's level changes (held in at least half of the runs at one level and "
                  "in at most a quarter at the other; share of runs holding at the main run's level → at the other): "
-                 f"{'; '.join(flips) or 'none'}."]
+                 + ("; ".join(flips) if flips else "none") + ("." if most is None else
+                                                             f" (the claim held most often, {most['response']}, holds "
+                                                             f"in {most['holds_runs']:.0f} of {most['runs']:.0f} "
+                                                             "corner runs).")]
         return "\n\n".join(f"- {x}" for x in lines)

@@ -35,7 +35,8 @@ CELL_METHODS = (*BASELINES, "lstm")
 
 
 def term_name(term: tuple) -> str:
-    return " × ".join(term)
+    """A term as the model formula writes it: ``friction`` or ``rests:contact_speed``."""
+    return ":".join(term)
 
 
 def model_matrix(codes: np.ndarray, block=None) -> np.ndarray:
@@ -204,10 +205,16 @@ def base_check(t2: pd.DataFrame, table2: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+#: the unit of a claim's value, by its tolerance rule (an effect on it is an additive change in that unit)
+UNIT = {"1a": "N", "1b": "N", "2a": "ratio", "2b_cls": "% of range", "2b_si": "% of range", "3a": "ratio", "3b": "N",
+        "4": "% points"}
+
+
 def _shown(row) -> str:
+    """One moving term: on a Table II cell × the RMSE, on a claim the additive change (95 % intervals)."""
     if row["kind"] == "table2":
-        return f"{row['term']} ×{row['ratio']:.2f} [{row['ratio_low']:.2f}, {row['ratio_high']:.2f}]"
-    return f"{row['term']} {row['effect']:+.3g} [{row['low']:+.3g}, {row['high']:+.3g}]"
+        return f"`{row['term']}` ×{row['ratio']:.2f} [{row['ratio_low']:.2f}, {row['ratio_high']:.2f}]"
+    return (f"`{row['term']}` {row['effect']:+.3g} [{row['low']:+.3g}, {row['high']:+.3g}]").replace("-", "−")
 
 
 def conclusion(eff: pd.DataFrame, claims: pd.DataFrame, top: int = 3) -> pd.DataFrame:
@@ -221,11 +228,11 @@ def conclusion(eff: pd.DataFrame, claims: pd.DataFrame, top: int = 3) -> pd.Data
                "largest": "; ".join(_shown(r) for _, r in moving.head(top).iterrows()) or "none"}
         c = claims[claims["claim"] == response]
         if len(c):
-            row.update(runs=int(len(c)), holds_runs=int(c["holds"].sum()),
+            row.update(unit=UNIT[RULES[response][0]], runs=int(len(c)), holds_runs=int(c["holds"].sum()),
                        base_holds=int(c[c["corner"] == 0]["holds"].sum()), base_runs=int((c["corner"] == 0).sum()),
                        holds_corners=int(c.groupby("corner")["holds"].all().sum()))
         rows.append(row)
-    cols = ["response", "kind", "moving_terms", "moving_interactions", "largest", "runs", "holds_runs",
+    cols = ["response", "kind", "moving_terms", "moving_interactions", "largest", "unit", "runs", "holds_runs",
             "holds_corners", "base_holds", "base_runs"]
     return pd.DataFrame(rows, columns=cols)
 
