@@ -89,7 +89,7 @@ def holm(p: np.ndarray) -> np.ndarray:
     return out
 
 
-def _ave(c: pd.DataFrame, robot: str, col: str) -> float:
+def _ave(c: pd.DataFrame, col: str) -> float:
     r = c[(c["quantity"] == "rmse") & (c["column"] == col)]
     return float(r["value"].mean()) if len(r) == len(AXES) else np.nan
 
@@ -101,14 +101,14 @@ def table2_cells(cells: dict[str, pd.DataFrame]) -> pd.DataFrame:
         for (corner, rep), g in c.groupby(["corner", "replicate"], sort=True):
             for m in CELL_METHODS:
                 rows.append({"robot": robot, "corner": int(corner), "replicate": int(rep), "method": m,
-                             "rmse": _ave(g, robot, protocol_column(robot, m)),
+                             "rmse": _ave(g, protocol_column(robot, m)),
                              **{f: int(g[f].iloc[0]) for f in FACTORS}})
     return pd.DataFrame(rows)
 
 
 def claim_values(cells: dict[str, pd.DataFrame]) -> dict[str, float]:
     """Ours of claims 1–4 at one corner and replicate (``cells``: robot → that run's rows), as rmse_claims."""
-    ave = {r: {m: _ave(c, r, protocol_column(r, m)) for m in CELL_METHODS} for r, c in cells.items()}
+    ave = {r: {m: _ave(c, protocol_column(r, m)) for m in CELL_METHODS} for r, c in cells.items()}
     out: dict[str, float] = {}
     for r, a in ave.items():
         out[f"1a_{r}"] = min(a[m] for m in BASELINES) - a["lstm"]
