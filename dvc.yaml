@@ -77,6 +77,7 @@ stages:
       - notebooks/01_data.ipynb
       - src/forceest/__init__.py
       - src/forceest/calibration.json
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data
       - src/forceest/errors.py
@@ -314,6 +315,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/sensitivity.py
+      - src/forceest/analysis/workers.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
@@ -455,6 +457,7 @@ stages:
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/curve.py
       - src/forceest/analysis/transfer.py
+      - src/forceest/analysis/workers.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
@@ -550,6 +553,7 @@ stages:
       - src/forceest/analysis/ablation.py
       - src/forceest/analysis/replicates.py
       - src/forceest/analysis/transient.py
+      - src/forceest/analysis/workers.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
@@ -601,6 +605,7 @@ stages:
       - src/forceest/analysis/factorial.py
       - src/forceest/analysis/replicates.py
       - src/forceest/analysis/transient.py
+      - src/forceest/analysis/workers.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
       - src/forceest/config.py
@@ -650,6 +655,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -732,6 +738,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -790,6 +797,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -851,6 +859,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -911,6 +920,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -971,6 +981,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1032,6 +1043,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1093,6 +1105,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1151,6 +1164,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1209,6 +1223,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1268,6 +1283,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1326,6 +1342,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -1385,6 +1402,7 @@ stages:
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity.py
     - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py

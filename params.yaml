@@ -33,7 +33,7 @@ lstm:
   val_every: 5
   patience: 4
   plateau_patience: 2
-  threads: 2
+  threads: 2              # CPU cores: a fit's joints, or a study's units (seeds, levels, points), one per core
   precision: fp32        # or bf16 autocast (see the benchmark: no gain at 8 windows per batch)
 baselines:
   bias_velocity_threshold: 0.0   # 0: near-static = all |qd_j| < bias_noise_multiple x velocity-noise std

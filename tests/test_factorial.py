@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -116,7 +118,8 @@ def test_too_few_runs_for_the_model_are_refused():
 
 def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
     """write → read → the report's tables, with each corner's cells from a known model (no simulation)."""
-    p = dataclasses.replace(Params(), factorial=dataclasses.replace(Params().factorial, replicates=2))
+    p = dataclasses.replace(Params(), factorial=dataclasses.replace(Params().factorial, replicates=2),
+                            lstm=dataclasses.replace(Params().lstm, threads=1))  # one core: no worker process
     d, y, _ = _synthetic(2)
 
     def fake(params, robot, corner, replicate, timings=None):
@@ -180,21 +183,21 @@ def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch
         raise RuntimeError("stop")
 
     monkeypatch.setattr(sim, "simulate", fake_simulate)
-    p = Params()
+    p = dataclasses.replace(Params(), lstm=dataclasses.replace(Params().lstm, threads=1))  # in this process
     with pytest.raises(RuntimeError, match="stop"):
         F.run_corner(p, "si", 31, 1)
-    arm, kind, teleop, speed = seen[0]
-    assert kind == "freespace" and not teleop.rest and not teleop.contact_hold
+    arm, kind, teleop, speed = seen[0]  # the contact set first (the longest recording: see replicates._simulated)
+    assert kind == "contact" and speed == 0.25 and not teleop.rest and not teleop.contact_hold
     from forceest.robots import PSM
 
     base = PSM.from_name("si", p.world).spec
     assert np.allclose(arm.spec.coulomb[:3], 2 * np.asarray(base.coulomb[:3]))
     assert np.allclose(arm.spec.sense_noise, 2 * np.asarray(base.sense_noise))
     seen.clear()
-    monkeypatch.setattr(replicates, "KINDS", ("contact",) * 4)  # record the contact set first
+    monkeypatch.setattr(replicates, "KINDS", ("freespace",) * 4)  # free space only: its stroke rate is the main's
     with pytest.raises(RuntimeError, match="stop"):
         F.run_corner(p, "si", 31, 1)
-    assert seen[0][1] == "contact" and seen[0][3] == 0.25
+    assert seen[0][1] == "freespace" and seen[0][3] == 1.0 and not seen[0][2].rest
 
     budgets = []
 
@@ -206,6 +209,17 @@ def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch
     with pytest.raises(RuntimeError, match="stop"):
         F.run_corner(p, "si", 31, 1)
     assert budgets == [(15, 1000, 0.25, False)]
+
+
+def test_the_units_of_a_study_share_the_cores_and_give_the_numbers_of_one_at_a_time():
+    """Two jobs on two cores: a process each, every fit on one core; one job: the fits get both; a GPU: one at a
+    time. And the jobs' results come back in order, whichever process finished first."""
+    from forceest.compute import process_map, split_cores
+
+    assert split_cores(2, 2) == (2, 1) and split_cores(6, 2) == (2, 1) and split_cores(1, 2) == (1, 2)
+    assert split_cores(2, 4) == (2, 2) and split_cores(3, 1) == (1, 1) and split_cores(4, 2, gpu=True) == (1, 2)
+    assert process_map(divmod, [7, 9, 11], [2, 4, 3], workers=2) == [(3, 1), (2, 1), (3, 2)]
+    assert process_map(divmod, [], [], workers=2) == []
 
 
 def test_no_replicate_writes_the_design_with_no_row_and_the_report_has_empty_tables(tmp_path):
@@ -237,3 +251,21 @@ def test_the_variant_runs_two_replicates_of_the_default_run():
     default, variant = load_params("params.yaml"), load_params("params/factorial.yaml")
     assert default.factorial.replicates == 0 and variant.factorial.replicates == 2
     assert dataclasses.replace(variant, factorial=default.factorial, variant=default.variant) == default
+
+
+def test_a_study_worker_with_an_lstm_pool_of_its_own_exits(tmp_path):
+    """A unit's fits start a pool of pinned workers inside the unit's process; when the unit's process exits, the
+    pool is closed first (before, multiprocessing joined the pool's idle workers at exit and the stage hung)."""
+    script = tmp_path / "units.py"
+    script.write_text(
+        "def job(x):\n"
+        "    from forceest.estimators.lstm import _pool\n"
+        "    return _pool(1).submit(abs, -x).result()\n\n"
+        "if __name__ == '__main__':\n"
+        "    import sys\n"
+        f"    sys.path.insert(0, {str(tmp_path)!r})\n"
+        "    from forceest.compute import process_map\n"
+        "    from units import job\n"
+        "    print(process_map(job, [3, 4, 5], workers=2))\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0 and r.stdout.strip() == "[3, 4, 5]", r.stderr[-2000:]

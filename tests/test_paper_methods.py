@@ -195,3 +195,34 @@ def test_bias_on_exactly_still_encoders():
     est = BiasCompensation().fit(rec)
     assert est.n_still_ >= 2500 and not any("no near-static" in w for w in est.warnings_)
     np.testing.assert_allclose(est.bias_, offset, atol=1e-9)
+
+
+def test_the_sweep_shares_the_base_fit_in_one_unit_and_gives_the_rows_of_one_level_at_a_time(monkeypatch):
+    """The sensitivity sweep's levels split into units (the base fit's levels together, every other level alone):
+    each level is run once, in the unit its fit says, and the rows are the serial loop's, in its order."""
+    import dataclasses
+
+    from forceest.analysis import sensitivity as SE
+    from forceest.config import Params
+
+    base = Params()
+    p = dataclasses.replace(base, lstm=dataclasses.replace(base.lstm, threads=1))  # one core: in this process
+    units = []
+
+    def fake_levels(params, robot, levels):
+        units.append(list(levels))
+        return {fl: ([{"method": "lstm", "axis": "Ave", "rmse": fl[1], "contact_speed_rad_s": 0.1}], 0.0)
+                for fl in levels}
+
+    monkeypatch.setattr(SE, "_levels", fake_levels)
+    rows = SE.run(p, "si")
+    serial = [(f, float(lv)) for f, (_, robots, _) in SE.FACTORS.items() if "si" in robots
+              for lv in getattr(p.sensitivity, f)]
+    assert list(zip(rows["factor"], rows["level"], strict=True)) == serial
+    assert sorted(fl for u in units for fl in u) == sorted(serial)  # each level once
+    shared = units[0]
+    sp = p.sensitivity
+    assert ("contact_speed", 4.0) in shared and ("ft_calibration_deg", 2.0) in shared
+    assert ("freespace_min", sp.freespace_s / 60.0) in shared and ("epochs_x", 1.0) in shared
+    assert all(len(u) == 1 and not SE._uses_base_fit(sp, *u[0]) for u in units[1:])
+    assert units[1] == [("epochs_x", 4.0)]  # the largest own fit starts first

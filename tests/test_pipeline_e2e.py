@@ -384,7 +384,7 @@ def test_a_figure_is_remade_alone_by_its_reproduce_command(smoke_repo):
 def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
     params = smoke_repo / "params.yaml"
     table2 = smoke_repo / "results" / "tables" / "table2_benchmark.csv"
-    before = table2.read_text()
+    before, lock = table2.read_text(), (smoke_repo / "dvc.lock").read_bytes()
     text = params.read_text()
     params.write_text(re.sub(r"filter: \{k: 30\}", "filter: {k: 10}", text))
     try:
@@ -402,9 +402,13 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
                        "fig4_methods", "fig8_sensitivity", "fig10_transfer", "fig11_curve", "fig12_anatomy",
                        "book"}, ran
         assert table2.read_text() != before  # k changed the NN column
-    finally:
-        _run(["dvc", "repro"], smoke_repo)  # back to k = 30 whatever failed: the later tests read this workspace
-    assert table2.read_text() == before  # same params and seed → the same table, byte for byte
+    finally:  # back to k = 30 whatever failed (the later tests read this workspace): the k = 30 lock and its
+        # outputs from the cache, not a second run of the same stages (the fixture's two runs show they repeat)
+        (smoke_repo / "dvc.lock").write_bytes(lock)
+        _run(["dvc", "checkout", "--force"], smoke_repo)
+        _run(["dvc", "repro", "--force", "--single-item", "book"], smoke_repo)  # its HTML is not an output
+    assert table2.read_text() == before
+    assert _stages_listed(_run(["dvc", "status"], smoke_repo)) <= {"params"}  # every output is k = 30's again
 
 
 def test_queued_experiments_run_on_two_workers_each_with_its_own_parameter_and_result(smoke_repo):

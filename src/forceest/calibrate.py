@@ -182,9 +182,12 @@ def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
     from scipy import stats
 
     from forceest import paper
+    from forceest.compute import process_map
 
-    budget = C.Budget(**record["budget"])
-    measured = [C.measure(loop_params(params), params.world, s, budget) for s in seeds]
+    budget, seeds = C.Budget(**record["budget"]), list(seeds)
+    n = len(seeds)  # a seed per process: each seed's numbers are its own, the same in any process
+    measured = process_map(C.measure, [loop_params(params)] * n, [params.world] * n, seeds, [budget] * n,
+                           workers=params.lstm.threads)
     res = C.residuals(measured)
     rows = []
     for name, r in res.items():

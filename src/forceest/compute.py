@@ -55,3 +55,32 @@ def pin_process(values: dict[str, str]) -> None:
 
     signal.signal(signal.SIGINT, _quit)
     os.environ.update(values)
+
+
+def process_map(fn, *iterables, workers: int | None = None) -> list:
+    """``list(map(fn, *iterables))`` over up to ``workers`` spawned processes (default: one per CPU), results in
+    order; in this process when one job or one CPU leaves nothing to share. For the simulator's and the
+    calibration's numpy work, which seeds its own random numbers per job: the same numbers in any process, the
+    stage's second core busy instead of idle. ``fn`` must be a module-level function (a worker imports it)."""
+    jobs = list(zip(*iterables, strict=True))
+    n = min(len(jobs), workers or os.cpu_count() or 1)
+    if n <= 1:
+        return [fn(*job) for job in jobs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=pin_process,
+                             initargs=({},)) as pool:
+        return list(pool.map(fn, *zip(*jobs, strict=True)))
+
+
+def split_cores(jobs: int, cores: int, gpu: bool = False) -> tuple[int, int]:
+    """(processes, cores each) for a study's ``jobs`` independent units (seeds, levels, points) given ``cores``
+    (``lstm.threads``): one unit per core while every core has one, its LSTM fits on that core alone, so no core
+    waits on another's single-core work (simulation, estimation) or on a joint that trains longer; else the fits
+    get the cores. An LSTM's numbers do not depend on how many processes train it (each joint trains on one
+    pinned thread), so the split changes the time, not a byte. On a GPU: one unit at a time (the GPU is shared)."""
+    if gpu or jobs <= 1 or cores <= 1:
+        return 1, max(1, cores)
+    outer = min(jobs, cores)
+    return outer, max(1, cores // outer)

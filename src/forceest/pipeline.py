@@ -27,6 +27,8 @@ from forceest.names import kind as arm_kind
 # that use it: importing this module loads only what every stage needs, so a stage's declared code in
 # dvc.yaml (tests/test_stage_deps.py) is what it really runs.
 KINDS_FOR_PIPELINE = ("freespace", "contact", "transient", "pid_step")
+#: the order the data stage hands them to its processes (contact takes 2.4x free space's time at the defaults)
+_LONGEST_FIRST = ("contact", "freespace", "transient", "pid_step")
 
 
 # --- simulate / ingest ------------------------------------------------------------------------
@@ -50,7 +52,12 @@ def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[P
     if robot != arm_kind(robot):
         raise S.RecordingError("params.yaml", "robots", f"an arm kind with data.source: sim, got the unit {robot!r} "
                                "(units of one kind are a lab's recordings: data.source: files)")
-    return [_record(params, robot, kind, Path(root)) for kind in KINDS_FOR_PIPELINE]
+    from forceest.compute import process_map
+
+    kinds = sorted(KINDS_FOR_PIPELINE, key=_LONGEST_FIRST.index)  # the longest first: two processes finish together
+    paths = dict(zip(kinds, process_map(_record, [params] * 4, [robot] * 4, kinds, [Path(root)] * 4,
+                                          workers=params.lstm.threads), strict=True))
+    return [paths[kind] for kind in KINDS_FOR_PIPELINE]
 
 
 def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:

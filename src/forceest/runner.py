@@ -181,7 +181,7 @@ def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Pat
     source["cells"].append(modules_cell((timings / f"{output.stem}.modules.json").resolve()))
     staged = output.with_name(f".{output.stem}.input.ipynb")
     staged.write_text(json.dumps(source))
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), _children_cpu()
     try:
         papermill.execute_notebook(str(staged), str(partial), parameters=parameters, kernel_name="python3",
                                    progress_bar=False)
@@ -191,7 +191,7 @@ def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Pat
             os.replace(partial, failed)
             print(f"runner: {stage}: the notebook failed; the partial run is {failed}", file=sys.stderr)
         raise
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
     staged.unlink(missing_ok=True)
     executed = json.loads(partial.read_text())
     executed["metadata"].setdefault("papermill", {})["input_path"] = str(notebook)
@@ -203,8 +203,18 @@ def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Pat
 
     io.write_json(timings / f"{output.stem}.json",
                   {"stage": stage, "notebook": str(notebook), "seconds": round(seconds, 2),
+                   "cpu_seconds": round(cpu, 2), "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None,
                    "finished_utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")})
     return output
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of this process's finished children: the kernel, and the worker processes it
+    waited for (a stage's ``cpu_seconds`` / ``seconds`` is how many cores it kept busy)."""
+    import resource
+
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
 
 
 def main(argv: list[str] | None = None) -> int:

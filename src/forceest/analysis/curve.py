@@ -28,11 +28,12 @@ import numpy as np
 import pandas as pd
 
 from forceest.analysis.transfer import first_seconds
+from forceest.analysis.workers import over_cores
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
-from forceest.names import AXES, TRANSFER_METHODS, stream_seed
+from forceest.names import AXES, TRANSFER_METHODS, VOLATILE, stream_seed
 from forceest.sim import SimConfig, SimOptions, simulate
 
 #: the paper's four methods and the two that identify dynamics
@@ -112,6 +113,16 @@ def one_size(params: Params, robot: str, rec: S.Recording, minutes: float, conta
     return rows
 
 
+def _point(params: Params, robot: str, rec: S.Recording, minutes: float, contact: S.Recording,
+           replicate: int) -> tuple[list[dict], float]:
+    """One point of the curve in a worker process: :func:`one_size`'s rows and its wall time."""
+    t0 = time.perf_counter()
+    rows = one_size(params, robot, rec, minutes, contact, replicate)
+    seconds = round(time.perf_counter() - t0, 2)
+    print(f"{VOLATILE}curve {robot} replicate {replicate} {minutes:g} min: done ({seconds:.0f} s)")
+    return rows, seconds
+
+
 def run(params: Params, robot: str, contact: S.Recording, timings: dict | None = None) -> pd.DataFrame:
     """The learning curve of one robot on its main contact set ``contact`` (see the module docstring; a lab's
     real contact set is replaced by the simulated one of the run's seed: the curve's free space is simulated).
@@ -120,17 +131,24 @@ def run(params: Params, robot: str, contact: S.Recording, timings: dict | None =
         contact = P.resample(simulate(robot, "contact", params.sim.contact_s, seed=stream_seed(params.seed, "contact"),
                                       options=SimOptions.from_params(params.sim, params.world),
                                       config=SimConfig(episode_s=params.sim.episode_s)), params.data.rate_hz)
+    from forceest.compute import process_map
+
+    n = params.curve.replicates
+    t0 = time.perf_counter()  # every replicate's free space at once, over the CPUs (each seeds its own numbers)
+    recs = process_map(replicate_freespace, [params] * n, [robot] * n, range(n), workers=params.lstm.threads)
+    if timings is not None:
+        timings["simulate"] = round(time.perf_counter() - t0, 2)
+    points = [(r, float(m)) for r in range(n) for m in sorted(params.curve.minutes)]
+    # a point per core, the largest first (the epoch axis's size reads every budget: one fit, more predictions)
+    order = sorted(points, key=lambda rm: -rm[1])
+    done = dict(zip(order, over_cores(params, _point, [(robot, recs[r], m, contact, r) for r, m in order]),
+                    strict=True))
     rows = []
-    for r in range(params.curve.replicates):
-        t0 = time.perf_counter()
-        rec = replicate_freespace(params, robot, r)
+    for r, m in points:
+        point_rows, seconds = done[(r, m)]
+        rows += point_rows
         if timings is not None:
-            timings[f"simulate r{r}"] = round(time.perf_counter() - t0, 2)
-        for minutes in sorted(params.curve.minutes):
-            t0 = time.perf_counter()
-            rows += one_size(params, robot, rec, float(minutes), contact, r)
-            if timings is not None:
-                timings[f"r{r} {minutes:g} min"] = round(time.perf_counter() - t0, 2)
-            print(f"curve {robot} replicate {r} {minutes:g} min: done")
+            timings[f"r{r} {m:g} min"] = seconds
+        print(f"curve {robot} replicate {r} {m:g} min: done")  # in the curve's order, whichever process ran it
     return pd.DataFrame(rows).sort_values(["method", "minutes", "epochs", "replicate", "axis"], kind="stable",
                                           ignore_index=True)

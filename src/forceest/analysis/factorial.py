@@ -41,8 +41,9 @@ import numpy as np
 import pandas as pd
 
 from forceest import io
+from forceest.analysis.workers import over_cores
 from forceest.config import Params
-from forceest.names import AXES
+from forceest.names import AXES, VOLATILE
 from forceest.names import kind as arm_kind
 from forceest.study_params import REPLICATE_SEED_STRIDE
 
@@ -139,6 +140,15 @@ def run_corner(params: Params, robot: str, corner: int, replicate: int, timings:
     return [{**head, **r} for r in cells(frame, meta, params.filter.k)]
 
 
+def _corner_job(params: Params, robot: str, corner: int, replicate: int) -> tuple[list[dict], float]:
+    """One corner run in a worker process: its rows and its wall time."""
+    t0 = time.perf_counter()
+    rows = run_corner(params, robot, corner, replicate, {})
+    seconds = round(time.perf_counter() - t0, 2)
+    print(f"{VOLATILE}factorial {robot}: replicate {replicate}, corner {corner} done ({seconds:.0f} s)")
+    return rows, seconds
+
+
 def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
     """Every corner of every replicate of ``robot`` into ``results/factorial/{robot}.csv`` (no row with
     ``factorial.replicates: 0`` or a lab's own recordings), the design's description beside it
@@ -146,11 +156,12 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
     n = params.factorial.replicates if params.data.source == "sim" else 0
     timings: dict = {}
     rows = []
-    for r, c in itertools.product(range(n), range(len(design()))):
-        t0 = time.perf_counter()
-        rows += run_corner(params, robot, c, r, {})
-        timings[f"r{r} corner {c}"] = round(time.perf_counter() - t0, 2)
-        print(f"factorial {robot}: replicate {r}, corner {c} done ({timings[f'r{r} corner {c}']:.0f} s)")
+    runs = list(itertools.product(range(n), range(len(design()))))  # independent: a corner run per core
+    for (r, c), (corner_rows, seconds) in zip(runs, over_cores(params, _corner_job, [(robot, c, r) for r, c in runs]),
+                                              strict=True):
+        rows += corner_rows
+        timings[f"r{r} corner {c}"] = seconds
+        print(f"factorial {robot}: replicate {r}, corner {c} done")  # in the design's order (times: the timings)
     cols = ["corner", "replicate", "seed", *FACTORS, "quantity", "column", "axis", "value"]
     table = pd.DataFrame(rows, columns=cols)
     about = {"robot": robot, "generator": GENERATOR, "replicates": n, "factors": list(FACTORS),

@@ -24,6 +24,7 @@ from pathlib import Path
 import pandas as pd
 
 from forceest import io
+from forceest.analysis.workers import over_cores
 from forceest.config import Params, replicate_seeds
 from forceest.data import preprocess as P
 from forceest.data import schema as S
@@ -39,18 +40,26 @@ def _simulated(params: Params, robot: str, tmp: Path, arm=None, contact_speed: f
     """The data stage's recordings under ``params.seed`` (``kinds``: all four), each written and read back as the
     stage does; ``arm`` (a :class:`~forceest.robots.PSM`) and ``contact_speed`` change the arm and the operator's
     stroke rate in contact (the factorial design's corners; None and 1: the data stage's)."""
+    from forceest.compute import process_map
+
+    order = sorted(kinds, key=lambda k: k != "contact")  # the longest first: two processes finish together
+    n = len(order)  # over the run's cores (one inside a replicate that has a core of its own: no process then)
+    paths = process_map(_simulate_kind, [params] * n, [robot] * n, order, [tmp] * n, [arm] * n, [contact_speed] * n,
+                        workers=params.lstm.threads)
+    return {k: S.read_parquet(path) for k, path in sorted(zip(order, paths, strict=True), key=lambda kp:
+                                                            kinds.index(kp[0]))}
+
+
+def _simulate_kind(params: Params, robot: str, kind: str, tmp: Path, arm, contact_speed: float) -> Path:
+    """One recording of :func:`_simulated`, written to ``tmp`` (in a worker process)."""
     from forceest.sim import SimConfig, SimOptions, simulate
 
-    opts = SimOptions.from_params(params.sim, params.world)
     durations = {"freespace": params.sim.freespace_s, "contact": params.sim.contact_s,
                  "transient": params.sim.transient_s, "pid_step": params.sim.pid_step_s}
-    out = {}
-    for k in kinds:
-        cfg = SimConfig(episode_s=params.sim.episode_s, stroke_speed=contact_speed if k == "contact" else 1.0)
-        rec = simulate(arm_kind(robot) if arm is None else arm, k, durations[k], seed=stream_seed(params.seed, k),
-                       options=opts, config=cfg)
-        out[k] = S.read_parquet(S.write_parquet(rec, tmp / f"{k}.parquet"))
-    return out
+    cfg = SimConfig(episode_s=params.sim.episode_s, stroke_speed=contact_speed if kind == "contact" else 1.0)
+    rec = simulate(arm_kind(robot) if arm is None else arm, kind, durations[kind], seed=stream_seed(params.seed, kind),
+                   options=SimOptions.from_params(params.sim, params.world), config=cfg)
+    return S.write_parquet(rec, tmp / f"{kind}.parquet")
 
 
 def _prepared(params: Params, raw: dict[str, S.Recording], tmp: Path) -> dict[str, S.Recording]:
@@ -108,6 +117,12 @@ def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None,
                                               if isinstance(v, dict) and "test_torque_rmse" in v}}
 
 
+def _seed_job(params: Params, robot: str, seed: int) -> tuple:
+    """One replicate in a worker process: :func:`run_seed`'s three results and its timings."""
+    timings: dict = {}
+    return (*run_seed(params, robot, seed, timings), timings)
+
+
 def _training(config: Path) -> list[dict]:
     """What the replicate's LSTM training did per joint: epochs run, best epoch, best validation RMSE."""
     logs = json.loads(config.read_text())["logs"]
@@ -121,9 +136,10 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> list[int]:
     ``results/timings/replicate_{robot}.json``."""
     seeds = replicate_seeds(params)
     timings: dict = {}
+    runs = over_cores(params, _seed_job, [(robot, s) for s in seeds])  # a seed per core
     with io.atomic_dir(Path(root) / "results" / "replicates" / robot) as tmp:
-        for s in seeds:
-            frame, meta, summary = run_seed(params, robot, s, timings)
+        for s, (frame, meta, summary, spent) in zip(seeds, runs, strict=True):
+            timings.update(spent)
             io.write_frame(tmp / f"seed{s}.parquet", frame, meta)
             io.write_json(tmp / f"seed{s}.json", summary)
         io.write_json(tmp / "seeds.json", {"robot": robot, "main_seed": int(params.seed), "replicates": seeds})

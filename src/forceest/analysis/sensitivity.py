@@ -16,11 +16,12 @@ import time
 import numpy as np
 import pandas as pd
 
+from forceest.analysis.workers import over_cores
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
-from forceest.names import AXES, PAPER_METHODS, stream_seed
+from forceest.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
 from forceest.robots import PSM
 from forceest.sim import SimConfig, SimOptions, simulate
 from forceest.sim.experiments import SensorSpec
@@ -136,21 +137,53 @@ class _Run:
         return self._base_contact
 
 
+def _uses_base_fit(sp, factor: str, level: float) -> bool:
+    """Whether :meth:`_Run.level` scores this level with the base level's fit."""
+    if factor in ("contact_speed", "ft_calibration_deg"):
+        return True
+    if factor == "freespace_min":
+        return abs(60.0 * level - sp.freespace_s) < 1e-3
+    return level == FACTORS[factor][2]
+
+
+def _fit_size(sp, factor: str, level: float) -> float:
+    """A level's own fit's work, in windows × epochs of the base (for the order the units start in)."""
+    if factor == "freespace_min":
+        return 60.0 * level / sp.freespace_s * max(1, int(round(sp.epochs * sp.freespace_s / (60.0 * level))))
+    return level * sp.epochs if factor == "epochs_x" else sp.epochs
+
+
+def _levels(params: Params, robot: str, levels: list[tuple[str, float]]) -> dict:
+    """Some levels of one robot's sweep in a worker process: (factor, level) → (its rows, its wall time)."""
+    run_, out = _Run(params, robot), {}
+    for factor, level in levels:
+        t0 = time.perf_counter()
+        out[(factor, level)] = run_.level(factor, level), round(time.perf_counter() - t0, 2)
+        print(f"{VOLATILE}sensitivity {robot} {factor}={level:g}: done ({out[(factor, level)][1]:.0f} s)")
+    return out
+
+
 def run(params: Params, robot: str, timings: dict | None = None) -> pd.DataFrame:
     """Every factor that applies to ``robot`` at every level: the sensitivity rows.
 
     The wall time of each level goes into ``timings`` (not into the output, which must be the same
     bytes on every run)."""
-    run_ = _Run(params, robot)
+    levels = [(factor, float(level)) for factor, (_, robots, _) in FACTORS.items() if robot in robots
+              for level in getattr(params.sensitivity, factor)]
+    # the levels scored with the base level's fit share it (one unit); every other level fits its own (a unit
+    # each, the largest first): a unit per core, each unit's fits on its own core
+    shared = [fl for fl in levels if _uses_base_fit(params.sensitivity, *fl)]
+    own = sorted((fl for fl in levels if fl not in shared), key=lambda fl: -_fit_size(params.sensitivity, *fl))
+    units = ([shared] if shared else []) + [[fl] for fl in own]
+    done: dict = {}
+    for out in over_cores(params, _levels, [(robot, u) for u in units]):
+        done.update(out)
     rows = []
-    for factor, (meaning, robots, _) in FACTORS.items():
-        if robot not in robots:
-            continue
-        for level in getattr(params.sensitivity, factor):
-            t0 = time.perf_counter()
-            for r in run_.level(factor, float(level)):
-                rows.append({"factor": factor, "level": float(level), "robot": robot, **r, "meaning": meaning})
-            if timings is not None:
-                timings[f"{factor}={level:g}"] = round(time.perf_counter() - t0, 2)
-            print(f"sensitivity {robot} {factor}={level:g}: done")
+    for factor, level in levels:
+        level_rows, seconds = done[(factor, level)]
+        rows += [{"factor": factor, "level": level, "robot": robot, **r, "meaning": FACTORS[factor][0]}
+                 for r in level_rows]
+        if timings is not None:
+            timings[f"{factor}={level:g}"] = seconds
+        print(f"sensitivity {robot} {factor}={level:g}: done")  # in the sweep's order, whichever unit ran it
     return pd.DataFrame(rows)

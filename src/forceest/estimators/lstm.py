@@ -75,17 +75,24 @@ _POOLS: dict[tuple[int, str], object] = {}
 def _pool(workers: int, precision: str = "fp32"):
     """A pool of ``workers`` spawned processes (kept for the next fit), each started in the pinned environment:
     one thread, and for fp32 the AVX2 kernels (oneDNN has no bf16 LSTM below AVX-512: bf16 keeps this CPU's)."""
-    import multiprocessing
+    import multiprocessing.util
     from concurrent.futures import ProcessPoolExecutor
 
     from forceest.compute import THREAD_PINS, pin_process, pinned_env
 
     key = (workers, precision)
+    if not _POOLS:  # closed before multiprocessing joins its children at exit (and before the pools' queues close):
+        multiprocessing.util.Finalize(None, _close_pools, exitpriority=100)  # else a worker's idle pool hangs it
     if key not in _POOLS:  # the initializer pins a worker before it imports torch (to unpickle a job)
         env = pinned_env() if precision == "fp32" else dict(THREAD_PINS)
         _POOLS[key] = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                           initializer=pin_process, initargs=(env,))
     return _POOLS[key]
+
+
+def _close_pools() -> None:
+    while _POOLS:
+        _POOLS.popitem()[1].shutdown(wait=True)
 
 
 def _train_joint(est: LSTMEstimator, j: int, X: np.ndarray, Y: np.ndarray, val, mean, std, init, budgets=None):

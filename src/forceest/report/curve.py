@@ -97,10 +97,14 @@ def _boot(x: np.ndarray, y: np.ndarray, replicate: np.ndarray, at: float, seed: 
     rows = {r: np.flatnonzero(replicate == r) for r in ids}
     main = np.flatnonzero(replicate == "main")
     vals, asym = np.empty(BOOT), np.empty(BOOT)
+    fits: dict[tuple, tuple[float, float]] = {}  # a draw of k replicates is one of k^k orders: each is fitted once
     for b in range(BOOT):
-        pick = np.concatenate([main, *(rows[r] for r in rng.choice(ids, size=len(ids), replace=True))])
-        a_, b_, c_ = fit_law(x[pick], y[pick])
-        vals[b], asym[b] = _law(np.array([at]), a_, b_, c_)[0], a_
+        drawn = tuple(rng.choice(ids, size=len(ids), replace=True))
+        if drawn not in fits:
+            pick = np.concatenate([main, *(rows[r] for r in drawn)])
+            a_, b_, c_ = fit_law(x[pick], y[pick])
+            fits[drawn] = (float(_law(np.array([at]), a_, b_, c_)[0]), a_)
+        vals[b], asym[b] = fits[drawn]
     return vals, asym
 
 
