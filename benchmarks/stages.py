@@ -6,11 +6,13 @@ it ran before, in the same process, with a check that both give the same numbers
 2. one robot's four simulated recordings of the data stage: one after the other (before) against two processes;
 3. the calibration check's re-measure of every target on two seeds: in turn (before) against a process per seed;
 4. a study's independent units (the Classic's sensitivity sweep: the base fit's levels, then each level with a fit
-   of its own): one unit at a time with its fits on both cores (before) against a unit per core.
+   of its own): one unit at a time with its fits on both cores (before) against a unit per core; the same for the
+   replicate stage's two seeds.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import statistics
 import tempfile
@@ -128,6 +130,31 @@ def bench_study_units(quick: bool) -> list[tuple]:
              f"{serial / parallel:.2f}× faster; the same rows: {'yes' if same else 'NO'}")]
 
 
+def bench_replicate_units(quick: bool) -> list[tuple]:
+    from forceest import compute
+    from forceest.analysis import replicates
+    from forceest.config import load_params
+
+    params = load_params("params/smoke.yaml" if quick else "params.yaml")
+    params = dataclasses.replace(params, replicates=dataclasses.replace(params.replicates, count=2))
+    real = compute.split_cores
+    with tempfile.TemporaryDirectory() as d:
+        compute.split_cores = lambda jobs, cores, gpu=False: (1, cores)
+        try:
+            serial, _ = _median(lambda: replicates.write(params, "classic", Path(d) / "a"), 1)
+        finally:
+            compute.split_cores = real
+        parallel, _ = _median(lambda: replicates.write(params, "classic", Path(d) / "b"), 1)
+        folder = Path("results") / "replicates" / "classic"
+        same = all(_md5s([Path(d) / "a" / folder / f.name]) == _md5s([Path(d) / "b" / folder / f.name])
+                   for f in (Path(d) / "a" / folder).iterdir())
+    size = "smoke" if quick else "default"
+    return [(f"replicate stage, Classic ({size} sizes, 2 seeds), a seed at a time, fits on 2 cores (before)",
+             f"{serial:.1f} s", "first implementation"),
+            ("replicate stage, a seed per core", f"{parallel:.1f} s",
+             f"{serial / parallel:.2f}× faster; the same files: {'yes' if same else 'NO'}")]
+
+
 def bench_stages(quick: bool) -> list[tuple]:
     return (bench_curve_law(quick) + bench_data_stage(quick) + bench_calibration_check(quick)
-            + bench_study_units(quick))
+            + bench_study_units(quick) + bench_replicate_units(quick))
