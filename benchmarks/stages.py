@@ -12,6 +12,7 @@ it ran before, in the same process, with a check that both give the same numbers
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import statistics
@@ -109,18 +110,26 @@ def bench_calibration_check(quick: bool) -> list[tuple]:
              f"{serial / parallel:.2f}× faster; the same values: {'yes' if same else 'NO'}")]
 
 
-def bench_study_units(quick: bool) -> list[tuple]:
+@contextlib.contextmanager
+def _one_unit_at_a_time():
+    """The first implementation of a study's units: one after the other, each unit's fits on every core."""
     from forceest import compute
+
+    real = compute.split_cores
+    compute.split_cores = lambda jobs, cores, gpu=False: (1, cores)
+    try:
+        yield
+    finally:
+        compute.split_cores = real
+
+
+def bench_study_units(quick: bool) -> list[tuple]:
     from forceest.analysis import sensitivity
     from forceest.config import load_params
 
     params = load_params("params/smoke.yaml" if quick else "params.yaml")
-    real = compute.split_cores
-    compute.split_cores = lambda jobs, cores, gpu=False: (1, cores)  # the first implementation: one at a time
-    try:
+    with _one_unit_at_a_time():
         serial, rows0 = _median(lambda: sensitivity.run(params, "classic"), 1)
-    finally:
-        compute.split_cores = real
     parallel, rows1 = _median(lambda: sensitivity.run(params, "classic"), 1)
     same = rows0.equals(rows1)
     size = "smoke" if quick else "default"
@@ -131,19 +140,14 @@ def bench_study_units(quick: bool) -> list[tuple]:
 
 
 def bench_replicate_units(quick: bool) -> list[tuple]:
-    from forceest import compute
     from forceest.analysis import replicates
     from forceest.config import load_params
 
     params = load_params("params/smoke.yaml" if quick else "params.yaml")
     params = dataclasses.replace(params, replicates=dataclasses.replace(params.replicates, count=2))
-    real = compute.split_cores
     with tempfile.TemporaryDirectory() as d:
-        compute.split_cores = lambda jobs, cores, gpu=False: (1, cores)
-        try:
+        with _one_unit_at_a_time():
             serial, _ = _median(lambda: replicates.write(params, "classic", Path(d) / "a"), 1)
-        finally:
-            compute.split_cores = real
         parallel, _ = _median(lambda: replicates.write(params, "classic", Path(d) / "b"), 1)
         folder = Path("results") / "replicates" / "classic"
         same = all(_md5s([Path(d) / "a" / folder / f.name]) == _md5s([Path(d) / "b" / folder / f.name])
