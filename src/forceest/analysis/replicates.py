@@ -44,10 +44,9 @@ def _simulated(params: Params, robot: str, tmp: Path, arm=None, contact_speed: f
 
     order = sorted(kinds, key=lambda k: k != "contact")  # the longest first: two processes finish together
     n = len(order)  # over the run's cores (one inside a replicate that has a core of its own: no process then)
-    paths = process_map(_simulate_kind, [params] * n, [robot] * n, order, [tmp] * n, [arm] * n, [contact_speed] * n,
-                        workers=params.lstm.threads)
-    return {k: S.read_parquet(path) for k, path in sorted(zip(order, paths, strict=True), key=lambda kp:
-                                                            kinds.index(kp[0]))}
+    paths = dict(zip(order, process_map(_simulate_kind, [params] * n, [robot] * n, order, [tmp] * n, [arm] * n,
+                                        [contact_speed] * n, workers=params.lstm.threads), strict=True))
+    return {k: S.read_parquet(paths[k]) for k in kinds}
 
 
 def _simulate_kind(params: Params, robot: str, kind: str, tmp: Path, arm, contact_speed: float) -> Path:
