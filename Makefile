@@ -8,7 +8,9 @@ STAMP := $(VENV)/.forceest-installed
 setup: $(STAMP)
 
 # uv installs the hash-locked set (~20 s against ~2 min for pip); /opt/wheels holds the CPU torch wheel on this
-# project's machines (elsewhere: see environment/README.md)
+# project's machines (elsewhere: see environment/README.md). --compile-bytecode: uv, unlike pip, writes no bytecode
+# by default, and where PYTHONDONTWRITEBYTECODE is set (this project's machines, CI) Python never caches any, so
+# every stage, worker and dvc process would compile every module it imports again (benchmarks/startup.py)
 FIND_LINKS := $(if $(wildcard /opt/wheels),--find-links /opt/wheels,)
 
 $(STAMP): environment/requirements.lock environment/bootstrap.lock pyproject.toml
@@ -17,8 +19,9 @@ $(STAMP): environment/requirements.lock environment/bootstrap.lock pyproject.tom
 	  sys.exit(0 if want.startswith(have + ".") else "setup: CPython %s is recorded (environment/python-version), this is %s" % (want, have))'
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --require-hashes -r environment/bootstrap.lock
-	$(VENV)/bin/uv pip install -q --python $(PY) --require-hashes $(FIND_LINKS) -r environment/requirements.lock
+	$(VENV)/bin/uv pip install -q --python $(PY) --compile-bytecode --require-hashes $(FIND_LINKS) -r environment/requirements.lock
 	$(VENV)/bin/uv pip install -q --python $(PY) --no-deps -e .
+	$(PY) -m compileall -q src  # the package's own bytecode (git and DVC ignore __pycache__)
 	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $@
 

@@ -11,6 +11,8 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
    time per joint-epoch; the train stage's CPU projection against the fit it projects (``--only proj``);
 8. the stages' single-core parts (``--only stages``, benchmarks/stages.py): the report's learning-curve bootstrap,
    the data stage's four recordings and the calibration check's two seeds, each against its first implementation;
+9. what each process of a run pays before it works (``--only startup``, benchmarks/startup.py): imports read from
+   the bytecode the install compiled against compiled from source;
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
 """
@@ -27,6 +29,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 from stages import bench_stages  # noqa: E402
+from startup import bench_startup  # noqa: E402
 
 
 def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
@@ -389,11 +392,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
     ap.add_argument("--only", default=None,
-                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages"])
+                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup"])
     args = ap.parse_args()
     parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
              "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity,
-             "stages": bench_stages}
+             "stages": bench_stages, "startup": bench_startup}
     rows = []
     for key, fn in parts.items():
         if args.only in (None, key):

@@ -1,0 +1,69 @@
+"""What every process of a run pays before it works (``python benchmarks/run.py --only startup``): a stage's kernel
+imports the package, the runner imports papermill, a unit's worker imports torch and the estimators, DVC starts.
+Each is timed in a fresh interpreter twice in the same run: reading the bytecode the install compiled (``make setup``
+passes ``--compile-bytecode`` to uv) against compiling every module from source, as an install without bytecode
+does on a machine that sets ``PYTHONDONTWRITEBYTECODE`` (this project's machines and CI do; then nothing is ever
+cached and every process compiles again). The second case is made by pointing ``PYTHONPYCACHEPREFIX`` at an empty
+folder: Python looks for bytecode there only, finds none, and may not write any.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+#: (row, the code a fresh interpreter runs): what each kind of process of a run imports first
+PROCESSES = (
+    ("a stage's kernel: import forceest.pipeline", "import forceest.pipeline"),
+    ("the runner: import papermill", "import papermill"),
+    ("a unit's worker: torch and the LSTM estimator", "import forceest.estimators.lstm"),
+    ("a figure stage's imports: pipeline and pyplot", "import forceest.pipeline, matplotlib.pyplot"),
+)
+
+
+def _seconds(code: str, env: dict, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], env=env, check=True)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _compiled() -> bool:
+    """Whether this environment holds bytecode for its packages (pandas stands for all of them)."""
+    spec = importlib.util.find_spec("pandas")
+    return bool(spec and spec.origin and Path(importlib.util.cache_from_source(spec.origin)).exists())
+
+
+def bench_startup(quick: bool) -> list[tuple]:
+    repeats = 1 if quick else 3
+    base = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    rows = []
+    if not _compiled():
+        rows.append(("startup: this environment has no bytecode (installed without --compile-bytecode)", "—",
+                     "both columns below compile from source"))
+    with tempfile.TemporaryDirectory() as empty:
+        source = {**base, "PYTHONPYCACHEPREFIX": empty}
+        for name, code in PROCESSES:
+            with_pyc, without = _seconds(code, base, repeats), _seconds(code, source, repeats)
+            rows.append((f"startup, {name}", f"{with_pyc:.2f} s", f"from source {without:.2f} s: "
+                         f"{without / with_pyc:.1f}× (median of {repeats})"))
+        dvc = [str(Path(sys.executable).with_name("dvc")), "version"]
+        times = {}
+        for key, env in (("pyc", base), ("source", source)):
+            ts = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                subprocess.run(dvc, env=env, check=True, capture_output=True)
+                ts.append(time.perf_counter() - t0)
+            times[key] = statistics.median(ts)
+        rows.append(("startup, DVC: dvc version", f"{times['pyc']:.2f} s",
+                     f"from source {times['source']:.2f} s: {times['source'] / times['pyc']:.1f}×"))
+    return rows
