@@ -97,6 +97,32 @@ def test_a_unit_is_not_simulated(tmp_path):
     assert not any(tmp_path.iterdir())
 
 
+def test_a_second_unit_of_a_kind_does_not_rerun_its_kinds_simulated_studies(tmp_path, monkeypatch, capsys):
+    """A lab's second Classic: its sweep and learning curve would be the Classic's again (the report reads the first
+    unit's only), so its stages write the columns and no row and say whose file holds the study."""
+    import pandas as pd
+
+    from forceest import pipeline
+    from forceest.analysis import curve, sensitivity
+    from forceest.config import from_flat
+    from forceest.report.studies import per_kind
+
+    def never(*args, **kwargs):
+        raise AssertionError("the study ran for a second unit of its kind")
+
+    monkeypatch.setattr(sensitivity, "run", never)
+    monkeypatch.setattr(curve, "run", never)
+    params = from_flat({"robots": ["classic", "si", "classic_b"]})
+    for stage, study, module in ((pipeline.sensitivity_robot, "sensitivity", sensitivity),
+                                 (pipeline.curve_robot, "curve", curve)):
+        df = pd.read_csv(stage(params, "classic_b", tmp_path))
+        assert df.empty and tuple(df.columns) == module.COLUMNS
+        assert f"its simulated {'sensitivity sweep' if study == 'sensitivity' else 'learning curve'} is classic's " \
+               f"({study}/classic.csv), not run again" in capsys.readouterr().out
+    for first in ("classic", "si"):  # the first unit of each kind runs them
+        assert not pipeline._run_by_another_unit(params, first, "sweep", tmp_path / f"{first}.csv")
+    assert per_kind(params.robots) == ["si", "classic"]  # and the report reads exactly those units' files
+
 def test_a_reference_run_in_another_sensor_frame_is_refused():
     import pandas as pd
 

@@ -21,6 +21,12 @@ def kind(robot: str) -> str:
     return robot.split("_", 1)[0]
 
 
+def stands_for(robots, robot: str) -> str:
+    """The unit whose simulated studies (the sweep, the learning curve) stand for ``robot``'s: the first unit of its
+    kind in ``robots`` (a simulated study of a unit is its kind's, the same for every unit of that kind)."""
+    return next((r for r in robots if kind(r) == kind(robot)), robot)
+
+
 def is_robot_name(robot) -> bool:
     """``classic``, ``si``, or a unit of one: ``{kind}_{label}``, the label lower-case letters and digits."""
     if not isinstance(robot, str):

@@ -20,7 +20,7 @@ from forceest import io
 from forceest.config import Params
 from forceest.data import preprocess as P
 from forceest.data import schema as S
-from forceest.names import BASELINES, raw_path, source_label, stream_seed
+from forceest.names import BASELINES, raw_path, source_label, stands_for, stream_seed
 from forceest.names import kind as arm_kind
 
 # The core (estimators with torch and FAISS, the filter, the force mapping) is imported inside the functions
@@ -181,10 +181,24 @@ def sensitivity_robot(params: Params, robot: str, root: Path = Path(".")) -> Pat
     """The one-factor-at-a-time sweep of one robot → results/sensitivity/{robot}.csv."""
     from forceest.analysis import sensitivity
 
+    out = Path(root) / "results" / "sensitivity" / f"{robot}.csv"
+    if _run_by_another_unit(params, robot, "sensitivity sweep", out):
+        return io.write_csv(out, pd.DataFrame(columns=list(sensitivity.COLUMNS)))
     timings: dict = {}
     rows = sensitivity.run(params, arm_kind(robot), timings)  # simulated: a unit's sweep is its kind's
     io.write_json(Path(root) / "results" / "timings" / f"sensitivity_levels_{robot}.json", timings)
-    return io.write_csv(Path(root) / "results" / "sensitivity" / f"{robot}.csv", rows)
+    return io.write_csv(out, rows)
+
+
+def _run_by_another_unit(params: Params, robot: str, study: str, out: Path) -> bool:
+    """Whether ``robot``'s simulated study is an earlier unit's of its kind (a lab's second Classic): the same
+    numbers, which the report reads from that unit's file only, so it is not computed twice; ``robot``'s file
+    then holds the columns and no row, and the stage says whose file holds the study."""
+    first = stands_for(params.robots, robot)
+    if first != robot:
+        print(f"{robot} is a unit of kind {arm_kind(robot)}: its simulated {study} is {first}'s "
+              f"({out.parent.name}/{first}{out.suffix}), not run again; {out.name} has no row")
+    return first != robot
 
 
 # --- beyond the paper: the filter trade-off, unit-to-unit transfer ------------------------------
@@ -217,10 +231,13 @@ def curve_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     from forceest.analysis import curve
 
     root = Path(root)
+    out = root / "results" / "curve" / f"{robot}.csv"
+    if _run_by_another_unit(params, robot, "learning curve", out):
+        return io.write_csv(out, pd.DataFrame(columns=list(curve.COLUMNS)))
     timings: dict = {}
     df = curve.run(params, arm_kind(robot), load_prepared(root, robot, "contact"), timings)  # as the sweep
     io.write_json(root / "results" / "timings" / f"curve_points_{robot}.json", timings)
-    return io.write_csv(root / "results" / "curve" / f"{robot}.csv", df)
+    return io.write_csv(out, df)
 
 
 def units_stage(params: Params, root: Path = Path(".")) -> pd.DataFrame:

@@ -40,6 +40,8 @@ from forceest.sim import SimConfig, SimOptions, simulate
 METHODS = TRANSFER_METHODS
 #: the network seed of replicate r is ``seed + SEED_STRIDE · r``
 SEED_STRIDE = 1000
+#: the columns of ``results/curve/{robot}.csv``
+COLUMNS = ("robot", "replicate", "minutes", "train_windows", "epochs", "method", "axis", "rmse")
 
 
 def replicate_freespace(params: Params, robot: str, replicate: int) -> S.Recording:
@@ -150,5 +152,5 @@ def run(params: Params, robot: str, contact: S.Recording, timings: dict | None =
         if timings is not None:
             timings[f"r{r} {m:g} min"] = seconds
         print(f"curve {robot} replicate {r} {m:g} min: done")  # in the curve's order, whichever process ran it
-    return pd.DataFrame(rows).sort_values(["method", "minutes", "epochs", "replicate", "axis"], kind="stable",
-                                          ignore_index=True)
+    return pd.DataFrame(rows, columns=list(COLUMNS)).sort_values(["method", "minutes", "epochs", "replicate", "axis"],
+                                                                 kind="stable", ignore_index=True)

@@ -163,6 +163,10 @@ def _levels(params: Params, robot: str, levels: list[tuple[str, float]]) -> dict
     return out
 
 
+#: the columns of ``results/sensitivity/{robot}.csv``
+COLUMNS = ("factor", "level", "robot", "method", "axis", "rmse", "contact_speed_rad_s", "meaning")
+
+
 def run(params: Params, robot: str, timings: dict | None = None) -> pd.DataFrame:
     """Every factor that applies to ``robot`` at every level: the sensitivity rows.
 
@@ -186,4 +190,4 @@ def run(params: Params, robot: str, timings: dict | None = None) -> pd.DataFrame
         if timings is not None:
             timings[f"{factor}={level:g}"] = seconds
         print(f"sensitivity {robot} {factor}={level:g}: done")  # in the sweep's order, whichever unit ran it
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=list(COLUMNS))

@@ -10,7 +10,7 @@ import pandas as pd
 
 from forceest import io
 from forceest.config import Params
-from forceest.names import kind, source_label
+from forceest.names import source_label, stands_for
 
 
 def concat_csv(root: Path, folder: str, robots: list[str]) -> pd.DataFrame:
@@ -21,7 +21,7 @@ def concat_csv(root: Path, folder: str, robots: list[str]) -> pd.DataFrame:
 def per_kind(robots: list[str]) -> list[str]:
     """The first robot of each arm kind: a simulated study (the sweep, the learning curve) of a unit is its kind's,
     the same for every unit of that kind, so it is read once."""
-    return list({kind(r): r for r in reversed(robots)}.values())[::-1]
+    return list(dict.fromkeys(stands_for(robots, r) for r in reversed(robots)))[::-1]
 
 
 def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> None:
