@@ -168,6 +168,22 @@ def test_ivf_with_few_probes_never_returns_a_missing_neighbour():
     assert np.isfinite(ivf.predict_torque(test)).all()
 
 
+def _avx512_core() -> bool:
+    """Whether this CPU has oneDNN's ``avx512_core`` (F, BW, VL, DQ): below it oneDNN has no bf16 LSTM."""
+    try:
+        flags = next(ln for ln in open("/proc/cpuinfo").read().splitlines() if ln.startswith("flags")).split()
+    except (OSError, StopIteration):
+        return False
+    return {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= set(flags)
+
+
+def test_an_unknown_precision_is_refused():
+    with pytest.raises(ValueError, match="lstm.precision"):
+        LSTMEstimator(precision="fp16")
+
+
+@pytest.mark.skipif(not _avx512_core(), reason="this CPU has no AVX-512: oneDNN has no bf16 LSTM on it (the fit "
+                    "fails in its workers with oneDNN's 'could not create a primitive descriptor'; see README)")
 def test_bf16_training_keeps_float32_weights_and_reloads_as_bf16(tmp_path):
     import torch
 
@@ -180,8 +196,6 @@ def test_bf16_training_keeps_float32_weights_and_reloads_as_bf16(tmp_path):
     again = LSTMEstimator.load(tmp_path)
     assert again.precision == "bf16" and again.get_params() == est.get_params()
     np.testing.assert_array_equal(again.predict_torque(train), est.predict_torque(train))
-    with pytest.raises(ValueError, match="lstm.precision"):
-        LSTMEstimator(precision="fp16")
 
 
 # --- the contract: fitted attributes, get_params, save / load of every estimator ----------------------------
