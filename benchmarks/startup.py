@@ -27,11 +27,11 @@ PROCESSES = (
 )
 
 
-def _seconds(code: str, env: dict, repeats: int) -> float:
+def _seconds(cmd: list[str], env: dict, repeats: int) -> float:
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], env=env, check=True)
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
@@ -51,19 +51,9 @@ def bench_startup(quick: bool) -> list[tuple]:
                      "both columns below compile from source"))
     with tempfile.TemporaryDirectory() as empty:
         source = {**base, "PYTHONPYCACHEPREFIX": empty}
-        for name, code in PROCESSES:
-            with_pyc, without = _seconds(code, base, repeats), _seconds(code, source, repeats)
+        dvc = [str(Path(sys.executable).with_name("dvc")), "version"]
+        for name, cmd in [*((n, [sys.executable, "-c", c]) for n, c in PROCESSES), ("DVC: dvc version", dvc)]:
+            with_pyc, without = _seconds(cmd, base, repeats), _seconds(cmd, source, repeats)
             rows.append((f"startup, {name}", f"{with_pyc:.2f} s", f"from source {without:.2f} s: "
                          f"{without / with_pyc:.1f}× (median of {repeats})"))
-        dvc = [str(Path(sys.executable).with_name("dvc")), "version"]
-        times = {}
-        for key, env in (("pyc", base), ("source", source)):
-            ts = []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                subprocess.run(dvc, env=env, check=True, capture_output=True)
-                ts.append(time.perf_counter() - t0)
-            times[key] = statistics.median(ts)
-        rows.append(("startup, DVC: dvc version", f"{times['pyc']:.2f} s",
-                     f"from source {times['source']:.2f} s: {times['source'] / times['pyc']:.1f}×"))
     return rows
