@@ -13,6 +13,7 @@ stages:
     deps:
     - src/forceest/__init__.py
     - src/forceest/calibration.json
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/errors.py
     - src/forceest/io.py
@@ -120,6 +121,7 @@ stages:
       - notebooks/02_prepare.ipynb
       - src/forceest/__init__.py
       - src/forceest/calibration.json
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data
       - src/forceest/errors.py
@@ -278,6 +280,7 @@ stages:
     - src/forceest/analysis/ablation.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
@@ -367,6 +370,7 @@ stages:
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/tradeoff.py
       - src/forceest/calibration.json
+      - src/forceest/compute.py
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
@@ -1480,6 +1484,7 @@ stages:
     - src/forceest/book/sphinx_ext.py
     - src/forceest/book/world_chapter.py
     - src/forceest/calibration.json
+    - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/bags.py

@@ -117,3 +117,22 @@ def test_a_huge_value_is_echoed_short(tmp_path):
     path.write_text("lstm:\n  precision: " + "x" * 2_000_000 + "\n")
     with pytest.raises(ConfigError, match="expected a small YAML file"):
         load_params(path)
+
+
+def test_bf16_on_a_cpu_without_avx512_and_no_gpu_stops_the_params_check(tmp_path, monkeypatch, capsys):
+    """oneDNN has no bf16 LSTM below AVX-512: the first stage says so in one line, before anything trains."""
+    from forceest import compute, config
+
+    monkeypatch.setattr(compute, "has_avx512_core", lambda: False)
+    monkeypatch.setattr(config, "_has_cuda", lambda: False)
+    path, stamp = tmp_path / "params.yaml", tmp_path / "params.ok"
+    path.write_text("lstm: {precision: bf16}\n")
+    assert config.main(["check", str(path), "--stamp", str(stamp)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"params: {path}: {compute.BF16_REFUSED}" and "AVX-512" in err and "'fp32'" in err
+    assert not stamp.exists()
+    monkeypatch.setattr(config, "_has_cuda", lambda: True)  # a GPU trains bf16 whatever the CPU
+    assert config.main(["check", str(path), "--stamp", str(stamp)]) == 0 and stamp.exists()
+    path.write_text("lstm: {precision: fp32}\n")
+    monkeypatch.setattr(config, "_has_cuda", lambda: False)
+    assert config.main(["check", str(path)]) == 0

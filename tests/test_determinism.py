@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from forceest import compute
 from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.sim import simulate
@@ -99,3 +100,36 @@ def test_vector_search_neighbours_do_not_depend_on_faiss_threads(recordings):
         assert faiss.omp_get_max_threads() == n  # the caller's setting is restored after the search
     faiss.omp_set_num_threads(saved)
     assert (ids[1] == ids[2]).all() and (ids[1] == ids[4]).all()
+
+
+PROBE = textwrap.dedent("""
+    import ctypes, glob, os, sys
+    import forceest  # noqa: F401  (first, as in every stage and command: it sets the pins)
+    import faiss, numpy
+    from numpy._core._multiarray_umath import __cpu_features__ as features
+    lib = glob.glob(os.path.join(os.path.dirname(numpy.__file__), "..", "numpy.libs", "*openblas*"))[0]
+    corename = ctypes.CDLL(lib).scipy_openblas_get_corename64_
+    corename.restype = ctypes.c_char_p
+    avx512 = sorted(k for k in ("X86_V4", "AVX512_ICL", "AVX512_SPR") if features.get(k))
+    print(corename().decode(), faiss.SIMDConfig.get_level_name(), "x86_v3" if features["X86_V3"] else "-",
+          ",".join(avx512) or "-")
+""")
+
+
+def _probe(env: dict) -> str:
+    clean = {k: v for k, v in os.environ.items() if k not in compute.LIBRARY_PINS}
+    r = subprocess.run([sys.executable, "-c", PROBE], env={**clean, **env}, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout.strip()
+
+
+@pytest.mark.skipif(not compute.has_avx2(), reason="the pins are for x86-64 CPUs with AVX2; this one keeps its own")
+def test_a_forceest_process_runs_numpy_openblas_and_faiss_on_their_avx2_kernels():
+    """What each library reports it chose, in a fresh process that imports forceest first (as every stage,
+    worker and command does): OpenBLAS's Haswell kernels, FAISS's AVX2 level, numpy's X86_V3 targets and none of
+    its AVX-512 ones — whatever this CPU offers beyond AVX2 (on an AVX-512 machine each would pick more)."""
+    assert _probe({}) == "Haswell AVX2 x86_v3 -"
+    # the probe sees the libraries' own choice, not forceest's variables: a setting of the user's is kept
+    lower = {"OPENBLAS_CORETYPE": "Sandybridge", "FAISS_SIMD_LEVEL": "NONE", "NPY_DISABLE_CPU_FEATURES": "X86_V3"}
+    assert _probe(lower) == "Sandybridge NONE - -"

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from forceest.compute import has_avx512_core
 from forceest.data import schema as S
 from forceest.errors import NotFittedError
 from forceest.estimators import (
@@ -168,21 +169,25 @@ def test_ivf_with_few_probes_never_returns_a_missing_neighbour():
     assert np.isfinite(ivf.predict_torque(test)).all()
 
 
-def _avx512_core() -> bool:
-    """Whether this CPU has oneDNN's ``avx512_core`` (F, BW, VL, DQ): below it oneDNN has no bf16 LSTM."""
-    try:
-        flags = next(ln for ln in open("/proc/cpuinfo").read().splitlines() if ln.startswith("flags")).split()
-    except (OSError, StopIteration):
-        return False
-    return {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= set(flags)
-
-
 def test_an_unknown_precision_is_refused():
     with pytest.raises(ValueError, match="lstm.precision"):
         LSTMEstimator(precision="fp16")
 
 
-@pytest.mark.skipif(not _avx512_core(), reason="this CPU has no AVX-512: oneDNN has no bf16 LSTM on it (the fit "
+def test_a_bf16_fit_on_a_cpu_without_avx512_is_refused_before_a_worker_starts(monkeypatch):
+    from forceest import compute
+    from forceest.estimators import lstm
+
+    monkeypatch.setattr(compute, "has_avx512_core", lambda: False)
+    pools = dict(lstm._POOLS)
+    est = LSTMEstimator(hidden=4, head=2, epochs=1, window=50, progress=False, device="cpu", precision="bf16",
+                        threads=1)
+    with pytest.raises(ValueError, match=r"lstm.precision: 'bf16' needs a GPU or a CPU with AVX-512"):
+        est.fit(synthetic(200, seed=3))
+    assert lstm._POOLS == pools  # no pool was made for it
+
+
+@pytest.mark.skipif(not has_avx512_core(), reason="this CPU has no AVX-512: oneDNN has no bf16 LSTM on it (the fit "
                     "fails in its workers with oneDNN's 'could not create a primitive descriptor'; see README)")
 def test_bf16_training_keeps_float32_weights_and_reloads_as_bf16(tmp_path):
     import torch

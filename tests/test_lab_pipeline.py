@@ -52,7 +52,7 @@ def lab_repo(tmp_path_factory) -> Path:
     d["reference"]["classic_b"] = spec("b_unloaded")
     d["known_force"]["classic_b"] = list(LOAD)
     (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    r = subprocess.run(["dvc", "repro"], cwd=dest, env=_env(), capture_output=True, text=True, timeout=1800)
+    r = subprocess.run(["dvc", "repro"], cwd=dest, env=_env(), capture_output=True, text=True, timeout=3600)
     (dest / "repro.log").write_text(r.stdout + r.stderr)
     assert r.returncode == 0, f"dvc repro (two units) failed:\n{(r.stdout + r.stderr)[-4000:]}"
     return dest

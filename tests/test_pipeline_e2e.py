@@ -58,7 +58,7 @@ def _path_without_chromium(tmp: Path) -> str:
     return os.pathsep.join(dirs)
 
 
-def _run(cmd: list[str], cwd: Path, timeout: int = 900, path: str | None = None) -> str:
+def _run(cmd: list[str], cwd: Path, timeout: int = 1800, path: str | None = None) -> str:
     r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, env=_env(path), timeout=timeout)
     assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
     return r.stdout + r.stderr
@@ -95,8 +95,8 @@ def smoke_repo(tmp_path_factory) -> Path:
     runs = [(dest, subprocess.Popen(["dvc", "repro"], cwd=dest, env=_env(path), stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True))
             for dest, path in ((first, no_browser), (second, None))]
-    for dest, proc in runs:
-        out, _ = proc.communicate(timeout=1800)
+    for dest, proc in runs:  # a guard against a hang, not a timing: on CI's AVX2-only machine these took > 1800 s
+        out, _ = proc.communicate(timeout=3600)
         (dest / "repro.log").write_text(out)
         assert proc.returncode == 0, f"dvc repro in {dest.name} failed:\n{out[-4000:]}"
     html = first / "book" / "_build" / "html"

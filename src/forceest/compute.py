@@ -10,6 +10,12 @@ the code path of almost any x86 machine of the last decade, measured 1.2–1.4×
 AVX-512 here, which eats most of what running the joints in two processes gains (train stage 176 s against
 179 s before on 2 cores). A CPU without AVX2 (or another architecture) keeps its own kernels: its numbers
 are close, not the same bytes.
+
+numpy, OpenBLAS (numpy's and scipy's linear algebra) and FAISS choose their kernels for the processor too, and
+each choice changes the simulator's recordings (measured: numpy without its X86_V3 targets, or OpenBLAS's
+Sandybridge kernels instead of its Haswell ones, gave another free-space recording, byte for byte). They are capped
+at the same AVX2 level (``LIBRARY_PINS``) by ``import forceest`` itself, which every stage, worker and command does
+before numpy loads — the runner's kernels and every process they start inherit it.
 """
 
 from __future__ import annotations
@@ -21,16 +27,53 @@ from pathlib import Path
 ISA_PINS = {"ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_CBWR": "AVX2", "ATEN_CPU_CAPABILITY": "avx2"}
 #: … and one thread
 THREAD_PINS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: numpy's dispatch targets above X86_V3 (AVX-512) off, OpenBLAS's Haswell (AVX2) kernels, FAISS's AVX2 level
+LIBRARY_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell",
+                "FAISS_SIMD_LEVEL": "AVX2"}
+#: what oneDNN's bf16 LSTM needs of a CPU
+AVX512_CORE = frozenset({"avx512f", "avx512bw", "avx512vl", "avx512dq"})
 
 
-def has_avx2() -> bool:
-    """Whether this CPU offers AVX2 (x86-64 Linux: /proc/cpuinfo; elsewhere: no pin)."""
+def cpu_flags() -> frozenset[str]:
+    """This CPU's feature flags (x86-64 Linux: /proc/cpuinfo; elsewhere none, so no pin)."""
     try:
         flags = next((line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags")),
                      "")
     except OSError:
-        return False
-    return " avx2" in f" {flags.split(':', 1)[-1]} "
+        return frozenset()
+    return frozenset(flags.split(":", 1)[-1].split())
+
+
+def has_avx2() -> bool:
+    """Whether this CPU offers AVX2."""
+    return "avx2" in cpu_flags()
+
+
+def has_avx512_core() -> bool:
+    """Whether this CPU offers the AVX-512 that oneDNN's bf16 LSTM needs."""
+    return AVX512_CORE <= cpu_flags()
+
+
+def pin_libraries() -> None:
+    """Set ``LIBRARY_PINS`` where they are unset, on a CPU with AVX2 (``import forceest`` calls this). A library
+    reads its variable once, when it loads: a process that loaded numpy before forceest keeps numpy's own choice,
+    but every process it starts gets the pins."""
+    if has_avx2():
+        for key, value in LIBRARY_PINS.items():
+            os.environ.setdefault(key, value)
+
+
+BF16_REFUSED = ("lstm.precision: 'bf16' needs a GPU or a CPU with AVX-512 (avx512f, bw, vl, dq: oneDNN has no bf16 "
+                "LSTM below it); this CPU has none — use 'fp32'")
+
+
+def bf16_env() -> dict[str, str]:
+    """The environment a bf16 training worker starts with: one thread and this CPU's own kernels (the AVX2 cap
+    would leave oneDNN no bf16 LSTM). Refused up front on a CPU without AVX-512, where each worker's fit died with
+    oneDNN's "could not create a primitive descriptor"."""
+    if not has_avx512_core():
+        raise ValueError(BF16_REFUSED)
+    return dict(THREAD_PINS)
 
 
 def isa_env() -> dict[str, str]:

@@ -327,6 +327,12 @@ def field_docs(cls) -> list[tuple[str, str, str]]:
              docs.get(f.name, "")) for f in dataclasses.fields(cls)]
 
 
+def _has_cuda() -> bool:
+    import torch
+
+    return torch.cuda.is_available()
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m forceest.config check params.yaml [--stamp FILE]``: validate the whole file.
 
@@ -345,11 +351,15 @@ def main(argv: list[str] | None = None) -> int:
                     "dvc.yaml itself as a dependency)")
     args = ap.parse_args(argv)
     try:
-        load_params(args.path)
+        params = load_params(args.path)
     except ConfigError as exc:
         print(f"params: {exc}", file=sys.stderr)
         return 2
-    from forceest import io
+    from forceest import compute, io
+
+    if params.lstm.precision == "bf16" and not compute.has_avx512_core() and not _has_cuda():
+        print(f"params: {args.path}: {compute.BF16_REFUSED}", file=sys.stderr)
+        return 2
 
     if args.stamp is not None:
         io.write_text(args.stamp, "params.yaml: every key known, typed and in range\n")

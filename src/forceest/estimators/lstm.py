@@ -78,13 +78,13 @@ def _pool(workers: int, precision: str = "fp32"):
     import multiprocessing.util
     from concurrent.futures import ProcessPoolExecutor
 
-    from forceest.compute import THREAD_PINS, pin_process, pinned_env
+    from forceest.compute import bf16_env, pin_process, pinned_env
 
     key = (workers, precision)
     if not _POOLS:  # closed before multiprocessing joins its children at exit (and before the pools' queues close):
         multiprocessing.util.Finalize(None, _close_pools, exitpriority=100)  # else a worker's idle pool hangs it
     if key not in _POOLS:  # the initializer pins a worker before it imports torch (to unpickle a job)
-        env = pinned_env() if precision == "fp32" else dict(THREAD_PINS)
+        env = pinned_env() if precision == "fp32" else bf16_env()
         _POOLS[key] = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                           initializer=pin_process, initargs=(env,))
     return _POOLS[key]
