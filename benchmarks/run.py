@@ -20,12 +20,15 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the issue asks
 os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.compute), as in every stage
 
 import numpy as np  # noqa: E402
 from stages import bench_stages  # noqa: E402

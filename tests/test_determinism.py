@@ -104,7 +104,8 @@ def test_vector_search_neighbours_do_not_depend_on_faiss_threads(recordings):
 
 PROBE = textwrap.dedent("""
     import ctypes, glob, os, sys
-    import forceest  # noqa: F401  (first, as in every stage and command: it sets the pins)
+    if sys.argv[1] == "forceest":
+        import forceest  # noqa: F401  (first, as in the runner, the calibration check and the command line)
     import faiss, numpy
     from numpy._core._multiarray_umath import __cpu_features__ as features
     lib = glob.glob(os.path.join(os.path.dirname(numpy.__file__), "..", "numpy.libs", "*openblas*"))[0]
@@ -112,24 +113,45 @@ PROBE = textwrap.dedent("""
     corename.restype = ctypes.c_char_p
     avx512 = sorted(k for k in ("X86_V4", "AVX512_ICL", "AVX512_SPR") if features.get(k))
     print(corename().decode(), faiss.SIMDConfig.get_level_name(), "x86_v3" if features["X86_V3"] else "-",
-          ",".join(avx512) or "-")
+          ",".join(avx512) or "-", "pins:" + ",".join(k for k in sys.argv[2:] if k in os.environ))
 """)
 
 
-def _probe(env: dict) -> str:
+def _probe(env: dict, first: str = "forceest") -> str:
     clean = {k: v for k, v in os.environ.items() if k not in compute.LIBRARY_PINS}
-    r = subprocess.run([sys.executable, "-c", PROBE], env={**clean, **env}, capture_output=True, text=True,
-                       timeout=120)
+    cmd = [sys.executable, "-c", PROBE, first, *sorted(compute.LIBRARY_PINS)]
+    r = subprocess.run(cmd, env={**clean, **env}, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     return r.stdout.strip()
 
 
 @pytest.mark.skipif(not compute.has_avx2(), reason="the pins are for x86-64 CPUs with AVX2; this one keeps its own")
 def test_a_forceest_process_runs_numpy_openblas_and_faiss_on_their_avx2_kernels():
-    """What each library reports it chose, in a fresh process that imports forceest first (as every stage,
-    worker and command does): OpenBLAS's Haswell kernels, FAISS's AVX2 level, numpy's X86_V3 targets and none of
-    its AVX-512 ones — whatever this CPU offers beyond AVX2 (on an AVX-512 machine each would pick more)."""
-    assert _probe({}) == "Haswell AVX2 x86_v3 -"
+    """What each library reports it chose, in a fresh process that imports forceest first: OpenBLAS's Haswell
+    kernels, FAISS's AVX2 level, numpy's X86_V3 targets and none of its AVX-512 ones, with forceest's three
+    variables set — whatever this CPU offers beyond AVX2 (an AVX-512 machine's libraries pick more without them;
+    on an AVX2-only CPU they are its own choice, so there the variables are what shows forceest's part)."""
+    pins = "pins:" + ",".join(sorted(compute.LIBRARY_PINS))
+    assert _probe({}) == f"Haswell AVX2 x86_v3 - {pins}"
+    assert _probe({}, first="numpy").endswith(" pins:")  # the variables are forceest's, not this machine's
     # the probe sees the libraries' own choice, not forceest's variables: a setting of the user's is kept
     lower = {"OPENBLAS_CORETYPE": "Sandybridge", "FAISS_SIMD_LEVEL": "NONE", "NPY_DISABLE_CPU_FEATURES": "X86_V3"}
-    assert _probe(lower) == "Sandybridge NONE - -"
+    assert _probe(lower) == f"Sandybridge NONE - - {pins}"
+
+
+def test_the_library_pins_are_set_where_unset_and_only_on_an_avx2_cpu(monkeypatch):
+    for key in (*compute.LIBRARY_PINS, "NPY_ENABLE_CPU_FEATURES"):
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setattr(compute, "has_avx2", lambda: False)
+    compute.pin_libraries()
+    assert not set(compute.LIBRARY_PINS) & set(os.environ)  # another CPU keeps its own kernels
+    monkeypatch.setattr(compute, "has_avx2", lambda: True)
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "SkylakeX")  # the user's own setting wins
+    compute.pin_libraries()
+    assert os.environ["OPENBLAS_CORETYPE"] == "SkylakeX"
+    assert os.environ["NPY_DISABLE_CPU_FEATURES"] == "X86_V4 AVX512_ICL AVX512_SPR"
+    assert os.environ["FAISS_SIMD_LEVEL"] == "AVX2"
+    monkeypatch.delenv("NPY_DISABLE_CPU_FEATURES")
+    monkeypatch.setenv("NPY_ENABLE_CPU_FEATURES", "X86_V3")  # numpy refuses both variables: no pin of its
+    compute.pin_libraries()
+    assert "NPY_DISABLE_CPU_FEATURES" not in os.environ

@@ -187,6 +187,19 @@ def test_a_bf16_fit_on_a_cpu_without_avx512_is_refused_before_a_worker_starts(mo
     assert lstm._POOLS == pools  # no pool was made for it
 
 
+def test_a_bf16_model_predicts_on_a_cpu_without_avx512(monkeypatch):
+    """Prediction runs no autocast: a model trained under bf16 (on a GPU or an AVX-512 CPU) predicts here, in
+    the same float32 workers as any other."""
+    from forceest import compute
+
+    rec = synthetic(200, seed=4)
+    est = LSTMEstimator(hidden=4, head=2, epochs=1, window=50, progress=False, device="cpu", threads=1).fit(rec)
+    fp32 = est.predict_torque(rec)
+    monkeypatch.setattr(compute, "has_avx512_core", lambda: False)
+    est.precision = "bf16"  # as loaded from a bf16 training's folder
+    np.testing.assert_array_equal(est.predict_torque(rec), fp32)
+
+
 @pytest.mark.skipif(not has_avx512_core(), reason="this CPU has no AVX-512: oneDNN has no bf16 LSTM on it (the fit "
                     "fails in its workers with oneDNN's 'could not create a primitive descriptor'; see README)")
 def test_bf16_training_keeps_float32_weights_and_reloads_as_bf16(tmp_path):

@@ -11,11 +11,12 @@ AVX-512 here, which eats most of what running the joints in two processes gains 
 179 s before on 2 cores). A CPU without AVX2 (or another architecture) keeps its own kernels: its numbers
 are close, not the same bytes.
 
-numpy, OpenBLAS (numpy's and scipy's linear algebra) and FAISS choose their kernels for the processor too, and
-each choice changes the simulator's recordings (measured: numpy without its X86_V3 targets, or OpenBLAS's
-Sandybridge kernels instead of its Haswell ones, gave another free-space recording, byte for byte). They are capped
-at the same AVX2 level (``LIBRARY_PINS``) by ``import forceest`` itself, which every stage, worker and command does
-before numpy loads — the runner's kernels and every process they start inherit it.
+numpy, OpenBLAS (numpy's, scipy's and FAISS's linear algebra) and FAISS choose their kernels for the processor
+too, and the choice changes the simulator's recordings (measured on an AVX2 CPU: numpy without its X86_V3 targets,
+or OpenBLAS's Sandybridge kernels instead of its Haswell ones, each gave another free-space recording). They are
+capped at the same AVX2 level (``LIBRARY_PINS``) by ``import forceest`` itself: the runner, the calibration check
+and the command line import it before numpy, and their kernels and workers inherit the variables. A process that
+loaded numpy first (a notebook opened by hand that imports pandas first) keeps numpy's own choice.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ THREAD_PINS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 #: numpy's dispatch targets above X86_V3 (AVX-512) off, OpenBLAS's Haswell (AVX2) kernels, FAISS's AVX2 level
 LIBRARY_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell",
                 "FAISS_SIMD_LEVEL": "AVX2"}
+#: a variable of the user's that rules a pin out
+CONFLICTS = {"NPY_DISABLE_CPU_FEATURES": "NPY_ENABLE_CPU_FEATURES"}
 #: what oneDNN's bf16 LSTM needs of a CPU
 AVX512_CORE = frozenset({"avx512f", "avx512bw", "avx512vl", "avx512dq"})
 
@@ -60,11 +63,12 @@ def pin_libraries() -> None:
     but every process it starts gets the pins."""
     if has_avx2():
         for key, value in LIBRARY_PINS.items():
-            os.environ.setdefault(key, value)
+            if not os.environ.get(CONFLICTS.get(key, "")):  # numpy refuses both of its variables at once
+                os.environ.setdefault(key, value)
 
 
 BF16_REFUSED = ("lstm.precision: 'bf16' needs a GPU or a CPU with AVX-512 (avx512f, bw, vl, dq: oneDNN has no bf16 "
-                "LSTM below it); this CPU has none — use 'fp32'")
+                "LSTM below it); this CPU lacks them — use 'fp32'")
 
 
 def bf16_env() -> dict[str, str]:

@@ -341,11 +341,12 @@ class LSTMEstimator(TorqueEstimator):
 
     def predict_torque(self, rec: Recording) -> np.ndarray:
         """τ̂ (n, 6), each joint run statefully over each episode; on a CPU in the pinned worker processes,
-        like the training (the same bytes whatever the load, the thread count or the caller's environment)."""
+        like the training (the same bytes whatever the load, the thread count or the caller's environment),
+        in float32 whatever the training's precision (no autocast here: a bf16 model predicts on any CPU)."""
         self.check_fitted()
         if device(self.device).type == "cuda":
             return np.column_stack([self._predict_joint(net, rec) for net in self.nets_])
-        pool = _pool(min(self.threads, 6), self.precision)
+        pool = _pool(min(self.threads, 6))
         return np.column_stack(list(pool.map(_predict_joint, self.nets_, [rec] * 6)))
 
     # --- persistence ----------------------------------------------------------------------
