@@ -5,6 +5,11 @@ passes ``--compile-bytecode`` to uv) against compiling every module from source,
 does on a machine that sets ``PYTHONDONTWRITEBYTECODE`` (this project's machines and CI do; then nothing is ever
 cached and every process compiles again). The second case is made by pointing ``PYTHONPYCACHEPREFIX`` at an empty
 folder: Python looks for bytecode there only, finds none, and may not write any.
+
+Then what DVC pays around every stage it runs: it reads the committed ``dvc.lock`` (and ``dvc.yaml``) with
+ruamel.yaml's safe loader, with the C parser of ``ruamel.yaml.clib`` against the pure-Python one (ruamel.yaml 0.19
+made the C parser an optional extra; without it every safe load is pure Python), and rewrites the lock with the
+round-trip loader and dumper, which are pure Python either way.
 """
 
 from __future__ import annotations
@@ -56,4 +61,45 @@ def bench_startup(quick: bool) -> list[tuple]:
             with_pyc, without = _seconds(cmd, base, repeats), _seconds(cmd, source, repeats)
             rows.append((f"startup, {name}", f"{with_pyc:.2f} s", f"from source {without:.2f} s: "
                          f"{without / with_pyc:.1f}× (median of {repeats})"))
+    return rows + _dvc_yaml(repeats)
+
+
+def _dvc_yaml(repeats: int) -> list[tuple]:
+    """DVC's reads of this repository's dvc.lock and dvc.yaml (``dvc.utils.serialize.parse_yaml``, ``typ="safe"``):
+    the C parser against pure Python, in this process; and the round-trip read + dump of the lock after a stage."""
+    import io
+
+    from ruamel.yaml import YAML
+    from ruamel.yaml.main import CParser
+
+    root = Path(__file__).resolve().parents[1]
+    rows = []
+    for name in ("dvc.lock", "dvc.yaml"):
+        text = (root / name).read_text()
+        pure = statistics.median(_timed(lambda t=text: YAML(typ="safe", pure=True).load(t)) for _ in range(repeats))
+        if CParser is None:
+            rows.append((f"DVC: safe load of {name} ({len(text) // 1024} KiB)", f"{pure:.2f} s",
+                         "pure Python: ruamel.yaml.clib is not installed here"))
+            continue
+        same = YAML(typ="safe").load(text) == YAML(typ="safe", pure=True).load(text)
+        fast = statistics.median(_timed(lambda t=text: YAML(typ="safe").load(t)) for _ in range(repeats))
+        rows.append((f"DVC: safe load of {name} ({len(text) // 1024} KiB)", f"{fast:.3f} s",
+                     f"C parser (ruamel.yaml.clib); pure Python {pure:.2f} s: {pure / fast:.1f}× "
+                     f"(median of {repeats}; the same data: {same})"))
+    text = (root / "dvc.lock").read_text()
+
+    def rewrite():
+        yaml = YAML()
+        yaml.default_flow_style = False
+        yaml.dump(yaml.load(text), io.StringIO())
+
+    rt = statistics.median(_timed(rewrite) for _ in range(repeats))
+    rows.append(("DVC: round-trip read + dump of dvc.lock (after each stage)", f"{rt:.2f} s",
+                 f"pure Python with or without the C parser (median of {repeats})"))
     return rows
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
