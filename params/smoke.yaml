@@ -1,4 +1,5 @@
-# Smoke variant: the whole pipeline in well under 2 minutes, for tests. Numbers are meaningless.
+# Smoke variant: the whole pipeline at toy sizes, for tests (numbers are meaningless). A smoke `dvc repro` took
+# 709-819 s alone on 2 cores (2026-12-17): about half of it is each stage's fixed cost (README, Variants).
 variant: smoke
 seed: 0
 robots: [classic, si]
