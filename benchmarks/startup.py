@@ -6,10 +6,12 @@ does on a machine that sets ``PYTHONDONTWRITEBYTECODE`` (this project's machines
 cached and every process compiles again). The second case is made by pointing ``PYTHONPYCACHEPREFIX`` at an empty
 folder: Python looks for bytecode there only, finds none, and may not write any.
 
-Then what DVC pays around every stage it runs: it reads the committed ``dvc.lock`` (and ``dvc.yaml``) with
-ruamel.yaml's safe loader, with the C parser of ``ruamel.yaml.clib`` against the pure-Python one (ruamel.yaml 0.19
-made the C parser an optional extra; without it every safe load is pure Python), and rewrites the lock with the
-round-trip loader and dumper, which are pure Python either way.
+Then what DVC pays around every stage it runs (a profile of one ``dvc repro`` of three stages counted three reads
+of the lock's contents and six of its stage files, and three rewrites): it reads ``dvc.lock`` and ``dvc.yaml`` with
+ruamel.yaml's safe loader, timed here with the C parser of ``ruamel.yaml.clib`` against the pure-Python one
+(ruamel.yaml 0.19.1 made the C parser an optional extra, ``oldlibyaml``, whose ``_ruamel_yaml`` module is the one
+it imports; without it every safe load is pure Python), and rewrites the lock with the round-trip loader and
+dumper, which are pure Python either way.
 """
 
 from __future__ import annotations
@@ -73,20 +75,19 @@ def _dvc_yaml(repeats: int) -> list[tuple]:
     from ruamel.yaml.main import CParser
 
     root = Path(__file__).resolve().parents[1]
-    rows = []
-    for name in ("dvc.lock", "dvc.yaml"):
-        text = (root / name).read_text()
+    rows, texts = [], {name: (root / name).read_text() for name in ("dvc.lock", "dvc.yaml")}
+    for name, text in texts.items():
+        YAML(typ="safe", pure=True).load(text)  # a warm-up: the first load imports and builds the resolver tables
         pure = statistics.median(_timed(lambda t=text: YAML(typ="safe", pure=True).load(t)) for _ in range(repeats))
+        what = f"DVC: safe load of {name} ({len(text) // 1024} KiB)"
         if CParser is None:
-            rows.append((f"DVC: safe load of {name} ({len(text) // 1024} KiB)", f"{pure:.2f} s",
-                         "pure Python: ruamel.yaml.clib is not installed here"))
+            rows.append((what, f"{pure:.3f} s", "pure Python: ruamel.yaml.clib is not installed here"))
             continue
         same = YAML(typ="safe").load(text) == YAML(typ="safe", pure=True).load(text)
         fast = statistics.median(_timed(lambda t=text: YAML(typ="safe").load(t)) for _ in range(repeats))
-        rows.append((f"DVC: safe load of {name} ({len(text) // 1024} KiB)", f"{fast:.3f} s",
-                     f"C parser (ruamel.yaml.clib); pure Python {pure:.2f} s: {pure / fast:.1f}× "
-                     f"(median of {repeats}; the same data: {same})"))
-    text = (root / "dvc.lock").read_text()
+        rows.append((what, f"{fast:.3f} s", f"C parser (ruamel.yaml.clib); pure Python {pure:.3f} s: "
+                     f"{pure / fast:.1f}× (median of {repeats}; the same data: {same})"))
+    text = texts["dvc.lock"]
 
     def rewrite():
         yaml = YAML()
@@ -94,7 +95,7 @@ def _dvc_yaml(repeats: int) -> list[tuple]:
         yaml.dump(yaml.load(text), io.StringIO())
 
     rt = statistics.median(_timed(rewrite) for _ in range(repeats))
-    rows.append(("DVC: round-trip read + dump of dvc.lock (after each stage)", f"{rt:.2f} s",
+    rows.append(("DVC: round-trip read + dump of dvc.lock (after each stage)", f"{rt:.3f} s",
                  f"pure Python with or without the C parser (median of {repeats})"))
     return rows
 
