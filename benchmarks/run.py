@@ -204,10 +204,11 @@ def bench_precision(quick: bool) -> list[tuple]:
     """fp32 vs bf16-autocast LSTM training: throughput and the validation RMSE each reaches, same epochs."""
     import torch
 
-    from forceest.compute import has_avx512_core
-    if not has_avx512_core():  # this benchmark trains on the CPU
-        return [("LSTM training bf16 autocast", "not run", "this CPU has no AVX-512: oneDNN has no bf16 LSTM on it "
-                 "(the fit dies with 'could not create a primitive descriptor'; forceest refuses bf16 here)")]
+    from forceest.compute import bf16_env
+    try:  # this benchmark trains on the CPU: the same refusal as a bf16 fit's
+        bf16_env()
+    except ValueError as exc:
+        return [("LSTM training bf16 autocast", "not run", str(exc))]
     from forceest.config import Params
     from forceest.data import schema as S
     from forceest.data.preprocess import max_torque, resample, split, windows
