@@ -73,18 +73,19 @@ def _dvc_yaml(repeats: int) -> list[tuple]:
 
     from ruamel.yaml import YAML
     from ruamel.yaml.main import CParser
+    from stages import _median  # the stages' benchmarks' median-of-repeats timer
 
     root = Path(__file__).resolve().parents[1]
     rows, texts = [], {name: (root / name).read_text() for name in ("dvc.lock", "dvc.yaml")}
     for name, text in texts.items():
         YAML(typ="safe", pure=True).load(text)  # a warm-up: the first load imports and builds the resolver tables
-        pure = statistics.median(_timed(lambda t=text: YAML(typ="safe", pure=True).load(t)) for _ in range(repeats))
+        pure, _ = _median(lambda t=text: YAML(typ="safe", pure=True).load(t), repeats)
         what = f"DVC: safe load of {name} ({len(text) // 1024} KiB)"
         if CParser is None:
             rows.append((what, f"{pure:.3f} s", "pure Python: ruamel.yaml.clib is not installed here"))
             continue
         same = YAML(typ="safe").load(text) == YAML(typ="safe", pure=True).load(text)
-        fast = statistics.median(_timed(lambda t=text: YAML(typ="safe").load(t)) for _ in range(repeats))
+        fast, _ = _median(lambda t=text: YAML(typ="safe").load(t), repeats)
         rows.append((what, f"{fast:.3f} s", f"C parser (ruamel.yaml.clib); pure Python {pure:.3f} s: "
                      f"{pure / fast:.1f}× (median of {repeats}; the same data: {same})"))
     text = texts["dvc.lock"]
@@ -94,13 +95,7 @@ def _dvc_yaml(repeats: int) -> list[tuple]:
         yaml.default_flow_style = False
         yaml.dump(yaml.load(text), io.StringIO())
 
-    rt = statistics.median(_timed(rewrite) for _ in range(repeats))
+    rt, _ = _median(rewrite, repeats)
     rows.append(("DVC: round-trip read + dump of dvc.lock (after each stage)", f"{rt:.3f} s",
                  f"pure Python with or without the C parser (median of {repeats})"))
     return rows
-
-
-def _timed(fn) -> float:
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
