@@ -269,3 +269,69 @@ def test_a_study_worker_with_an_lstm_pool_of_its_own_exits(tmp_path):
         "    print(process_map(job, [3, 4, 5], workers=2))\n")
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180)
     assert r.returncode == 0 and r.stdout.strip() == "[3, 4, 5]", r.stderr[-2000:]
+
+
+def _counting_corner(calls: list, stop_at: int | None = None):
+    """A stand-in for :func:`F.run_corner` (no simulation) that records its calls and fails at call ``stop_at``."""
+    def fake(params, robot, corner, replicate, timings=None):
+        calls.append((replicate, corner))
+        if len(calls) == stop_at:
+            raise RuntimeError("stopped")
+        return [{"corner": corner, "replicate": replicate, "seed": 1000 * replicate,
+                 **dict(zip(F.FACTORS, F.design()[corner].tolist(), strict=True)), "quantity": "rmse",
+                 "column": "lstm", "axis": "Fx", "value": 0.1 + corner / 7 + replicate / 3 + params.filter.k}]
+    return fake
+
+
+def test_a_stopped_factorial_resumes_at_its_first_missing_corner_with_the_same_bytes(tmp_path, monkeypatch):
+    """A run stopped after 39 of 64 corners keeps them; the next run computes only the other 25 and writes what an
+    uninterrupted run writes; a checkpoint of other params is neither used nor kept; none is left afterwards."""
+    p = dataclasses.replace(Params(), factorial=dataclasses.replace(Params().factorial, replicates=2),
+                            lstm=dataclasses.replace(Params().lstm, threads=1))  # one core: no worker process
+    whole = []
+    monkeypatch.setattr(F, "run_corner", _counting_corner(whole))
+    F.write(p, "si", tmp_path / "whole")
+    assert len(whole) == 64 and not (tmp_path / "whole" / F.CHECKPOINTS / "si").exists()
+    calls = []
+    monkeypatch.setattr(F, "run_corner", _counting_corner(calls, stop_at=40))
+    with pytest.raises(RuntimeError, match="stopped"):
+        F.write(p, "si", tmp_path / "resumed")
+    kept = tmp_path / "resumed" / F.CHECKPOINTS / "si"
+    assert len(list(kept.glob("*.json"))) == 39 and not (tmp_path / "resumed" / "results" / "factorial").exists()
+    other = dataclasses.replace(p, filter=dataclasses.replace(p.filter, k=p.filter.k + 1))
+    stale = kept / f"{F.checkpoint_key(other, 'si', 0, 0)}.json"
+    stale.write_text('{"rows": [], "seconds": 1.0}')  # another filter.k's corner 0: not this run's
+    calls.clear()
+    monkeypatch.setattr(F, "run_corner", _counting_corner(calls))
+    F.write(p, "si", tmp_path / "resumed")
+    assert calls == whole[39:] and not kept.exists()
+    for name in ("cells.csv", "design.json"):
+        assert ((tmp_path / "resumed" / "results" / "factorial" / "si" / name).read_bytes()
+                == (tmp_path / "whole" / "results" / "factorial" / "si" / name).read_bytes())
+
+
+def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monkeypatch):
+    p = Params()
+    key = F.checkpoint_key(p, "classic", 3, 1)
+    assert key == F.checkpoint_key(p, "classic", 3, 1) and len(key) == 64
+    assert len({key, F.checkpoint_key(p, "si", 3, 1), F.checkpoint_key(p, "classic", 4, 1),
+                F.checkpoint_key(p, "classic", 3, 0),
+                F.checkpoint_key(dataclasses.replace(p, seed=1), "classic", 3, 1)}) == 5
+    import os
+
+    pinned = os.environ.get("OPENBLAS_CORETYPE")
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Sandybridge")
+    assert F.checkpoint_key(p, "classic", 3, 1) != key
+    if pinned is None:
+        monkeypatch.delenv("OPENBLAS_CORETYPE")
+    else:
+        monkeypatch.setenv("OPENBLAS_CORETYPE", pinned)
+    assert F.checkpoint_key(p, "classic", 3, 1) == key
+    from pathlib import Path
+
+    import forceest
+
+    real = Path.read_bytes
+    edited = Path(forceest.__file__).parent / "metrics.py"
+    monkeypatch.setattr(Path, "read_bytes", lambda f: real(f) + (b"# edited" if f == edited else b""))
+    assert F.checkpoint_key(p, "classic", 3, 1) != key

@@ -58,6 +58,7 @@ MEANING = {
     "epochs_x": "LSTM training budget, × lstm.epochs",
 }
 GENERATOR = "F = ABCDE (I = ABCDEF, resolution VI)"
+CHECKPOINTS = Path(".cache") / "factorial"  # finished corners of a run not yet written (gitignored)
 
 
 def design() -> np.ndarray:
@@ -140,27 +141,84 @@ def run_corner(params: Params, robot: str, corner: int, replicate: int, timings:
     return [{**head, **r} for r in cells(frame, meta, params.filter.k)]
 
 
-def _corner_job(params: Params, robot: str, corner: int, replicate: int) -> tuple[list[dict], float]:
-    """One corner run in a worker process: its rows and its wall time."""
+def _corner_job(params: Params, robot: str, corner: int, replicate: int, keep: Path | None = None
+                ) -> tuple[list[dict], float]:
+    """One corner run in a worker process: its rows and its wall time, kept at ``keep`` (a checkpoint) if given."""
     t0 = time.perf_counter()
     rows = run_corner(params, robot, corner, replicate, {})
     seconds = round(time.perf_counter() - t0, 2)
     print(f"{VOLATILE}factorial {robot}: replicate {replicate}, corner {corner} done ({seconds:.0f} s)")
+    if keep is not None:
+        io.write_json(keep, {"rows": rows, "seconds": seconds})
     return rows, seconds
+
+
+def checkpoint_key(params: Params, robot: str, corner: int, replicate: int) -> str:
+    """sha256 over everything a corner's rows depend on: the params, the corner, every source file of the package
+    (and ``calibration.json``), the numeric libraries' versions, the CPU's flags and the pinned environment; a
+    checkpoint is read back only under the same key, so it cannot be stale."""
+    import hashlib
+    import json
+    import os
+    from importlib.metadata import version
+
+    import forceest
+    from forceest import compute
+
+    h = hashlib.sha256()
+    package = Path(forceest.__file__).parent
+    for f in sorted(package.rglob("*")):
+        if f.suffix in (".py", ".json") and "__pycache__" not in f.parts:
+            h.update(f.relative_to(package).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    names = sorted({*compute.ISA_PINS, *compute.THREAD_PINS, *compute.LIBRARY_PINS, *compute.CONFLICTS.values()})
+    state = {"params": dataclasses.asdict(params), "robot": robot, "corner": corner, "replicate": replicate,
+             "versions": {m: version(m) for m in ("numpy", "scipy", "pandas", "torch", "pin", "faiss-cpu")},
+             "cpu": sorted(compute.cpu_flags()), "env": {n: os.environ.get(n) for n in names}}
+    h.update(json.dumps(state, sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+def _kept(folder: Path, keys: list[str]) -> dict[str, tuple[list[dict], float]]:
+    """The checkpoints in ``folder`` under ``keys`` (the others, of another code or params, are removed)."""
+    import json
+
+    found = {}
+    for f in sorted(folder.glob("*.json")) if folder.is_dir() else []:
+        if f.stem in keys:
+            k = json.loads(f.read_text())
+            found[f.stem] = (k["rows"], k["seconds"])
+        else:
+            f.unlink()
+    return found
 
 
 def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
     """Every corner of every replicate of ``robot`` into ``results/factorial/{robot}.csv`` (no row with
     ``factorial.replicates: 0`` or a lab's own recordings), the design's description beside it
-    (``{robot}.json``); each corner's time to ``results/timings/factorial_{robot}.json``."""
+    (``{robot}.json``); each corner's time to ``results/timings/factorial_{robot}.json``.
+
+    Each finished corner is kept at once under ``.cache/factorial/{robot}/`` (named by :func:`checkpoint_key`), so
+    that a run stopped part-way (the variant's 64 corner runs take hours) resumes at its first missing corner with
+    the same rows; the folder is removed once the outputs are written."""
+    import shutil
+
     n = params.factorial.replicates if params.data.source == "sim" else 0
+    runs = list(itertools.product(range(n), range(len(design()))))  # independent: a corner run per core
+    folder = Path(root) / CHECKPOINTS / robot
+    keys = [checkpoint_key(params, robot, c, r) for r, c in runs]
+    found = _kept(folder, keys)
+    if runs:
+        folder.mkdir(parents=True, exist_ok=True)
+        print(f"factorial {robot}: {len(found)} of {len(runs)} corner runs kept from a stopped run" if found else
+              f"factorial {robot}: {len(runs)} corner runs")
+    todo = [(robot, c, r, folder / f"{key}.json") for (r, c), key in zip(runs, keys, strict=True) if key not in found]
+    done = iter(over_cores(params, _corner_job, todo))
     timings: dict = {}
     rows = []
-    runs = list(itertools.product(range(n), range(len(design()))))  # independent: a corner run per core
-    for (r, c), (corner_rows, seconds) in zip(runs, over_cores(params, _corner_job, [(robot, c, r) for r, c in runs]),
-                                              strict=True):
+    for (r, c), key in zip(runs, keys, strict=True):
+        corner_rows, seconds = found[key] if key in found else next(done)
         rows += corner_rows
-        timings[f"r{r} corner {c}"] = seconds
+        timings[f"r{r} corner {c}"] = seconds  # a kept corner: the time it took when it ran
         print(f"factorial {robot}: replicate {r}, corner {c} done")  # in the design's order (times: the timings)
     cols = ["corner", "replicate", "seed", *FACTORS, "quantity", "column", "axis", "value"]
     table = pd.DataFrame(rows, columns=cols)
@@ -171,6 +229,7 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
         io.write_csv(tmp / "cells.csv", table)
         io.write_json(tmp / "design.json", about)
     io.write_json(Path(root) / "results" / "timings" / f"factorial_{robot}.json", timings)  # not a stage output
+    shutil.rmtree(folder, ignore_errors=True)
     return table
 
 
