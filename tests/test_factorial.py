@@ -283,15 +283,20 @@ def _counting_corner(calls: list, stop_at: int | None = None):
     return fake
 
 
+def _small(p=None):
+    return dataclasses.replace(p or Params(), factorial=dataclasses.replace(Params().factorial, replicates=2),
+                               lstm=dataclasses.replace(Params().lstm, threads=1))  # one core: no worker process
+
+
 def test_a_stopped_factorial_resumes_at_its_first_missing_corner_with_the_same_bytes(tmp_path, monkeypatch):
     """A run stopped after 39 of 64 corners keeps them; the next run computes only the other 25 and writes what an
-    uninterrupted run writes; a checkpoint of other params is neither used nor kept; none is left afterwards."""
-    p = dataclasses.replace(Params(), factorial=dataclasses.replace(Params().factorial, replicates=2),
-                            lstm=dataclasses.replace(Params().lstm, threads=1))  # one core: no worker process
+    uninterrupted run writes; a checkpoint under another key is neither used nor removed; a damaged one is run
+    again; none of this run's is left afterwards."""
+    p = _small()
     whole = []
     monkeypatch.setattr(F, "run_corner", _counting_corner(whole))
     F.write(p, "si", tmp_path / "whole")
-    assert len(whole) == 64 and not (tmp_path / "whole" / F.CHECKPOINTS / "si").exists()
+    assert len(whole) == 64 and not (tmp_path / "whole" / ".cache").exists()
     calls = []
     monkeypatch.setattr(F, "run_corner", _counting_corner(calls, stop_at=40))
     with pytest.raises(RuntimeError, match="stopped"):
@@ -301,24 +306,63 @@ def test_a_stopped_factorial_resumes_at_its_first_missing_corner_with_the_same_b
     other = dataclasses.replace(p, filter=dataclasses.replace(p.filter, k=p.filter.k + 1))
     stale = kept / f"{F.checkpoint_key(other, 'si', 0, 0)}.json"
     stale.write_text('{"rows": [], "seconds": 1.0}')  # another filter.k's corner 0: not this run's
+    (kept / f"{F.checkpoint_key(p, 'si', 5, 0)}.json").write_text('{"rows": [')  # damaged: corner 5 runs again
     calls.clear()
     monkeypatch.setattr(F, "run_corner", _counting_corner(calls))
     F.write(p, "si", tmp_path / "resumed")
-    assert calls == whole[39:] and not kept.exists()
+    assert calls == [(0, 5), *whole[39:]] and list(kept.glob("*")) == [stale]
     for name in ("cells.csv", "design.json"):
         assert ((tmp_path / "resumed" / "results" / "factorial" / "si" / name).read_bytes()
                 == (tmp_path / "whole" / "results" / "factorial" / "si" / name).read_bytes())
 
 
+def test_the_checkpoints_stay_until_the_outputs_are_written(tmp_path, monkeypatch):
+    """Every corner done, then the outputs' write fails: all 64 checkpoints stay, and the next run computes none."""
+    p = _small()
+    calls = []
+    monkeypatch.setattr(F, "run_corner", _counting_corner(calls))
+    real = F.io.write_csv
+
+    def full_disk(path, frame):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(F.io, "write_csv", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        F.write(p, "classic", tmp_path)
+    assert len(calls) == 64 and len(list((tmp_path / F.CHECKPOINTS / "classic").glob("*.json"))) == 64
+    monkeypatch.setattr(F.io, "write_csv", real)
+    F.write(p, "classic", tmp_path)
+    assert len(calls) == 64 and not (tmp_path / ".cache").exists()
+
+
+def test_a_checkpoint_that_cannot_be_written_is_a_warning(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(F, "run_corner", _counting_corner([]))
+
+    def full_disk(path, text):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(F.io, "write_text", full_disk)
+    rows, _ = F._corner_job(_small(), "si", 3, 1, tmp_path / "k.json")
+    assert rows[0]["corner"] == 3 and "corner 3 not kept" in capsys.readouterr().out
+
+
 def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monkeypatch):
+    import importlib.metadata
+    import os
+    from pathlib import Path
+
+    import torch
+
+    import forceest
+    from forceest import compute
+    from forceest.estimators import lstm
+
     p = Params()
     key = F.checkpoint_key(p, "classic", 3, 1)
     assert key == F.checkpoint_key(p, "classic", 3, 1) and len(key) == 64
     assert len({key, F.checkpoint_key(p, "si", 3, 1), F.checkpoint_key(p, "classic", 4, 1),
                 F.checkpoint_key(p, "classic", 3, 0),
                 F.checkpoint_key(dataclasses.replace(p, seed=1), "classic", 3, 1)}) == 5
-    import os
-
     pinned = os.environ.get("OPENBLAS_CORETYPE")
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Sandybridge")
     assert F.checkpoint_key(p, "classic", 3, 1) != key
@@ -327,11 +371,19 @@ def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monk
     else:
         monkeypatch.setenv("OPENBLAS_CORETYPE", pinned)
     assert F.checkpoint_key(p, "classic", 3, 1) == key
-    from pathlib import Path
-
-    import forceest
-
-    real = Path.read_bytes
+    changes = [  # each alone moves the key, and undone restores it
+        (compute, "cpu_flags", lambda: frozenset({"avx2", "avx512f"})),
+        (importlib.metadata, "version", lambda m: "0.0"),
+        (lstm, "device", lambda name=None: torch.device("cuda")),
+    ]
+    real_read = Path.read_bytes
     edited = Path(forceest.__file__).parent / "metrics.py"
-    monkeypatch.setattr(Path, "read_bytes", lambda f: real(f) + (b"# edited" if f == edited else b""))
-    assert F.checkpoint_key(p, "classic", 3, 1) != key
+    changes.append((Path, "read_bytes", lambda f: real_read(f) + (b"# edited" if f == edited else b"")))
+    for owner, name, fake in changes:
+        with monkeypatch.context() as m:
+            m.setattr(owner, name, fake)
+            if owner is lstm:
+                m.setattr(torch.cuda, "get_device_name", lambda i=0: "a GPU")
+                m.setattr(torch.backends.cudnn, "version", lambda: 90000)
+            assert F.checkpoint_key(p, "classic", 3, 1) != key, name
+        assert F.checkpoint_key(p, "classic", 3, 1) == key, name

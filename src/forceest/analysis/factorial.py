@@ -41,7 +41,6 @@ import numpy as np
 import pandas as pd
 
 from forceest import io
-from forceest.analysis.workers import over_cores
 from forceest.config import Params
 from forceest.names import AXES, VOLATILE
 from forceest.names import kind as arm_kind
@@ -143,53 +142,93 @@ def run_corner(params: Params, robot: str, corner: int, replicate: int, timings:
 
 def _corner_job(params: Params, robot: str, corner: int, replicate: int, keep: Path | None = None
                 ) -> tuple[list[dict], float]:
-    """One corner run in a worker process: its rows and its wall time, kept at ``keep`` (a checkpoint) if given."""
+    """One corner run in a worker process: its rows and its wall time, kept at ``keep`` (a checkpoint) if given:
+    plain JSON (a value JSON cannot hold exactly is an error, not a silent float); a checkpoint that cannot be
+    written (a full disk) is only a warning, the rows stand."""
+    import json
+
     t0 = time.perf_counter()
     rows = run_corner(params, robot, corner, replicate, {})
     seconds = round(time.perf_counter() - t0, 2)
     print(f"{VOLATILE}factorial {robot}: replicate {replicate}, corner {corner} done ({seconds:.0f} s)")
     if keep is not None:
-        io.write_json(keep, {"rows": rows, "seconds": seconds})
+        text = json.dumps({"rows": rows, "seconds": seconds})
+        try:
+            io.write_text(keep, text)
+        except OSError as exc:
+            print(f"warning: factorial {robot}: replicate {replicate}, corner {corner} not kept ({keep}: "
+                  f"{exc.strerror}); a stopped run would run it again")
     return rows, seconds
+
+
+#: environment variables that reach the numbers: the pins (compute), the runner's kernel's, thread counts, the GPU
+KEY_ENV = ("OMP_DYNAMIC", "MKL_DYNAMIC", "PYTHONHASHSEED", "OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS",
+           "CUDA_VISIBLE_DEVICES")
 
 
 def checkpoint_key(params: Params, robot: str, corner: int, replicate: int) -> str:
     """sha256 over everything a corner's rows depend on: the params, the corner, every source file of the package
-    (and ``calibration.json``), the numeric libraries' versions, the CPU's flags and the pinned environment; a
-    checkpoint is read back only under the same key, so it cannot be stale."""
+    (and ``calibration.json``), Python's, libc's and the numeric libraries' versions, the CPU's flags and core
+    count, the device the LSTM fits on (and the GPU's name and CUDA's version) and the environment that reaches the
+    numbers; a checkpoint is read back only under the same key, so it cannot be stale."""
     import hashlib
     import json
     import os
+    import platform
+    import sys
     from importlib.metadata import version
+
+    import torch
 
     import forceest
     from forceest import compute
+    from forceest.estimators.lstm import device
 
     h = hashlib.sha256()
     package = Path(forceest.__file__).parent
     for f in sorted(package.rglob("*")):
         if f.suffix in (".py", ".json") and "__pycache__" not in f.parts:
             h.update(f.relative_to(package).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
-    names = sorted({*compute.ISA_PINS, *compute.THREAD_PINS, *compute.LIBRARY_PINS, *compute.CONFLICTS.values()})
+    names = sorted({*compute.ISA_PINS, *compute.THREAD_PINS, *compute.LIBRARY_PINS, *compute.CONFLICTS.values(),
+                    *KEY_ENV})
+    dev = device().type
+    gpu = [torch.cuda.get_device_name(0), torch.version.cuda, torch.backends.cudnn.version()] if dev == "cuda" else []
     state = {"params": dataclasses.asdict(params), "robot": robot, "corner": corner, "replicate": replicate,
              "versions": {m: version(m) for m in ("numpy", "scipy", "pandas", "torch", "pin", "faiss-cpu")},
-             "cpu": sorted(compute.cpu_flags()), "env": {n: os.environ.get(n) for n in names}}
+             "python": sys.version, "libc": platform.libc_ver(), "machine": platform.machine(),
+             "cpu": sorted(compute.cpu_flags()), "cores": os.cpu_count(), "device": [dev, *gpu],
+             "env": {n: os.environ.get(n) for n in names}}
     h.update(json.dumps(state, sort_keys=True, default=str).encode())
     return h.hexdigest()
 
 
 def _kept(folder: Path, keys: list[str]) -> dict[str, tuple[list[dict], float]]:
-    """The checkpoints in ``folder`` under ``keys`` (the others, of another code or params, are removed)."""
+    """The checkpoints in ``folder`` under ``keys``; one that is not whole is named, and its corner runs again.
+    Checkpoints under other keys (another variant's, or before an edit) are left alone: never read here."""
     import json
 
     found = {}
-    for f in sorted(folder.glob("*.json")) if folder.is_dir() else []:
-        if f.stem in keys:
-            k = json.loads(f.read_text())
-            found[f.stem] = (k["rows"], k["seconds"])
-        else:
-            f.unlink()
+    for key in keys:
+        f = folder / f"{key}.json"
+        if f.is_file():
+            try:
+                kept = json.loads(f.read_text())
+                found[key] = (kept["rows"], kept["seconds"])
+            except (ValueError, KeyError, TypeError) as exc:
+                print(f"warning: {f}: not a whole checkpoint ({type(exc).__name__}: {exc}); its corner runs again")
     return found
+
+
+def _run(params: Params, todo: list[tuple], runs: int) -> list:
+    """The corner runs ``todo`` over the cores, laid out as all ``runs`` of the design would be (as
+    :func:`forceest.analysis.workers.over_cores` lays them): a resumed run's last corners fit with the threads of
+    an uninterrupted one's."""
+    from forceest.compute import process_map, split_cores
+    from forceest.estimators.lstm import device
+
+    outer, inner = split_cores(runs, params.lstm.threads, gpu=device().type == "cuda")
+    p = dataclasses.replace(params, lstm=dataclasses.replace(params.lstm, threads=inner))
+    return process_map(_corner_job, [p] * len(todo), *zip(*todo, strict=True), workers=outer) if todo else []
 
 
 def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
@@ -199,8 +238,8 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
 
     Each finished corner is kept at once under ``.cache/factorial/{robot}/`` (named by :func:`checkpoint_key`), so
     that a run stopped part-way (the variant's 64 corner runs take hours) resumes at its first missing corner with
-    the same rows; the folder is removed once the outputs are written."""
-    import shutil
+    the same rows; this run's checkpoints are removed once its outputs are written."""
+    import contextlib
 
     n = params.factorial.replicates if params.data.source == "sim" else 0
     runs = list(itertools.product(range(n), range(len(design()))))  # independent: a corner run per core
@@ -212,7 +251,7 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
         print(f"factorial {robot}: {len(found)} of {len(runs)} corner runs kept from a stopped run" if found else
               f"factorial {robot}: {len(runs)} corner runs")
     todo = [(robot, c, r, folder / f"{key}.json") for (r, c), key in zip(runs, keys, strict=True) if key not in found]
-    done = iter(over_cores(params, _corner_job, todo))
+    done = iter(_run(params, todo, len(runs)))
     timings: dict = {}
     rows = []
     for (r, c), key in zip(runs, keys, strict=True):
@@ -229,7 +268,11 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
         io.write_csv(tmp / "cells.csv", table)
         io.write_json(tmp / "design.json", about)
     io.write_json(Path(root) / "results" / "timings" / f"factorial_{robot}.json", timings)  # not a stage output
-    shutil.rmtree(folder, ignore_errors=True)
+    for key in keys:
+        (folder / f"{key}.json").unlink(missing_ok=True)
+    for empty in (folder, folder.parent, folder.parent.parent):  # .cache/factorial/{robot}, when nothing else is kept
+        with contextlib.suppress(OSError):
+            empty.rmdir()
     return table
 
 
