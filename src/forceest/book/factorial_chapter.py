@@ -27,7 +27,7 @@ class FactorialChapter:
             return (f"**Not run in this build** ({why}): no effect is shown. Each of the 32 corners is a main run "
                     f"of both arms (new recordings at the corner's levels, every estimator refitted), so one "
                     f"replicate costs about 32 main runs' data and training; `params/factorial.yaml` runs two "
-                    f"replicates of the default run, about 4.6 h (AVX-512) to 6 h (AVX2 only) more than the default "
+                    f"replicates of the default run, about 4.5–5 h more than the default "
                     f"on 2 CPU cores (README, Variants): `cp params/factorial.yaml params.yaml && make repro` (the "
                     f"copy replaces the committed `params.yaml`: `git checkout params.yaml` restores it); a run "
                     f"stopped part-way resumes at its first missing corner. This section then shows the effects, "
