@@ -13,6 +13,8 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
    the data stage's four recordings and the calibration check's two seeds, each against its first implementation;
 9. what each process of a run pays before it works (``--only startup``, benchmarks/startup.py): imports read from
    the bytecode the install compiled against compiled from source;
+10. one trivial stage forced, split into DVC, the runner and the kernel (``--only fixed``), and a finished run's
+   CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout);
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
 """
@@ -31,6 +33,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.compute), as in every stage
 
 import numpy as np  # noqa: E402
+from fixed import bench_fixed_cost, bench_run  # noqa: E402
 from stages import bench_stages  # noqa: E402
 from startup import bench_startup  # noqa: E402
 
@@ -400,11 +403,16 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
     ap.add_argument("--only", default=None,
-                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup"])
+                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup", "fixed",
+                             "run"])
+    ap.add_argument("--root", default=None, help="the checkout whose finished run `fixed` and `run` read (default: "
+                    "this one)")
     args = ap.parse_args()
+    root = {} if args.root is None else {"root": args.root}
     parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
              "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity,
-             "stages": bench_stages, "startup": bench_startup}
+             "stages": bench_stages, "startup": bench_startup,
+             "fixed": lambda q: bench_fixed_cost(q, **root), "run": lambda q: bench_run(q, **root)}
     rows = []
     for key, fn in parts.items():
         if args.only in (None, key):

@@ -1,0 +1,97 @@
+"""What a stage costs before and after its work, and where a whole run's time goes
+(``python benchmarks/run.py --only fixed [--root DIR]``, ``--only run [--root DIR]``).
+
+``fixed``: one trivial figure stage (``fig7_pid_structure``: it reads ``results/analysis.json`` and draws a block
+diagram) forced with ``dvc repro --force --single-item`` in a checkout whose run has finished, timed whole, and split
+into the part the runner measured around papermill (the kernel's start, its imports and the cells; from the
+runner's own ``results/timings`` record) and the rest (DVC's start, its reads, hashes and lock rewrite, and the
+runner process's start with papermill's import). Beside it, each of those pieces timed alone in fresh interpreters:
+the runner's imports, the kernel's imports, and ``dvc version`` (DVC's start).
+
+``run``: a finished run's ``results/timings/*.json`` summed: its notebook stages' wall and CPU seconds, the cores
+they kept busy, and the stages that took the most.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TRIVIAL = "fig7_pid_structure"
+#: what the runner imports before it starts the kernel, and what the figure notebook's kernel imports
+RUNNER_IMPORTS = "import forceest.runner, papermill, nbformat, yaml"
+KERNEL_IMPORTS = ("import ipykernel.kernelapp; from forceest import pipeline; from forceest.config import from_flat;"
+                  " from forceest.report.makers import MAKERS; import matplotlib.pyplot")
+
+
+def _env() -> dict:
+    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
+
+
+def _wall(cmd: list[str], cwd: Path, repeats: int) -> list[float]:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        r = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True)
+        times.append(time.perf_counter() - t0)
+        if r.returncode != 0:
+            raise SystemExit(f"benchmarks: {' '.join(cmd)} failed in {cwd}:\n{(r.stdout + r.stderr)[-1500:]}")
+    return times
+
+
+def bench_fixed_cost(quick: bool, root: Path = ROOT) -> list[tuple]:
+    """The trivial figure stage forced: the whole, the runner's papermill part, the rest; and the pieces alone."""
+    root = Path(root)
+    repeats = 1 if quick else 3
+    record = root / "results" / "timings" / f"09_figure_{TRIVIAL}.json"
+    if not (root / "results" / "analysis.json").is_file() or shutil.which("dvc", path=_env()["PATH"]) is None:
+        return [(f"stage fixed cost ({TRIVIAL} forced)", "—", f"not run: no finished run in {root} (make repro)")]
+    totals, inner = [], []
+    for _ in range(repeats):
+        totals += _wall(["dvc", "repro", "--force", "--single-item", TRIVIAL], root, 1)
+        inner.append(json.loads(record.read_text())["seconds"])
+    total, papermill = statistics.median(totals), statistics.median(inner)
+    py = [sys.executable, "-c"]
+    runner = statistics.median(_wall([*py, RUNNER_IMPORTS], root, repeats))
+    kernel = statistics.median(_wall([*py, KERNEL_IMPORTS], root, repeats))
+    dvc = statistics.median(_wall(["dvc", "version"], root, repeats))
+    return [
+        (f"stage fixed cost: `dvc repro --force --single-item {TRIVIAL}`", f"{total:.2f} s",
+         f"median of {repeats}; the runner's papermill call {papermill:.2f} s (kernel start, imports, cells), "
+         f"the rest {total - papermill:.2f} s (DVC, the runner's start)"),
+        ("  its pieces alone: the runner's imports (papermill, nbformat)", f"{runner:.2f} s",
+         f"fresh interpreter, median of {repeats}"),
+        ("  its pieces alone: the figure kernel's imports (ipykernel, pipeline, makers, pyplot)", f"{kernel:.2f} s",
+         f"fresh interpreter, median of {repeats}"),
+        ("  its pieces alone: DVC's start (`dvc version`)", f"{dvc:.2f} s", f"median of {repeats}"),
+    ]
+
+
+def run_timings(root: Path = ROOT) -> dict:
+    """Wall and CPU seconds of a finished run's notebook stages, from the runner's records."""
+    recs = [json.loads(p.read_text()) for p in sorted((Path(root) / "results" / "timings").glob("*.json"))
+            if not p.name.endswith(".modules.json")]
+    recs = [r for r in recs if isinstance(r, dict) and {"stage", "seconds", "cpu_seconds"} <= r.keys()]
+    wall = sum(r["seconds"] for r in recs)
+    cpu = sum(r["cpu_seconds"] for r in recs)
+    return {"stages": len(recs), "seconds": wall, "cpu_seconds": cpu, "cores_busy": cpu / wall if wall else None,
+            "top": sorted(recs, key=lambda r: r["cpu_seconds"], reverse=True)}
+
+
+def bench_run(quick: bool, root: Path = ROOT) -> list[tuple]:
+    t = run_timings(root)
+    if not t["stages"]:
+        return [("a run's stages", "—", f"not run: no results/timings in {root} (make repro)")]
+    rows = [(f"a run's {t['stages']} notebook stages: wall", f"{t['seconds']:.0f} s",
+             f"CPU {t['cpu_seconds']:.0f} s, cores busy {t['cores_busy']:.2f} on average ({root})")]
+    for r in t["top"][: 5 if quick else 12]:
+        rows.append((f"  stage {r['stage']}", f"{r['cpu_seconds']:.0f} CPU-s",
+                     f"wall {r['seconds']:.0f} s, cores busy {r['cores_busy']}"))
+    return rows
