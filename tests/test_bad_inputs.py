@@ -741,3 +741,17 @@ def test_evaluate_in_a_read_only_folder_names_it_and_writes_to_out(ctx, capsys, 
     assert _listing(ctx) == before
     assert main(["evaluate", "--estimates", str(ctx / "est.parquet"), "--out", str(ctx / "out" / "r.json")]) == 0
     assert sorted(_listing(ctx) - before) == ["out/r.csv", "out/r.json"]
+
+
+def test_a_manifest_warning_with_control_characters_reaches_the_terminal_inert(ctx, capsys):
+    """Issue 40: a model folder's ``warnings`` (covered by no hash) carry an ESC sequence that would clear the
+    screen and forge a line; ``estimate`` prints them as visible escapes, never as controls."""
+    man = ctx / "model_si" / MANIFEST
+    data = json.loads(man.read_text())
+    data["warnings"] = ["\x1b[2J\x1b]0;owned\x07\rforceest estimate: ok"]
+    man.write_text(json.dumps(data))
+    assert main(["estimate", "--model", str(ctx / "model_si"), "--recording", str(ctx / "si_ct.parquet"),
+                 "--out", str(ctx / "out" / "e.parquet"), "--params", str(ctx / "tiny.yaml")]) == 0
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\x07" not in err and "\r" not in err, repr(err)
+    assert "warning: \\x1b[2J\\x1b]0;owned\\x07\\rforceest estimate: ok" in err, err

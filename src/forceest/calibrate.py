@@ -30,6 +30,7 @@ import pandas as pd
 from forceest import world as W
 from forceest.analysis import calibration as C
 from forceest.config import Params, load_params
+from forceest.errors import visible
 from forceest.io import atomic_dir, write_csv, write_text
 
 RESULT = W.CALIBRATION_FILE
@@ -256,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         return check(args.params, Path(args.out))
     except (CalibrationError, ValueError, OSError) as exc:
-        print(f"forceest calibrate {args.command}: error: {exc}", file=sys.stderr)
+        print(visible(f"forceest calibrate {args.command}: error: {exc}"), file=sys.stderr)
         return 2
 
 

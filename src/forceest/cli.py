@@ -10,6 +10,7 @@ import argparse
 import sys
 
 from forceest import commands
+from forceest.errors import visible
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except (RecordingError, ConfigError, ValueError, OSError) as exc:
         text = " ".join(str(exc).split()) or type(exc).__name__  # one line, whatever the message held
-        print(f"forceest {args.command}: error: {text}", file=sys.stderr)
+        print(visible(f"forceest {args.command}: error: {text}"), file=sys.stderr)
         return 2
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from forceest import cliargs as A
-from forceest.errors import RecordingError
+from forceest.errors import RecordingError, visible
 from forceest.evaluation import estimate_warnings
 
 
@@ -45,7 +45,7 @@ def cmd_simulate(args) -> int:
             raise
         raise RecordingError(out, "out", "room on its device to write the recording (the disk filled while "
                              "writing; nothing was left behind)") from None
-    print(f"wrote {out} ({len(rec.frame)} rows at {rec.rate_hz:g} Hz, {args.robot}, {args.kind})")
+    print(visible(f"wrote {out} ({len(rec.frame)} rows at {rec.rate_hz:g} Hz, {args.robot}, {args.kind})"))
     return 0
 
 
@@ -99,8 +99,8 @@ def cmd_ingest(args) -> int:
         rec.meta["kind"] = args.kind
     write_parquet(rec, out)
     n_ep = rec.frame["episode"].nunique()
-    print(f"wrote {out}: {len(rec.frame)} rows at {rec.rate_hz:g} Hz, {n_ep} episode{'s' * (n_ep > 1)} from "
-          f"{len(args.input)} file{'s' * (len(args.input) > 1)} ({args.format})")
+    print(visible(f"wrote {out}: {len(rec.frame)} rows at {rec.rate_hz:g} Hz, {n_ep} episode{'s' * (n_ep > 1)} "
+                  f"from {len(args.input)} file{'s' * (len(args.input) > 1)} ({args.format})"))
     return 0
 
 
@@ -177,9 +177,9 @@ def cmd_train(args) -> int:
     table = _rmse_table(summary)
     print(json.dumps(summary, indent=2))
     if table:
-        print(table)
-    print(f"wrote {out} (manifest.json: robot {rec.robot}, {rec.rate_hz:g} Hz, {len(args.freespace)} file(s), "
-          f"{rec.frame['episode'].nunique()} episode(s))")
+        print(visible(table, keep="\n"))
+    print(visible(f"wrote {out} (manifest.json: robot {rec.robot}, {rec.rate_hz:g} Hz, {len(args.freespace)} "
+                  f"file(s), {rec.frame['episode'].nunique()} episode(s))"))
     return 0
 
 
@@ -250,12 +250,12 @@ def cmd_estimate(args) -> int:
         frame = _with_torques(frame, meta, rec, ests)
     warnings = estimate_warnings(man, rec, ests) + list(man.get("warnings", []))
     for line in warnings:
-        print(f"warning: {line}", file=sys.stderr)
+        print(visible(f"warning: {line}"), file=sys.stderr)
     meta.update(warnings=warnings, model=str(model), recording=str(args.recording),
                 source=rec.meta.get("source"), kind=rec.meta.get("kind"))
     io.write_frame(out, frame, meta)
-    print(f"wrote {out}: {len(frame)} samples, methods {meta['methods']}, frame {meta['frame']}"
-          f"{', τ̂ and residuals per joint' if args.torques else ''}")
+    print(visible(f"wrote {out}: {len(frame)} samples, methods {meta['methods']}, frame {meta['frame']}"
+                  f"{', τ̂ and residuals per joint' if args.torques else ''}"))
     return 0
 
 
@@ -292,9 +292,9 @@ def cmd_evaluate(args) -> int:
     text = json.dumps(result, indent=2, sort_keys=True, default=float)
     io.write_csv(csv_path, table)
     io.write_text(json_path, text + "\n")
-    print(text)
-    print(E.markdown(table))
-    print(f"wrote {csv_path} and {json_path}")
+    print(visible(text, keep="\n"))
+    print(visible(E.markdown(table), keep="\n"))
+    print(visible(f"wrote {csv_path} and {json_path}"))
     return 0
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from forceest import world as _world
+from forceest.errors import visible
 from forceest.io import short
 from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
     CurveParams,
@@ -353,7 +354,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         params = load_params(args.path)
     except ConfigError as exc:
-        print(f"params: {exc}", file=sys.stderr)
+        print(visible(f"params: {exc}"), file=sys.stderr)
         return 2
     from forceest import compute, io
 

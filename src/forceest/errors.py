@@ -6,6 +6,7 @@ The command line turns every one of them into one line on stderr and exit status
 from __future__ import annotations
 
 import os
+import unicodedata
 
 
 class RecordingError(ValueError):
@@ -25,3 +26,18 @@ class NotFittedError(ValueError, AttributeError):
 
     def __init__(self, name: str):
         super().__init__(f"{name}: this estimator is not fitted yet; call fit() or load() first")
+
+
+def _hidden(ch: str) -> bool:
+    """A character a terminal obeys or a reader cannot see: Unicode categories Cc (controls), Cf (format: the
+    bidirectional overrides, zero-width joiners), Zl, Zp (line and paragraph separators)."""
+    return unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp")
+
+
+def visible(text: object, keep: str = "") -> str:
+    """``text`` with each control or invisible character as its escape (a newline is ``\\n``, ESC ``\\x1b``);
+    ``keep``: characters left as they are (``"\\n"`` for a table of several lines)."""
+    s = str(text)
+    if not any(_hidden(ch) and ch not in keep for ch in s):
+        return s
+    return "".join(ch.encode("unicode_escape").decode("ascii") if _hidden(ch) and ch not in keep else ch for ch in s)

@@ -8,6 +8,7 @@ import pandas as pd
 
 from forceest.book.fmt import SIM_LABEL, _md, _short
 from forceest.report.registry import figure
+from forceest.text import md_code, md_text
 
 #: table → its number in the paper; every table is made by the ``report`` stage
 TABLES = {"table1_filter": "I", "table2_benchmark": "II", "table3_pid_gains": "III"}
@@ -53,14 +54,14 @@ class Boxes:
         """The box under a figure or table: the command that remakes it alone, its parameters with their
         values (its stage's and every upstream stage's, from dvc.yaml), its inputs, and links."""
         info = self.graph.upstream(stage)
-        values = "; ".join(f"`{k}` = {_short(v)}" for k, v in info["params"]) or "none"
+        values = "; ".join(f"{md_code(k)} = {_short(v, md_text)}" for k, v in info["params"]) or "none"
         links = " · ".join(f"{{download}}`{Path(f).name} <{f}>`" for f in files)
         made = f"the `{stage}` stage" + (" (with the other tables and the claims)" if what else "")
         return (f":::{{admonition}} Reproduce this\n:class: dropdown tip\n\n"
                 f"Remade by {made}, alone, with\n\n```bash\ndvc repro --force --single-item {stage}\n```\n\n"
                 f"(`dvc repro {stage}` re-runs it only if something it depends on changed.) "
                 f"Executed notebook: {{doc}}`{notebook}`. Files: {links}.\n\n"
-                f"Reads: {', '.join(f'`{d}`' for d in info['inputs'])}. "
+                f"Reads: {', '.join(md_code(d) for d in info['inputs'])}. "
                 f"Parameters (this stage and every stage upstream): {values}.\n:::\n")
 
     def data_line(self) -> str:
@@ -68,7 +69,7 @@ class Boxes:
         if self.simulated:
             return f"**Data of this build: {SIM_LABEL}.**"
         kinds = {"freespace": "free space", "contact": "contact", "reference": "unloaded reference"}
-        names = "; ".join(f"{r} {kinds[k]}: " + ", ".join(f"`{f}`" for f in self.files[(r, k)])
+        names = "; ".join(f"{r} {kinds[k]}: " + ", ".join(md_code(f) for f in self.files[(r, k)])
                           for r in self.params.robots for k in kinds if self.files.get((r, k)))
         return (f"**Data of this build: {self.source_label}** ({names}). The transient, homing and ablation "
                 "experiments, the sensitivity sweep, unit transfer and the learning curve stay simulated: each "

@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from forceest import text
 from forceest.book import links, provenance, sphinx_ext  # noqa: F401 (sphinx_ext: loaded by _config.yml)
 from forceest.book.context import Context
 from forceest.config import load_params
@@ -50,10 +51,11 @@ def render(root: Path, params_file: Path) -> Path:
         shutil.copy(root / nb, gen / "notebooks" / Path(nb).name)
     env = Environment(loader=FileSystemLoader(book / "templates"), undefined=StrictUndefined,
                       keep_trailing_newline=True)
+    env.filters.update(md_text=text.md_text, md_code=text.md_code)  # a value from params or data: inert text
     for tpl in sorted((book / "templates").glob("*.md")):
-        text = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
+        page = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
-        dest.write_text(text)
+        dest.write_text(page)
     (gen / PROVENANCE).write_text(provenance.page(root, ctx.data_line()))
     return gen
 

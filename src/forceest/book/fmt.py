@@ -48,19 +48,20 @@ def natural(text: str) -> list:
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(text))]
 
 
-def _short(v) -> str:
-    """A parameter's value in a few characters (a float to 4 digits, a tiny one as 0)."""
+def _short(v, text=str) -> str:
+    """A parameter's value in a few characters (a float to 4 digits, a tiny one as 0); ``text`` formats each
+    string in it (:func:`forceest.text.md_text` for a value from ``params.yaml``: inert Markdown)."""
     if isinstance(v, float):
         return "0" if abs(v) < 1e-12 else f"{v:.4g}"
     if isinstance(v, (tuple, list)):
         if v and dataclasses.is_dataclass(v[0]):
-            return "; ".join(_short(x) for x in v)
-        return "[" + ", ".join(_short(x) for x in v) + "]"
+            return "; ".join(_short(x, text) for x in v)
+        return "[" + ", ".join(_short(x, text) for x in v) + "]"
     if dataclasses.is_dataclass(v):
-        return ", ".join(f"{f.name}={_short(getattr(v, f.name))}" for f in dataclasses.fields(v))
+        return ", ".join(f"{f.name}={_short(getattr(v, f.name), text)}" for f in dataclasses.fields(v))
     if isinstance(v, dict):
-        return "{" + ", ".join(f"{k}: {_short(x)}" for k, x in v.items()) + "}" if v else "—"
-    return str(v)
+        return "{" + ", ".join(f"{text(k)}: {_short(x, text)}" for k, x in v.items()) + "}" if v else "—"
+    return text(v) if isinstance(v, str) else str(v)
 
 
 num = fixed  #: the one number formatter (forceest.numbers), under the name the templates use

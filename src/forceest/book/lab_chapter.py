@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from forceest.book.fmt import _md, words
+from forceest.text import md_code
 
 #: the outputs that score against the F/T sensor, as the book names them
 NEEDS_SENSOR = ("Table I and Fig. 3 (the filter's effect on the NN)", "Table II and Fig. 4 (the benchmark)",
@@ -25,7 +26,7 @@ class LabChapter:
     """A mixin of :class:`forceest.book.context.Context` (``self.sensor``, ``self.files``: :class:`Results`)."""
 
     def contact_files(self) -> str:
-        return "; ".join(f"`{f}`" for r in self.params.robots for f in self.files.get((r, "contact"), [])) or "—"
+        return "; ".join(md_code(f) for r in self.params.robots for f in self.files.get((r, "contact"), [])) or "—"
 
     def no_sensor_md(self) -> str:
         """Why the sensor's outputs are absent from this build (an admonition), or nothing when they are made."""
@@ -101,7 +102,7 @@ class LabChapter:
         """The lab's recordings of this build: per robot and set, the minutes read and the files."""
         kinds = {"freespace": "free space", "contact": "contact", "reference": "unloaded reference"}
         rows = [{"robot": r, "set": name, "minutes": self.minutes.get((r, k)),
-                 "files": ", ".join(f"`{f}`" for f in self.files[(r, k)])}
+                 "files": ", ".join(md_code(f) for f in self.files[(r, k)])}
                 for r in self.params.robots for k, name in kinds.items() if self.files.get((r, k))]
         return _md(pd.DataFrame(rows), ".2f")
 

@@ -1,0 +1,78 @@
+"""One rule for outside text (forceest.text): rendered by the book's own Markdown parser (MyST, with the book's
+extensions) it is the characters it holds, never a tag, a code span that closes early, a role or a link; on a
+terminal no control character reaches the screen."""
+
+from __future__ import annotations
+
+import html
+import re
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+from markdown_it.renderer import RendererHTML
+from myst_parser.config.main import MdParserConfig
+from myst_parser.parsers.mdit import create_md_parser
+
+from forceest.book.fmt import _md
+from forceest.errors import visible
+from forceest.text import md_code, md_text
+
+#: what a hostile file name, metadata field, params value or manifest field may hold
+HAZARDS = ["`<img src=x onerror=alert(1)>`", "<script>alert(1)</script>", "a`b``c`", "``", " `lead",
+           "\x1b]0;owned\x07\x1b[2J", "[x](javascript:alert(1))", "{raw}`<b>x</b>`", "$x^2$", "**bold** _em_",
+           "&lt;script&gt;", "x | y", "\u202egnp.exe", "one\ntwo\r\n# heading", "back\\slash\\`", "tab\there"]
+
+
+@pytest.fixture(scope="module")
+def myst():
+    extensions = {"dollarmath", "amsmath", "colon_fence", "deflist"}  # book/_config.yml's
+    return create_md_parser(MdParserConfig(enable_extensions=extensions), RendererHTML)
+
+
+def _text_of(page: str) -> str:
+    return html.unescape(re.sub(r"<[^>]+>", "", page))
+
+
+def _no_markup(md, source: str) -> str:
+    tokens = [t for block in md.parse(source) for t in [block, *(block.children or [])]]
+    made = {t.type for t in tokens}
+    assert not made & {"html_inline", "html_block", "link_open", "image", "math_inline", "em_open", "strong_open",
+                       "heading_open"}, (source, made)
+    page = md.render(source)
+    assert not re.search(r"<(?!/?(p|code)>)", page), page  # no element but the paragraph and the code span
+    assert "\x1b" not in page and "\u202e" not in page
+    return page
+
+
+@pytest.mark.parametrize("hazard", HAZARDS)
+def test_outside_text_renders_as_its_own_characters(myst, hazard):
+    for fmt, code in ((md_text, False), (md_code, True)):
+        page = _no_markup(myst, f"before {fmt(hazard)} after")
+        assert _text_of(page).strip() == f"before {visible(hazard)} after", (fmt.__name__, page)
+        assert page.count("<code>") == int(code), page
+
+
+def test_a_file_name_in_a_table_cell_stays_in_its_cell(myst):
+    df = pd.DataFrame({"robot": ["classic"], "files": [", ".join(md_code(h) for h in HAZARDS[:4] + ["x | y"])]})
+    page = myst.render(_md(df))
+    assert page.count("<td") == 2 and "<img" not in page and "<script" not in page, page
+
+
+def test_visible_shows_control_characters_and_keeps_what_it_is_told_to():
+    assert visible("ok: a/b.csv") == "ok: a/b.csv"
+    assert visible("\x1b[2Jforged\rforceest estimate: ok") == "\\x1b[2Jforged\\rforceest estimate: ok"
+    assert visible("a\u200bb\u202ec") == "a\\u200bb\\u202ec"
+    assert visible("one\ntwo\x07", keep="\n") == "one\ntwo\\x07"
+    assert "\n" not in visible("one\ntwo")
+
+
+def test_a_cli_error_naming_a_hostile_path_reaches_the_terminal_inert(tmp_path):
+    name = tmp_path / "run\x1b]0;owned\x07\x1b[2J.csv"
+    r = subprocess.run([sys.executable, "-m", "forceest.cli", "ingest", "--format", "csv", "--robot", "classic",
+                        "--kind", "freespace", "--in", str(name), "--out", str(tmp_path / "out.parquet")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "\x1b" not in r.stderr and "\x07" not in r.stderr
+    assert "\\x1b]0;owned\\x07\\x1b[2J.csv" in r.stderr, r.stderr
