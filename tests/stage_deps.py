@@ -4,7 +4,9 @@ A stage's entry point is its notebook (or the module its command runs). From the
 graph is followed: inside ``forceest.pipeline`` at the granularity of functions (a stage calls a
 few of its functions, which import lazily what they use), everywhere else whole modules with
 every import they make, at the top or inside a function. A package's ``__init__`` counts, since
-Python runs it on import. ``tests/test_stage_deps.py`` compares the result with ``dvc.yaml``.
+Python runs it on import. A figure stage (``notebooks/09_figure.ipynb -p name X``) runs one maker of
+``forceest.report.makers``, the one ``MAKERS[X]`` names, so that module is followed at the granularity of functions
+too, from that entry only. ``tests/test_stage_deps.py`` compares the result with ``dvc.yaml``.
 """
 
 from __future__ import annotations
@@ -17,7 +19,12 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "src"
-FUNCTION_GRANULAR = {"forceest.pipeline"}
+FUNCTION_GRANULAR = {"forceest.pipeline", "forceest.report.makers"}
+MAKERS = "forceest.report.makers"
+FIGURE_NOTEBOOK = "notebooks/09_figure.ipynb"
+#: the names of a function-granular module a stage reaches it by, where the stage says which (a figure stage:
+#: ``MAKERS[name]``); set by :func:`stage_entry_modules` for one stage's closure
+_NARROWED: dict[str, frozenset[str]] = {}
 
 
 def module_file(name: str) -> Path | None:
@@ -133,7 +140,7 @@ def _top_level_imports(module: str) -> dict[str, str]:
 def module_closure(name: str) -> frozenset[str]:
     """Every forceest module that importing ``name`` and calling anything in it can load."""
     if name in FUNCTION_GRANULAR:
-        return function_closure(name, frozenset(_defs(name)))
+        return function_closure(name, _NARROWED.get(name, frozenset(_defs(name))))
     seen: set[str] = set()
     out: set[str] = set()
     todo = [name]
@@ -143,8 +150,8 @@ def module_closure(name: str) -> frozenset[str]:
             if p in seen:
                 continue
             seen.add(p)
-            if p in FUNCTION_GRANULAR:  # reached as a whole module: every function of it
-                out |= function_closure(p, frozenset(_defs(p)))
+            if p in FUNCTION_GRANULAR:  # reached as a whole module: every function of it (or the stage's own)
+                out |= function_closure(p, _NARROWED.get(p, frozenset(_defs(p))))
                 continue
             bindings: dict[str, str] = {}
             for node in ast.walk(_tree(p)):
@@ -200,8 +207,34 @@ def notebook_closure(path: Path) -> frozenset[str]:
     return frozenset(out)
 
 
+def maker_names(figure: str) -> frozenset[str]:
+    """The names ``MAKERS[figure]`` uses in :mod:`forceest.report.makers` (its maker function, or the factory
+    that builds it); every maker when ``figure`` is not a key of it."""
+    for node in _tree(MAKERS).body:
+        if isinstance(node, ast.Assign) and any(isinstance(x, ast.Name) and x.id == "MAKERS" for x in node.targets):
+            for key, value in zip(node.value.keys, node.value.values, strict=True):
+                if isinstance(key, ast.Constant) and key.value == figure:
+                    return frozenset(_names(value))
+    return frozenset(_defs(MAKERS))
+
+
+def _narrow(cmd: str) -> dict[str, frozenset[str]]:
+    m = re.search(r"(?<![\w/])" + re.escape(FIGURE_NOTEBOOK) + r"\b.*?-p name (\w+)", cmd)
+    return {MAKERS: maker_names(m.group(1))} if m else {}
+
+
+def _clear_caches() -> None:
+    for fn in (module_closure, function_closure):
+        fn.cache_clear()
+
+
 def stage_entry_modules(cmd: str) -> frozenset[str]:
     """The forceest modules a stage's command runs: ``python -m X`` and the notebook it executes."""
+    narrow = _narrow(cmd)
+    if narrow != _NARROWED:
+        _NARROWED.clear()
+        _NARROWED.update(narrow)
+        _clear_caches()
     out: set[str] = set()
     for mod in re.findall(r"python -m (forceest[\w.]*)", cmd):
         out |= module_closure(mod)

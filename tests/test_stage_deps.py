@@ -71,6 +71,16 @@ def test_stages_running_a_module():
     assert "book" not in stages_running("src/forceest/sim/plant.py")
 
 
+def test_a_figure_stage_runs_only_its_own_maker():
+    """A figure stage declares what its maker (``MAKERS[name]``) runs, not every figure's: an edit to the curve's
+    report re-runs the report and the curve's figure, not the setup, filter, servo-loop or anatomy figures."""
+    curve = stages_running("src/forceest/report/curve.py")
+    assert {"report", "fig11_curve"} <= curve
+    assert not {"fig1_setup", "fig3_filter", "fig7_pid_structure", "fig12_anatomy"} & curve, curve
+    assert "fig7_pid_structure" in stages_running("src/forceest/report/tables.py")  # its maker reads table3
+    assert "fig7_pid_structure" not in stages_running("src/forceest/estimators/lstm.py")
+
+
 def test_each_figure_stage_is_the_registry_entry():
     """One registry of figures: every registered figure has its stage, reading exactly the registry's inputs and
     writing its PNG, SVG and CSV; every figure stage is registered."""

@@ -18,7 +18,6 @@ import pandas as pd
 
 from forceest import io
 from forceest.config import Params
-from forceest.data import preprocess as P
 from forceest.data import schema as S
 from forceest.names import BASELINES, raw_path, source_label, stands_for, stream_seed
 from forceest.names import kind as arm_kind
@@ -79,6 +78,8 @@ def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
     """Resample free-space and contact data; split free space 80/10/10 in contiguous blocks. A lab's contact run
     without an F/T sensor keeps its known load (``data.known_force``) in its metadata and its unloaded reference
     run (``data.reference``) goes beside it as ``reference.parquet``."""
+    from forceest.data import preprocess as P  # scipy.signal: ~1 s that no other stage of this module needs
+
     out_dir = Path(root) / "data" / "prepared" / robot
     out_dir.mkdir(parents=True, exist_ok=True)
     fs = P.resample(S.read_parquet(raw_path(root, robot, "freespace")), params.data.rate_hz)
