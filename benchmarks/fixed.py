@@ -85,12 +85,26 @@ def run_timings(root: Path = ROOT) -> dict:
             "top": sorted(recs, key=lambda r: r["cpu_seconds"], reverse=True)}
 
 
+def projected_wall(recs: list[dict], cores: int, measured_on: int = 2) -> float:
+    """Wall seconds of these stages on ``cores`` cores, by Amdahl's law per stage: the share ``f`` of a stage that
+    ran in parallel follows from the cores it kept busy on ``measured_on`` cores (``busy = 1 / (1 - f + f / n)``),
+    its one-core time is its CPU seconds; an upper bound on the speed-up (it ignores the limit of a study's units)."""
+    wall = 0.0
+    for r in recs:
+        busy = min(max(r["cpu_seconds"] / r["seconds"], 1.0), measured_on) if r["seconds"] else 1.0
+        f = (1 - 1 / busy) / (1 - 1 / measured_on)
+        wall += r["cpu_seconds"] * ((1 - f) + f / cores)
+    return wall
+
+
 def bench_run(quick: bool, root: Path = ROOT) -> list[tuple]:
     t = run_timings(root)
     if not t["stages"]:
         return [("a run's stages", "—", f"not run: no results/timings in {root} (make repro)")]
     rows = [(f"a run's {t['stages']} notebook stages: wall", f"{t['seconds']:.0f} s",
              f"CPU {t['cpu_seconds']:.0f} s, cores busy {t['cores_busy']:.2f} on average ({root})")]
+    rows += [(f"  projected wall of those stages on {n} cores", f"{projected_wall(t['top'], n):.0f} s",
+              "Amdahl per stage from its cores busy here (2 cores); an upper bound on the speed-up") for n in (4, 8)]
     for r in t["top"][: 5 if quick else 12]:
         rows.append((f"  stage {r['stage']}", f"{r['cpu_seconds']:.0f} CPU-s",
                      f"wall {r['seconds']:.0f} s, cores busy {r['cores_busy']}"))

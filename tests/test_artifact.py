@@ -80,6 +80,37 @@ def test_runner_writes_the_same_bytes_twice_and_times_elsewhere(tmp_path, monkey
     assert not [c for c in outs[0]["cells"] if runner.MODULES_TAG in c["metadata"].get("tags", [])]
 
 
+def test_the_kernel_started_ahead_runs_the_notebook_counts_its_cpu_and_never_outlives_the_stage(tmp_path, monkeypatch):
+    """The runner starts the kernel before it imports papermill (the two overlap): the notebook runs in that
+    kernel, the kernel's CPU seconds are in the stage's record, and the kernel is gone when run() returns, after a
+    failing notebook too."""
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    pids = []
+    real = runner.start_kernel
+
+    def spy():
+        km = real()
+        pids.append(km.provisioner.pid)
+        return km
+
+    monkeypatch.setattr(runner, "start_kernel", spy)
+    busy = ("import os, time\nt = time.process_time() + 0.5\nwhile time.process_time() < t:\n    pass\n"
+            "print(os.getpid())")
+    out = runner.run(_write_nb(tmp_path / "in.ipynb", busy), tmp_path / "out.ipynb", {"x": 1}, "demo",
+                     timings=tmp_path / "t")
+    assert int("".join(json.loads(out.read_text())["cells"][-1]["outputs"][0]["text"])) == pids[0]
+    assert json.loads((tmp_path / "t" / "out.json").read_text())["cpu_seconds"] >= 0.5
+    with pytest.raises(Exception, match="boom"):
+        runner.run(_write_nb(tmp_path / "bad.ipynb", "raise ValueError('boom')"), tmp_path / "bad_out.ipynb",
+                   {"x": 1}, "demo", timings=tmp_path / "t")
+    assert len(pids) == 2
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+
+
 def test_a_failing_notebook_leaves_no_output_but_a_failed_copy(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     nb = _write_nb(tmp_path / "in.ipynb", "raise ValueError('boom')")

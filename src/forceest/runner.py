@@ -161,11 +161,39 @@ def check_loopback(timeout: float = 2.0) -> None:
                             f"to it failed ({exc.strerror or exc}); bring it up, e.g. `ip link set lo up`") from None
 
 
+#: what the kernel imports as it starts, while this process imports papermill: what every stage's notebook imports
+#: first (the package before numpy: its CPU pins, ``forceest.compute``), so nothing a stage would not load
+KERNEL_PRELOAD = ("import forceest", "import pandas")
+
+
+def start_kernel():
+    """The stage's kernel, started before papermill is imported: its start (~1 s) and its first imports run on the
+    other core while this process imports papermill and nbformat (~1 s), instead of one after the other. papermill
+    runs the notebook in it (``km=``); :func:`run` shuts it down."""
+    from jupyter_client.manager import KernelManager
+
+    km = KernelManager(kernel_name="python3")
+    km.start_kernel(extra_arguments=[f"--IPKernelApp.exec_lines={line}" for line in KERNEL_PRELOAD])
+    return km
+
+
 def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Path | None = None) -> Path:
+    check_loopback()
+    for key, value in KERNEL_ENV.items():
+        os.environ.setdefault(key, value)
+    t0, cpu0 = time.perf_counter(), _children_cpu()
+    km = start_kernel()
+    try:
+        return _run(km, notebook, output, parameters, stage, timings, t0, cpu0)
+    finally:
+        if km.is_alive():  # a failed run: the kernel has not been shut down yet
+            km.shutdown_kernel(now=True)
+
+
+def _run(km, notebook: Path, output: Path, parameters: dict, stage: str, timings: Path | None, t0: float,
+         cpu0: float) -> Path:
     import nbformat
     import papermill
-
-    check_loopback()
 
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
@@ -173,24 +201,22 @@ def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Pat
     failed = output.with_name(f"{output.stem}.failed.ipynb")
     for stale in (partial, failed, output):
         stale.unlink(missing_ok=True)
-    for key, value in KERNEL_ENV.items():
-        os.environ.setdefault(key, value)
     timings = Path("results") / "timings" if timings is None else timings
     timings.mkdir(parents=True, exist_ok=True)
     source = json.loads(Path(notebook).read_text())
     source["cells"].append(modules_cell((timings / f"{output.stem}.modules.json").resolve()))
     staged = output.with_name(f".{output.stem}.input.ipynb")
     staged.write_text(json.dumps(source))
-    t0, cpu0 = time.perf_counter(), _children_cpu()
     try:
         papermill.execute_notebook(str(staged), str(partial), parameters=parameters, kernel_name="python3",
-                                   progress_bar=False)
+                                   progress_bar=False, km=km)
     except BaseException:
         staged.unlink(missing_ok=True)
         if partial.exists():
             os.replace(partial, failed)
             print(f"runner: {stage}: the notebook failed; the partial run is {failed}", file=sys.stderr)
         raise
+    km.shutdown_kernel()  # before the clock stops: its CPU seconds are counted once it has exited
     seconds, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
     staged.unlink(missing_ok=True)
     executed = json.loads(partial.read_text())
