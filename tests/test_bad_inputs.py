@@ -114,6 +114,40 @@ def _csv(work) -> Path:
 
 # --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
 
+# issue 40, family 5: an output that would destroy an input is refused before any work
+
+def _case_eval_out_is_estimates(w):
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "est.parquet")]
+
+
+def _case_estimate_out_in_model(w):
+    return ["estimate", "--model", str(w / "model_si"), "--recording", str(w / "si_ct.parquet"),
+            "--out", str(w / "model_si" / "manifest.json")]
+
+
+def _case_train_out_holds_freespace(w):
+    (w / "fs").mkdir()
+    shutil.move(w / "si_fs.parquet", w / "fs" / "si_fs.parquet")
+    return ["train", "--robot", "si", "--freespace", str(w / "fs" / "si_fs.parquet"), "--out", str(w / "fs"),
+            "--force", "--quiet"]
+
+
+def _case_ingest_out_is_in_through_a_link(w):
+    (w / "alias.parquet").symlink_to(w / "si_fs.parquet")
+    return ["ingest", "--format", "parquet", "--robot", "si", "--in", str(w / "si_fs.parquet"),
+            "--out", str(w / "alias.parquet")]
+
+
+def _case_known_force_huge(w):
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--mode", "known", "--known-force", "1e308,0,0",
+            "--out", str(w / "out" / "k.json")]
+
+
+def _case_max_lag_huge(w):
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--mode", "reference", "--reference",
+            str(w / "est.parquet"), "--max-lag", "1e9", "--out", str(w / "out" / "r.json")]
+
+
 def _case_corrupt_ingest(w):
     _corrupt(w / "si_fs.parquet")
     return _ingest(w, w / "si_fs.parquet")
@@ -644,6 +678,13 @@ CASES = [
     ("seed-negative", _case_seed_negative, "argument --seed: expected a random seed, a whole number ≥ 0"),
     ("time-duplicated", _case_time_duplicated, "field 't': strictly increasing time (duplicated at row 10: "
                                                "0.009 then 0.009 s)"),
+    ("evaluate-out-is-the-estimates", _case_eval_out_is_estimates, "est.parquet is the --estimates"),
+    ("estimate-out-inside-the-model", _case_estimate_out_in_model, "manifest.json lies inside the --model"),
+    ("train-out-holds-the-freespace", _case_train_out_holds_freespace, "fs holds the --freespace"),
+    ("ingest-out-is-an-in-through-a-link", _case_ingest_out_is_in_through_a_link, "alias.parquet is the --in"),
+    ("known-force-1e308", _case_known_force_huge, "argument --known-force: expected three numbers FX,FY,FZ [N], "
+                                                  "each within ±1000 N"),
+    ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a positive time shift in seconds (≤ 30)"),
 ]
 
 
@@ -673,7 +714,8 @@ def test_bad_input_exits_2_with_one_line_and_leaves_nothing(ctx, capsys, make, n
 def _argparse_case(argv) -> bool:
     """Arguments argparse itself rejects (its usage line, then one error line)."""
     text = " ".join(argv)
-    return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0", "--rate 1e-9", "--seed -1"))
+    return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0", "--rate 1e-9", "--seed -1",
+                                   "--known-force 1e308", "--max-lag 1e9"))
 
 
 class _nullcontext:

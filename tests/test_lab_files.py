@@ -237,7 +237,7 @@ def test_what_a_stranger_tried_is_refused_before_anything_is_written(lab, tmp_pa
     rec = lab / "b.parquet"
     before = rec.read_bytes()
     r = inproc("estimate", "--model", lab / "model", "--recording", rec, "--out", rec, ok=False)
-    assert r.returncode == 2 and "is the --recording itself" in r.stderr and rec.read_bytes() == before
+    assert r.returncode == 2 and "b.parquet is the --recording" in r.stderr and rec.read_bytes() == before
     keep = tmp_path / "notes"
     keep.mkdir()
     (keep / "mine.txt").write_text("mine")

@@ -39,6 +39,8 @@ def positive_number(what: str, upper: float = np.inf, lower: float = 0.0):
 
 #: a positive duration [s]
 seconds = positive_number("a number of seconds")
+#: the largest time shift `evaluate --mode reference` searches [s]: each shift costs a pass over the overlap
+max_lag = positive_number("a time shift in seconds", upper=30.0)
 #: a sampling rate [Hz], 1 Hz .. 100 kHz (a dVRK arm streams at 100 Hz .. a few kHz)
 rate = positive_number("a sampling rate in Hz", upper=100_000, lower=1.0)
 
@@ -65,14 +67,15 @@ def positive_int(text: str) -> int:
     return value
 
 
-def numbers(count: int, what: str):
-    """An argparse type: ``count`` finite numbers separated by commas or spaces, else one clear line."""
+def numbers(count: int, what: str, bound: float = np.inf):
+    """An argparse type: ``count`` finite numbers (each within ±``bound``) separated by commas or spaces, else one
+    clear line."""
     def parse(text: str) -> tuple[float, ...]:
         try:
             values = tuple(float(x) for x in text.replace(",", " ").split())
         except ValueError:
             values = ()
-        if len(values) != count or not np.isfinite(values).all():
+        if len(values) != count or not np.isfinite(values).all() or (np.abs(values) > bound).any():
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return values
 
@@ -81,8 +84,8 @@ def numbers(count: int, what: str):
 
 #: a joint configuration q1..q6
 six_numbers = numbers(6, "six finite numbers (q1..q6)")
-#: a force FX,FY,FZ [N]
-force3 = numbers(3, "three numbers FX,FY,FZ [N]")
+#: a force FX,FY,FZ [N]: a tip load a PSM can bear (an ATI Gamma reads ±130 N in x, y and ±400 N in z)
+force3 = numbers(3, "three numbers FX,FY,FZ [N], each within ±1000 N", bound=1000.0)
 
 
 def delimiter(text: str) -> str:
@@ -193,6 +196,25 @@ def check_input(path, flag: str) -> None:
                              "exists)") from None
     except (TypeError, ValueError):
         pass
+
+
+def check_outputs(outputs, inputs) -> None:
+    """Refuse, before any work, an output that would destroy an input: one that is an input file, lies inside an
+    input folder (a model folder), or is a folder that holds an input. ``outputs``, ``inputs``: (flag, path) pairs
+    (a path of None is skipped); paths are compared after following links, so an alias is caught too."""
+    def where(path) -> Path:
+        return Path(path).expanduser().resolve()
+
+    ins = [(flag, path, where(path)) for flag, path in inputs if path]
+    for oflag, opath in outputs:
+        if not opath:
+            continue
+        o = where(opath)
+        for iflag, ipath, i in ins:
+            how = ("is" if o == i else "lies inside" if i in o.parents else "holds" if o in i.parents else None)
+            if how:
+                raise ValueError(f"{oflag}: {opath} {how} the {iflag} {ipath}, which writing it would destroy; "
+                                 "expected an output apart from every input (nothing was written)")
 
 
 def method_list(text: str | None) -> list[str] | None:

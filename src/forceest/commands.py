@@ -75,10 +75,8 @@ def _check_ingest(args) -> Path:
     for i in args.input:
         A.check_input(i, "--in")
     A.check_input(args.out, "--out")
-    out = io.check_out(args.out)
-    if any(Path(i).resolve() == out.resolve() for i in args.input):
-        raise ValueError(f"--out: {out} is also an --in file (write the Parquet elsewhere)")
-    return out
+    A.check_outputs([("--out", args.out)], [*(("--in", i) for i in args.input), ("--mapping", args.mapping)])
+    return io.check_out(args.out)
 
 
 def cmd_ingest(args) -> int:
@@ -160,6 +158,7 @@ def cmd_train(args) -> int:
 
         params.lstm = replace(params.lstm, epochs=args.epochs)
     out = Path(args.out)
+    A.check_outputs([("--out", out)], [*(("--freespace", f) for f in args.freespace), ("--params", args.params)])
     _check_model_out(out, args.force)
     from forceest import io
 
@@ -234,10 +233,10 @@ def cmd_estimate(args) -> int:
     for flag, path in (("--model", args.model), ("--recording", args.recording), ("--out", args.out)):
         A.check_input(path, flag)
     methods = A.method_list(args.methods)
+    A.check_outputs([("--out", args.out)], [("--model", args.model), ("--recording", args.recording),
+                                            ("--params", args.params)])
     out = io.check_out(args.out)
     model = Path(args.model)
-    if out.resolve() == Path(args.recording).resolve():
-        raise ValueError(f"--out: {out} is the --recording itself (write the estimates elsewhere)")
     man = read_manifest(model)
     rate = float(man["rate_hz"])
     rec = _recording_for(args.recording, rate, args.k)
@@ -280,7 +279,9 @@ def cmd_evaluate(args) -> int:
     for flag, path in (("--estimates", args.estimates), ("--reference", args.reference), ("--out", args.out)):
         if path:
             A.check_input(path, flag)
-    for path in A.eval_paths(args.estimates, args.mode or "sensor", args.out):
+    written = A.eval_paths(args.estimates, args.mode or "sensor", args.out)
+    A.check_outputs([("--out", p) for p in written], [("--estimates", args.estimates), ("--reference", args.reference)])
+    for path in written:
         io.check_out(path)  # before anything is written: a bad --out leaves nothing behind
     frame, meta = io.read_frame(args.estimates)
     E.check_estimates(frame, meta, args.estimates)
@@ -386,8 +387,8 @@ def _add_evaluate(sub) -> None:
                    "sensor), torque (τ̂ vs measured τ on free space; needs estimate --torques), reference "
                    "(minus an unloaded run of the same trajectory), known (a constant load)")
     p.add_argument("--reference", default=None, help="reference mode: estimates of the unloaded run")
-    p.add_argument("--max-lag", type=A.seconds, default=2.0, help="reference mode: largest time shift searched "
-                   "when aligning the two runs [s]")
+    p.add_argument("--max-lag", type=A.max_lag, default=2.0, help="reference mode: largest time shift searched "
+                   "when aligning the two runs [s], at most 30")
     p.add_argument("--known-force", type=A.force3, default=None, help="known mode: FX,FY,FZ [N], base frame")
     p.add_argument("--out", default=None, help="FILE.json: write the JSON here and the table beside it as "
                    "FILE.csv (default: beside the estimates, {stem}.eval_{mode}.json and .csv)")
