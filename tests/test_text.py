@@ -76,3 +76,19 @@ def test_a_cli_error_naming_a_hostile_path_reaches_the_terminal_inert(tmp_path):
     assert r.returncode == 2, r.stderr
     assert "\x1b" not in r.stderr and "\x07" not in r.stderr
     assert "\\x1b]0;owned\\x07\\x1b[2J.csv" in r.stderr, r.stderr
+
+
+def test_template_syntax_left_in_a_rendered_page_is_found():
+    """A ``{{ … }}`` inside a string that an expression prints comes out of Jinja as text (it rendered Fig. 12's
+    caption as "SMA k = {{ p.filter.k }}"): the book refuses such a page."""
+    from jinja2 import Environment
+
+    from forceest.book.builder import unrendered
+
+    env = Environment()
+    bad = env.from_string('{{ "the SMA k = {{ p.filter.k }} on each method" }}').render(p={"filter": {"k": 30}})
+    good = env.from_string('{{ "the SMA k = " ~ p.filter.k ~ " on each method" }}').render(p={"filter": {"k": 30}})
+    assert unrendered(bad) == ["the SMA k = {{ p.filter.k }} on each method"]
+    assert unrendered(good) == [] and good == "the SMA k = 30 on each method"
+    assert unrendered(r"$\mathbf{J}^{-\mathsf{T}}$ and {% raw %}") == ["$\\mathbf{J}^{-\\mathsf{T}}$ and {% raw %}"]
+    assert unrendered(r"$\mathbf{J}^{-\mathsf{T}}(\mathbf{q})$") == []  # LaTeX's closing braces are not syntax

@@ -35,6 +35,15 @@ def _copy_results(root: Path, gen: Path) -> None:
     shutil.copy(root / "results" / "claims.csv", gen / "tables" / "claims.csv")
 
 
+#: template syntax left in a rendered page (e.g. ``{{ … }}`` inside a string that an expression prints)
+UNRENDERED = re.compile(r"\{\{|\{%|%\}")
+
+
+def unrendered(page: str) -> list[str]:
+    """The lines of a rendered page that still hold template syntax."""
+    return [line.strip()[:160] for line in page.splitlines() if UNRENDERED.search(line)]
+
+
 def render(root: Path, params_file: Path) -> Path:
     """Copy results into book/generated and render the chapter templates and the provenance page."""
     from jinja2 import Environment, FileSystemLoader, StrictUndefined
@@ -54,6 +63,8 @@ def render(root: Path, params_file: Path) -> Path:
     env.filters.update(md_text=text.md_text, md_code=text.md_code)  # a value from params or data: inert text
     for tpl in sorted((book / "templates").glob("*.md")):
         page = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
+        if unrendered(page):
+            raise SystemExit(f"book: {tpl.name} holds template syntax after rendering: {unrendered(page)[:3]}")
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
         dest.write_text(page)
     (gen / PROVENANCE).write_text(provenance.page(root, ctx.data_line()))
