@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
+from forceest.io import MAX_YAML_DEPTH
 
 
 def test_committed_params_files_load():
@@ -106,6 +109,38 @@ def test_yaml_aliases_are_refused_before_anything_expands_them(tmp_path):
     with pytest.raises(ConfigError, match=r"params.yaml: line 2: a YAML alias") as exc:
         load_params(path)
     assert time.perf_counter() - t0 < 5 and len(str(exc.value)) < 300
+
+
+@pytest.mark.parametrize("reader", ["params", "mapping"])
+def test_one_yaml_reader_refuses_duplicates_depth_aliases_and_pipes(tmp_path, reader):
+    """Issue 40: params.yaml and a --mapping go through one reader (forceest.io.read_yaml). A key given twice (the
+    last would silently win), nesting 10 000 deep (a RecursionError), an alias bomb and a FIFO (a read that never
+    returns) are each one line naming the file, the line and what was seen."""
+    import os
+    import threading
+
+    from forceest.cliargs import mapping
+    from forceest.errors import RecordingError
+
+    read = load_params if reader == "params" else mapping
+    refused = (ConfigError, RecordingError)
+    path = tmp_path / "in.yaml"
+    for text, said in (("lstm:\n  hidden: 8\nfilter: {k: 5}\nlstm:\n  epochs: 2\n",
+                        "line 4: the key 'lstm' appears twice in one mapping (first at line 1)"),
+                       ("q1: 1\nq1: 2\n", "line 2: the key 'q1' appears twice"),
+                       ("a: " + "[" * 10_000 + "]" * 10_000 + "\n", f"nesting deeper than {MAX_YAML_DEPTH} levels"),
+                       ("a: &x [1, 2]\nb: *x\n", "line 2: a YAML alias")):
+        path.write_text(text)
+        with pytest.raises(refused, match=re.escape(said)) as exc:
+            read(str(path))
+        assert str(path) in str(exc.value) and "\n" not in str(exc.value)
+    fifo = tmp_path / "pipe.yaml"
+    os.mkfifo(fifo)
+    done = []
+    worker = threading.Thread(target=lambda: done.append(pytest.raises(refused, read, str(fifo))), daemon=True)
+    worker.start()
+    worker.join(20)
+    assert done and "a regular file (this is a FIFO (named pipe))" in str(done[0].value)
 
 
 def test_a_huge_value_is_echoed_short(tmp_path):

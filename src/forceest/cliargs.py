@@ -229,16 +229,14 @@ def method_list(text: str | None) -> list[str] | None:
 
 
 def _load_yaml(mp: Path) -> dict:
-    """The file's YAML, which must be a mapping."""
-    import yaml
+    """The file's YAML (:func:`forceest.io.read_yaml`: the one reader of a user's YAML), which must be a mapping."""
+    from forceest.io import read_yaml
 
-    if not mp.is_file():
-        raise RecordingError(mp, "mapping", "a YAML file: canonical column → your column (not found)")
-    try:
-        mapping = yaml.safe_load(mp.read_text()) or {}
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        first = " ".join(str(exc).split())[:160]
-        raise RecordingError(mp, "mapping", f"valid YAML ({first})") from None
+    def refuse(message: str) -> RecordingError:  # the reader's words, as what was expected of the field
+        why = message.removeprefix(f"{mp}: ")
+        return RecordingError(mp, "mapping", why.removeprefix("expected ").replace("not valid YAML", "valid YAML", 1))
+
+    mapping = read_yaml(mp, refuse, "a YAML file: canonical column → your column") or {}
     if not isinstance(mapping, dict):
         raise RecordingError(mp, "mapping", "a mapping canonical column → your column name or 0-based index")
     return mapping

@@ -285,11 +285,9 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
 def load_params(path: str | Path = "params.yaml") -> Params:
     """Read, type-check and range-check ``params.yaml``."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: expected a params.yaml file (not found)")
     from forceest.io import read_yaml
 
-    raw = read_yaml(path, ConfigError) or {}
+    raw = read_yaml(path, ConfigError, "a params.yaml file") or {}
     return validate(_build(Params, raw, "", str(path)), str(path))
 
 

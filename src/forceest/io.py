@@ -318,26 +318,68 @@ def short(value, limit: int = 80) -> str:
     return text if len(text) <= limit else f"{text[:limit - 1]}… ({len(text)} characters)"
 
 
-def read_yaml(path: str | os.PathLike, error=ValueError):
-    """Parse a small YAML file with no aliases (``*name``): aliases are no feature of forceest's files, and
-    nested ones expand to billions of nodes (a few hundred bytes can take minutes and gigabytes).
-    Raises ``error(message)`` naming the file and the line."""
+MAX_YAML_DEPTH = 32  #: nesting deeper than this is refused (forceest's files nest four deep)
+
+
+def regular_file(path: str | os.PathLike, error=ValueError, what: str = "a file") -> os.stat_result:
+    """``path``'s kind, checked before it is opened: a FIFO would block for ever, a device never end."""
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise error(f"{path}: expected {what} (not found)") from None
+    except OSError as exc:
+        raise error(f"{path}: expected {what} ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode)
+                else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise error(f"{path}: expected {what}, a regular file (this is {kind})")
+    return st
+
+
+def read_yaml(path: str | os.PathLike, error=ValueError, what: str = "a YAML file"):
+    """The one reader of the YAML a user writes (params files, ``--mapping``): a small regular file, no aliases
+    (``*name``: no feature of forceest's files, and nested ones expand to billions of nodes from a few hundred
+    bytes), each key of a mapping once (a duplicated key would silently win), at most :data:`MAX_YAML_DEPTH` levels
+    deep. Raises ``error(message)`` naming the file and the line."""
     import yaml
 
-    class NoAliases(yaml.SafeLoader):
+    class Strict(yaml.SafeLoader):
+        depth = 0
+
         def compose_node(self, parent, index):
+            mark = self.peek_event().start_mark
             if self.check_event(yaml.AliasEvent):
-                mark = self.peek_event().start_mark
                 raise error(f"{path}: line {mark.line + 1}: a YAML alias (*name); expected plain values "
                             "(aliases are not supported: write the value out)")
-            return super().compose_node(parent, index)
+            self.depth += 1
+            if self.depth > MAX_YAML_DEPTH:
+                raise error(f"{path}: line {mark.line + 1}: nesting deeper than {MAX_YAML_DEPTH} levels; expected "
+                            "the flat sections of forceest's files")
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self.depth -= 1
+
+        def construct_mapping(self, node, deep=False):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if isinstance(key, (str, int, float, bool)) or key is None:
+                    if key in seen:
+                        raise error(f"{path}: line {key_node.start_mark.line + 1}: the key {short(key)} appears "
+                                    f"twice in one mapping (first at line {seen[key]}); expected each key once")
+                    seen[key] = key_node.start_mark.line + 1
+            return super().construct_mapping(node, deep)
 
     path = Path(path)
-    size = path.stat().st_size
+    size = regular_file(path, error, what).st_size
     if size > MAX_YAML_BYTES:
         raise error(f"{path}: expected a small YAML file (at most {MAX_YAML_BYTES} bytes), got {size} bytes")
     try:
-        return yaml.load(path.read_text(), Loader=NoAliases)  # noqa: S506 (a SafeLoader subclass)
+        return yaml.load(path.read_text(), Loader=Strict)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as exc:
         raise error(f"{path}: not valid YAML ({short(str(exc), 300)})") from None
     except UnicodeDecodeError as exc:
