@@ -634,3 +634,52 @@ def test_the_factorial_base_corner_is_the_main_run_and_its_claims_are_rmse_claim
         written, about = F.read(smoke_repo, r)
         assert len(written) == 0 and about["replicates"] == 0 and about["generator"].startswith("F = ABCDE")
     assert pd.read_csv(smoke_repo / "results" / "tables" / "factorial_effects.csv").empty
+
+
+#: planted in every route from outside into the book: a file name, the recordings' metadata, params.yaml's variant
+HOSTILE = "x`<img src=x onerror=alert(1)>`<script>alert(2)</script>\x1b]0;owned\x07[l](javascript:alert(3))"
+
+
+def test_hostile_text_from_params_metadata_and_file_names_reaches_the_book_as_text(smoke_repo, tmp_path):
+    """Issue 40, family 1: a lab's file names (the recordings' ``origin`` metadata, shown once the data are not
+    simulated) and ``variant:`` carrying a backtick, tags, an ESC sequence and a link render as their characters:
+    no tag, no link, no control character in any rendered page, and the text itself on the pages that name it."""
+    import pyarrow.parquet as pq
+    import yaml
+    from markdown_it.renderer import RendererHTML
+    from myst_parser.config.main import MdParserConfig
+    from myst_parser.parsers.mdit import create_md_parser
+
+    from forceest.book.builder import render
+    from forceest.io import META_KEY
+    from forceest.text import visible
+
+    root = tmp_path / "root"
+    (root / "data" / "raw").mkdir(parents=True)
+    for d in ("results", "models"):
+        (root / d).symlink_to(smoke_repo / d)
+    shutil.copytree(smoke_repo / "book", root / "book", ignore=shutil.ignore_patterns("_build", "generated"))
+    for src in (smoke_repo / "data" / "raw").glob("*.parquet"):
+        table = pq.read_table(src)
+        meta = json.loads(table.schema.metadata[META_KEY])
+        if src.stem.endswith(("_freespace", "_contact")):
+            meta.update(source="real", origin=[f"lab/{HOSTILE}.csv", "lab/plain.csv"])
+        md = {**table.schema.metadata, META_KEY: json.dumps(meta).encode()}
+        pq.write_table(table.replace_schema_metadata(md), root / "data" / "raw" / src.name, write_page_checksum=True)
+    params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
+    (root / "params.yaml").write_text(yaml.safe_dump({**params, "variant": HOSTILE}, allow_unicode=False))
+    shutil.copy(smoke_repo / "dvc.yaml", root / "dvc.yaml")
+    gen = render(root, root / "params.yaml")
+    myst = create_md_parser(MdParserConfig(enable_extensions={"dollarmath", "amsmath", "colon_fence", "deflist"}),
+                            RendererHTML)
+    named = 0
+    for page in sorted(gen.rglob("*.md")):
+        source = page.read_text()
+        raw = [t.content for b in myst.parse(source) for t in [b, *(b.children or [])]
+               if t.type in ("html_inline", "html_block")]
+        assert not [r for r in raw if re.search(r"onerror|<script|<img", r)], (page.name, raw)
+        out = myst.render(source)
+        assert "javascript:" not in re.sub(r">[^<]*<", "><", out), page.name  # in no attribute
+        assert "\x1b" not in source and "\x07" not in source, page.name
+        named += visible(HOSTILE) in _text(out)
+    assert named >= 3, named  # the data line of each chapter, the lab's file table, the reproduced page
