@@ -233,10 +233,9 @@ def cmd_estimate(args) -> int:
     for flag, path in (("--model", args.model), ("--recording", args.recording), ("--out", args.out)):
         A.check_input(path, flag)
     methods = A.method_list(args.methods)
-    A.check_outputs([("--out", args.out)], [("--model", args.model), ("--recording", args.recording),
-                                            ("--params", args.params)])
-    out = io.check_out(args.out)
-    model = Path(args.model)
+    ins = [("--model", args.model), ("--recording", args.recording), ("--params", args.params)]
+    A.check_outputs([("--out", args.out)], ins)
+    out, model = io.check_out(args.out), Path(args.model)
     man = read_manifest(model)
     rate = float(man["rate_hz"])
     rec = _recording_for(args.recording, rate, args.k)
