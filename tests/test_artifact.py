@@ -111,6 +111,22 @@ def test_the_kernel_started_ahead_runs_the_notebook_counts_its_cpu_and_never_out
             os.kill(pid, 0)
 
 
+def test_a_kernel_that_dies_mid_cell_fails_the_stage_at_once(tmp_path):
+    """An out-of-memory kill or a segfault of the kernel: the stage fails within seconds (papermill's
+    DeadKernelError), not a wait for a reply that never comes (the kernel started ahead once left it waiting)."""
+    import subprocess
+    import sys
+    import time
+
+    nb = _write_nb(tmp_path / "in.ipynb", "import os, signal\nos.kill(os.getpid(), signal.SIGKILL)")
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "forceest.runner", str(nb), str(tmp_path / "out.ipynb"), "--stage",
+                        "demo"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1 and "DeadKernelError" in r.stderr, r.stderr[-2000:]
+    assert time.perf_counter() - t0 < 60 and not (tmp_path / "out.ipynb").exists()
+    assert not list(tmp_path.rglob("history.sqlite"))
+
+
 def test_a_failing_notebook_leaves_no_output_but_a_failed_copy(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     nb = _write_nb(tmp_path / "in.ipynb", "raise ValueError('boom')")

@@ -25,6 +25,7 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from forceest.errors import visible
 from forceest.names import VOLATILE
 
 #: keys of papermill's notebook metadata that are the same on every run
@@ -169,15 +170,30 @@ KERNEL_PRELOAD = ("import forceest", "import pandas")
 def start_kernel():
     """The stage's kernel, started before papermill is imported: its start (~1 s) and its first imports run on the
     other core while this process imports papermill and nbformat (~1 s), instead of one after the other. papermill
-    runs the notebook in it (``km=``); :func:`run` shuts it down."""
+    runs the notebook in it (``km=``); :func:`run` shuts it down. Launched as nbclient launches its own (no IPython
+    history file), with the asynchronous client nbclient polls, so a kernel that dies mid-cell fails the stage at
+    once (``DeadKernelError``) instead of leaving it waiting for a reply."""
     from jupyter_client.manager import KernelManager
 
-    km = KernelManager(kernel_name="python3")
-    km.start_kernel(extra_arguments=[f"--IPKernelApp.exec_lines={line}" for line in KERNEL_PRELOAD])
+    km = KernelManager(kernel_name="python3", client_class="jupyter_client.asynchronous.AsyncKernelClient")
+    try:
+        km.start_kernel(extra_arguments=["--HistoryManager.hist_file=:memory:",
+                                         *(f"--IPKernelApp.exec_lines={line}" for line in KERNEL_PRELOAD)])
+    except BaseException:
+        _stop(km)
+        raise
     return km
 
 
+def _stop(km) -> None:
+    """Kill the kernel if it still has a process (alive or dead) and remove its connection file."""
+    if km.has_kernel:
+        km.shutdown_kernel(now=True)
+
+
 def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Path | None = None) -> Path:
+    """Execute ``notebook`` into ``output`` (atomically, byte-stably); the stage's wall and CPU seconds, from the
+    kernel's start to its exit, go to ``timings``."""
     check_loopback()
     for key, value in KERNEL_ENV.items():
         os.environ.setdefault(key, value)
@@ -186,8 +202,7 @@ def run(notebook: Path, output: Path, parameters: dict, stage: str, timings: Pat
     try:
         return _run(km, notebook, output, parameters, stage, timings, t0, cpu0)
     finally:
-        if km.is_alive():  # a failed run: the kernel has not been shut down yet
-            km.shutdown_kernel(now=True)
+        _stop(km)  # a failed run: the kernel was not shut down (a finished one has no process left)
 
 
 def _run(km, notebook: Path, output: Path, parameters: dict, stage: str, timings: Path | None, t0: float,
@@ -268,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except Exception as exc:  # papermill has printed the cell's traceback already
         lines = str(exc).strip().splitlines() or [""]
-        print(f"runner: {args.stage}: {type(exc).__name__}: {lines[-1][:300]}", file=sys.stderr)
+        print(visible(f"runner: {args.stage}: {type(exc).__name__}: {lines[-1][:300]}"), file=sys.stderr)
         return 1
     return 0
 
