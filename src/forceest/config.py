@@ -357,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
     from forceest import compute, io
 
     if params.lstm.precision == "bf16" and not compute.has_avx512_core() and not _has_cuda():
-        print(f"params: {args.path}: {compute.BF16_REFUSED}", file=sys.stderr)
+        print(visible(f"params: {args.path}: {compute.BF16_REFUSED}"), file=sys.stderr)
         return 2
 
     if args.stamp is not None:

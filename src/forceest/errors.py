@@ -30,8 +30,9 @@ class NotFittedError(ValueError, AttributeError):
 
 def _hidden(ch: str) -> bool:
     """A character a terminal obeys or a reader cannot see: Unicode categories Cc (controls), Cf (format: the
-    bidirectional overrides, zero-width joiners), Zl, Zp (line and paragraph separators)."""
-    return unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp")
+    bidirectional overrides, zero-width joiners), Zl, Zp (line and paragraph separators), and Cs (a surrogate: the
+    byte of a file name that is not UTF-8, which no terminal encoding can print)."""
+    return unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp", "Cs")
 
 
 def visible(text: object, keep: str = "") -> str:

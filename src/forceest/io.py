@@ -321,22 +321,38 @@ def short(value, limit: int = 80) -> str:
 MAX_YAML_DEPTH = 32  #: nesting deeper than this is refused (forceest's files nest four deep)
 
 
-def regular_file(path: str | os.PathLike, error=ValueError, what: str = "a file") -> os.stat_result:
-    """``path``'s kind, checked before it is opened: a FIFO would block for ever, a device never end."""
+def read_small(path: str | os.PathLike, limit: int, error=ValueError, what: str = "a file",
+               small: str = "a small file") -> bytes:
+    """The bytes of a small regular file, or ``error(message)``: the file is opened without blocking and its kind
+    read from the open descriptor (a FIFO would block for ever, a device never end, and a path checked before it is
+    opened can be swapped), then at most ``limit`` bytes are read."""
     import stat
 
     try:
-        st = os.stat(path)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
         raise error(f"{path}: expected {what} (not found)") from None
     except OSError as exc:
         raise error(f"{path}: expected {what} ({exc.strerror})") from None
-    if not stat.S_ISREG(st.st_mode):
-        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode)
-                else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
-                else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-        raise error(f"{path}: expected {what}, a regular file (this is {kind})")
-    return st
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode)
+                    else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                    else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+            raise error(f"{path}: expected {what}, a regular file (this is {kind})")
+        if st.st_size > limit:
+            raise error(f"{path}: expected {small} (at most {limit} bytes), got {st.st_size} bytes")
+        chunks, left = [], limit + 1
+        while left > 0 and (chunk := os.read(fd, min(left, 1 << 20))):
+            chunks.append(chunk)
+            left -= len(chunk)
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    if len(data) > limit:
+        raise error(f"{path}: expected {small} (at most {limit} bytes); it grew while it was read")
+    return data
 
 
 def read_yaml(path: str | os.PathLike, error=ValueError, what: str = "a YAML file"):
@@ -365,21 +381,23 @@ def read_yaml(path: str | os.PathLike, error=ValueError, what: str = "a YAML fil
 
         def construct_mapping(self, node, deep=False):
             seen: dict = {}
-            for key_node, _ in node.value:
+            for key_node, _ in node.value if isinstance(node, yaml.MappingNode) else ():
+                if key_node.tag == "tag:yaml.org,2002:merge":  # `<<:` merges (SafeLoader's own rule)
+                    continue
                 key = self.construct_object(key_node, deep=True)
-                if isinstance(key, (str, int, float, bool)) or key is None:
-                    if key in seen:
-                        raise error(f"{path}: line {key_node.start_mark.line + 1}: the key {short(key)} appears "
-                                    f"twice in one mapping (first at line {seen[key]}); expected each key once")
-                    seen[key] = key_node.start_mark.line + 1
+                try:
+                    first = seen.setdefault(key, key_node.start_mark.line + 1)
+                except TypeError:  # an unhashable key: SafeLoader refuses it, naming the line
+                    continue
+                if first != key_node.start_mark.line + 1:
+                    raise error(f"{path}: line {key_node.start_mark.line + 1}: the key {short(key)} appears "
+                                f"twice in one mapping (first at line {first}); expected each key once")
             return super().construct_mapping(node, deep)
 
     path = Path(path)
-    size = regular_file(path, error, what).st_size
-    if size > MAX_YAML_BYTES:
-        raise error(f"{path}: expected a small YAML file (at most {MAX_YAML_BYTES} bytes), got {size} bytes")
+    data = read_small(path, MAX_YAML_BYTES, error, what, "a small YAML file")
     try:
-        return yaml.load(path.read_text(), Loader=Strict)  # noqa: S506 (a SafeLoader subclass)
+        return yaml.load(data.decode(), Loader=Strict)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as exc:
         raise error(f"{path}: not valid YAML ({short(str(exc), 300)})") from None
     except UnicodeDecodeError as exc:
