@@ -637,7 +637,7 @@ def test_the_factorial_base_corner_is_the_main_run_and_its_claims_are_rmse_claim
 
 
 #: planted in every route from outside into the book: a file name, the recordings' metadata, params.yaml's variant
-HOSTILE = "x`<img src=x onerror=alert(1)>`<script>alert(2)</script>\x1b]0;owned\x07[l](javascript:alert(3))"
+HOSTILE = "x`<img src=x onerror=alert(1)>`<script>alert(2)</script>\x1b]0;owned\x07[l](javascript:alert(3)){{ 50%}"
 
 
 def test_hostile_text_from_params_metadata_and_file_names_reaches_the_book_as_text(smoke_repo, tmp_path):

@@ -8,6 +8,7 @@ import html
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -19,10 +20,12 @@ from forceest.book.fmt import _md
 from forceest.errors import visible
 from forceest.text import md_code, md_text
 
+REPO = Path(__file__).resolve().parents[1]
 #: what a hostile file name, metadata field, params value or manifest field may hold
 HAZARDS = ["`<img src=x onerror=alert(1)>`", "<script>alert(1)</script>", "a`b``c`", "``", " `lead",
            "\x1b]0;owned\x07\x1b[2J", "[x](javascript:alert(1))", "{raw}`<b>x</b>`", "$x^2$", "**bold** _em_",
-           "&lt;script&gt;", "x | y", "\u202egnp.exe", "one\ntwo\r\n# heading", "back\\slash\\`", "tab\there"]
+           "&lt;script&gt;", "x | y", "\u202egnp.exe", "one\ntwo\r\n# heading", "back\\slash\\`", "tab\there",
+           "run_{{50%}.csv", "bad\udcff-utf8"]
 
 
 @pytest.fixture(scope="module")
@@ -78,17 +81,20 @@ def test_a_cli_error_naming_a_hostile_path_reaches_the_terminal_inert(tmp_path):
     assert "\\x1b]0;owned\\x07\\x1b[2J.csv" in r.stderr, r.stderr
 
 
-def test_template_syntax_left_in_a_rendered_page_is_found():
+def test_template_syntax_inside_a_string_of_a_template_is_found_and_outside_text_is_not():
     """A ``{{ … }}`` inside a string that an expression prints comes out of Jinja as text (it rendered Fig. 12's
-    caption as "SMA k = {{ p.filter.k }}"): the book refuses such a page."""
+    caption as "SMA k = {{ p.filter.k }}"): the book refuses such a template. A value that holds ``{{`` (a lab's file
+    name) is text, and leaves the template alone."""
     from jinja2 import Environment
 
     from forceest.book.builder import unrendered
 
     env = Environment()
-    bad = env.from_string('{{ "the SMA k = {{ p.filter.k }} on each method" }}').render(p={"filter": {"k": 30}})
-    good = env.from_string('{{ "the SMA k = " ~ p.filter.k ~ " on each method" }}').render(p={"filter": {"k": 30}})
-    assert unrendered(bad) == ["the SMA k = {{ p.filter.k }} on each method"]
-    assert unrendered(good) == [] and good == "the SMA k = 30 on each method"
-    assert unrendered(r"$\mathbf{J}^{-\mathsf{T}}$ and {% raw %}") == ["$\\mathbf{J}^{-\\mathsf{T}}$ and {% raw %}"]
-    assert unrendered(r"$\mathbf{J}^{-\mathsf{T}}(\mathbf{q})$") == []  # LaTeX's closing braces are not syntax
+    bad = '{{ "the SMA k = {{ p.filter.k }} on each method" }}'
+    good = '{{ "the SMA k = " ~ p.filter.k ~ " on each method" }} $\\mathbf{J}^{-\\mathsf{T}}$ {{ name }}'
+    assert unrendered(env, bad) == ["the SMA k = {{ p.filter.k }} on each method"]
+    assert unrendered(env, good) == []
+    page = env.from_string(good).render(p={"filter": {"k": 30}}, name="run_{{50%}.csv")
+    assert page.startswith("the SMA k = 30 on each method") and page.endswith("run_{{50%}.csv")
+    for tpl in sorted((REPO / "book" / "templates").glob("*.md")):  # the book's own templates hold none
+        assert unrendered(env, tpl.read_text()) == [], tpl.name

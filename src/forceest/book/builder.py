@@ -35,13 +35,17 @@ def _copy_results(root: Path, gen: Path) -> None:
     shutil.copy(root / "results" / "claims.csv", gen / "tables" / "claims.csv")
 
 
-#: template syntax left in a rendered page (e.g. ``{{ … }}`` inside a string that an expression prints)
+#: template syntax that would come out of a template as text (``{{ … }}`` inside a string an expression prints)
 UNRENDERED = re.compile(r"\{\{|\{%|%\}")
 
 
-def unrendered(page: str) -> list[str]:
-    """The lines of a rendered page that still hold template syntax."""
-    return [line.strip()[:160] for line in page.splitlines() if UNRENDERED.search(line)]
+def unrendered(env, source: str) -> list[str]:
+    """The string constants of a template that hold template syntax: Jinja prints them as they are. (Its sources are
+    checked, not its pages: a file name or a params value may hold ``{{`` and is shown as text.)"""
+    from jinja2 import nodes
+
+    return [n.value[:160] for n in env.parse(source).find_all(nodes.Const)
+            if isinstance(n.value, str) and UNRENDERED.search(n.value)]
 
 
 def render(root: Path, params_file: Path) -> Path:
@@ -62,9 +66,10 @@ def render(root: Path, params_file: Path) -> Path:
                       keep_trailing_newline=True)
     env.filters.update(md_text=text.md_text, md_code=text.md_code)  # a value from params or data: inert text
     for tpl in sorted((book / "templates").glob("*.md")):
+        left = unrendered(env, tpl.read_text())
+        if left:
+            raise SystemExit(f"book: {tpl.name}: template syntax inside a string, printed as text: {left[:3]}")
         page = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
-        if unrendered(page):
-            raise SystemExit(f"book: {tpl.name} holds template syntax after rendering: {unrendered(page)[:3]}")
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
         dest.write_text(page)
     (gen / PROVENANCE).write_text(provenance.page(root, ctx.data_line()))
