@@ -134,8 +134,8 @@ def _case_train_out_holds_freespace(w):
 
 def _case_ingest_out_is_in_through_a_link(w):
     (w / "alias.parquet").symlink_to(w / "si_fs.parquet")
-    return ["ingest", "--format", "parquet", "--robot", "si", "--in", str(w / "si_fs.parquet"),
-            "--out", str(w / "alias.parquet")]
+    return ["ingest", "--format", "parquet", "--robot", "si", "--in", str(w / "alias.parquet"),
+            "--out", str(w / "si_fs.parquet")]
 
 
 def _case_known_force_huge(w):
@@ -681,7 +681,7 @@ CASES = [
     ("evaluate-out-is-the-estimates", _case_eval_out_is_estimates, "est.parquet is the --estimates"),
     ("estimate-out-inside-the-model", _case_estimate_out_in_model, "manifest.json lies inside the --model"),
     ("train-out-holds-the-freespace", _case_train_out_holds_freespace, "fs holds the --freespace"),
-    ("ingest-out-is-an-in-through-a-link", _case_ingest_out_is_in_through_a_link, "alias.parquet is the --in"),
+    ("ingest-out-is-an-in-through-a-link", _case_ingest_out_is_in_through_a_link, "si_fs.parquet is the --in"),
     ("known-force-1e308", _case_known_force_huge, "argument --known-force: expected three numbers FX,FY,FZ [N], "
                                                   "each within ±1000 N"),
     ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a positive time shift in seconds (≤ 30)"),

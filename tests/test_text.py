@@ -98,3 +98,28 @@ def test_template_syntax_inside_a_string_of_a_template_is_found_and_outside_text
     assert page.startswith("the SMA k = 30 on each method") and page.endswith("run_{{50%}.csv")
     for tpl in sorted((REPO / "book" / "templates").glob("*.md")):  # the book's own templates hold none
         assert unrendered(env, tpl.read_text()) == [], tpl.name
+
+
+def test_outputs_apart_from_inputs_pass_and_overlapping_ones_are_refused(tmp_path):
+    """cliargs.check_outputs (issue 40, family 5): what destroys an input is refused, what only sits near one is
+    not — a recording written into the folder it was read from (authors-csv, ROS 2 bags), a sibling, a link as the
+    output (a write replaces the link, not its target), a loop of links (named elsewhere, not a traceback)."""
+    from forceest.cliargs import check_outputs
+
+    (tmp_path / "run1").mkdir()
+    (tmp_path / "run1" / "joints.csv").write_text("t\n")
+    (tmp_path / "model").mkdir()
+    (tmp_path / "in.parquet").write_text("x")
+    (tmp_path / "link.parquet").symlink_to(tmp_path / "in.parquet")
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    ok = [[("--out", tmp_path / "run1" / "run1.parquet")], [("--out", tmp_path / "out.parquet")],
+          [("--out", tmp_path / "link.parquet")], [("--out", tmp_path / "x.parquet"), ("--out", None)]]
+    for outs in ok:
+        ins = [("--in", tmp_path / "run1"), ("--in", tmp_path / "in.parquet"), ("--in", tmp_path / "loop"),
+               ("--params", None)]
+        check_outputs(outs, ins, folders=[("--model", tmp_path / "model")])
+    bad = {"is": [("--out", tmp_path / "in.parquet")], "holds": [("--out", tmp_path)],
+           "lies inside": [("--out", tmp_path / "model" / "manifest.json")]}
+    for how, outs in bad.items():
+        with pytest.raises(ValueError, match=f"--out: .* {how} the --"):
+            check_outputs(outs, [("--in", tmp_path / "link.parquet")], folders=[("--model", tmp_path / "model")])

@@ -198,20 +198,27 @@ def check_input(path, flag: str) -> None:
         pass
 
 
-def check_outputs(outputs, inputs) -> None:
-    """Refuse, before any work, an output that would destroy an input: one that is an input file, lies inside an
-    input folder (a model folder), or is a folder that holds an input. ``outputs``, ``inputs``: (flag, path) pairs
-    (a path of None is skipped); paths are compared after following links, so an alias is caught too."""
-    def where(path) -> Path:
-        return Path(path).expanduser().resolve()
+def check_outputs(outputs, inputs, folders=()) -> None:
+    """Refuse, before any work, an output that would destroy an input: one that is an input file or a folder that
+    holds an input, or one that lies inside a folder whose every file is the input (``folders``: a model folder,
+    whose manifest lists its files). Arguments are (flag, path) pairs; a path of None is skipped. Inputs are compared
+    after following their links; an output's own name is not followed (a write replaces a link, not its target)."""
+    def where(path, follow: bool = True) -> Path:
+        p = Path(path)
+        try:
+            return p.resolve() if follow else p.parent.resolve() / p.name
+        except (OSError, RuntimeError):  # a loop of links: check_input names it where it matters
+            return p.absolute()
 
-    ins = [(flag, path, where(path)) for flag, path in inputs if path]
+    ins = [(flag, path, where(path), whole) for whole, pairs in ((False, inputs), (True, folders))
+           for flag, path in pairs if path]
     for oflag, opath in outputs:
         if not opath:
             continue
-        o = where(opath)
-        for iflag, ipath, i in ins:
-            how = ("is" if o == i else "lies inside" if i in o.parents else "holds" if o in i.parents else None)
+        o = where(opath, follow=False)
+        for iflag, ipath, i, whole in ins:
+            how = ("is" if o == i else "holds" if o in i.parents else "lies inside" if whole and i in o.parents
+                   else None)
             if how:
                 raise ValueError(f"{oflag}: {opath} {how} the {iflag} {ipath}, which writing it would destroy; "
                                  "expected an output apart from every input (nothing was written)")

@@ -233,8 +233,8 @@ def cmd_estimate(args) -> int:
     for flag, path in (("--model", args.model), ("--recording", args.recording), ("--out", args.out)):
         A.check_input(path, flag)
     methods = A.method_list(args.methods)
-    ins = [("--model", args.model), ("--recording", args.recording), ("--params", args.params)]
-    A.check_outputs([("--out", args.out)], ins)
+    ins = [("--recording", args.recording), ("--params", args.params)]
+    A.check_outputs([("--out", args.out)], ins, folders=[("--model", args.model)])
     out, model = io.check_out(args.out), Path(args.model)
     man = read_manifest(model)
     rate = float(man["rate_hz"])
