@@ -3,10 +3,11 @@
 
 ``fixed``: one trivial figure stage (``fig7_pid_structure``: it reads ``results/analysis.json`` and draws a block
 diagram) forced with ``dvc repro --force --single-item`` in a checkout whose run has finished, timed whole, and split
-into the part the runner measured around papermill (the kernel's start, its imports and the cells; from the
-runner's own ``results/timings`` record) and the rest (DVC's start, its reads, hashes and lock rewrite, and the
-runner process's start with papermill's import). Beside it, each of those pieces timed alone in fresh interpreters:
-the runner's imports, the kernel's imports, and ``dvc version`` (DVC's start).
+into the part the runner records in ``results/timings`` (from the kernel's start to its exit: the kernel's imports
+and the cells, and papermill's import where it overlaps the kernel's start) and the rest (DVC's start, its reads,
+hashes and lock rewrite, and the runner process's own start). Beside it, each of those pieces timed alone in fresh
+interpreters: the runner's imports, the kernel's imports, and ``dvc version`` (DVC's start). It re-runs that stage
+in the checkout it is given (the same bytes; ``dvc.lock`` rewritten as it was).
 
 ``run``: a finished run's ``results/timings/*.json`` summed: its notebook stages' wall and CPU seconds, the cores
 they kept busy, and the stages that took the most.
@@ -64,8 +65,8 @@ def bench_fixed_cost(quick: bool, root: Path = ROOT) -> list[tuple]:
     dvc = statistics.median(_wall(["dvc", "version"], root, repeats))
     return [
         (f"stage fixed cost: `dvc repro --force --single-item {TRIVIAL}`", f"{total:.2f} s",
-         f"median of {repeats}; the runner's papermill call {papermill:.2f} s (kernel start, imports, cells), "
-         f"the rest {total - papermill:.2f} s (DVC, the runner's start)"),
+         f"median of {repeats}; the runner's record {papermill:.2f} s (from the kernel's start to its exit: its "
+         f"imports, the cells), the rest {total - papermill:.2f} s (DVC, the runner's own start)"),
         ("  its pieces alone: the runner's imports (papermill, nbformat)", f"{runner:.2f} s",
          f"fresh interpreter, median of {repeats}"),
         ("  its pieces alone: the figure kernel's imports (ipykernel, pipeline, makers, pyplot)", f"{kernel:.2f} s",
