@@ -8,6 +8,7 @@ with their verification, so a corrupted file is refused instead of read as numbe
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -310,6 +311,7 @@ def sha256(path) -> str:
 # --- small, safe reads of the YAML a user writes (params.yaml, mapping files) --------------------------
 
 MAX_YAML_BYTES = 1_000_000  #: a params or mapping file larger than this is refused unread
+MAX_YAML_DEPTH = 32  #: nesting deeper than this is refused (forceest's files nest four deep)
 
 
 def short(value, limit: int = 80) -> str:
@@ -318,22 +320,17 @@ def short(value, limit: int = 80) -> str:
     return text if len(text) <= limit else f"{text[:limit - 1]}… ({len(text)} characters)"
 
 
-MAX_YAML_DEPTH = 32  #: nesting deeper than this is refused (forceest's files nest four deep)
-
 
 def read_small(path: str | os.PathLike, limit: int, error=ValueError, what: str = "a file",
                small: str = "a small file") -> bytes:
-    """The bytes of a small regular file, or ``error(message)``: the file is opened without blocking and its kind
-    read from the open descriptor (a FIFO would block for ever, a device never end, and a path checked before it is
-    opened can be swapped), then at most ``limit`` bytes are read."""
+    """The bytes of a small regular file, or ``error(message)``: opened without blocking, its kind read from the open
+    descriptor (a FIFO would block for ever, a device never end), then at most ``limit`` bytes read."""
     import stat
 
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except FileNotFoundError:
-        raise error(f"{path}: expected {what} (not found)") from None
     except OSError as exc:
-        raise error(f"{path}: expected {what} ({exc.strerror})") from None
+        raise error(f"{path}: expected {what} ({'not found' if exc.errno == errno.ENOENT else exc.strerror})") from None
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
@@ -356,10 +353,9 @@ def read_small(path: str | os.PathLike, limit: int, error=ValueError, what: str 
 
 
 def read_yaml(path: str | os.PathLike, error=ValueError, what: str = "a YAML file"):
-    """The one reader of the YAML a user writes (params files, ``--mapping``): a small regular file, no aliases
-    (``*name``: no feature of forceest's files, and nested ones expand to billions of nodes from a few hundred
-    bytes), each key of a mapping once (a duplicated key would silently win), at most :data:`MAX_YAML_DEPTH` levels
-    deep. Raises ``error(message)`` naming the file and the line."""
+    """The one reader of the YAML a user writes (params files, ``--mapping``): a small regular file, no aliases (nested
+    ones expand to billions of nodes), each key of a mapping once (a duplicate would silently win), at most
+    :data:`MAX_YAML_DEPTH` levels deep. Raises ``error(message)`` naming the file and the line."""
     import yaml
 
     class Strict(yaml.SafeLoader):
@@ -384,14 +380,14 @@ def read_yaml(path: str | os.PathLike, error=ValueError, what: str = "a YAML fil
             for key_node, _ in node.value if isinstance(node, yaml.MappingNode) else ():
                 if key_node.tag == "tag:yaml.org,2002:merge":  # `<<:` merges (SafeLoader's own rule)
                     continue
-                key = self.construct_object(key_node, deep=True)
+                key, line = self.construct_object(key_node, deep=True), key_node.start_mark.line + 1
                 try:
-                    first = seen.setdefault(key, key_node.start_mark.line + 1)
+                    if key in seen:
+                        raise error(f"{path}: line {line}: the key {short(key)} appears twice in one mapping (first "
+                                    f"at line {seen[key]}); expected each key once")
+                    seen[key] = line
                 except TypeError:  # an unhashable key: SafeLoader refuses it, naming the line
                     continue
-                if first != key_node.start_mark.line + 1:
-                    raise error(f"{path}: line {key_node.start_mark.line + 1}: the key {short(key)} appears "
-                                f"twice in one mapping (first at line {first}); expected each key once")
             return super().construct_mapping(node, deep)
 
     path = Path(path)
