@@ -292,7 +292,7 @@ def cmd_evaluate(args) -> int:
     text = json.dumps(result, indent=2, sort_keys=True, default=float)
     io.write_csv(csv_path, table)
     io.write_text(json_path, text + "\n")
-    print(visible(text, keep="\n"))
+    print(text)  # JSON: ensure_ascii already writes every control character as an escape
     print(visible(E.markdown(table), keep="\n"))
     print(visible(f"wrote {csv_path} and {json_path}"))
     return 0
