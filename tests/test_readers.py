@@ -178,3 +178,71 @@ def test_ingest_cli_round_trip(tmp_path, contact):
     assert r.returncode == 0, r.stderr
     back = S.read_parquet(out)
     assert back.meta["kind"] == "contact" and np.allclose(back.sensor_to_base, contact.sensor_to_base)
+
+
+def _mine(contact) -> tuple[pd.DataFrame, dict]:
+    f = contact.frame
+    mine = pd.DataFrame({"time_s": f["t"]})
+    for j in range(1, 7):
+        mine[f"pos_{j}"], mine[f"vel_{j}"], mine[f"eff_{j}"] = f[f"q{j}"], f[f"qd{j}"], f[f"tau{j}"]
+    mapping = {"t": "time_s", **{f"q{j}": f"pos_{j}" for j in range(1, 7)},
+               **{f"qd{j}": f"vel_{j}" for j in range(1, 7)}, **{f"tau{j}": f"eff_{j}" for j in range(1, 7)}}
+    return mine, mapping
+
+
+def test_a_loggers_comment_lines_and_a_delimiter_ending_every_row_are_read_as_meant(tmp_path, contact):
+    mine, mapping = _mine(contact)
+    text = mine.to_csv(index=False)
+    head, *rows = text.splitlines()
+    (tmp_path / "a.csv").write_text("# logger v2\n# arm PSM1\n" + head + "\n" + "\n".join(r + "," for r in rows))
+    _same(R.read_generic_csv(tmp_path / "a.csv", "si", mapping), contact)
+    import gzip
+
+    with gzip.open(tmp_path / "b.csv.gz", "wt") as fh:  # the same, compressed: the look ahead reads through gzip
+        fh.write("# logger v2\n" + text)
+    _same(R.read_generic_csv(tmp_path / "b.csv.gz", "si", mapping), contact)
+
+
+@pytest.mark.parametrize("case, field, said", [
+    ("one row wider", "line 3", "as many fields as the header's 19 fields (this line has 20)"),
+    ("a megabyte line", "line 2", "lines of at most 65536 bytes"),
+    ("decimal commas", "line 2", "decimal comma"),
+    ("a short row", "line 4", "this line has 18"),
+])
+def test_a_csv_pandas_would_misread_is_refused_naming_the_line(tmp_path, contact, case, field, said):
+    import time
+
+    mine, mapping = _mine(contact)
+    head, *rows = mine.to_csv(index=False, sep=";" if case == "decimal commas" else ",").splitlines()
+    if case == "one row wider":
+        rows[1] += ",7"
+    elif case == "a megabyte line":
+        rows[0] += "," + ",".join(["1"] * 600_000)
+    elif case == "decimal commas":
+        rows[0] = rows[0].replace(".", ",")
+    else:
+        rows[2] = rows[2].rsplit(",", 1)[0]
+    (tmp_path / "x.csv").write_text("\n".join([head, *rows]) + "\n")
+    start = time.perf_counter()
+    with pytest.raises(S.RecordingError) as err:
+        R.read_generic_csv(tmp_path / "x.csv", "si", mapping, delimiter=";" if case == "decimal commas" else ",")
+    assert time.perf_counter() - start < 5, "the refusal comes before the work, not after it"
+    assert err.value.field == field and said in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("factor, unit", [(1e3, "milliseconds"), (1e6, "microseconds"), (1e9, "nanoseconds"),
+                                          (1 / 60, "minutes")])
+def test_a_time_column_in_another_unit_is_named_with_the_rate_it_would_give(tmp_path, contact, factor, unit):
+    mine, mapping = _mine(contact)
+    mine["time_s"] = mine["time_s"] * factor
+    mine.to_csv(tmp_path / "t.csv", index=False)
+    with pytest.raises(S.RecordingError, match=rf"if t is in {unit}, that is 1000 Hz"):
+        R.read_generic_csv(tmp_path / "t.csv", "si", mapping)
+
+
+def test_a_look_alike_mapping_key_is_shown_with_its_escapes(tmp_path, contact):
+    mine, mapping = _mine(contact)
+    mine.to_csv(tmp_path / "m.csv", index=False)
+    mapping["t\u0430u1"] = mapping.pop("tau1")  # a Cyrillic а in place of the Latin a
+    with pytest.raises(S.RecordingError, match=r"written 't\\u0430u1', with letters outside ASCII"):
+        R.read_generic_csv(tmp_path / "m.csv", "si", mapping)

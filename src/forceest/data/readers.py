@@ -23,6 +23,7 @@ import pandas as pd
 
 from forceest.data import schema as S
 from forceest.data.bags import DEFAULT_TOPICS, MSGTYPES, read_streams, write_rosbag
+from forceest.data.csvscan import read_options
 
 __all__ = ["CANONICAL", "DEFAULT_TOPICS", "FORMATS", "MSGTYPES", "assemble", "canonical_help", "concat_episodes",
            "mapping_template", "read_any", "read_authors_csv", "read_generic_csv", "read_rosbag", "write_rosbag"]
@@ -93,7 +94,10 @@ def _rate_from_t(t: np.ndarray, where) -> float:
         rate_hz = float(round(rate_hz))
     lo, hi = RATE_FROM_T
     if not lo <= rate_hz <= hi:
-        hint = "is t in milliseconds?" if rate_hz < lo else "is t in seconds, not minutes or hours?"
+        units = [(u, rate_hz * f) for u, f in (("milliseconds", 1e3), ("microseconds", 1e6), ("nanoseconds", 1e9),
+                                                ("minutes", 1 / 60), ("hours", 1 / 3600)) if lo <= rate_hz * f <= hi]
+        hint = (f"if t is in {units[0][0]}, that is {units[0][1]:.4g} Hz: write t in seconds" if units
+                else "no unit of time makes it a recording's rate")
         raise S.RecordingError(where, "t", f"time in seconds giving a sampling rate of {lo:g} Hz .. {hi / 1000:g} "
                                f"kHz (the median step {step:g} s gives {rate_hz:.4g} Hz: {hint})")
     return rate_hz
@@ -185,19 +189,18 @@ def _read_table(path: Path, header: bool, delimiter: str) -> pd.DataFrame:
         raise S.RecordingError(path, "path", "an existing CSV file")
     if path.stat().st_size == 0:
         raise S.RecordingError(path, "t", "a CSV with data (the file is empty)")
+    options, first = read_options(path, header, delimiter)  # comment lines, trailing delimiters, wide lines
     try:
-        df = pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c")
+        df = pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c", **options)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
         raise S.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:160]})") from None
     if header:
-        _check_header(path, df, delimiter)
+        _check_header(path, df, delimiter, first)
     return df
 
 
-def _check_header(path: Path, df: pd.DataFrame, delimiter: str) -> None:
+def _check_header(path: Path, df: pd.DataFrame, delimiter: str, first: list[str]) -> None:
     """A header of one column that holds another separator, or one naming a column twice: one clear line."""
-    import csv
-
     names = {"\t": "tab", ";": "semicolon", ",": "comma", " ": "space"}
     if df.shape[1] == 1:
         for sep in (";", "\t", ","):
@@ -205,8 +208,6 @@ def _check_header(path: Path, df: pd.DataFrame, delimiter: str) -> None:
                 raise S.RecordingError(path, "header", f"columns separated by {names.get(delimiter, delimiter)!r} "
                                        f"(the header is one column holding {names[sep]}s: pass --delimiter "
                                        f"{names[sep]})")
-    with open(path, newline="", encoding="utf-8", errors="replace") as fh:
-        first = next(csv.reader([fh.readline()], delimiter=delimiter), [])
     seen: set = set()
     for name in (n.strip() for n in first):
         if name in seen:
@@ -224,8 +225,9 @@ def _check_mapping(path: Path, mapping: dict, df: pd.DataFrame, header: bool) ->
             import difflib
 
             near = difflib.get_close_matches(str(key), names, n=1)
+            odd = "" if str(key).isascii() else f"; it is written {ascii(str(key))}, with letters outside ASCII"
             raise S.RecordingError(path, f"mapping.{key}", "a canonical name (t, q1..q6, qd1..qd6, tau1..tau6, "
-                                   f"Fx..Tz, J11..J66){f'; did you mean {near[0]!r}?' if near else ''}")
+                                   f"Fx..Tz, J11..J66){f'; did you mean {near[0]!r}?' if near else ''}{odd}")
     if not header:
         bad = {k: v for k, v in mapping.items() if isinstance(v, bool) or not isinstance(v, int)}
         if bad:
