@@ -1,7 +1,8 @@
 # Lab variant: the whole pipeline and book on a lab's own files, here the committed fixtures of tests/fixtures/lab
 # (SIMULATED Classic runs written as a lab's logger writes them: header-less CSV, 21 columns q, qd, tau of six joints
 # and the jaw, 200 Hz, no F/T sensor). Point the paths at your files, then `cp params/lab.yaml params.yaml &&
-# make repro` (README, "Your own recordings"). Sizes as the smoke variant (the files set the data's sizes).
+# make repro` (the book's page "Using your own recordings"). The studies at about the smoke variant's sizes (the
+# files set the data's sizes).
 variant: lab
 seed: 0
 robots: [classic]
@@ -46,7 +47,9 @@ data:
         tau3: 16, tau4: 17, tau5: 18, tau6: 19}
   known_force:               # the load of the contact run, base frame [N] (leave out when unknown)
     classic: [0.8, -0.5, 2.0]
-lstm: {hidden: 16, head: 8, epochs: 3, batch: 8, lr: 0.001, val_every: 1, patience: 4, plateau_patience: 2,
+# the paper's network (hidden 128, head 64) as in the default run; a lab's files are small (here 60 s of free space,
+# 48 one-second windows), so more epochs than the default's 60, ended by early stopping when validation stalls
+lstm: {hidden: 128, head: 64, epochs: 100, batch: 8, lr: 0.001, val_every: 5, patience: 4, plateau_patience: 2,
        threads: 2, precision: fp32}
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
 model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 2}
@@ -57,7 +60,7 @@ sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, si_friction: 
               epochs_x: [1.0]}
 tradeoff: {k_max: 30}
 transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetune_steps: 2}
-curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [1, 2, 4], epoch_minutes: 0.15, paper_minutes: 50,
+curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [5, 10, 20], epoch_minutes: 0.15, paper_minutes: 50,
         paper_epochs: 1000}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)
 replicates: {count: 0}    # a lab's own recordings are one replicate (a replicate re-simulates)

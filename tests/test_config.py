@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
+import yaml
 
 from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
 from forceest.io import MAX_YAML_DEPTH
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def test_committed_params_files_load():
@@ -171,3 +175,51 @@ def test_bf16_on_a_cpu_without_avx512_and_no_gpu_stops_the_params_check(tmp_path
     path.write_text("lstm: {precision: fp32}\n")
     monkeypatch.setattr(config, "_has_cuda", lambda: False)
     assert config.main(["check", str(path)]) == 0
+
+
+def _resolves(tree: dict, dotted: str) -> bool:
+    node = tree
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+def _lab_variants() -> dict[str, dict]:
+    import copy
+
+    lab = yaml.safe_load((REPO / "params" / "lab.yaml").read_text())
+    out = {}
+    for name, drop in {"as committed": (), "no known load": ("known_force",), "no reference run": ("reference",),
+                       "neither": ("known_force", "reference")}.items():
+        p = copy.deepcopy(lab)
+        for key in drop:
+            del p["data"][key]
+        out[name] = p
+    empty = copy.deepcopy(lab)
+    empty["data"]["known_force"], empty["data"]["reference"] = {}, {}
+    out["empty maps"] = empty
+    one = copy.deepcopy(lab)
+    one["data"]["freespace"]["classic"] = one["data"]["freespace"]["classic"][0]  # one file, not a list
+    out["one free-space file"] = one
+    return out
+
+
+@pytest.mark.parametrize("variant", list(_lab_variants()))
+def test_every_documented_way_of_writing_a_labs_params_passes_the_checker_and_dvc(variant, tmp_path):
+    """``params/lab.yaml`` says a lab leaves out what it does not have; DVC refuses a stage whose declared param
+    is missing from params.yaml ("Parameters 'data.known_force' are missing"), so every param a stage declares
+    and every ``${…}`` its command uses must resolve in each of these, and the checker must take them."""
+    params = _lab_variants()[variant]
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(params, sort_keys=False))
+    load_params(path)
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    for name, st in stages.items():
+        st = st.get("do", st)
+        for entry in st.get("params", []):
+            for key in entry if isinstance(entry, dict) else [entry]:
+                assert _resolves(params, key), f"{variant}: stage {name} declares param {key}, missing"
+        for key in re.findall(r"\$\{([\w.]+)\}", str(st.get("cmd", ""))):
+            assert key == "item" or _resolves(params, key), f"{variant}: stage {name}'s command uses ${{{key}}}"
