@@ -82,6 +82,7 @@ stages:
       - src/forceest/config.py
       - src/forceest/data/__init__.py
       - src/forceest/data/bags.py
+      - src/forceest/data/csvscan.py
       - src/forceest/data/ingest.py
       - src/forceest/data/readers.py
       - src/forceest/data/schema.py
@@ -138,14 +139,8 @@ stages:
       - src/forceest/world.py
       - data/raw/${item}_freespace.parquet
       - data/raw/${item}_contact.parquet
-      params:
-      - data.rate_hz
-      - data.val_frac
-      - data.test_frac
-      - data.window
-      - data.source
-      - data.reference
-      - data.known_force
+      params:  # the whole section: a lab's params may leave data.reference or data.known_force out
+      - data
       outs:
       - data/prepared/${item}
       - results/notebooks/02_prepare_${item}.ipynb
@@ -1269,6 +1264,14 @@ stages:
     - book/references.bib
     - book/templates
     - book/bibliography.md
+    - book/cli.md
+    - book/variants.yaml
+    - params/smoke.yaml
+    - params/seeds.yaml
+    - params/curve.yaml
+    - params/factorial.yaml
+    - params/lab.yaml
+    - params/paper.yaml
     - book/_static
     - src/forceest/__init__.py
     - src/forceest/book/__init__.py
@@ -1282,6 +1285,7 @@ stages:
     - src/forceest/book/graph.py
     - src/forceest/book/lab_chapter.py
     - src/forceest/book/links.py
+    - src/forceest/book/manual_chapters.py
     - src/forceest/book/paper_chapters.py
     - src/forceest/book/provenance.py
     - src/forceest/book/results.py
@@ -1293,6 +1297,7 @@ stages:
     - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/bags.py
+    - src/forceest/data/csvscan.py
     - src/forceest/data/readers.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py

@@ -1,6 +1,6 @@
 # Learning-curve variant (issue 22): the default run, with the learning curve to 20 min of free space and to
 # 1000 epochs at 2.5 min (3 replicates each). Not run; about 1.5-2.5 h more than the default on 2 CPU cores
-# (README, Variants); `cp params/curve.yaml params.yaml &&
+# (the book's page "Variants and studies"); `cp params/curve.yaml params.yaml &&
 # make repro` (or `dvc exp run --queue` with these -S values). The book shows its points when built from it.
 variant: curve
 seed: 0

@@ -1,6 +1,6 @@
 # Factorial variant: the default run and the sensitivity design over six factors at the main run's sizes, two
 # replicates of its 32 corners (64 corner runs of both arms, each about a main run's data and training: ~4.6 h more
-# than the default on 2 cores, README, Variants): `cp params/factorial.yaml params.yaml && make repro`.
+# than the default on 2 cores, the book's page "Variants and studies"): `cp params/factorial.yaml params.yaml && make repro`.
 variant: factorial
 seed: 0
 robots: [classic, si]

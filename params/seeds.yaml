@@ -1,5 +1,5 @@
 # Five-seed variant (issue 18): the default run with four replicates beside the main seed, so every verdict of
-# claims.csv rests on five seeds. Measured 2026-12-17 (README, Variants): about 330 s more than the default per added
+# claims.csv rests on five seeds. Measured 2026-12-17 (the book's page "Variants and studies"): about 330 s more than the default per added
 # seed on 2 CPU cores, 28 min on top of a default run's outputs: `cp params/seeds.yaml params.yaml && make repro`.
 variant: seeds
 seed: 0

@@ -1,5 +1,5 @@
 # Smoke variant: the whole pipeline at toy sizes, for tests (numbers are meaningless). A smoke `dvc repro` took
-# 709-819 s alone on 2 cores (2026-12-17): about half of it is each stage's fixed cost (README, Variants).
+# 709-819 s alone on 2 cores (2026-12-17): about half of it is each stage's fixed cost (the book's page "Variants and studies").
 variant: smoke
 seed: 0
 robots: [classic, si]

@@ -305,8 +305,8 @@ def _add_simulate(sub) -> None:
     from forceest.sim import KINDS
 
     p = sub.add_parser("simulate", help="record a simulated dataset or experiment (Parquet)")
-    p.add_argument("--robot", required=True, choices=ROBOTS)
-    p.add_argument("--kind", required=True, choices=KINDS)
+    p.add_argument("--robot", required=True, choices=ROBOTS, help="which arm")
+    p.add_argument("--kind", required=True, choices=KINDS, help="a free-space or contact dataset, or an experiment")
     p.add_argument("--duration", required=True, type=A.seconds, help="seconds")
     p.add_argument("--seed", type=A.seed, default=0, help="random seed, a whole number ≥ 0")
     p.add_argument("--out", required=True, help="output .parquet file")
@@ -326,8 +326,8 @@ def _add_ingest(sub) -> None:
     p = sub.add_parser("ingest", help="convert a recording (CSV, authors' CSV, rosbag) to canonical Parquet",
                        description="Convert one or more recordings of one arm to canonical Parquet; several "
                        "--in files become the episodes of one recording.", epilog=epilog)
-    p.add_argument("--format", choices=FORMATS)
-    p.add_argument("--robot", choices=ROBOTS)
+    p.add_argument("--format", choices=FORMATS, help="how the input is written (below: Formats)")
+    p.add_argument("--robot", choices=ROBOTS, help="which arm recorded it (its limits check the values)")
     p.add_argument("--in", dest="input", nargs="+", action="extend", metavar="FILE",
                    help="file(s) to read (a folder for authors-csv and ROS 2 bags); several become episodes")
     p.add_argument("--out", help="output .parquet")
@@ -351,23 +351,23 @@ def _add_train(sub) -> None:
     from forceest.robots import ROBOTS
 
     p = sub.add_parser("train", help="fit every estimator (the paper's four and ours) on free-space recordings")
-    p.add_argument("--robot", required=True, choices=ROBOTS)
+    p.add_argument("--robot", required=True, choices=ROBOTS, help="which arm recorded the free space")
     p.add_argument("--freespace", required=True, nargs="+", action="extend", metavar="FILE",
                    help="canonical free-space .parquet file(s); each one or more episodes")
     p.add_argument("--out", required=True, help="model folder")
     p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
     p.add_argument("--epochs", type=A.positive_int, default=None, help="LSTM epochs (default lstm.epochs)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress lines while fitting")
     p.set_defaults(func=cmd_train)
 
 
 def _add_estimate(sub) -> None:
     p = sub.add_parser("estimate", help="tip forces of every estimator on a recording")
-    p.add_argument("--model", required=True)
-    p.add_argument("--recording", required=True)
+    p.add_argument("--model", required=True, help="model folder written by train")
+    p.add_argument("--recording", required=True, help="canonical .parquet recording (ingest's output)")
     p.add_argument("--out", required=True, help="output .parquet")
-    p.add_argument("--params", default=None)
+    p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
     p.add_argument("--k", type=A.positive_int, default=None, help="SMA window (default filter.k)")
     p.add_argument("--methods", default=None, help="comma-separated subset of the model's methods "
                    "(default: all; a model without the paper's four is refused unless a subset is named)")
@@ -381,7 +381,7 @@ def _add_evaluate(sub) -> None:
 
     p = sub.add_parser("evaluate", help="RMSE of an estimate file: against its F/T sensor, the measured torque, "
                        "an unloaded reference run or a known load")
-    p.add_argument("--estimates", required=True)
+    p.add_argument("--estimates", required=True, help="estimate's output .parquet")
     p.add_argument("--mode", choices=MODES, default=None, help="sensor (default when the estimates carry an F/T "
                    "sensor), torque (τ̂ vs measured τ on free space; needs estimate --torques), reference "
                    "(minus an unloaded run of the same trajectory), known (a constant load)")

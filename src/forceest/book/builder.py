@@ -137,7 +137,8 @@ def manifest(book: Path) -> dict:
         rel = f.relative_to(book).as_posix()
         if f.name != PROVENANCE:
             files[rel] = hashlib.sha256(f.read_bytes()).hexdigest()
-    for f in ("_config.yml", "_toc.yml", "bibliography.md", "references.bib", "_static/forceest.css"):
+    for f in ("_config.yml", "_toc.yml", "bibliography.md", "cli.md", "variants.yaml", "references.bib",
+              "_static/forceest.css"):
         if (book / f).is_file():
             files[f] = hashlib.sha256((book / f).read_bytes()).hexdigest()
     return {"not_tracked": [f"generated/{PROVENANCE}", "_build/html", PDF_NAME], "files": files}

@@ -7,6 +7,7 @@ from forceest.book.beyond_chapter import BeyondChapter
 from forceest.book.boxes import Boxes
 from forceest.book.factorial_chapter import FactorialChapter
 from forceest.book.lab_chapter import LabChapter
+from forceest.book.manual_chapters import ManualChapters
 from forceest.book.paper_chapters import PaperChapters
 from forceest.book.results import Results
 from forceest.book.seeds_chapter import SeedsChapter
@@ -14,7 +15,7 @@ from forceest.book.world_chapter import WorldChapter
 
 
 class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter, AnatomyChapter,
-              FactorialChapter):
+              FactorialChapter, ManualChapters):
     """Everything the chapter templates can use: :class:`Results` loads, the others format.
 
     No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``

@@ -28,8 +28,8 @@ class FactorialChapter:
                     f"of both arms (new recordings at the corner's levels, every estimator refitted), so one "
                     f"replicate costs about 32 main runs' data and training; `params/factorial.yaml` runs two "
                     f"replicates of the default run, about 4.5–5 h more than the default "
-                    f"on 2 CPU cores (README, Variants): `cp params/factorial.yaml params.yaml && make repro` (the "
-                    f"copy replaces the committed `params.yaml`: `git checkout params.yaml` restores it); a run "
+                    f"on 2 CPU cores (page {{doc}}`variants`): `cp params/factorial.yaml params.yaml && make repro` "
+                    f"(the copy replaces the committed `params.yaml`: `git checkout params.yaml` restores it); a run "
                     f"stopped part-way resumes at its first missing corner. This section then shows the effects, "
                     f"their intervals and the conclusion computed from them.")
         base = self._tab("factorial_base")  # the report refuses a base corner that is not the main run

@@ -80,7 +80,7 @@ class LabChapter:
             return ("This build has no two units of one kind (`robots:` lists "
                     f"{', '.join(self.params.robots)}): the table of a lab's units — each unit's estimators used on "
                     "the others, on their held-out free space and their contact runs — is made when `robots:` lists, "
-                    "say, `si_a` and `si_b` with their files (README, Your own recordings).\n")
+                    "say, `si_a` and `si_b` with their files (page {doc}`own_data`, 'Several arms').\n")
         df["pair"] = df["train_unit"] + " → " + df["test_unit"]
         df["cell"] = [f"{v:.4g}" if sc == "matched" else f"{v:.4g} ({r:.2f}×)" for v, r, sc in
                       zip(df["value"], df["ratio_to_matched"], df["scenario"], strict=True)]
@@ -90,7 +90,7 @@ class LabChapter:
         wide.columns.name = None
         text = ("Each unit's estimators (fitted on its own free space by the train stage) used on every unit of its "
                 "kind: `torque` is τ̂ against the unit's measured effort on its held-out free space (mean over the "
-                "rotary joints, N·m), `force` the tip force on its contact run against what it has of a truth "
+                "rotary joints, N·m), `force` the tip force on its contact run against what it has to compare with "
                 "(`against`: its F/T sensor, its reference run or its known load; mean of the axes, N); "
                 "in brackets, each transferred value over the scored unit's own estimators' (A → B over B → B). "
                 "Columns: the unit fitted → the unit scored. A ratio below 1: the other unit's estimators did better "

@@ -1,0 +1,54 @@
+# What each variant's run measured, the figures the book's page "Variants and studies" prints (its sizes are read
+# from the params files themselves). A measurement names its machine and day; one not made says so (null) and
+# gives what the estimate rests on. README's Variants table quotes these (tests/test_readme.py compares them).
+machine: "AMD EPYC, AVX2 only, 2 cores"
+variants:
+  default:
+    file: params.yaml
+    what: the paper's pipeline on both arms, three run seeds, and every study beyond the paper
+    wall_s: 2889
+    cpu_s: 3498
+    how: a fresh clone's make repro, install included, rc 0, git status clean afterwards
+    on: "2026-12-22"
+  smoke:
+    file: params/smoke.yaml
+    what: every stage at toy sizes; its numbers mean nothing (the end-to-end tests run it)
+    wall_s: 709
+    cpu_s: null
+    how: dvc repro alone, install not included (819 s and 857 s on other days)
+    on: "2026-12-17"
+  seeds:
+    file: params/seeds.yaml
+    what: the default with four replicates, so that every claim's verdict rests on five run seeds
+    wall_s: 1680
+    cpu_s: null
+    how: on top of a default run's outputs (the replicate stages, the calibration check, the report, the book)
+    on: "2026-12-17"
+  curve:
+    file: params/curve.yaml
+    what: the default with the learning curve to 20 min of free space and to 1000 epochs
+    wall_s: null
+    cpu_s: null
+    how: "not run; estimated 1.5-2.5 h more than the default from the per-point times of a default run"
+    on: null
+  factorial:
+    file: params/factorial.yaml
+    what: the default with two replicates of the 32-corner fractional factorial design (64 corner runs of both arms)
+    wall_s: null
+    cpu_s: null
+    how: "not run end to end; about 260 s per corner of both arms, so about 4.6 h more than the default"
+    on: null
+  lab:
+    file: params/lab.yaml
+    what: the whole pipeline and book on a lab's files without an F/T sensor (the committed fixtures)
+    wall_s: 469
+    cpu_s: null
+    how: dvc repro in a fresh copy, install not included
+    on: "2026-12-17"
+  paper:
+    file: params/paper.yaml
+    what: "the paper's sizes: 50 min of free space per arm, 1000 epochs, one full batch"
+    wall_s: null
+    cpu_s: null
+    how: "not run; hours on 2 cores (the train stage prints its projection before it starts); a CUDA GPU is used when present"
+    on: null
