@@ -32,7 +32,9 @@ class _Help(argparse.HelpFormatter):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="forceest", description=__doc__.splitlines()[0], epilog=manual_line(),
+    parser = argparse.ArgumentParser(prog="forceest", epilog=manual_line(),
+                                     description="Sensorless tip-force estimation on dVRK PSM arms (Classic, Si): "
+                                     "simulate or ingest recordings, train the estimators, estimate, evaluate.",
                                      formatter_class=_Help)
     sub = parser.add_subparsers(dest="command", required=True)
     commands.register(sub)
