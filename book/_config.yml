@@ -18,12 +18,12 @@ sphinx:
     - sphinx-mathjax-offline
     - forceest.book.sphinx_ext  # no Thebe scripts on any page (the book runs no code in the browser)
   config:
-    numfig: true
+    numfig: false  # the captions carry the paper's numbers (book/boxes.fig_number): no count of Sphinx's own
     html_static_path: ["_static"]
     html_css_files: ["forceest.css"]
-    numfig_format: {figure: "Fig. %s", table: "Table %s"}
     bibtex_reference_style: author_year
     html_show_copyright: false
+    html_use_index: false  # no general index page: nothing in the book is indexed, so it would be empty
     html_last_updated_fmt: null  # no "Last updated on" footer: only the provenance page differs between builds
     nb_render_markdown_format: myst
     suppress_warnings: ["mystnb.unknown_mime_type"]

@@ -9,46 +9,47 @@ variants:
     wall_s: 2889
     cpu_s: 3498
     how: a fresh clone's make repro, install included, rc 0, git status clean afterwards
-    on: "2026-12-22"
+    day: "2026-12-22"
   smoke:
     file: params/smoke.yaml
     what: every stage at toy sizes; its numbers mean nothing (the end-to-end tests run it)
     wall_s: 709
     cpu_s: null
     how: dvc repro alone, install not included (819 s and 857 s on other days)
-    on: "2026-12-17"
+    day: "2026-12-17"
   seeds:
     file: params/seeds.yaml
     what: the default with four replicates, so that every claim's verdict rests on five run seeds
     wall_s: 1680
     cpu_s: null
     how: on top of a default run's outputs (the replicate stages, the calibration check, the report, the book)
-    on: "2026-12-17"
+    day: "2026-12-17"
   curve:
     file: params/curve.yaml
     what: the default with the learning curve to 20 min of free space and to 1000 epochs
     wall_s: null
     cpu_s: null
     how: "not run; estimated 1.5-2.5 h more than the default from the per-point times of a default run"
-    on: null
+    day: null
   factorial:
     file: params/factorial.yaml
     what: the default with two replicates of the 32-corner fractional factorial design (64 corner runs of both arms)
     wall_s: null
     cpu_s: null
     how: "not run end to end; about 260 s per corner of both arms, so about 4.6 h more than the default"
-    on: null
+    day: null
   lab:
     file: params/lab.yaml
     what: the whole pipeline and book on a lab's files without an F/T sensor (the committed fixtures)
-    wall_s: 469
+    wall_s: 691
     cpu_s: null
-    how: dvc repro in a fresh copy, install not included
-    on: "2026-12-17"
+    how: "dvc repro in a fresh clone, install not included (77 s), with a default run sharing the 2 cores; 469 s
+      before the lab trained the paper's network (smoke-sized LSTM, 2026-12-17)"
+    day: "2026-12-23"
   paper:
     file: params/paper.yaml
     what: "the paper's sizes: 50 min of free space per arm, 1000 epochs, one full batch"
     wall_s: null
     cpu_s: null
     how: "not run; hours on 2 cores (the train stage prints its projection before it starts); a CUDA GPU is used when present"
-    on: null
+    day: null

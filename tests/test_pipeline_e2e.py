@@ -152,6 +152,67 @@ def _text(html: str) -> str:
     return re.sub(r"\s+", " ", unescape(re.sub(r"<[^>]+>", " ", html)))
 
 
+def _page_text(html: str) -> str:
+    """What a reader reads on a built page: its text, outputs of the notebooks included, without scripts, styles
+    and the notebooks' input code cells (code names columns as the recordings' schema does: ``truth_Fx`` is the
+    F/T sensor's column there)."""
+    from html.parser import HTMLParser
+
+    void = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
+
+    class Text(HTMLParser):
+        def __init__(self):
+            super().__init__(convert_charrefs=True)
+            self.out, self.skip = [], 0
+
+        def handle_starttag(self, tag, attrs):
+            if tag in void:
+                return
+            classes = (dict(attrs).get("class") or "").split()
+            if self.skip or tag in ("script", "style") or "cell_input" in classes:
+                self.skip += 1
+
+        def handle_endtag(self, tag):
+            if self.skip and tag not in void:
+                self.skip -= 1
+
+        def handle_data(self, data):
+            if not self.skip:
+                self.out.append(data)
+
+    parser = Text()
+    parser.feed(html)
+    return " ".join(parser.out)
+
+
+def test_no_built_page_shows_template_syntax_nan_or_calls_the_sensor_truth(smoke_repo):
+    html = smoke_repo / "book" / "_build" / "html"
+    pages = [p for p in html.rglob("*.html") if "_static" not in p.parts and not p.name.startswith("search")]
+    assert len(pages) >= 15
+    bad = {}
+    for page in pages:
+        text = _page_text(page.read_text())
+        for pattern in (r"\{\{", r"\{%", r"%\}", r"(?i)\bnan\b", r"(?i)\btruth"):
+            for m in re.finditer(pattern, text):
+                bad.setdefault(page.relative_to(html).as_posix(), []).append(text[max(0, m.start() - 60):m.end() + 40])
+    assert not bad, "\n".join(f"{p}: {hits[:3]}" for p, hits in sorted(bad.items()))
+
+
+def test_the_readme_and_every_help_link_to_pages_and_anchors_of_the_built_book(smoke_repo):
+    from forceest import cli
+    from test_readme import BOOK_HTML, _links
+
+    for link in _links():
+        if link.startswith(BOOK_HTML):
+            page, _, anchor = link.partition("#")
+            target = smoke_repo / page
+            assert target.is_file(), f"README links to {link}: not in the built book"
+            assert not anchor or f'id="{anchor}"' in target.read_text(), f"README links to {link}: no such anchor"
+    manual = (smoke_repo / cli.MANUAL).read_text()
+    for command in ("simulate", "ingest", "train", "estimate", "evaluate"):
+        assert f'id="forceest-{command}"' in manual, f"{cli.MANUAL}: no section for forceest {command}"
+
+
 def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
     """The first screen of the book: the claim score and Table II against the paper, recomputed here from
     claims.csv and table2_extended.csv (not from the report's own counts)."""

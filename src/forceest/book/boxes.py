@@ -4,14 +4,45 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from forceest.book.fmt import SIM_LABEL, _md, _short
+from forceest.names import AXES
 from forceest.report.registry import figure
 from forceest.text import md_code, md_text
 
 #: table → its number in the paper; every table is made by the ``report`` stage
 TABLES = {"table1_filter": "I", "table2_benchmark": "II", "table3_pid_gains": "III"}
+
+
+def fig_number(name: str) -> str:
+    """A figure's number in the book: the paper's where the paper has the figure, else its stage's (``fig9_…``: 9),
+    so a caption, its stage and its notebook say the same number (Sphinx's own count is off: ``numfig: false``)."""
+    return figure(name).paper or name[3:].split("_")[0]
+
+
+def beside_paper(name: str, df: pd.DataFrame) -> pd.DataFrame:
+    """Tables I and III with the paper's numbers in columns beside ours (Table II has its own table below it).
+    Table I: the paper's Si rows (it shows the Si only); Table III: the paper's P and D gains of joints 1–3 (it has
+    no I gain: ours are calibrated, and the table's ``source`` column says so)."""
+    from forceest import paper
+
+    df = df.copy()
+    if name == "table1_filter":
+        pre, post = (np.array(paper.TABLE1[k]) for k in ("pre-filtered", "post-filtered"))
+        theirs = {"pre-filtered": pre, "post-filtered": post, "reduction %": 100 * (pre - post) / pre}
+        for i, axis in enumerate(AXES):
+            df[f"paper {axis}"] = [theirs[row][i] if robot.startswith("si") else np.nan
+                                   for robot, row in zip(df["robot"], df["row"], strict=True)]
+    elif name == "table3_pid_gains":
+        for gain in ("kp", "kd"):
+            for arm, label in (("classic", "Classic"), ("si", "Si")):
+                values = paper.TABLE3[arm][gain]
+                df[f"paper {gain[1].upper()} {label}"] = [values[j - 1] if j <= len(values) else np.nan
+                                                         for j in df["joint"]]
+        df = df.rename(columns={"I Classic": "I Classic (calibrated)", "I Si": "I Si (calibrated)"})
+    return df
 
 
 class Boxes:
@@ -20,17 +51,18 @@ class Boxes:
     def fig(self, name: str, caption: str) -> str:
         """A numbered figure (the SVG), its paper number once, and its reproduce-this box."""
         f = figure(name)
-        paper = f"(paper Fig. {f.paper})" if f.paper else "(ours; the paper has no counterpart)"
+        paper = "the paper's figure" if f.paper else "ours; the paper has no counterpart"
         label = SIM_LABEL if f.always_simulated else self.source_label
         return (f"```{{figure}} figures/{name}.svg\n:name: {name}\n:width: 100%\n:alt: {name}\n\n"
-                f"{paper} **{label} data.** {caption}\n```\n\n"
+                f"**Fig. {fig_number(name)}** ({paper}). **{label} data.** {caption}\n```\n\n"
                 + self.reproduce(name, [f"figures/{name}.{ext}" for ext in ("png", "svg", "csv")],
                                  f"notebooks/09_figure_{name}"))
 
     def table(self, name: str, caption: str, floatfmt: str = ".2f") -> str:
         df = {"table1_filter": self.t1, "table2_benchmark": self.t2, "table3_pid_gains": self.t3}[name]
+        df = beside_paper(name, df)
         data = "inputs of the simulator" if name == "table3_pid_gains" else f"{self.source_label} data"
-        return (f":::{{table}} (paper Table {TABLES[name]}) {caption} — {data}\n:name: {name}\n\n"
+        return (f":::{{table}} Table {TABLES[name]} (the paper's table). {caption} — {data}\n:name: {name}\n\n"
                 f"{_md(df, floatfmt)}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
                                  "notebooks/07_report", what=name))

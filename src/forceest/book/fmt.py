@@ -38,7 +38,10 @@ def _md(df: pd.DataFrame, floatfmt: str = ".2f") -> str:
     df.columns = [label(c) for c in df.columns]
     df = df.apply(lambda col: col.map(lambda v: v.replace("|", "\\|") if isinstance(v, str) else v
                                       if digits is None else zero_if_rounds_to_zero(v, digits)))
-    return df.to_markdown(index=False, floatfmt=floatfmt)
+    # a missing value (NaN, None) reads "—", never "nan": tabulate prints None as missingval and types a column
+    # by its other cells
+    df = df.astype(object).where(df.notna(), None)
+    return df.to_markdown(index=False, floatfmt=floatfmt, missingval="—")
 
 
 def natural(text: str) -> list:

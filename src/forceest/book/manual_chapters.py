@@ -43,6 +43,6 @@ class ManualChapters:
         rec = self.variants_record()
         rows = [{"variant": name, "what it runs": v["what"], "wall time": _minutes(v["wall_s"]),
                  "CPU time": "not measured" if v["cpu_s"] is None else f"{v['cpu_s']:.0f} CPU-s",
-                 "how it was measured": v["how"], "day": v["on"] or "—"}
+                 "how it was measured": v["how"], "day": v["day"] or "—"}
                 for name, v in rec["variants"].items()]
         return _md(pd.DataFrame(rows)) + f"\n\nMachine: {rec['machine']}."

@@ -7,6 +7,7 @@ import dataclasses
 
 import pandas as pd
 
+from forceest import paper
 from forceest.book.fmt import _md, _short, num, words
 from forceest.config import (
     BaselineParams,
@@ -62,8 +63,6 @@ class PaperChapters:
     num = staticmethod(num)
 
     def paper_table2(self) -> str:
-        from forceest import paper
-
         df = pd.DataFrame([{"row": k, **dict(zip(paper.TABLE2_COLUMNS, v, strict=True))}
                            for k, v in paper.TABLE2.items()])
         return _md(df)
@@ -115,6 +114,7 @@ class PaperChapters:
             f"{h['calibration_reached']} of {h['calibration_total']} reached.",
         ]
         if self.sensor:
+            lines.append(self._nn_line())
             lines.append(self._table2_line(h))
         else:
             lines.append(f"- **No F/T sensor** in the contact recording ({self.contact_files()}): Tables I–II and "
@@ -127,6 +127,21 @@ class PaperChapters:
                 f"({self.calibration_count()} reached on fresh seeds). **Not calibrated, never tuned against**: "
                 "the vector-search and NN columns of Table II, Table I, the SMA gains, claims 1–4 and 7.")
         return "\n".join(lines)
+
+    def _nn_line(self) -> str:
+        """The numbers a reader looks for first: the NN's average error on each arm (the main run's Table II Ave
+        rows) beside the paper's, and claim 2a (Si over Classic) with its verdict over the seeds."""
+        t2 = self.t2.set_index("row")
+        arms = [(paper.robot_tag(r), _arm(r)) for r in self.params.robots if f"Ave {paper.robot_tag(r)}" in t2.index]
+        nn = "; ".join(f"{name} **{t2.loc[f'Ave {tag}', 'lstm']:.2f} N** (the paper: "
+                       f"{paper.TABLE2[f'Ave {tag}'][paper.TABLE2_COLUMNS.index('lstm')]:.2f} N)" for tag, name in arms)
+        line = f"- **The NN's average RMSE** against the F/T sensor (main run, Table II's Ave rows): {nn}."
+        two = self.claims[self.claims["id"] == "2a"]
+        if len(two):
+            c = two.iloc[0]
+            line += (f" Si over Classic: {c['ours_text']}, against the paper's {c['paper']} (claim 2a "
+                     f"**{c['verdict']}**, in {c['seeds_hold']} of {c['seeds']} seeds).")
+        return line
 
     @staticmethod
     def _table2_line(h: dict) -> str:
@@ -150,8 +165,6 @@ class PaperChapters:
     @staticmethod
     def tolerance_md() -> str:
         """The tolerance table of ``forceest.paper``, one row per rule, with its reason."""
-        from forceest import paper
-
         return _md(pd.DataFrame([{"rule": k, "kind": kind, "value": _short(v) if not isinstance(v, float)
                                   else f"{v:.3g}", "reason": reason}
                                  for k, (kind, v, reason) in paper.TOLERANCE.items()]))
@@ -186,7 +199,6 @@ class PaperChapters:
 
     def extended_md(self, filtered: bool) -> str:
         """One half of the extended Table II: every method unfiltered, or after the SMA (RMSE [N])."""
-        from forceest import paper
         from forceest.names import EXTENDED_METHODS
 
         df = self.t2x_long[self.t2x_long["filtered"] == filtered]

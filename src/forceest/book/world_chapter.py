@@ -145,7 +145,7 @@ class WorldChapter:
     @staticmethod
     def calibration_figure() -> str:
         return ("```{figure} figures/fig_calibration.svg\n:name: fig_calibration\n:width: 90%\n"
-                ":alt: fig_calibration\n\n(ours; the paper has no counterpart) "
+                ":alt: fig_calibration\n\n**Calibration trace** (ours; the paper has no counterpart). "
                 f"**{SIM_LABEL} data.** The calibration's trace: the objective of every trial (trial 0 is the world "
                 "before calibration) and the best so far. Data: `results/calibration/fig_calibration.csv`.\n```\n")
 

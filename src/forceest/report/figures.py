@@ -119,7 +119,7 @@ def fig_lstm(logs: dict, source: str, stem: Path, hp: dict | None = None) -> lis
              f"Linear {head}→1", "Tanh × max_torque_j", "τ̂_j (one net per joint)"]
     for i, txt in enumerate(boxes):
         y = 0.92 - i * 0.17
-        a0.text(0.5, y, txt, ha="center", va="center", fontsize=8,
+        a0.text(0.5, y, txt, ha="center", va="center", fontsize=9.5,
                 bbox={"boxstyle": "round", "fc": "#e8f0fe" if i else "#fff3e0"})
         if i:
             a0.annotate("", xy=(0.5, y + 0.06), xytext=(0.5, y + 0.11), arrowprops={"arrowstyle": "->"})
@@ -137,7 +137,7 @@ def fig_lstm(logs: dict, source: str, stem: Path, hp: dict | None = None) -> lis
     a1.set_yscale("log")
     a1.set_xlabel("epoch")
     a1.set_ylabel("validation RMSE / its first value")
-    a1.legend(fontsize=6, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    a1.legend(fontsize=8, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.suptitle(f"The per-joint LSTM and its training — {source_label(source)}", fontsize=9)
     return save(fig, stem, pd.DataFrame(rows))
 
@@ -189,7 +189,9 @@ def fig_filter(frame: pd.DataFrame, meta: dict, stem: Path) -> list[Path]:
                  fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     cols = ["t"] + [f"{p}_{a}" for p in ("truth", "lstm", "lstm_sma") for a in AXES]
-    return save(fig, stem, w[cols].assign(in_zoom=w.index.isin(z.index)))
+    # the CSV names the F/T sensor's columns for what they are (the recordings' schema still says truth_)
+    data = w[cols].rename(columns=lambda c: c.replace("truth_", "sensor_"))
+    return save(fig, stem, data.assign(in_zoom=w.index.isin(z.index)))
 
 
 def _log_axis(ax) -> None:
@@ -223,7 +225,7 @@ def fig_methods(frames: dict, stem: Path) -> list[Path]:
         truth = w[[f"truth_{a}" for a in AXES]].to_numpy()
         for j, a in enumerate(AXES):
             axes[0, c].plot(w["t"], w[f"truth_{a}"], color=("k", "0.45", "0.7")[j], lw=1.0, label=f"{a}")
-            col[f"truth_{a}"] = w[f"truth_{a}"].to_numpy()
+            col[f"sensor_{a}"] = w[f"truth_{a}"].to_numpy()
         axes[0, c].set_ylabel(f"F/T sensor [N]\n({meta['frame']} frame)")
         for r, a in enumerate(AXES, start=1):
             ax = axes[r, c]
@@ -320,14 +322,14 @@ def _block(ax, x, y, text, w=0.15, h=0.16, fc="#eef"):
     from matplotlib.patches import FancyBboxPatch
 
     ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.01", fc=fc, ec="0.3", lw=0.8))
-    ax.text(x, y, text, ha="center", va="center", fontsize=7)
+    ax.text(x, y, text, ha="center", va="center", fontsize=9)
 
 
 def _arrow(ax, xy_from, xy_to, text=None, offset=(0, 0.03)):
     ax.annotate("", xy=xy_to, xytext=xy_from, arrowprops={"arrowstyle": "->", "lw": 0.9})
     if text:
         ax.text((xy_from[0] + xy_to[0]) / 2 + offset[0], (xy_from[1] + xy_to[1]) / 2 + offset[1], text,
-                ha="center", fontsize=6.5)
+                ha="center", fontsize=9)
 
 
 def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[Path]:
@@ -335,16 +337,16 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
     the recorded effort tapped after the current loop), and the Si ablations' force-noise floor."""
     from matplotlib.patches import Circle
 
-    fig, (a0, a1) = plt.subplots(2, 1, figsize=(8.5, 7.2), gridspec_kw={"height_ratios": [1.1, 1]})
+    fig, (a0, a1) = plt.subplots(2, 1, figsize=(9.5, 8.2), gridspec_kw={"height_ratios": [1.2, 1]})
     a0.set_xlim(0, 1)
     a0.set_ylim(0, 1)
     a0.axis("off")
     y = 0.62
-    a0.text(0.03, y, "$q_{sp}$", ha="center", va="center", fontsize=9)
+    a0.text(0.03, y, "$q_{sp}$", ha="center", va="center", fontsize=12)
     a0.add_patch(Circle((0.12, y), 0.03, fc="white", ec="0.2", lw=0.9))
-    a0.text(0.12, y, "Σ", ha="center", va="center", fontsize=8)
-    a0.text(0.09, y + 0.05, "+", fontsize=8)
-    a0.text(0.13, y - 0.09, "−", fontsize=9)
+    a0.text(0.12, y, "Σ", ha="center", va="center", fontsize=11)
+    a0.text(0.09, y + 0.05, "+", fontsize=11)
+    a0.text(0.13, y - 0.09, "−", fontsize=11)
     _arrow(a0, (0.055, y), (0.09, y))
     blocks = [(0.27, "PID\n$K_p, K_i, K_d$"), (0.47, "current loop\n(linear | PWM)"),
               (0.67, "arm dynamics\n+ friction"), (0.87, "encoder\n+ $\\dot q$ estimate")]
@@ -357,13 +359,14 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
     # position feedback: encoder → back under the blocks → the junction's minus input
     a0.plot([0.95, 0.97, 0.97, 0.12], [y, y, 0.36, 0.36], color="0.2", lw=0.9)
     _arrow(a0, (0.12, 0.36), (0.12, y - 0.03))
-    a0.text(0.55, 0.39, "feedback: measured position q (and $\\dot q$ for D)", ha="center", fontsize=6.5)
+    a0.text(0.55, 0.39, "feedback: measured position q (and $\\dot q$ for D)", ha="center", fontsize=9)
     # the logged effort is a tap, not a feedback path
     a0.plot([0.57, 0.57], [y, 0.2], color="tab:red", lw=0.9, ls="--")
     _block(a0, 0.57, 0.14, "recorded effort τ\n(+ ripple, sense noise)", w=0.24, h=0.13, fc="#fde8e8")
     lines = [f"joint {int(r.joint)}: P {r['P Classic']:g} / {r['P Si']:g}, D {r['D Classic']:g} / {r['D Si']:g}, "
              f"I {r['I Classic']:g} / {r['I Si']:g}" for _, r in gains.head(3).iterrows()]
-    a0.text(0.0, 0.99, "PID gains, Classic / Si (Table III):\n" + "\n".join(lines), fontsize=6.5, va="top")
+    a0.text(0.0, 0.99, "PID gains, Classic / Si (P, D: the paper's Table III; I: calibrated):\n" + "\n".join(lines),
+            fontsize=9, va="top")
     labels = {"si": "Si as recorded", "si_no_ripple": "Si, PWM ripple off", "si_gravity_ff": "Si, gravity feed-forward",
               "si_classic_gains": "Si, Classic gains", "si_all": "Si, all three changes", "classic": "Classic"}
     names = list(ablation)
@@ -374,9 +377,9 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
             capsize=2, color=["tab:red" if n.startswith("si") else "tab:blue" for n in names])
     a1.invert_yaxis()
     a1.set_xlabel("force-noise floor [N RMS] (95 % bootstrap interval)")
-    a1.tick_params(axis="y", labelsize=7)
+    a1.tick_params(axis="y", labelsize=9)
     fig.suptitle("The servo loop both arms share, and what drives the Si's noise — "
-                 f"{source_label('sim')}", fontsize=9)
+                 f"{source_label('sim')}", fontsize=10)
     fig.tight_layout()
     data = pd.DataFrame([{"variant": n, "label": labels.get(n, n), "force_noise": ablation[n]["force_noise"],
                           "ci_low": ablation[n].get("ci_low"), "ci_high": ablation[n].get("ci_high")}

@@ -95,11 +95,11 @@ def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
         for i, factor in enumerate(factors):
             ax = axes[i, j]
             sub = ave[(ave["factor"] == factor) & (ave["robot"] == robot)].sort_values("level")
-            if sub.empty:
-                ax.text(0.5, 0.5, f"{factor.replace('_', ' ')}: Si only", ha="center", va="center",
-                        transform=ax.transAxes, color="0.5")
-                ax.set_xticks([])
-                ax.set_yticks([])
+            if sub.empty:  # a factor of the other arm only (the Si's friction): no empty frame, one line saying so
+                label = AXIS.get(factor, (factor.replace("_", " "), False))[0]
+                ax.axis("off")
+                ax.text(0.5, 0.5, f"{label}:\nvaried on the {ROBOT_LABELS[robots[1 - j]]} only",
+                        ha="center", va="center", transform=ax.transAxes, color="0.4", fontsize=8)
                 continue
             for m in PAPER_METHODS:
                 if m in sub:
@@ -108,6 +108,8 @@ def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
                 if m in paper_ave(robot):
                     ax.axhline(paper_ave(robot)[m], color=colors[m], ls=":", lw=1)
             ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(lambda v, _pos: f"{v:g}")  # 0.6, 2, 10: not 6×10⁻¹
+            ax.yaxis.set_minor_formatter(lambda v, _pos: f"{v:g}" if f"{v:g}"[0] in "25" else "")
             label, multiplier = AXIS.get(factor, (factor.replace("_", " "), False))
             if multiplier:
                 ax.set_xscale("log", base=2)
