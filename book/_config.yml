@@ -23,6 +23,7 @@ sphinx:
     html_css_files: ["forceest.css"]
     bibtex_reference_style: author_year
     html_show_copyright: false
+    smartquotes: false  # "--in" stays two hyphens (the command line page), quotes stay as typed
     html_use_index: false  # no general index page: nothing in the book is indexed, so it would be empty
     html_last_updated_fmt: null  # no "Last updated on" footer: only the provenance page differs between builds
     nb_render_markdown_format: myst

@@ -36,7 +36,9 @@ forceest.manual`), so it says what `forceest SUBCOMMAND --help` says. Walk-throu
 
 
 def _cell(text: object) -> str:
-    return md_text(" ".join(str(text).split()))
+    """A help string as Markdown: its `quoted` parts as code, the rest as inert text."""
+    parts = " ".join(str(text).split()).split("`")
+    return "".join(md_code(p) if i % 2 else md_text(p) for i, p in enumerate(parts) if p)
 
 
 def _flags(action: argparse.Action) -> str:
@@ -70,10 +72,8 @@ def page() -> str:
     """The whole page, Markdown (MyST)."""
     parts = [HEAD]
     for name, (p, summary) in _subcommands(build_parser()).items():
-        about = p.description or summary
-        parts.append(f"## forceest {name}\n\n{_cell(summary[:1].upper() + summary[1:])}."
-                     + (f" {_cell(about)}" if about != summary else "")
-                     + f"\n\n```bash\n{EXAMPLES[name]}\n```\n\n{_options(p)}\n")
+        about = p.description or f"{summary[:1].upper()}{summary[1:]}."  # the longer of the two, once
+        parts.append(f"## forceest {name}\n\n{_cell(about)}\n\n```bash\n{EXAMPLES[name]}\n```\n\n{_options(p)}\n")
         if p.epilog:
             epilog = p.epilog.split(" Manual: ")[0]
             if not epilog.startswith("Manual: "):

@@ -113,8 +113,8 @@ class PaperChapters:
             f"(5–6) were calibration targets, so reaching them is not evidence and they are not counted: "
             f"{h['calibration_reached']} of {h['calibration_total']} reached.",
         ]
-        if self.sensor:
-            lines.append(self._nn_line())
+        if self.sensor:  # the numbers a reader looks for first, right under the data line (a phone's first screen)
+            lines.insert(1, self._nn_line())
             lines.append(self._table2_line(h))
         else:
             lines.append(f"- **No F/T sensor** in the contact recording ({self.contact_files()}): Tables I–II and "
