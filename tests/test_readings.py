@@ -342,11 +342,11 @@ def test_the_book_prints_the_at_rest_and_model_based_readings(context):
 
 def test_the_book_prints_the_filter_readings(context):
     text = context.filters_text()
-    assert "**ema d=10** dominates the k = 30 SMA — 1.5 N at 50 ms measured / 50 ms DC delay" in text
-    assert "(25.0 % lower RMSE; families that dominate it: ema, one_euro)" in text
-    assert "kalman q/r=1e-05, 1 N at 100 ms (50 % below the k = 30 SMA, 28 ms more latency than it)" in text
+    assert "**EMA, d = 10** dominates the k = 30 SMA — 1.5 N at 50 ms measured / 50 ms DC delay" in text
+    assert "(25.0 % lower RMSE; families that dominate it: EMA, one-euro)" in text
+    assert "Kalman, q/r = 1e-05, 1 N at 100 ms (50 % below the k = 30 SMA, 28 ms more latency than it)" in text
     assert "(25 % below the k = 30 SMA, 2 ms less latency than it)" in text  # 2.5 rounds half to even
-    assert text.endswith("in every robot and method: **ema**.")
+    assert text.endswith("in every robot and method: **EMA**.")
 
 
 def test_the_book_prints_the_transfer_verdicts(context):

@@ -3,7 +3,7 @@ Every ratio and verdict printed here is a row of ``readings.csv`` (:mod:`forcees
 
 from __future__ import annotations
 
-from forceest.book.fmt import _md, ratio
+from forceest.book.fmt import _md, arm_label, filter_words, label, ratio
 
 _REPORT = ("report", "notebooks/07_report")
 
@@ -94,7 +94,7 @@ class BeyondChapter:
 
     # --- the post-filter's trade-off ----------------------------------------------------------------
     def filters_md(self) -> str:
-        df = self._tab("filters_reading")
+        df = self._tab("filters_reading").assign(dominant=lambda d: d["dominant"].map(filter_words))
         df = df[["robot", "method", "unfiltered_rmse", "sma30_rmse", "sma30_latency_ms", "dominant",
                  "dominant_rmse", "dominant_latency_ms"]].rename(columns={
                      "unfiltered_rmse": "unfiltered", "sma30_rmse": "SMA30", "sma30_latency_ms": "SMA30 ms",
@@ -111,6 +111,9 @@ class BeyondChapter:
         lines = []
         for r in self._tab("filters_reading").itertuples():
             k = {"robot": r.robot, "method": r.method}
+            r = r._replace(robot=arm_label(r.robot), method=label(r.method), dominant=filter_words(r.dominant),
+                           lowest_rmse=filter_words(r.lowest_rmse),
+                           families_dominating=filter_words(r.families_dominating))
             if isinstance(r.dominant, str):
                 lines.append(f"{r.robot}, {r.method} ({r.role}): **{r.dominant}** dominates the k = 30 SMA — "
                              f"{r.dominant_rmse:.4g} N at {r.dominant_latency_ms:.0f} ms measured / "
@@ -126,7 +129,7 @@ class BeyondChapter:
                          f"{_latency_words(rd.value('lowest_latency_over_sma30_ms', **k))})")
         every = [k["family"] for k in rd.keys("family_dominates_sma30_everywhere", "yes")]
         lines.append("A family with a member that dominates the k = 30 SMA in every robot and method: "
-                     + (", ".join(f"**{f}**" for f in every) if every else "none") + ".")
+                     + (", ".join(f"**{filter_words(f)}**" for f in every) if every else "none") + ".")
         return "\n".join(f"- {x}" for x in lines)
 
     # --- unit-to-unit transfer ----------------------------------------------------------------------

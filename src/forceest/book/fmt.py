@@ -18,6 +18,30 @@ LABELS = {"measured_only": "measured only", "bias": "bias comp.", "vector_search
           "pct_of_range": "NN % of range", "ave_rotary": "ave. of rotary joints"}
 
 
+def arm_label(robot) -> str:
+    """``classic`` → Classic, ``si_b`` → Si b; anything else as it is."""
+    if not isinstance(robot, str):
+        return robot
+    head, _, unit = robot.partition("_")
+    arm = {"classic": "Classic", "si": "Si"}.get(head)
+    return robot if arm is None else f"{arm} {unit}" if unit else arm
+
+
+_FILTERS = {"sma": "SMA", "ema": "EMA", "one_euro": "one-euro", "kalman": "Kalman", "butter": "Butterworth"}
+
+
+def filter_words(name) -> str:
+    """A post-filter as the study names it (``one_euro fc=8,beta=0.1``) in words (``one-euro, fc = 8, β = 0.1``);
+    a list of families (``ema, one_euro``) family by family."""
+    if not isinstance(name, str):
+        return name
+    if "=" not in name:  # a family, or a list of them
+        return ", ".join(_FILTERS.get(f.strip(), f.strip()) for f in name.split(","))
+    family, _, setting = name.partition(" ")
+    setting = ", ".join(kv.replace("=", " = ").replace("beta", "β") for kv in setting.split(",") if kv)
+    return f"{_FILTERS.get(family, family)}{', ' + setting if setting else ''}"
+
+
 def label(name) -> str:
     return LABELS.get(name, name.replace("_", " ")) if isinstance(name, str) and "`" not in name else name
 
@@ -35,6 +59,8 @@ def _md(df: pd.DataFrame, floatfmt: str = ".2f") -> str:
     df = df.copy()
     if "method" in df.columns:
         df["method"] = df["method"].map(lambda v: LABELS.get(v, v) if isinstance(v, str) else v)
+    if "robot" in df.columns:  # an arm reads Classic / Si (a lab's unit: "Si a"), as the figures' titles write it
+        df["robot"] = df["robot"].map(arm_label)
     df.columns = [label(c) for c in df.columns]
     df = df.apply(lambda col: col.map(lambda v: v.replace("|", "\\|") if isinstance(v, str) else v
                                       if digits is None else zero_if_rounds_to_zero(v, digits)))

@@ -8,7 +8,7 @@ import dataclasses
 import pandas as pd
 
 from forceest import paper
-from forceest.book.fmt import _md, _short, num, words
+from forceest.book.fmt import _md, _short, label, num, words
 from forceest.config import (
     BaselineParams,
     CurveParams,
@@ -211,7 +211,7 @@ class PaperChapters:
         """The extended Table II's ratio to the oracle (its own column), on the Ave rows Table II shows."""
         df = self.t2x_long
         df = df[df["row"].str.startswith("Ave") & (df["protocol"] == "paper")]
-        return "; ".join(f"{r['row']} {r['method']} {r['ratio_to_oracle']:.0f}×" for _, r in df.iterrows()
+        return "; ".join(f"{r['row']} {label(r['method'])} {r['ratio_to_oracle']:.0f}×" for _, r in df.iterrows()
                          if pd.notna(r["ratio_to_oracle"]))
 
     def sensitivity_md(self) -> str:
