@@ -648,7 +648,8 @@ CASES = [
     ("evaluate-corrupt", _case_eval_corrupt, "est.parquet: field 'path': an intact Parquet"),
     ("in-symlink-loop", _case_in_symlink_loop, "--in: "),
     ("csv-t-in-ms", _case_csv_t_in_ms, "ms.csv: field 't': time in seconds giving a sampling rate of 10 Hz .. 10 "
-                                       "kHz (the median step 5 s gives 0.2 Hz: if t is in milliseconds, that is 200 Hz"),
+                                       "kHz (the median step 5 s gives 0.2 Hz: if t is in milliseconds, that is "
+                                       "200 Hz"),
     ("csv-one-row", _case_csv_one_row, "one.csv: field 't': at least 2 rows (got 1): a sampling rate cannot"),
     ("csv-semicolons", _case_csv_semicolons, "semi.csv: field 'header': columns separated by 'comma' (the header "
                                              "is one column holding semicolons: pass --delimiter semicolon)"),
