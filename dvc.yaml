@@ -17,6 +17,7 @@ stages:
     - src/forceest/config.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/names.py
     - src/forceest/study_params.py
     - src/forceest/world.py
@@ -48,6 +49,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -88,6 +90,7 @@ stages:
       - src/forceest/data/schema.py
       - src/forceest/errors.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/names.py
       - src/forceest/pipeline.py
       - src/forceest/robots
@@ -131,6 +134,7 @@ stages:
       - src/forceest/data
       - src/forceest/errors.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/names.py
       - src/forceest/pipeline.py
       - src/forceest/robots
@@ -173,6 +177,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -215,6 +220,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -253,6 +259,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -287,6 +294,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/pipeline.py
@@ -330,6 +338,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -378,6 +387,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/pipeline.py
@@ -416,6 +426,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -472,6 +483,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -523,6 +535,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -569,6 +582,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -621,6 +635,7 @@ stages:
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
+      - src/forceest/jsonio.py
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
@@ -671,6 +686,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/numbers.py
@@ -743,6 +759,7 @@ stages:
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -780,6 +797,7 @@ stages:
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -822,6 +840,7 @@ stages:
     - src/forceest/evaluation.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -863,6 +882,7 @@ stages:
     - src/forceest/evaluation.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -902,6 +922,7 @@ stages:
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -942,6 +963,7 @@ stages:
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -984,6 +1006,7 @@ stages:
     - src/forceest/evaluation.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/numbers.py
@@ -1035,6 +1058,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/numbers.py
@@ -1093,6 +1117,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/numbers.py
@@ -1147,6 +1172,7 @@ stages:
     - src/forceest/estimators/lstm.py
     - src/forceest/estimators/model_based.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -1186,6 +1212,7 @@ stages:
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -1230,6 +1257,7 @@ stages:
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
@@ -1302,6 +1330,7 @@ stages:
     - src/forceest/data/schema.py
     - src/forceest/errors.py
     - src/forceest/io.py
+    - src/forceest/jsonio.py
     - src/forceest/names.py
     - src/forceest/numbers.py
     - src/forceest/paper.py

@@ -264,3 +264,58 @@ def test_a_write_error_that_is_not_a_full_disk_is_not_called_one():
     assert io.disk_full(OSError(28, "No space left on device"))
     assert not io.disk_full(OSError(13, "Permission denied"))
     assert not io.disk_full(RuntimeError("CUDA error"))
+
+
+def _children(pid: int) -> dict[int, int]:
+    """{pid: parent} of the live (not zombie) descendants of ``pid``, read from /proc."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] != "Z":
+            parents[int(stat.parent.name)] = int(fields[1])
+    found, todo = {}, [pid]
+    while todo:
+        p = todo.pop()
+        for child, parent in parents.items():
+            if parent == p and child not in found:
+                found[child] = parent
+                todo.append(child)
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_a_killed_train_leaves_no_worker_behind(tmp_path):
+    """issue 40, family 6: after a SIGKILL of `train`, its LSTM pool's workers (and multiprocessing's resource
+    tracker) were alive 60 s later in 8 of 10 kills; each worker now exits when its parent's sentinel closes."""
+    import time
+
+    from forceest.cli import main
+
+    rec = tmp_path / "fs.parquet"
+    assert main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "12", "--seed", "1",
+                 "--out", str(rec)]) == 0
+    (tmp_path / "p.yaml").write_text("data: {window: 100}\nlstm: {hidden: 8, head: 4, epochs: 100000, threads: 2}\n")
+    proc = subprocess.Popen([sys.executable, "-m", "forceest.cli", "train", "--robot", "si", "--freespace", str(rec),
+                             "--out", str(tmp_path / "m"), "--params", str(tmp_path / "p.yaml"), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline, kids = time.monotonic() + 120, {}
+    while time.monotonic() < deadline and sum(1 for p in kids.values() if p == proc.pid) < 3:
+        time.sleep(0.5)
+        kids = _children(proc.pid)  # two workers and the resource tracker
+    assert proc.poll() is None and len(kids) >= 3, kids
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and (alive := [p for p in kids if _alive(p)]):
+        time.sleep(0.5)
+    assert not alive, f"still running after the kill: {alive}"

@@ -9,11 +9,11 @@ numpy and forceest's errors at load time, so ``forceest --help`` stays quick.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
+from forceest import jsonio
 from forceest.errors import RecordingError
 
 #: the streams a rosbag ``--topic`` may rename
@@ -168,13 +168,18 @@ def transform(path: str | None) -> np.ndarray | None:
     check_input(path, "--sensor-to-base")
     if not p.is_file():
         raise FileNotFoundError(f"{p}: expected a sensor-to-base transform file (4×4, CSV or JSON)")
+    if p.stat().st_size > 2**20:
+        raise RecordingError(p, "sensor_to_base", "a 4×4 transform file of at most 1 MiB")
+    with open(p, "rb") as f:
+        head = f.read(64).lstrip()
     try:
-        text = p.read_text()
-        try:
-            arr = np.asarray(json.loads(text), dtype=float)
-        except (json.JSONDecodeError, ValueError, TypeError):
+        if head[:1] == b"[":  # JSON: bounded in depth
+            arr = np.asarray(jsonio.read(p, "sensor_to_base", what="a sensor-to-base transform"), dtype=float)
+        else:
             arr = np.loadtxt(p, delimiter=",", ndmin=2)
-    except (ValueError, UnicodeDecodeError):
+    except (ValueError, TypeError, UnicodeDecodeError) as exc:
+        if isinstance(exc, RecordingError):
+            raise
         raise RecordingError(p, "sensor_to_base", "a 4×4 transform of numbers (CSV rows or a JSON list of "
                              "4 rows)") from None
     if arr.shape != (4, 4):

@@ -98,10 +98,22 @@ def pin_process(values: dict[str, str]) -> None:
     """Set ``values`` in this process's environment: a worker's first act, before it loads torch. On SIGINT
     (Ctrl-C, or a Jupyter kernel's shutdown) a worker exits at once and quietly: its job is its parent's to
     report; before, each worker printed a KeyboardInterrupt traceback at the end of every train stage."""
+    import multiprocessing
     import signal
+    import threading
 
     signal.signal(signal.SIGINT, _quit)
     os.environ.update(values)
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_exit_with, args=(parent,), daemon=True).start()
+
+
+def _exit_with(parent) -> None:
+    """A worker's exit as soon as its parent is gone: a SIGKILL of `train` left its pool workers (and with them
+    multiprocessing's resource tracker) running for ever. ``join`` waits on the parent's sentinel pipe."""
+    parent.join()
+    os._exit(1)
 
 
 def process_map(fn, *iterables, workers: int | None = None) -> list:

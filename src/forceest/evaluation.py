@@ -126,6 +126,10 @@ def evaluate_sensor(frame: pd.DataFrame, meta: dict, where) -> tuple[list[dict],
                          "(the recording had no Fx..Tz columns)")
     truth = force(frame, "truth")
     rng = force_range(truth)
+    if not rng.mean() > 0:
+        raise ValueError(f"--mode sensor: {where}: field 'truth_Fx': expected an F/T sensor force that varies (all "
+                         "three axes are constant, a range of 0 N: was the sensor connected? choose --mode torque, "
+                         "reference or known)")
     rows = force_rows(frame, meta, truth)
     for r in rows:
         r["pct_of_range"] = 100 * r["ave"] / float(rng.mean())

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from forceest import jsonio
 from forceest.errors import RecordingError
 
 
@@ -276,20 +277,13 @@ def read_meta(path) -> dict:
         raw = (pq.read_schema(path).metadata or {}).get(META_KEY, b"{}")
     except Exception as exc:
         raise RecordingError(path, "path", f"a readable Parquet file ({type(exc).__name__}: {exc})") from None
-    try:
-        return json.loads(raw)
-    except json.JSONDecodeError:
-        raise RecordingError(path, "meta", "forceest metadata as JSON (it does not parse)") from None
+    return jsonio.loads(raw, path, "meta")
 
 
 def read_frame(path, columns: list[str] | None = None) -> tuple[pd.DataFrame, dict]:
     table = read_table(path, columns)
     raw = (table.schema.metadata or {}).get(META_KEY, b"{}")
-    try:
-        meta = json.loads(raw)
-    except json.JSONDecodeError:
-        raise RecordingError(path, "meta", "forceest metadata as JSON (it does not parse)") from None
-    return table.to_pandas(), meta
+    return table.to_pandas(), jsonio.loads(raw, path, "meta")
 
 
 def write_csv(path, frame: pd.DataFrame) -> Path:

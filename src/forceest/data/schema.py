@@ -30,7 +30,6 @@ command limit; the Parquet file itself carries page checksums, verified on read 
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io
+from forceest import io, jsonio
 from forceest.errors import RecordingError
 from forceest.io import META_KEY
 from forceest.names import ROBOTS
@@ -142,6 +141,9 @@ def check_transform(T, where, fld: str = "sensor_to_base", tol: float = 1e-4) ->
 #: range, a measured effort may reach this multiple of the drive's command limit (|τ| ≤ 2 × effort_limit)
 LIMIT_MARGIN = 0.1
 EFFORT_MARGIN = 2.0
+#: a joint speed no PSM reaches (its joints turn a few rad/s; the insertion axis moves < 1 m/s): beyond it a sample is
+#: corrupt or in another unit (one 1e300 made the LSTM's, the model-based and the hybrid outputs NaN)
+MAX_SPEED = (100.0, 100.0, 10.0, 100.0, 100.0, 100.0)
 
 
 def check_plausible(df: pd.DataFrame, robot: str, where) -> None:
@@ -159,12 +161,14 @@ def check_plausible(df: pd.DataFrame, robot: str, where) -> None:
     for cols, low, high, what in ((Q, lo - pad, hi + pad, "joint positions within the {robot} limits"),
                                   (TAU, -EFFORT_MARGIN * np.asarray(spec.effort_limit),
                                    EFFORT_MARGIN * np.asarray(spec.effort_limit),
-                                   "efforts within the {robot} drives' range")):
+                                   "efforts within the {robot} drives' range"),
+                                  (QD, -np.asarray(MAX_SPEED), np.asarray(MAX_SPEED),
+                                   "joint velocities no PSM exceeds")):
         x = df[cols].to_numpy(dtype=float)
         bad = (x < low) | (x > high)
         if bad.any():
             r, c = np.argwhere(bad)[0]
-            unit = units[c] if cols is Q else ("N" if c == 2 else "N·m")
+            unit = units[c] if cols is Q else (units[c] + "/s" if cols is QD else "N" if c == 2 else "N·m")
             raise RecordingError(where, cols[c], f"{what.format(robot=robot)}, {low[c]:.4g} .. {high[c]:.4g} "
                                  f"{unit} with the margin (got {x[r, c]:.6g} at row {r}: another robot, "
                                  "another unit or a damaged file?)")
@@ -266,10 +270,7 @@ def read_parquet(path: str | os.PathLike) -> Recording:
     if raw is None:
         raise RecordingError(path, "meta", "forceest metadata (robot, source, rate_hz); "
                              "convert other files with `forceest ingest`")
-    try:
-        meta = json.loads(raw)
-    except json.JSONDecodeError:
-        raise RecordingError(path, "meta", "forceest metadata as JSON (it does not parse)") from None
+    meta = jsonio.loads(raw, path, "meta")
     frame = table.to_pandas()
     narrow = [c for c in frame.columns if frame[c].dtype in (np.float16, np.float32)]
     if narrow:

@@ -24,6 +24,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from forceest import jsonio
 from forceest.data.schema import Recording
 from forceest.errors import ModelError, NotFittedError
 
@@ -132,10 +133,7 @@ class TorqueEstimator(ABC):
         path = Path(folder) / "config.json"
         if not path.is_file():
             raise ModelError(path, "config.json", "the estimator's config.json (not found)")
-        try:
-            cfg = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ModelError(path, "config.json", f"valid JSON ({exc})") from None
+        cfg = jsonio.read(path, "config.json", ModelError, "the estimator's config.json")
         if not isinstance(cfg, dict):
             raise ModelError(path, "config.json", "a JSON object")
         return cfg

@@ -2,13 +2,11 @@
 
 (q, q̇) of all six joints → free-space effort of one joint.
 
-Network: LSTM(12 → hidden, one layer) → Linear(hidden → head) → ReLU → Linear(head → 1)
-→ Tanh × max_torque. Inputs are z-scored with the training mean/std (buffers of the
-module, so a checkpoint is self-contained; the authors feed raw values).
-Training: non-overlapping windows, MSE on every step, Adam, reduce-on-plateau, validation
-every ``val_every`` epochs on whole validation episodes run statefully, early stopping,
-best checkpoint kept. Checkpoints: ``joint{j}.pt`` state_dicts + ``config.json``, loaded
-with ``torch.load(weights_only=True)``.
+Network: LSTM(12 → hidden, one layer) → Linear(hidden → head) → ReLU → Linear(head → 1) → Tanh × max_torque.
+Inputs are z-scored with the training mean/std (buffers of the module, so a checkpoint is self-contained; the
+authors feed raw values). Training: non-overlapping windows, MSE on every step, Adam, reduce-on-plateau, validation
+every ``val_every`` epochs on whole validation episodes run statefully, early stopping, best checkpoint kept.
+Checkpoints: ``joint{j}.pt`` state_dicts + ``config.json``, loaded with ``torch.load(weights_only=True)``.
 """
 
 from __future__ import annotations
@@ -43,10 +41,8 @@ class JointLSTM(nn.Module):
         super().__init__()
         self.lstm = nn.LSTM(12, hidden, num_layers=1, batch_first=True)
         self.head = nn.Sequential(nn.Linear(hidden, head), nn.ReLU(), nn.Linear(head, 1))
-        self.register_buffer("x_mean", torch.as_tensor(np.zeros(12) if x_mean is None else x_mean,
-                                                       dtype=torch.float32))
-        self.register_buffer("x_std", torch.as_tensor(np.ones(12) if x_std is None else x_std,
-                                                      dtype=torch.float32))
+        self.register_buffer("x_mean", torch.as_tensor(np.zeros(12) if x_mean is None else x_mean, dtype=torch.float32))
+        self.register_buffer("x_std", torch.as_tensor(np.ones(12) if x_std is None else x_std, dtype=torch.float32))
         self.register_buffer("max_torque", torch.tensor(float(max_torque)))
 
     def forward(self, x: torch.Tensor, state=None):
@@ -385,7 +381,10 @@ class LSTMEstimator(TorqueEstimator):
         if not path.is_file():
             raise ModelError(path, f"joint{j + 1}.pt", f"the joint-{j + 1} checkpoint (not found)")
         try:
-            state = torch.load(path, map_location="cpu", weights_only=True)
+            state = torch.load(path, map_location="cpu", weights_only=True)  # bounded by its (hashed) file's size
+            hh, hd = state["lstm.weight_hh_l0"].shape, state["head.0.weight"].shape  # before a net of the config's
+            if (tuple(hh), hd[0]) != ((4 * self.hidden, self.hidden), self.head):  # size is allocated
+                raise RuntimeError(f"the checkpoint holds hidden={hh[-1]}, head={hd[0]}")
             net = JointLSTM(self.hidden, self.head, self.max_torque_[j])
             net.load_state_dict(state)
         except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, … for bad files

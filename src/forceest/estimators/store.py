@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from forceest import io
+from forceest import io, jsonio
 from forceest.errors import ModelError
 
 MANIFEST = "manifest.json"
@@ -57,10 +57,7 @@ def read_manifest(folder: str | Path) -> dict:
     if not path.is_file():
         raise ModelError(path, "manifest", "the manifest that training writes last (missing: not a model "
                          "folder, written by an older forceest, or an interrupted train — train again)")
-    try:
-        man = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ModelError(path, "manifest", f"valid JSON ({exc})") from None
+    man = jsonio.read(path, "manifest", ModelError, "the manifest")
     if not isinstance(man, dict) or man.get("schema") != MODEL_SCHEMA:
         got = man.get("schema") if isinstance(man, dict) else man
         raise ModelError(path, "schema", f"{MODEL_SCHEMA!r} (got {got!r:.60})")
@@ -140,6 +137,7 @@ def _verify_files(folder: Path, man: dict, wanted: list[str]) -> None:
         if io.sha256(path) != digest:
             raise ModelError(path, rel, "the bytes the manifest records (sha256 differs: the file was "
                              "changed or damaged after training)")
+        _check_size(path, rel)
     for name in wanted:
         listed = {rel for rel in man["files"] if rel.startswith(name + "/")}
         on_disk = {p.relative_to(folder).as_posix() for p in (folder / name).rglob("*") if p.is_file()}
@@ -165,3 +163,34 @@ def load_estimator(folder: str | Path, method: str | None = None):
     if method is not None and method in BY_NAME and method != name:
         raise ModelError(path, "name", f"{method!r}, the method the manifest lists this folder as, got {name!r}")
     return BY_NAME[name].load(folder)
+
+
+def _check_size(path: Path, rel: str) -> None:
+    """A NumPy or FAISS file whose header claims more data than the file holds is refused before NumPy or FAISS
+    allocate what it claims (a 300 kB index claiming 2^28 vectors filled 1 GB; a .npy claiming 10^12 rows)."""
+    size = path.stat().st_size
+    if path.suffix == ".npy":
+        import numpy as np
+
+        try:
+            with open(path, "rb") as f:
+                version = np.lib.format.read_magic(f)
+                read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+                shape, _, dtype = read(f)
+                need = f.tell() + int(np.prod(shape, dtype=object)) * dtype.itemsize
+        except (ValueError, OSError, EOFError) as exc:
+            raise ModelError(path, rel, f"a NumPy array file ({exc})") from None
+        if need != size:
+            raise ModelError(path, rel, f"a NumPy array file whose header matches its size (shape {shape} of "
+                             f"{dtype} needs {need} bytes; the file has {size})")
+    elif path.suffix == ".faiss":
+        with open(path, "rb") as f:
+            head = f.read(45)
+        d, ntotal = int.from_bytes(head[4:8], "little", signed=True), int.from_bytes(head[8:16], "little", signed=True)
+        if len(head) < 16 or not 0 < d <= 1024 or not 0 <= ntotal <= size // (4 * d):
+            raise ModelError(path, rel, f"a FAISS index whose header matches its size (it claims {ntotal} vectors of "
+                             f"{d} floats; {size} bytes hold at most {size // (4 * max(d, 1))})")
+        codes = int.from_bytes(head[37:45], "little")  # a flat index: its vector of d·ntotal floats follows
+        if head[:4] == b"IxF2" and (size != 45 + 4 * d * ntotal or codes != d * ntotal):
+            raise ModelError(path, rel, f"a flat FAISS index of {ntotal} × {d} floats ({45 + 4 * d * ntotal} bytes; "
+                             f"the file has {size})")
