@@ -112,6 +112,129 @@ def _csv(work) -> Path:
     return path
 
 
+# issue 40, family 2: a small file that claims a large one is refused before the allocation or the recursion;
+# family 3: a sample no arm produces is refused on every route (ingest of each format, train, estimate)
+
+DEEP = "[" * 100_000 + "]" * 100_000  # 200 kB; Python's JSON decoder recursed once per level
+
+
+def _patch(path: Path, offset: int, value: int, size: int = 8) -> None:
+    data = bytearray(path.read_bytes())
+    data[offset:offset + size] = value.to_bytes(size, "little")
+    path.write_bytes(bytes(data))
+
+
+def _case_npy_claims_huge(w):
+    p = w / "model_si" / "vector_search" / "torques.npy"
+    raw = p.read_bytes()
+    end = raw.index(b"\n") + 1
+    header = raw[:end].decode("latin1")
+    rows = header.split("'shape': (")[1].split(",")[0]
+    bigger = header.replace(f"'shape': ({rows},", f"'shape': ({10**12},").replace(" " * (len(str(10**12)) - len(rows))
+                                                                                   + "\n", "\n")
+    assert len(bigger) == len(header)
+    p.write_bytes(bigger.encode("latin1") + raw[end:])
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_faiss_claims_huge(w):
+    _patch(w / "model_si" / "vector_search" / "index.faiss", 8, 2**28)  # ntotal
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_faiss_codes_huge(w):
+    _patch(w / "model_si" / "vector_search" / "index.faiss", 37, 2**40)  # the size of a flat index's code vector
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_hidden_huge(w):
+    _edit_json(w / "model_si" / "lstm" / "config.json", lambda c: c["hp"].__setitem__("hidden", 12000))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_manifest_deep(w):
+    p = w / "model_si" / MANIFEST
+    p.write_text(p.read_text().rstrip()[:-1] + ', "deep": ' + DEEP + "}")
+    return _est(w)
+
+
+def _case_config_deep(w):
+    (w / "model_si" / "bias" / "config.json").write_text(DEEP)
+    _rehash(w / "model_si")
+    return _est(w)
+
+
+def _case_meta_deep(w):
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(w / "si_ct.parquet")
+    pq.write_table(table.replace_schema_metadata({b"forceest": DEEP.encode()}), w / "si_ct.parquet")
+    return _est(w)
+
+
+def _case_s2b_deep(w):
+    (w / "T.json").write_text(DEEP)
+    return _ingest(w, _csv(w), "csv", "--sensor-to-base", str(w / "T.json"))
+
+
+def _case_eval_sensor_constant(w):
+    frame, meta = io.read_frame(w / "est.parquet")
+    frame[["truth_Fx", "truth_Fy", "truth_Fz"]] = 0.0  # an F/T sensor that was not connected
+    io.write_frame(w / "est.parquet", frame, meta)
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
+
+
+def _spike(frame, _meta=None):
+    frame.loc[100, "qd2"] = 1e300
+
+
+def _case_qd_spike_ingest_parquet(w):
+    _rewrite(w / "si_fs.parquet", _spike)
+    return _ingest(w, w / "si_fs.parquet", "parquet")
+
+
+def _case_qd_spike_ingest_csv(w):
+    p = _csv(w)
+    df = pd.read_csv(p)
+    _spike(df)
+    df.to_csv(p, index=False)
+    return _ingest(w, p, "csv")
+
+
+def _case_qd_spike_train(w):
+    _rewrite(w / "si_fs.parquet", _spike)
+    return _train(w)
+
+
+def _case_qd_spike_estimate(w):
+    _rewrite(w / "si_ct.parquet", _spike)
+    return _est(w)
+
+
+
+# issue 40, family 4: one rule per value, whichever route gives it (a params file or a flag)
+
+def _case_params_k_huge(w):
+    return _est(w, "model_si", "si_ct.parquet", "--params", _params(w, filter__k=10**7))
+
+
+def _case_params_inf(w):
+    return _est(w, "model_si", "si_ct.parquet", "--params", _params(w, forces__damping=float("inf")))
+
+
+def _case_params_hidden_huge(w):
+    return _train(w, "--params", _params(w, lstm__hidden=2**70))
+
+
+def _case_params_seed_huge(w):
+    (w / "bad.yaml").write_text(yaml.safe_dump({**TINY, "seed": 2**64}))
+    return _train(w, "--params", str(w / "bad.yaml"))
+
+
 # --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
 
 # issue 40, family 5: an output that would destroy an input is refused before any work
@@ -394,7 +517,7 @@ def _case_pt_random_rehashed(w):
 
 
 def _case_faiss_rehashed(w):
-    (w / "model_si" / "vector_search" / "index.faiss").write_bytes(os.urandom(500))
+    (w / "model_si" / "vector_search" / "index.faiss").write_bytes(np.random.default_rng(0).bytes(500))
     _rehash(w / "model_si")
     return _est(w)
 
@@ -631,7 +754,7 @@ CASES = [
     ("model-faiss-random", _case_faiss_random, "index.faiss: field 'vector_search/index.faiss': the bytes"),
     ("model-pt-truncated-rehashed", _case_pt_truncated_rehashed, "joint1.pt: field 'joint1.pt': a state_dict"),
     ("model-pt-random-rehashed", _case_pt_random_rehashed, "joint2.pt: field 'joint2.pt': a state_dict"),
-    ("model-faiss-rehashed", _case_faiss_rehashed, "index.faiss: field 'index': a FAISS index"),
+    ("model-faiss-rehashed", _case_faiss_rehashed, "index.faiss: field 'vector_search/index.faiss': a FAISS index"),
     ("model-hidden-edited", _case_hidden_rehashed, "joint1.pt: field 'joint1.pt': a state_dict of "
                                                    "JointLSTM(hidden=16"),
     ("model-max_torque-missing", _case_max_torque_missing, "config.json: field 'max_torque': this key"),
@@ -685,6 +808,30 @@ CASES = [
     ("ingest-out-is-an-in-through-a-link", _case_ingest_out_is_in_through_a_link, "si_fs.parquet is the --in"),
     ("known-force-1e308", _case_known_force_huge, "argument --known-force: expected three numbers FX,FY,FZ [N], "
                                                   "each within ±1000 N"),
+    ("npy-claims-1e12-rows", _case_npy_claims_huge, "torques.npy: field 'vector_search/torques.npy': a NumPy "
+                                                    "array file whose header matches its size (shape (1000000000000"),
+    ("faiss-claims-2^28-vectors", _case_faiss_claims_huge, "index.faiss: field 'vector_search/index.faiss': a FAISS "
+                                                           "index whose header matches its size (it claims 268435456"),
+    ("faiss-codes-2^40", _case_faiss_codes_huge, "index.faiss: field 'vector_search/index.faiss': a flat FAISS index "
+                                                 "of"),
+    ("model-hidden-12000", _case_hidden_huge, "joint1.pt: field 'joint1.pt': a state_dict of JointLSTM(hidden=12000, "
+                                              "head=4) (the checkpoint holds hidden=8, head=4)"),
+    ("manifest-nested-deep", _case_manifest_deep, "manifest.json: field 'manifest': JSON nested at most 64 levels"),
+    ("config-nested-deep", _case_config_deep, "bias/config.json: field 'config.json': JSON nested at most 64"),
+    ("meta-nested-deep", _case_meta_deep, "si_ct.parquet: field 'meta': JSON nested at most 64 levels"),
+    ("s2b-nested-deep", _case_s2b_deep, "T.json: field 'sensor_to_base': JSON nested at most 64 levels"),
+    ("evaluate-sensor-constant", _case_eval_sensor_constant, "est.parquet: field 'truth_Fx': expected an F/T sensor "
+                                                             "force that varies"),
+    ("qd-spike-ingest-parquet", _case_qd_spike_ingest_parquet, "si_fs.parquet: field 'qd2': joint velocities no PSM "
+                                                               "exceeds, -100 .. 100 rad/s"),
+    ("qd-spike-ingest-csv", _case_qd_spike_ingest_csv, "lab.csv: field 'qd2': joint velocities no PSM exceeds"),
+    ("qd-spike-train", _case_qd_spike_train, "si_fs.parquet: field 'qd2': joint velocities no PSM exceeds"),
+    ("qd-spike-estimate", _case_qd_spike_estimate, "si_ct.parquet: field 'qd2': joint velocities no PSM exceeds"),
+    ("params-filter.k-1e7", _case_params_k_huge, "bad.yaml filter.k: expected at most the longest episode"),
+    ("params-inf", _case_params_inf, "bad.yaml: forces.damping: expected a finite number, got inf"),
+    ("params-hidden-2^70", _case_params_hidden_huge, "bad.yaml: lstm.hidden: expected an integer of at most "
+                                                     "2,147,483,647 in size"),
+    ("params-seed-2^64", _case_params_seed_huge, "bad.yaml: seed: expected an integer of at most 2,147,483,647"),
     ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a positive time shift in seconds (≤ 30)"),
 ]
 

@@ -49,6 +49,14 @@ def test_committed_params_files_load():
     ("data: {source: files, known_force: {classic: [1, 2]}}", "data.known_force.classic"),
     ("data: {source: files, known_force: {classic: [1, .nan, 2]}}", "data.known_force.classic"),
     ("data: {source: files, reference: {ecm: a.csv}}", "data.reference"),
+    # issue 40, family 4: what passed the checker and failed later (a C++ overflow, an endless run)
+    ("robots: []", "robots: expected at least one arm"),
+    ("sim: {freespace_s: .inf}", "sim.freespace_s: expected a finite number"),
+    ("forces: {cond_threshold: .inf}", "forces.cond_threshold: expected a finite number"),
+    ("baselines: {bias_noise_multiple: .inf}", "baselines.bias_noise_multiple: expected a finite number"),
+    ("seed: 18446744073709551616", "seed: expected an integer of at most"),
+    ("lstm: {hidden: 1180591620717411303424}", "lstm.hidden: expected an integer of at most"),
+    ("data: {window: .inf}", "data.window: expected int, got inf"),
 ])
 def test_bad_values_name_the_key(tmp_path, text, key):
     path = tmp_path / "params.yaml"

@@ -1,8 +1,7 @@
 """Subcommands: simulate, ingest, train, estimate, evaluate — each parses its arguments and calls the core.
 
-The parser is built by :func:`register` (the console script is :mod:`forceest.cli`); the argparse types and the
-readers of ``--mapping``, ``--sensor-to-base``, ``--topic`` and ``--params`` are :mod:`forceest.cliargs`'s, the
-scoring of ``evaluate`` is :mod:`forceest.evaluation`'s, fitting and estimating :mod:`forceest.estimation`'s.
+The parser is :func:`register`'s (the console script :mod:`forceest.cli`'s); argparse types and the readers of
+``--mapping``, ``--sensor-to-base``, ``--topic``, ``--params``: :mod:`forceest.cliargs`; RMSE: evaluation.
 """
 
 from __future__ import annotations
@@ -182,8 +181,8 @@ def cmd_train(args) -> int:
     return 0
 
 
-def _recording_for(path: str, rate: float, k: int | None):
-    """The --recording on the model's clock (at least its rate, resampled to it); --k within its longest episode."""
+def _recording_for(path: str, rate: float, k: int, flag: str):
+    """The --recording on the model's clock (≥ its rate, resampled to it); the SMA's k (--k or filter.k) within it."""
     from forceest.data import preprocess as P
     from forceest.data.schema import read_parquet
 
@@ -193,8 +192,8 @@ def _recording_for(path: str, rate: float, k: int | None):
                          f"got {rec.rate_hz:g} Hz")
     rec = P.resample(rec, rate)
     longest = int(rec.frame.groupby("episode").size().max())
-    if k is not None and k > longest:
-        raise ValueError(f"--k: expected at most the longest episode, {longest} samples at {rate:g} Hz "
+    if k > longest:
+        raise ValueError(f"{flag}: expected at most the longest episode, {longest} samples at {rate:g} Hz "
                          f"(got {k}: {k / rate:g} s of delay)")
     return rec
 
@@ -238,10 +237,11 @@ def cmd_estimate(args) -> int:
     out, model = io.check_out(args.out), Path(args.model)
     man = read_manifest(model)
     rate = float(man["rate_hz"])
-    rec = _recording_for(args.recording, rate, args.k)
+    k, flag = (args.k, "--k") if args.k is not None else (params.filter.k, f"{args.params or 'default'} filter.k")
+    rec = _recording_for(args.recording, rate, k, flag)  # one rule for k, whichever gave it
     ests = load_estimators(model, robot=rec.robot, rate_hz=rec.rate_hz, methods=methods)
     frame, meta = estimate_forces(params, rec, ests)
-    frame, meta = filter_frame(frame, meta, args.k if args.k is not None else params.filter.k)
+    frame, meta = filter_frame(frame, meta, k)
     for c in S.Q:  # the trajectory: what `evaluate --mode reference` aligns two runs on
         frame[c] = rec.frame[c].to_numpy()
     if args.torques:

@@ -167,6 +167,10 @@ def _build(cls, values: Any, where: str, path: str):
     return cls(**kwargs)
 
 
+#: the largest integer any parameter takes (a C int: torch, FAISS and NumPy's seeds take one)
+MAX_INT = 2**31 - 1
+
+
 def _check(hint, value, key: str, path: str):
     text = str(hint)
     if hint is bool:
@@ -185,7 +189,12 @@ def _check(hint, value, key: str, path: str):
     else:
         ok = True
     if not ok:
-        raise ConfigError(f"{path}: {key}: expected {text.replace('typing.', '')}, got {short(value)}")
+        raise ConfigError(f"{path}: {key}: expected {getattr(hint, '__name__', text.replace('typing.', ''))}, got "
+                          f"{short(value)}")
+    if hint is float and not math.isfinite(value):  # .inf / .nan: no duration, rate or threshold is infinite
+        raise ConfigError(f"{path}: {key}: expected a finite number, got {short(value)}")
+    if hint is int and not abs(value) <= MAX_INT:  # 2**64 as a seed or 2**70 as a size overflowed in C++, later
+        raise ConfigError(f"{path}: {key}: expected an integer of at most {MAX_INT:,} in size, got {short(value)}")
     return value
 
 
@@ -199,6 +208,8 @@ def _validate_run(p: Params, bad) -> None:
     """seed, robots, sim.*, data.*"""
     from forceest.names import ROBOTS, is_robot_name
 
+    if not p.robots:
+        bad("robots", f"at least one arm: {ROBOTS}", p.robots)
     for r in p.robots:
         if not is_robot_name(r):
             bad("robots", f"a list of arms: {ROBOTS}, or units of one kind named kind_label (si_a, si_b)", p.robots)
