@@ -235,6 +235,15 @@ def _case_params_seed_huge(w):
     return _train(w, "--params", str(w / "bad.yaml"))
 
 
+# issue 40, family 7: a message names the file it is about
+
+def _case_train_slower_than_params(w):
+    from forceest.data import preprocess as P
+
+    S.write_parquet(P.resample(S.read_parquet(w / "si_fs.parquet"), 100.0), w / "slow.parquet")
+    return _train(w, fs="slow.parquet")
+
+
 # --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
 
 # issue 40, family 5: an output that would destroy an input is refused before any work
@@ -832,6 +841,8 @@ CASES = [
     ("params-hidden-2^70", _case_params_hidden_huge, "bad.yaml: lstm.hidden: expected an integer of at most "
                                                      "2,147,483,647 in size"),
     ("params-seed-2^64", _case_params_seed_huge, "bad.yaml: seed: expected an integer of at most 2,147,483,647"),
+    ("train-100-Hz-file", _case_train_slower_than_params, "slow.parquet: field 'rate_hz': at least data.rate_hz = "
+                                                          "200 Hz, the estimators' rate (this is 100 Hz"),
     ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a positive time shift in seconds (≤ 30)"),
 ]
 

@@ -6,6 +6,7 @@ The parser is :func:`register`'s (the console script :mod:`forceest.cli`'s); arg
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -17,8 +18,6 @@ from forceest.evaluation import estimate_warnings
 
 
 def cmd_simulate(args) -> int:
-    from dataclasses import replace
-
     from forceest import io
     from forceest.data.schema import write_parquet
     from forceest.robots import PSM
@@ -33,7 +32,7 @@ def cmd_simulate(args) -> int:
         if not robot.within_limits(np.array(args.contact_q)):
             raise ValueError(f"--contact-q: {args.contact_q} is outside the {args.robot} "
                              f"joint limits {robot.lower.tolist()} .. {robot.upper.tolist()}")
-        config = replace(config, contact_q=args.contact_q)
+        config = dataclasses.replace(config, contact_q=args.contact_q)
     # a simulated row is ~90 float64 columns; Parquet rarely compresses noisy floats below half
     io.check_space(out, 0.5 * 90 * 8 * args.duration * options.servo_rate + 5e6)
     rec = simulate(robot, args.kind, args.duration, args.seed, options, config)
@@ -129,8 +128,8 @@ def _check_model_out(out: Path, force: bool) -> None:
     io.check_out_dir(out)  # fail now, before training, when the folder cannot be written
 
 
-def _read_freespace(paths: list[str], robot: str) -> list:
-    """The --freespace recordings, each once, of ``robot`` and none of them a contact recording."""
+def _read_freespace(paths: list[str], robot: str, rate: float) -> list:
+    """The --freespace recordings, each once, of ``robot``, at ``rate`` or faster, none a contact recording."""
     from forceest.data.schema import read_parquet
 
     A.distinct_files(paths, "--freespace")
@@ -139,6 +138,9 @@ def _read_freespace(paths: list[str], robot: str) -> list:
         rec = read_parquet(path)
         if rec.robot != robot:
             raise ValueError(f"--robot: {robot!r} but {path} was recorded on {rec.robot!r}")
+        if rec.rate_hz < rate - 1e-9:
+            raise RecordingError(path, "rate_hz", f"at least data.rate_hz = {rate:g} Hz, the estimators' rate (this is "
+                                 f"{rec.rate_hz:g} Hz: set a lower data.rate_hz in --params)")
         if rec.meta.get("kind") == "contact":
             raise RecordingError(path, "meta.kind", "a free-space recording (this one is a contact recording: "
                                  "the contact force would be learnt as free-space torque)")
@@ -152,17 +154,14 @@ def cmd_train(args) -> int:
     from forceest.estimation import fit_estimators
 
     params = A.params(args.params)
-    if args.epochs is not None:
-        from dataclasses import replace
-
-        params.lstm = replace(params.lstm, epochs=args.epochs)
+    params.lstm = params.lstm if args.epochs is None else dataclasses.replace(params.lstm, epochs=args.epochs)
     out = Path(args.out)
     A.check_outputs([("--out", out)], [*(("--freespace", f) for f in args.freespace), ("--params", args.params)])
     _check_model_out(out, args.force)
     from forceest import io
 
     io.check_space(out, 50e6)  # a default model folder is ~10 MB (the vector-search table and six networks)
-    recs = _read_freespace(args.freespace, args.robot)
+    recs = _read_freespace(args.freespace, args.robot, params.data.rate_hz)
     rec = P.resample(concat_episodes(recs, list(args.freespace)), params.data.rate_hz)
     if len(rec.frame) < 3 * params.data.window:
         raise RecordingError(", ".join(map(str, args.freespace)), "t", f"at least 3 × data.window = "
