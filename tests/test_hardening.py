@@ -319,3 +319,23 @@ def test_a_killed_train_leaves_no_worker_behind(tmp_path):
     while time.monotonic() < deadline and (alive := [p for p in kids if _alive(p)]):
         time.sleep(0.5)
     assert not alive, f"still running after the kill: {alive}"
+
+
+def test_a_full_disk_while_writing_names_the_output(tmp_path, monkeypatch, capsys):
+    """issue 40, family 7: an OSError without a file name ("[Errno 28] No space left on device") from a writer
+    deep in pyarrow or the csv module becomes one line that names the output, whichever command writes."""
+    from forceest import cli
+
+    rec = tmp_path / "fs.parquet"
+    assert cli.main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "2", "--out", str(rec)]) == 0
+    capsys.readouterr()
+
+    def full(*_args, **_kw):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(io, "write_frame", full)
+    out = tmp_path / "in.parquet"
+    code = cli.main(["ingest", "--format", "parquet", "--robot", "si", "--in", str(rec), "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and str(out) in err and "space" in err, err
+    assert not out.exists()

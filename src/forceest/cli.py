@@ -7,6 +7,7 @@ file and field; outputs are written atomically, so a failed run leaves no file b
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 import textwrap
 
@@ -54,6 +55,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except (RecordingError, ConfigError, ValueError, OSError) as exc:
         text = " ".join(str(exc).split()) or type(exc).__name__  # one line, whatever the message held
+        if isinstance(exc, OSError) and exc.errno == errno.ENOSPC and not exc.filename:  # "[Errno 28]" alone
+            text = f"{getattr(args, 'out', None) or 'an output'}: no space left on its device ({text})"
         print(visible(f"forceest {args.command}: error: {text}"), file=sys.stderr)
         return 2
 
