@@ -720,6 +720,7 @@ def test_hostile_text_from_params_metadata_and_file_names_reaches_the_book_as_te
     for d in ("results", "models"):
         (root / d).symlink_to(smoke_repo / d)
     shutil.copytree(smoke_repo / "book", root / "book", ignore=shutil.ignore_patterns("_build", "generated"))
+    shutil.copytree(smoke_repo / "params", root / "params")  # the variants page reads each variant's sizes
     for src in (smoke_repo / "data" / "raw").glob("*.parquet"):
         table = pq.read_table(src)
         meta = json.loads(table.schema.metadata[META_KEY])
