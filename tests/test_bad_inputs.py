@@ -244,6 +244,55 @@ def _case_train_slower_than_params(w):
     return _train(w, fs="slow.parquet")
 
 
+# issue 40, family 3: what the schema allows but no arm records, on each route (ingest, train, estimate); and an
+# output that is a device or a FIFO (a write would replace it with a regular file)
+
+def _case_seed_huge(w):
+    return ["simulate", "--robot", "si", "--kind", "freespace", "--duration", "2", "--seed", str(2**64),
+            "--out", str(w / "out" / "s.parquet")]
+
+
+def _zero_tau(frame, _meta=None):
+    frame["tau4"] = 0.0
+
+
+def _hole(frame, _meta=None):
+    frame.loc[frame.index[len(frame) // 2]:, "t"] += 10.0  # ten seconds missing inside one episode
+
+
+def _case_tau_zero_ingest(w):
+    p = _csv(w)
+    df = pd.read_csv(p)
+    _zero_tau(df)
+    df.to_csv(p, index=False)
+    return _ingest(w, p, "csv")
+
+
+def _case_tau_zero_train(w):
+    _rewrite(w / "si_fs.parquet", _zero_tau)
+    return _train(w)
+
+
+def _case_hole_train(w):
+    _rewrite(w / "si_fs.parquet", _hole)
+    return _train(w)
+
+
+def _case_hole_estimate(w):
+    _rewrite(w / "si_ct.parquet", _hole)
+    return _est(w)
+
+
+def _case_hole_ingest(w):
+    _rewrite(w / "si_fs.parquet", _hole)
+    return _ingest(w, w / "si_fs.parquet", "parquet")
+
+
+def _case_out_is_a_fifo(w):
+    os.mkfifo(w / "out" / "pipe")
+    return _est(w)[:-1] + [str(w / "out" / "pipe")]
+
+
 # --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
 
 # issue 40, family 5: an output that would destroy an input is refused before any work
@@ -808,7 +857,8 @@ CASES = [
                                                        "forceest 9.9.0"),
     ("rate-1e-9", _case_rate_tiny, "argument --rate: expected a positive sampling rate in Hz in 1 .. 100000"),
     ("methods-empty", _case_methods_empty, "--methods: expected a comma-separated list of method names"),
-    ("seed-negative", _case_seed_negative, "argument --seed: expected a random seed, a whole number ≥ 0"),
+    ("seed-negative", _case_seed_negative, "argument --seed: expected a random seed, a whole number 0 .. 2147483647"),
+    ("seed-2^64", _case_seed_huge, "argument --seed: expected a random seed, a whole number 0 .. 2147483647"),
     ("time-duplicated", _case_time_duplicated, "field 't': strictly increasing time (duplicated at row 10: "
                                                "0.009 then 0.009 s)"),
     ("evaluate-out-is-the-estimates", _case_eval_out_is_estimates, "est.parquet is the --estimates"),
@@ -836,13 +886,21 @@ CASES = [
     ("qd-spike-ingest-csv", _case_qd_spike_ingest_csv, "lab.csv: field 'qd2': joint velocities no PSM exceeds"),
     ("qd-spike-train", _case_qd_spike_train, "si_fs.parquet: field 'qd2': joint velocities no PSM exceeds"),
     ("qd-spike-estimate", _case_qd_spike_estimate, "si_ct.parquet: field 'qd2': joint velocities no PSM exceeds"),
-    ("params-filter.k-1e7", _case_params_k_huge, "bad.yaml filter.k: expected at most the longest episode"),
+    ("params-filter.k-1e7", _case_params_k_huge, "bad.yaml: filter.k: expected at most the longest episode"),
     ("params-inf", _case_params_inf, "bad.yaml: forces.damping: expected a finite number, got inf"),
     ("params-hidden-2^70", _case_params_hidden_huge, "bad.yaml: lstm.hidden: expected an integer of at most "
                                                      "2,147,483,647 in size"),
     ("params-seed-2^64", _case_params_seed_huge, "bad.yaml: seed: expected an integer of at most 2,147,483,647"),
     ("train-100-Hz-file", _case_train_slower_than_params, "slow.parquet: field 'rate_hz': at least data.rate_hz = "
                                                           "200 Hz, the estimators' rate (this is 100 Hz"),
+    ("tau-zero-ingest", _case_tau_zero_ingest, "lab.csv: field 'tau4': a measured joint effort (this column is 0 in "
+                                               "every row"),
+    ("tau-zero-train", _case_tau_zero_train, "si_fs.parquet: field 'tau4': a measured joint effort"),
+    ("hole-train", _case_hole_train, "si_fs.parquet: field 't': samples without a hole inside an episode (episode"),
+    ("hole-estimate", _case_hole_estimate, "si_ct.parquet: field 't': samples without a hole inside an episode"),
+    ("hole-ingest", _case_hole_ingest, "si_fs.parquet: field 't': samples without a hole inside an episode"),
+    ("out-is-a-fifo", _case_out_is_a_fifo, "pipe: field 'out': a file path for --out (this is a device, FIFO or "
+                                           "socket"),
     ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a positive time shift in seconds (≤ 30)"),
 ]
 
@@ -874,6 +932,7 @@ def _argparse_case(argv) -> bool:
     """Arguments argparse itself rejects (its usage line, then one error line)."""
     text = " ".join(argv)
     return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0", "--rate 1e-9", "--seed -1",
+                                   f"--seed {2**64}",
                                    "--known-force 1e308", "--max-lag 1e9"))
 
 

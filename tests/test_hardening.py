@@ -326,8 +326,8 @@ def test_a_full_disk_while_writing_names_the_output(tmp_path, monkeypatch, capsy
     deep in pyarrow or the csv module becomes one line that names the output, whichever command writes."""
     from forceest import cli
 
-    rec = tmp_path / "fs.parquet"
-    assert cli.main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "2", "--out", str(rec)]) == 0
+    rec = tmp_path / "fs.parquet"  # 12 s: in the first seconds the wrist rests (a warning each from ingest)
+    assert cli.main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "12", "--out", str(rec)]) == 0
     capsys.readouterr()
 
     def full(*_args, **_kw):
@@ -339,3 +339,27 @@ def test_a_full_disk_while_writing_names_the_output(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and str(out) in err and "space" in err, err
     assert not out.exists()
+
+
+def test_a_joint_that_never_moves_in_free_space_is_a_named_warning(tmp_path, capsys):
+    """issue 40, family 3: a frozen joint is legal (a lab may lock one) but teaches its estimators nothing: train
+    says so, naming the file and the joint, and goes on."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from forceest.cli import main
+
+    rec = tmp_path / "fs.parquet"
+    assert main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "12", "--seed", "1",
+                 "--out", str(rec)]) == 0
+    table = pq.read_table(rec)
+    frame = table.to_pandas()
+    frame["q2"], frame["qd2"] = frame["q2"].iloc[0], 0.0
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False).replace_schema_metadata(table.schema.metadata),
+                   rec)
+    (tmp_path / "p.yaml").write_text("data: {window: 100}\nlstm: {hidden: 8, head: 4, epochs: 1, threads: 1}\n")
+    capsys.readouterr()
+    assert main(["train", "--robot", "si", "--freespace", str(rec), "--out", str(tmp_path / "m"),
+                 "--params", str(tmp_path / "p.yaml"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert f"forceest train: warning: {rec}: field 'q2': a joint that moves (it is " in err, err

@@ -46,13 +46,15 @@ rate = positive_number("a sampling rate in Hz", upper=100_000, lower=1.0)
 
 
 def seed(text: str) -> int:
-    """An argparse type: a whole number ≥ 0 (a random seed)."""
+    """An argparse type: a whole number 0 .. 2**31 - 1 (a random seed; the params checker's bound for ``seed``)."""
+    from forceest.config import MAX_INT
+
     try:
         value = int(text)
     except ValueError:
         value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a random seed, a whole number ≥ 0, got {text!r}")
+    if not 0 <= value <= MAX_INT:
+        raise argparse.ArgumentTypeError(f"expected a random seed, a whole number 0 .. {MAX_INT}, got {text[:40]!r}")
     return value
 
 
@@ -220,6 +222,10 @@ def check_outputs(outputs, inputs, folders=()) -> None:
     for oflag, opath in outputs:
         if not opath:
             continue
+        special = Path(opath).exists() and not (Path(opath).is_file() or Path(opath).is_dir())
+        if special:  # a write renames a regular file over it: /dev/full or a FIFO was replaced by a file
+            raise RecordingError(opath, "out", f"a file path for {oflag} (this is a device, FIFO or socket, which "
+                                 "writing would replace with a regular file; nothing was written)")
         o = where(opath, follow=False)
         for iflag, ipath, i, whole in ins:
             how = ("is" if o == i else "holds" if o in i.parents else "lies inside" if whole and i in o.parents
@@ -308,3 +314,41 @@ def eval_paths(estimates: str, mode: str, out: str | None = None) -> tuple[Path,
                          "writable; pass --out FILE.json to write them elsewhere")
     csv_path, json_path = (stem.with_name(f"{stem.stem}.eval_{mode}.{x}") for x in ("csv", "json"))
     return csv_path, json_path
+
+
+#: a step inside one episode this many times its median (and over 0.5 s) is a hole, not jitter or a dropped message
+GAP_STEPS = 10
+
+
+def check_recording(rec, path, command: str) -> None:
+    """What a recording's schema allows but no arm records (issue 40, family 3), before a command uses it: a joint's
+    effort 0 in every row, or a hole in time inside an episode (resampling would fill it with invented rows), are
+    refused naming the file, field and row; a joint that never moves in free space (what the estimators learn
+    from: a contact recording may hold the wrist still) is a named warning on stderr."""
+    import sys
+
+    import numpy as np
+
+    from forceest.data import schema as S
+    from forceest.errors import visible
+
+    f = rec.frame
+    for col in S.TAU:
+        if not f[col].to_numpy().any():
+            raise RecordingError(path, col, "a measured joint effort (this column is 0 in every row: was it recorded?)")
+    t, ep = f["t"].to_numpy(), f["episode"].to_numpy()
+    step = np.diff(t)
+    inside = ep[1:] == ep[:-1]
+    if inside.any():
+        median = float(np.median(step[inside]))
+        holes = np.flatnonzero(inside & (step > max(GAP_STEPS * median, 0.5)))
+        if holes.size:
+            r = int(holes[0])
+            raise RecordingError(path, "t", f"samples without a hole inside an episode (episode {ep[r]}: "
+                                 f"{step[r]:.3g} s between rows {r} and {r + 1}, the median step is {median:.3g} s; "
+                                 "resampling would "
+                                 "invent the rows between: give the part after it its own episode number)")
+    for col in S.Q if rec.meta.get("kind") == "freespace" or command == "train" else ():
+        if f[col].nunique() == 1:
+            print(visible(f"forceest {command}: warning: {path}: field {col!r}: a joint that moves (it is "
+                          f"{f[col].iat[0]:.6g} in every row: its estimators learn nothing about it)"), file=sys.stderr)

@@ -1,8 +1,6 @@
 """Subcommands: simulate, ingest, train, estimate, evaluate — each parses its arguments and calls the core.
 
-The parser is :func:`register`'s (the console script :mod:`forceest.cli`'s); argparse types and the readers of
-``--mapping``, ``--sensor-to-base``, ``--topic``, ``--params``: :mod:`forceest.cliargs`; RMSE: evaluation.
-"""
+The parser is :func:`register`'s; argparse types, the readers of the flags' files and the checks: :mod:`cliargs`."""
 
 from __future__ import annotations
 
@@ -93,6 +91,7 @@ def cmd_ingest(args) -> int:
         raise ValueError(f"--robot: {args.robot!r} but {args.input[0]} was recorded on {rec.robot!r}")
     if args.kind:
         rec.meta["kind"] = args.kind
+    A.check_recording(rec, ", ".join(map(str, args.input)), "ingest")
     write_parquet(rec, out)
     n_ep = rec.frame["episode"].nunique()
     print(visible(f"wrote {out}: {len(rec.frame)} rows at {rec.rate_hz:g} Hz, {n_ep} episode{'s' * (n_ep > 1)} "
@@ -144,6 +143,7 @@ def _read_freespace(paths: list[str], robot: str, rate: float) -> list:
         if rec.meta.get("kind") == "contact":
             raise RecordingError(path, "meta.kind", "a free-space recording (this one is a contact recording: "
                                  "the contact force would be learnt as free-space torque)")
+        A.check_recording(rec, path, "train")
         recs.append(rec)
     return recs
 
@@ -186,6 +186,7 @@ def _recording_for(path: str, rate: float, k: int, flag: str):
     from forceest.data.schema import read_parquet
 
     rec = read_parquet(path)
+    A.check_recording(rec, path, "estimate")
     if rec.rate_hz < rate - 1e-9:
         raise ValueError(f"--recording: field 'rate_hz': expected ≥ {rate:g} Hz (the model's rate), "
                          f"got {rec.rate_hz:g} Hz")
@@ -236,7 +237,7 @@ def cmd_estimate(args) -> int:
     out, model = io.check_out(args.out), Path(args.model)
     man = read_manifest(model)
     rate = float(man["rate_hz"])
-    k, flag = (args.k, "--k") if args.k is not None else (params.filter.k, f"{args.params or 'default'} filter.k")
+    k, flag = (args.k, "--k") if args.k is not None else (params.filter.k, f"{args.params or 'default'}: filter.k")
     rec = _recording_for(args.recording, rate, k, flag)  # one rule for k, whichever gave it
     ests = load_estimators(model, robot=rec.robot, rate_hz=rec.rate_hz, methods=methods)
     frame, meta = estimate_forces(params, rec, ests)
