@@ -13,10 +13,11 @@ variants:
   smoke:
     file: params/smoke.yaml
     what: every stage at toy sizes; its numbers mean nothing (the end-to-end tests run it)
-    wall_s: 709
-    cpu_s: null
-    how: dvc repro alone, install not included (819 s and 857 s on other days)
-    day: "2026-12-17"
+    wall_s: null
+    cpu_s: 464
+    how: "not timed alone at these sizes: the CPU-seconds of its 36 notebook stages in one dvc repro that shared the
+      2 cores with a default run and the tests (600 CPU-s at the former sizes under a like load; 709 s wall alone then)"
+    day: "2026-12-24"
   seeds:
     file: params/seeds.yaml
     what: the default with four replicates, so that every claim's verdict rests on five run seeds

@@ -1,23 +1,23 @@
-# Smoke variant: the whole pipeline at toy sizes, for tests (numbers are meaningless). A smoke `dvc repro` took
-# 709-819 s alone on 2 cores (2026-12-17): about half of it is each stage's fixed cost (the book's page "Variants and studies").
+# Smoke variant: the whole pipeline at toy sizes, for tests (numbers are meaningless). At these sizes (2026-12-24:
+# 16 s of free space, 8 s of contact) its 36 notebook stages took 464 CPU-s (book/variants.yaml: how it was measured).
 variant: smoke
 seed: 0
 robots: [classic, si]
-sim: {freespace_s: 40, contact_s: 20, episode_s: 20, transient_s: 0.3, pid_step_s: 0.6, ablation_s: 3,
+sim: {freespace_s: 16, contact_s: 8, episode_s: 8, transient_s: 0.3, pid_step_s: 0.6, ablation_s: 1.5,
       gravity_feedforward: false, pwm_ripple: true, calibration_seeds: [4, 5]}
-data: {source: sim, freespace: {}, contact: {}, reference: {}, known_force: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 200}
-lstm: {hidden: 16, head: 8, epochs: 3, batch: 8, lr: 0.001, val_every: 1, patience: 4, plateau_patience: 2,
+data: {source: sim, freespace: {}, contact: {}, reference: {}, known_force: {}, rate_hz: 200, val_frac: 0.1, test_frac: 0.1, window: 100}
+lstm: {hidden: 8, head: 4, epochs: 2, batch: 8, lr: 0.001, val_every: 1, patience: 4, plateau_patience: 2,
        threads: 2, precision: fp32}
 baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: flat, vs_nlist: 256, vs_nprobe: 8, vs_k: 1}
 model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 2}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
-sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
-              contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0], freespace_min: [0.5],
+sensitivity: {freespace_s: 8, contact_s: 4, epochs: 1, batch: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
+              contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0], freespace_min: [0.1],
               epochs_x: [1.0]}
 tradeoff: {k_max: 30}
-transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetune_steps: 2}
-curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [1, 2, 4], epoch_minutes: 0.15, paper_minutes: 50,
+transfer: {robot: si, spread: 0.1, freespace_s: 8, finetune_s: [2, 4], finetune_steps: 2}
+curve: {minutes: [0.1, 0.2], replicates: 2, epochs: [1, 2], epoch_minutes: 0.1, paper_minutes: 50,
         paper_epochs: 1000}
 replicates: {count: 1}
 factorial: {replicates: 0, friction: [1.0, 2.0], effort_noise: [1.0, 2.0], rests: [true, false], contact_speed: [1.0, 0.25],

@@ -15,7 +15,7 @@ from forceest.analysis import calibration as C
 from forceest.config import Params, load_params
 
 REPO = Path(__file__).resolve().parents[1]
-TINY = C.Budget(trials=4, freespace_s=4.0, contact_s=2.0, repeat_s=2.0)
+TINY = C.Budget(trials=2, freespace_s=4.0, contact_s=2.0, repeat_s=2.0)  # one trial per worker, at once
 
 
 @pytest.fixture(scope="module")

@@ -55,7 +55,7 @@ def _busy(n: int, seconds: float) -> list[subprocess.Popen]:
 def recordings(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("recordings")
     for robot in ("classic", "si"):
-        S.write_parquet(P.resample(simulate(robot, "freespace", 40.0, seed=5), 200.0), folder / f"{robot}.parquet")
+        S.write_parquet(P.resample(simulate(robot, "freespace", 20.0, seed=5), 200.0), folder / f"{robot}.parquet")
     return folder
 
 

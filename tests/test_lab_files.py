@@ -52,10 +52,10 @@ def inproc(*args, ok: bool = True) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("lab")
-    lab_csv(d / "run_a.csv", seed=1, seconds=20.0)
-    lab_csv(d / "run_c.csv", seed=3, seconds=20.0)
-    lab_csv(d / "run_b.csv", seed=2, seconds=20.0)
-    lab_csv(d / "run_b_load.csv", seed=2, seconds=20.0, payload=LOAD, drop=DROP)
+    lab_csv(d / "run_a.csv", seed=1, seconds=12.0)
+    lab_csv(d / "run_c.csv", seed=3, seconds=12.0)
+    lab_csv(d / "run_b.csv", seed=2, seconds=12.0)
+    lab_csv(d / "run_b_load.csv", seed=2, seconds=12.0, payload=LOAD, drop=DROP)
     (d / "map.yaml").write_text(yaml.safe_dump(LAB_MAPPING))
     (d / "tiny.yaml").write_text(yaml.safe_dump({"data": {"window": 200}, "forces": {"frame": "base"},
                                                  "lstm": {"hidden": 16, "head": 8, "epochs": 3, "threads": 1}}))

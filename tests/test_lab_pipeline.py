@@ -43,6 +43,11 @@ def lab_repo(tmp_path_factory) -> Path:
     params = yaml.safe_load((dest / "params.yaml").read_text())
     d = params["data"]
     params["robots"] = ["classic", "classic_b"]
+    # the smoke variant's network and study sizes: what is tested is the route of a lab's files, not the paper's
+    # network (lab.yaml trains it for 100 epochs) nor the simulated studies' sizes
+    smoke = _smoke()
+    for key in ("lstm", "sim", "sensitivity", "transfer", "curve"):
+        params[key] = smoke[key]
 
     def spec(name: str) -> dict:  # unit A's entry (format, mapping…) for another file, no YAML alias shared
         return {**copy.deepcopy(d["contact"]["classic"]), "path": f"tests/fixtures/lab/{name}.csv"}
@@ -56,6 +61,10 @@ def lab_repo(tmp_path_factory) -> Path:
     (dest / "repro.log").write_text(r.stdout + r.stderr)
     assert r.returncode == 0, f"dvc repro (two units) failed:\n{(r.stdout + r.stderr)[-4000:]}"
     return dest
+
+
+def _smoke() -> dict:
+    return yaml.safe_load((REPO / "params" / "smoke.yaml").read_text())
 
 
 def _tab(repo: Path, name: str) -> pd.DataFrame:

@@ -111,7 +111,8 @@ def test_each_measured_time_is_the_recorded_one():
     for v in record.values():
         cell = rows[v["file"]]
         if v["wall_s"] is None:
-            assert "not run" in cell, f"{v['file']}: the README gives a time that was not measured: {cell}"
+            assert "not run" in cell or "not timed" in cell, f"{v['file']}: the README gives a time that was not " \
+                f"measured: {cell}"
         else:
             minutes = int(re.search(r"(\d+) min", cell).group(1))
             assert minutes == round(v["wall_s"] / 60), f"{v['file']}: README {cell}, recorded {v['wall_s']} s"
