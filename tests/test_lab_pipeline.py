@@ -48,7 +48,7 @@ def lab_repo(tmp_path_factory) -> Path:
     smoke = _smoke()
     for key in ("lstm", "sim", "sensitivity", "transfer", "curve"):
         params[key] = smoke[key]
-    d["window"] = smoke["data"]["window"]  # the network's window: the curve's smallest size holds ten of smoke's
+    d["window"] = smoke["data"]["window"]  # the network's window: the curve's smallest size (6 s) holds 12 of smoke's
 
     def spec(name: str) -> dict:  # unit A's entry (format, mapping…) for another file, no YAML alias shared
         return {**copy.deepcopy(d["contact"]["classic"]), "path": f"tests/fixtures/lab/{name}.csv"}

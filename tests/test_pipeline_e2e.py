@@ -18,6 +18,8 @@ from urllib.parse import unquote, urlparse
 import pandas as pd
 import pytest
 
+from forceest.report.seeds import MIXED
+
 REPO = Path(__file__).resolve().parents[1]
 #: Chromium's own background services (component updater, clock, sign-in): they ignore the
 #: --disable-* flags when a proxy is set, and no page of the book names them.
@@ -312,7 +314,7 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert (comp["paper"].notna() & comp["ours"].notna()).sum() == 63
     assert not comp["item"].str.startswith("Table III").any()
     claims = pd.read_csv(res / "claims.csv")
-    assert set(claims["verdict"]) <= {"holds", "does not hold", "mixed"} and len(claims) >= 20  # mixed: across seeds
+    assert set(claims["verdict"]) <= {"holds", "does not hold", MIXED} and len(claims) >= 20  # mixed: across seeds
     assert set(claims["role"]) == {"calibration", "out_of_sample"}
     assert claims["reason"].str.len().min() > 10 and claims["tolerance"].notna().all()
     rmse_claims = claims[claims["id"].str.match(r"^[1-4]")]
