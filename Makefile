@@ -26,9 +26,12 @@ $(STAMP): environment/requirements.lock environment/bootstrap.lock pyproject.tom
 	touch $@
 
 ## Fresh clone → every result and the book (dvc repro on the committed defaults).
+## Stages run two at once (JOBS=n for more; `dvc repro` alone gives the same outputs and dvc.lock, one stage at a
+## time): src/forceest/repro.py starts each with `dvc repro --single-item` once what it needs is done.
+JOBS ?=
 repro: setup
 	test -d .dvc || $(VENV)/bin/dvc init -q --no-scm
-	PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/dvc repro
+	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m forceest.repro $(if $(JOBS),-j $(JOBS),)
 	@# DVC tracks the book's manifest, not its HTML (which names the commit): rebuild a deleted HTML
 	test -f book/_build/html/index.html || PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/dvc repro --force --single-item book
 

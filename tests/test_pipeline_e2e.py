@@ -85,18 +85,20 @@ def _copy_tree(dest: Path, variant: str = "smoke") -> None:
 def smoke_repo(tmp_path_factory) -> Path:
     """A committed copy of the working tree running the smoke variant. It is reproduced from nothing in two
     different folders (different absolute paths) at the same time, each loading the machine for the other, the
-    first without Chromium on PATH (so its book has no PDF): both dvc.lock files must be the same bytes. The
-    tests go on in the second copy."""
+    first by `dvc repro` without Chromium on PATH (so its book has no PDF), the second by the lanes of `make
+    repro` (`forceest.repro`): both dvc.lock files must be the same bytes. The tests go on in the second copy."""
     from forceest.book import links
 
     first, second = tmp_path_factory.mktemp("repo_a"), tmp_path_factory.mktemp("repo_b")
     no_browser = _path_without_chromium(tmp_path_factory.mktemp("path"))
     for dest in (first, second):
         _copy_tree(dest)
-    # both run at once (each stage is mostly one core's work): the second while the first keeps a core busy
-    runs = [(dest, subprocess.Popen(["dvc", "repro"], cwd=dest, env=_env(path), stdout=subprocess.PIPE,
+    # both run at once, the first by one `dvc repro` (one stage at a time), the second as `make repro` runs it:
+    # `python -m forceest.repro`, two stages at once; each loads the machine for the other
+    runs = [(dest, subprocess.Popen(cmd, cwd=dest, env=_env(path), stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True))
-            for dest, path in ((first, no_browser), (second, None))]
+            for dest, path, cmd in ((first, no_browser, ["dvc", "repro"]),
+                                    (second, None, [sys.executable, "-m", "forceest.repro", "-j", "2"]))]
     for dest, proc in runs:  # a guard against a hang, not a timing: on CI's AVX2-only machine these took > 1800 s
         out, _ = proc.communicate(timeout=3600)
         (dest / "repro.log").write_text(out)
@@ -450,8 +452,8 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
     before, lock = table2.read_text(), (smoke_repo / "dvc.lock").read_bytes()
     text = params.read_text()
     params.write_text(re.sub(r"filter: \{k: 30\}", "filter: {k: 10}", text))
-    try:
-        out = _run(["dvc", "repro"], smoke_repo)
+    try:  # as `make repro` runs it: the stages DVC lists and what their changed outputs reach, two at once
+        out = _run([sys.executable, "-m", "forceest.repro", "-j", "2"], smoke_repo)
     finally:
         params.write_text(text)
     try:

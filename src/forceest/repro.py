@@ -1,0 +1,275 @@
+"""``make repro`` in lanes: the pipeline's stages, each by ``dvc repro --single-item``, several at once.
+
+    python -m forceest.repro [-j N] [STAGE ...]
+
+``dvc repro`` runs one stage at a time, and most stages keep one core busy (a figure, the report, the book, a
+study's tail); the studies need only the params check, so they can run beside the paper's own chain. DVC releases
+its repository lock while a stage's command runs, so stages started from separate processes run at once (DVC's
+parallel stage execution; ``--wait-for-lock`` queues each process for the moments it needs the lock: reading the
+graph, hashing, writing ``dvc.lock``). This module is the scheduler DVC leaves to its user:
+
+- the graph is DVC's own (``Repo.index.graph``); a stage starts once every stage upstream of it has finished;
+- what runs is what ``dvc repro`` would run: the stages ``dvc status`` lists, and a stage downstream of one whose
+  outputs changed (their entries in ``dvc.lock`` before and after). DVC itself decides again when it is started,
+  so a stage whose deps turn out unchanged is skipped by DVC as it would be in one ``dvc repro``;
+- of the stages that may start, the one with the longest remaining chain of work goes first (its weight: a finished
+  run's ``results/timings``, else :data:`WEIGHTS`, measured);
+- a failed stage stops every start after it; the ones running finish (their outputs are whole), its output is
+  shown, and the exit status is 1;
+- every stage's own numbers do not depend on what runs beside it (thread counts come from params.yaml, never from
+  the load), so the outputs and ``dvc.lock`` are the bytes of one ``dvc repro`` (the end-to-end test runs both).
+
+At the end it prints, and writes to ``results/timings/run.json``, the run's wall time and the CPU-seconds of all
+the processes it waited for: their ratio is how many cores the run kept busy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+#: CPU-seconds of a stage family (the name before ``@``) in a default run, from the runner's records at 90be53b
+#: and 3007ec8 (CHANGELOG): only an order in which to start stages; a finished run's own records replace them
+WEIGHTS = {"replicate": 500, "curve": 400, "sensitivity": 350, "transfer": 180, "train": 200, "calibration": 100,
+           "data": 80, "units": 40, "analysis": 30, "report": 30, "book": 60, "factorial": 30}
+DEFAULT_WEIGHT = 10.0
+
+
+def default_jobs() -> int:
+    """Two stages at once on two cores (one fills the other's idle core), half the cores above that: a study's
+    stage runs its units over ``lstm.threads`` processes itself."""
+    return max(2, (os.cpu_count() or 2) // 2)
+
+
+def _dvc(root: Path) -> list[str]:
+    exe = Path(sys.executable).with_name("dvc")
+    return [str(exe) if exe.exists() else "dvc", "--cd", str(root)]
+
+
+def graph(root: Path) -> dict[str, set[str]]:
+    """Every stage's name and the stages directly upstream of it, from DVC's own graph of ``dvc.yaml``."""
+    from dvc.exceptions import DvcException
+    from dvc.repo import Repo
+
+    try:
+        with Repo(str(root)) as repo:
+            g = repo.index.graph
+            return {s.addressing: {d.addressing for d in g.successors(s)} for s in g.nodes}
+    except DvcException as exc:
+        raise SystemExit(f"forceest.repro: DVC cannot read the pipeline in {root}: {exc}") from None
+
+
+def changed(root: Path) -> set[str]:
+    """The stages ``dvc status`` lists as changed (deps, params, outputs missing or modified)."""
+    r = subprocess.run([*_dvc(root), "status", "--json"], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"forceest.repro: dvc status failed in {root}:\n{(r.stdout + r.stderr)[-3000:]}")
+    return set(json.loads(r.stdout or "{}"))
+
+
+def lock_outs(root: Path) -> dict[str, list]:
+    """Each stage's ``outs`` entries in ``dvc.lock`` (empty where there is no lock yet)."""
+    import yaml
+
+    path = root / "dvc.lock"
+    if not path.is_file():
+        return {}
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    stages = (yaml.load(path.read_text(), Loader=loader) or {}).get("stages", {})
+    return {name: entry.get("outs", []) for name, entry in stages.items()}
+
+
+def weights(root: Path, names) -> dict[str, float]:
+    """A stage's expected CPU-seconds: its record from the last run here, else its family's in :data:`WEIGHTS`."""
+    seen = {}
+    for p in (root / "results" / "timings").glob("*.json"):
+        try:
+            rec = json.loads(p.read_text())
+            seen[rec["stage"]] = float(rec["cpu_seconds"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+    return {n: seen.get(n, WEIGHTS.get(n.split("@")[0], DEFAULT_WEIGHT)) for n in names}
+
+
+def remaining(upstream: dict[str, set[str]], weight: dict[str, float]) -> dict[str, float]:
+    """A stage's weight plus the heaviest chain of stages downstream of it: the work that waits on it."""
+    downstream = {n: set() for n in upstream}
+    for n, ups in upstream.items():
+        for u in ups:
+            downstream[u].add(n)
+    memo: dict[str, float] = {}
+
+    def chain(n: str) -> float:
+        if n not in memo:
+            memo[n] = weight[n] + max((chain(d) for d in downstream[n]), default=0.0)
+        return memo[n]
+
+    return {n: chain(n) for n in upstream}
+
+
+def ancestors(upstream: dict[str, set[str]], targets: list[str]) -> set[str]:
+    """The targets and every stage they need."""
+    unknown = [t for t in targets if t not in upstream]
+    if unknown:
+        raise SystemExit(f"forceest.repro: no stage {', '.join(unknown)} in dvc.yaml (stages: "
+                         f"{', '.join(sorted(upstream))})")
+    seen, todo = set(), list(targets)
+    while todo:
+        n = todo.pop()
+        if n not in seen:
+            seen.add(n)
+            todo.extend(upstream[n])
+    return seen
+
+
+class Plan:
+    """Which stage starts next, and which are settled; no processes (``run`` starts them)."""
+
+    def __init__(self, upstream: dict[str, set[str]], to_run: set[str], priority: dict[str, float]):
+        self.upstream, self.to_run, self.priority = upstream, set(to_run), priority
+        self.pending = set(upstream)
+        self.settled: set[str] = set()
+        self.moved: set[str] = set()  # stages whose outputs changed: what is downstream of them runs
+        self.skipped: list[str] = []
+
+    def startable(self, running) -> list[str]:
+        """The stages that may start now, most remaining work first; settles the ones with nothing to do."""
+        while True:
+            ready = [n for n in self.pending if n not in running and self.upstream[n] <= self.settled]
+            idle = [n for n in ready if n not in self.to_run and not self.upstream[n] & self.moved]
+            if not idle:
+                return sorted(ready, key=lambda n: (-self.priority[n], n))
+            for n in idle:
+                self.pending.discard(n)
+                self.settled.add(n)
+                self.skipped.append(n)
+
+    def finished(self, name: str, outs_moved: bool) -> None:
+        self.pending.discard(name)
+        self.settled.add(name)
+        if outs_moved:
+            self.moved.add(name)
+
+
+def _start(root: Path, name: str, logs: Path):
+    log = open(logs / f"{name.replace('@', '_')}.log", "w+")  # noqa: SIM115 (closed when the stage ends)
+    cmd = [*_dvc(root), "--wait-for-lock", "repro", "--single-item", name]
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL), log
+
+
+def _wait_any(running: dict, poll_s: float = 0.25) -> tuple[str, int]:
+    while True:
+        for name, (proc, _log, _t0) in running.items():
+            rc = proc.poll()
+            if rc is not None:
+                return name, rc
+        time.sleep(poll_s)
+
+
+#: what DVC prints after every stage it runs (one `dvc repro` prints it once, at its end): left out, said once
+_HINTS = ("To track the changes with git", "git add ", "To enable auto staging", "dvc config core.autostage",
+          "Use `dvc push` to send your updates")
+
+
+def _quiet(text: str) -> str:
+    lines = [ln for ln in text.splitlines() if not ln.strip().startswith(_HINTS)]
+    return "\n".join(lines).strip("\n")
+
+
+def _write_json(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(obj, f, indent=2, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = print) -> int:
+    """Reproduce ``targets`` (every stage where none) with up to ``jobs`` stages at once; the exit status."""
+    root = Path(root).resolve()
+    t0, cpu0 = time.perf_counter(), _children_cpu()
+    listed = changed(root)  # first: DVC's own words for a dvc.yaml it cannot read
+    upstream = graph(root)
+    wanted = ancestors(upstream, targets) if targets else set(upstream)
+    upstream = {n: ups & wanted for n, ups in upstream.items() if n in wanted}
+    plan = Plan(upstream, listed & wanted, remaining(upstream, weights(root, upstream)))
+    say(f"forceest.repro: {len(plan.to_run)} of {len(upstream)} stages changed, up to {jobs} at once")
+    with tempfile.TemporaryDirectory(prefix="forceest-repro-") as tmp:
+        failed, ran = _loop(root, plan, jobs, Path(tmp), say)
+    seconds, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
+    summary = {"jobs": jobs, "stages_run": len(ran), "seconds": round(seconds, 1), "cpu_seconds": round(cpu, 1),
+               "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None, "failed": failed,
+               "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    if ran:
+        _write_json(root / "results" / "timings" / "run.json", summary)
+        say("forceest.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
+    say(f"forceest.repro: {len(ran)} stages started in {seconds:.0f} s, {cpu:.0f} CPU-s of the processes it "
+        f"waited for ({summary['cores_busy']} cores busy){'; failed: ' + ', '.join(failed) if failed else ''}")
+    return 1 if failed else 0
+
+
+def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str], list[str]]:
+    running: dict[str, tuple] = {}
+    failed: list[str] = []
+    ran: list[str] = []
+    before = lock_outs(root)
+    try:
+        while True:
+            for name in [] if failed else plan.startable(running)[: max(0, jobs - len(running))]:
+                proc, log = _start(root, name, logs)
+                running[name] = (proc, log, time.perf_counter())
+                ran.append(name)
+                say(f"forceest.repro: started {name} ({len(running)} running)")
+            if not running:
+                return failed, ran
+            name, rc = _wait_any(running)
+            proc, log, started = running.pop(name)
+            log.seek(0)
+            text = log.read()
+            log.close()
+            shown = _quiet(text)
+            say(shown) if shown else None
+            if rc != 0:
+                failed.append(name)
+                say(f"forceest.repro: {name} FAILED (exit {rc}); no stage starts after it, "
+                    f"{len(running)} still running finish")
+                continue
+            after = lock_outs(root)
+            plan.finished(name, after.get(name) != before.get(name))
+            before[name] = after.get(name)
+            say(f"forceest.repro: {name} done in {time.perf_counter() - started:.0f} s")
+    except KeyboardInterrupt:
+        for proc, _log, _t in running.values():
+            proc.wait()
+        raise
+
+
+def _children_cpu() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m forceest.repro", description=(
+        "Reproduce the DVC pipeline with several stages at once: the same outputs and dvc.lock as `dvc repro`."))
+    ap.add_argument("stages", nargs="*", help="stages to reproduce, with what they need (default: every stage)")
+    ap.add_argument("-j", "--jobs", type=int, default=default_jobs(),
+                    help=f"stages at once (default here: {default_jobs()})")
+    ap.add_argument("--root", type=Path, default=Path.cwd(), help="the checkout (default: the current folder)")
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs: expected a whole number >= 1, got {args.jobs}")
+    return run(args.root, args.jobs, args.stages)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
