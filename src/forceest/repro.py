@@ -26,6 +26,7 @@ the processes it waited for: their ratio is how many cores the run kept busy.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import resource
@@ -54,17 +55,41 @@ def _dvc(root: Path) -> list[str]:
     return [str(exe) if exe.exists() else "dvc", "--cd", str(root)]
 
 
-def graph(root: Path) -> dict[str, set[str]]:
-    """Every stage's name and the stages directly upstream of it, from DVC's own graph of ``dvc.yaml``."""
+def graph(root: Path) -> tuple[dict[str, set[str]], list[str]]:
+    """Every stage's name and the stages directly upstream of it, from DVC's own graph of ``dvc.yaml``; and the
+    order in which one ``dvc repro`` takes them (DVC's own plan)."""
     from dvc.exceptions import DvcException
     from dvc.repo import Repo
+    from dvc.repo.reproduce import collect_stages, get_active_graph, plan_repro
 
     try:
-        with Repo(str(root)) as repo:
+        with contextlib.chdir(root), Repo(str(root)) as repo:  # a stage's address is relative to the cwd
             g = repo.index.graph
-            return {s.addressing: {d.addressing for d in g.successors(s)} for s in g.nodes}
+            order = plan_repro(get_active_graph(g), collect_stages(repo, ["dvc.yaml"]))
+            return ({s.addressing: {d.addressing for d in g.successors(s)} for s in g.nodes},
+                    [s.addressing for s in order])
     except DvcException as exc:
         raise SystemExit(f"forceest.repro: DVC cannot read the pipeline in {root}: {exc}") from None
+
+
+def order_lock(root: Path, kept: list[str], order: list[str]) -> bool:
+    """Put ``dvc.lock``'s stages in the order one ``dvc repro`` leaves them: the entries it had before in their
+    order, then the new ones in DVC's plan (stages finishing in another order append theirs in another order).
+    Rewritten by DVC's own YAML writer; whether anything moved."""
+    from dvc.utils.serialize import modify_yaml
+    from ruamel.yaml.comments import CommentedMap
+
+    path = root / "dvc.lock"
+    if not path.is_file():
+        return False
+    with modify_yaml(str(path)) as data:
+        stages = data.get("stages") or {}
+        rank = {n: i for i, n in enumerate([*kept, *(n for n in order if n not in kept)])}
+        want = sorted(stages, key=lambda n: (rank.get(n, len(rank)), n))
+        if list(stages) == want:
+            return False
+        data["stages"] = CommentedMap((n, stages[n]) for n in want)
+    return True
 
 
 def changed(root: Path) -> set[str]:
@@ -198,13 +223,15 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     root = Path(root).resolve()
     t0, cpu0 = time.perf_counter(), _children_cpu()
     listed = changed(root)  # first: DVC's own words for a dvc.yaml it cannot read
-    upstream = graph(root)
+    upstream, order = graph(root)
+    kept = list(lock_outs(root))
     wanted = ancestors(upstream, targets) if targets else set(upstream)
     upstream = {n: ups & wanted for n, ups in upstream.items() if n in wanted}
     plan = Plan(upstream, listed & wanted, remaining(upstream, weights(root, upstream)))
     say(f"forceest.repro: {len(plan.to_run)} of {len(upstream)} stages changed, up to {jobs} at once")
     with tempfile.TemporaryDirectory(prefix="forceest-repro-") as tmp:
         failed, ran = _loop(root, plan, jobs, Path(tmp), say)
+    order_lock(root, kept, order)
     seconds, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
     summary = {"jobs": jobs, "stages_run": len(ran), "seconds": round(seconds, 1), "cpu_seconds": round(cpu, 1),
                "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None, "failed": failed,
