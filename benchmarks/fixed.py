@@ -98,12 +98,32 @@ def projected_wall(recs: list[dict], cores: int, measured_on: int = 2) -> float:
     return wall
 
 
+def lanes_projection(recs: list[dict], cores: int, per_stage: int = 2) -> float:
+    """A lower bound on a lanes run's stage time on ``cores`` cores: the larger of the CPU-seconds spread over
+    every core and the heaviest chain of dependent stages, each at ``per_stage`` cores (a stage's own parallelism:
+    ``lstm.threads``), from the graph of ``dvc.yaml`` (``forceest.repro``)."""
+    from forceest import repro
+
+    upstream, _ = repro.graph(ROOT)
+    cpu = {r["stage"]: r["cpu_seconds"] for r in recs}
+    chain = repro.remaining(upstream, {n: cpu.get(n, 0.0) / min(per_stage, cores) for n in upstream})
+    return max(sum(cpu.values()) / cores, max(chain.values(), default=0.0))
+
+
 def bench_run(quick: bool, root: Path = ROOT) -> list[tuple]:
     t = run_timings(root)
     if not t["stages"]:
         return [("a run's stages", "—", f"not run: no results/timings in {root} (make repro)")]
     rows = [(f"a run's {t['stages']} notebook stages: wall", f"{t['seconds']:.0f} s",
              f"CPU {t['cpu_seconds']:.0f} s, cores busy {t['cores_busy']:.2f} on average ({root})")]
+    whole = Path(root) / "results" / "timings" / "run.json"
+    if whole.is_file():  # written by `make repro` (forceest.repro): the whole run, DVC and every process in it
+        w = json.loads(whole.read_text())
+        rows.append((f"  the whole `make repro` ({w['jobs']} stages at once, {w['stages_run']} stages started)",
+                     f"{w['seconds']:.0f} s", f"CPU {w['cpu_seconds']:.0f} s of every process it waited for, cores "
+                     f"busy {w['cores_busy']} (finished {w['finished_utc']})"))
+        rows += [(f"  lower bound of the lanes run's stages on {n} cores", f"{lanes_projection(t['top'], n):.0f} s",
+                  "max(CPU-s / cores, the heaviest chain of stages at 2 cores each)") for n in (2, 4, 8)]
     rows += [(f"  projected wall of those stages on {n} cores", f"{projected_wall(t['top'], n):.0f} s",
               "Amdahl per stage from its cores busy here (2 cores); an upper bound on the speed-up") for n in (4, 8)]
     for r in t["top"][: 5 if quick else 12]:

@@ -14,7 +14,9 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 9. what each process of a run pays before it works (``--only startup``, benchmarks/startup.py): imports read from
    the bytecode the install compiled against compiled from source;
 10. one trivial stage forced, split into DVC, the runner and the kernel (``--only fixed``), and a finished run's
-   CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout);
+   CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout), with
+   the whole ``make repro``'s wall time and cores busy (``results/timings/run.json``, from ``forceest.repro``) and
+   a lower bound of its stages' wall on 2, 4 and 8 cores;
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
 """

@@ -218,7 +218,11 @@ def _write_json(path: Path, obj) -> None:
     os.replace(tmp, path)
 
 
-def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = print) -> int:
+def _say(text: str) -> None:
+    print(text, flush=True)  # as each stage ends, also when make's output goes to a file
+
+
+def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = _say) -> int:
     """Reproduce ``targets`` (every stage where none) with up to ``jobs`` stages at once; the exit status."""
     root = Path(root).resolve()
     t0, cpu0 = time.perf_counter(), _children_cpu()

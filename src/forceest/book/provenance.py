@@ -126,7 +126,8 @@ def page(root: Path, data_line: str = "") -> str:
         "Measured by `python -m forceest.runner` around each notebook (kept out of every cached output).", "",
         _md(pd.DataFrame(times)) if times else "No stage timings were found (`results/timings/`).", "",
         (f"Sum: {total:.0f} s ({total / 60:.1f} min): this build's stages as last run, without the install and "
-         "the time between stages; the page {doc}`variants` gives each variant's fresh-clone figure, measured end "
-         "to end, install included.") if times else "",
+         "the time between stages, and more than the run's wall time where `make repro` ran stages side by side "
+         "(it writes that to `results/timings/run.json` when it ends); the page {doc}`variants` gives each "
+         "variant's fresh-clone figure, measured end to end, install included.") if times else "",
     ]
     return "\n".join(lines) + "\n"
