@@ -26,8 +26,8 @@ $(STAMP): environment/requirements.lock environment/bootstrap.lock pyproject.tom
 	touch $@
 
 ## Fresh clone → every result and the book (dvc repro on the committed defaults).
-## Stages run two at once (JOBS=n for more; `dvc repro` alone gives the same outputs and dvc.lock, one stage at a
-## time): src/forceest/repro.py starts each with `dvc repro --single-item` once what it needs is done.
+## As many stages at once as cores (JOBS=n to choose; `dvc repro` alone gives the same outputs and dvc.lock, one
+## stage at a time): src/forceest/repro.py starts each with `dvc repro --single-item` once what it needs is done.
 JOBS ?=
 repro: setup
 	test -d .dvc || $(VENV)/bin/dvc init -q --no-scm

@@ -89,6 +89,26 @@ def test_the_longest_remaining_work_starts_first_and_idle_stages_settle():
     assert plan.startable({}) == ["fig"]  # what its changed outputs reach
 
 
+def test_stages_start_only_while_their_cores_fit_and_a_big_one_alone():
+    up = {"p": set(), "replicate@si": {"p"}, "replicate@classic": {"p"}, "fig1": {"p"}, "fig2": {"p"}}
+    need = repro.needs(up, 2)
+    assert need == {"p": 1, "replicate@si": 2, "replicate@classic": 2, "fig1": 1, "fig2": 1}
+    prio = repro.remaining(up, {"p": 1, "replicate@si": 50, "replicate@classic": 40, "fig1": 2, "fig2": 1})
+    plan = repro.Plan(up, set(up), prio, need, cores=2)
+    plan.finished("p", outs_moved=False)
+    assert plan.fits({}, jobs=4) == ["replicate@si"]  # two cores: the two-core study alone
+    assert plan.fits({"replicate@si": None}, jobs=4) == []  # nothing fits beside it, not even a figure
+    plan.finished("replicate@si", outs_moved=False)
+    assert plan.fits({}, jobs=4) == ["replicate@classic"]
+    assert plan.fits({"fig1": None}, jobs=4) == ["fig2"]  # the study waits, the other one-core stage fills in
+    assert repro.Plan(up, set(up), prio, need, cores=1).fits({}, jobs=4) == ["p"]
+    big = repro.Plan({"x": set()}, {"x"}, {"x": 1}, {"x": 8}, cores=2)
+    assert big.fits({}, jobs=2) == ["x"]  # more than the machine has: it runs, alone
+    wide = repro.Plan(up, set(up), prio, need, cores=8)
+    wide.finished("p", outs_moved=False)
+    assert wide.fits({}, jobs=3) == ["replicate@si", "replicate@classic", "fig1"]  # jobs caps the count
+
+
 def test_weights_come_from_the_last_runs_records_else_the_measured_table(tmp_path):
     (tmp_path / "results" / "timings").mkdir(parents=True)
     (tmp_path / "results" / "timings" / "03_train_si.json").write_text(json.dumps(
@@ -102,7 +122,7 @@ def test_weights_come_from_the_last_runs_records_else_the_measured_table(tmp_pat
 def test_two_at_once_the_same_lock_as_dvc_repro_and_only_what_must_rerun(tiny, tmp_path):
     plain = tmp_path / "plain"
     shutil.copytree(tiny, plain)
-    r = _lanes(tiny, "-j", "2")
+    r = _lanes(tiny, "-j", "2", "--cores", "2")  # one core each: both fit on two, whatever this machine has
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert _ran(r.stdout) == set(PIPELINE)
     (b0, b1), (c0, c1) = _span(tiny, "b"), _span(tiny, "c")
@@ -148,3 +168,5 @@ def test_an_unknown_stage_or_a_dvc_yaml_dvc_cannot_read_is_one_message(tiny):
     assert "Traceback" not in r.stderr
     r = _lanes(tiny, "-j", "0")
     assert r.returncode == 2 and "--jobs: expected a whole number >= 1" in r.stderr
+    r = _lanes(tiny, "--cores", "-1")
+    assert r.returncode == 2 and "--cores: expected a whole number >= 1" in r.stderr

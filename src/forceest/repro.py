@@ -44,10 +44,34 @@ WEIGHTS = {"replicate": 500, "curve": 400, "sensitivity": 350, "transfer": 180, 
 DEFAULT_WEIGHT = 10.0
 
 
+#: the stage families that run their work over ``lstm.threads`` processes (the recordings, the calibration's
+#: seeds, the joints, a study's units); every other stage keeps one core busy
+PARALLEL = frozenset({"data", "calibration", "train", "estimate", "replicate", "curve", "sensitivity", "transfer",
+                      "factorial", "units"})
+
+
 def default_jobs() -> int:
-    """Two stages at once on two cores (one fills the other's idle core), half the cores above that: a study's
-    stage runs its units over ``lstm.threads`` processes itself."""
-    return max(2, (os.cpu_count() or 2) // 2)
+    """As many stages at once as cores. Measured on two (CHANGELOG 2026-12-24): both data stages at once 102 s
+    against 175 s one after the other (a data stage keeps 1.3 cores busy); both train stages 328 s at once against
+    323 s one after the other (each keeps 1.6 busy): four processes on two cores cost nothing there, an idle core
+    did."""
+    return os.cpu_count() or 1
+
+
+def threads(root: Path) -> int:
+    """``lstm.threads`` of the checkout's params.yaml (1 where it cannot be read: the params stage says why)."""
+    import yaml
+
+    try:
+        value = (yaml.safe_load((root / "params.yaml").read_text()) or {}).get("lstm", {}).get("threads", 1)
+        return value if isinstance(value, int) and value >= 1 else 1
+    except (OSError, yaml.YAMLError, AttributeError):
+        return 1
+
+
+def needs(names, per_stage: int) -> dict[str, int]:
+    """The cores a stage keeps busy: ``per_stage`` for a family of :data:`PARALLEL`, else one."""
+    return {n: per_stage if n.split("@")[0] in PARALLEL else 1 for n in names}
 
 
 def _dvc(root: Path) -> list[str]:
@@ -158,8 +182,10 @@ def ancestors(upstream: dict[str, set[str]], targets: list[str]) -> set[str]:
 class Plan:
     """Which stage starts next, and which are settled; no processes (``run`` starts them)."""
 
-    def __init__(self, upstream: dict[str, set[str]], to_run: set[str], priority: dict[str, float]):
+    def __init__(self, upstream: dict[str, set[str]], to_run: set[str], priority: dict[str, float],
+                 need: dict[str, int] | None = None, cores: int = 1 << 30):
         self.upstream, self.to_run, self.priority = upstream, set(to_run), priority
+        self.need, self.cores = need or {}, cores
         self.pending = set(upstream)
         self.settled: set[str] = set()
         self.moved: set[str] = set()  # stages whose outputs changed: what is downstream of them runs
@@ -176,6 +202,20 @@ class Plan:
                 self.pending.discard(n)
                 self.settled.add(n)
                 self.skipped.append(n)
+
+    def fits(self, running, jobs: int) -> list[str]:
+        """What to start now: in order of :meth:`startable`, at most ``jobs`` running, each stage whose cores fit
+        beside those running where a core budget is set (a stage alone always starts)."""
+        used = sum(self.need.get(n, 1) for n in running)
+        out = []
+        for n in self.startable(running):
+            if len(running) + len(out) >= jobs:
+                break
+            need = self.need.get(n, 1)
+            if used + need <= self.cores or not (running or out):
+                out.append(n)
+                used += need
+        return out
 
     def finished(self, name: str, outs_moved: bool) -> None:
         self.pending.discard(name)
@@ -222,8 +262,10 @@ def _say(text: str) -> None:
     print(text, flush=True)  # as each stage ends, also when make's output goes to a file
 
 
-def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = _say) -> int:
-    """Reproduce ``targets`` (every stage where none) with up to ``jobs`` stages at once; the exit status."""
+def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = _say,
+        cores: int | None = None) -> int:
+    """Reproduce ``targets`` (every stage where none) with up to ``jobs`` stages at once, and, where ``cores`` is
+    given, no more cores asked for than that (:func:`needs`); the exit status."""
     root = Path(root).resolve()
     t0, cpu0 = time.perf_counter(), _children_cpu()
     listed = changed(root)  # first: DVC's own words for a dvc.yaml it cannot read
@@ -231,15 +273,17 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     kept = list(lock_outs(root))
     wanted = ancestors(upstream, targets) if targets else set(upstream)
     upstream = {n: ups & wanted for n, ups in upstream.items() if n in wanted}
-    plan = Plan(upstream, listed & wanted, remaining(upstream, weights(root, upstream)))
-    say(f"forceest.repro: {len(plan.to_run)} of {len(upstream)} stages changed, up to {jobs} at once")
+    plan = Plan(upstream, listed & wanted, remaining(upstream, weights(root, upstream)),
+                needs(upstream, threads(root)), cores or 1 << 30)
+    say(f"forceest.repro: {len(plan.to_run)} of {len(upstream)} stages changed, up to {jobs} at once"
+        + (f" within {cores} cores" if cores else ""))
     with tempfile.TemporaryDirectory(prefix="forceest-repro-") as tmp:
         failed, ran = _loop(root, plan, jobs, Path(tmp), say)
     order_lock(root, kept, order)
     seconds, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
-    summary = {"jobs": jobs, "stages_run": len(ran), "seconds": round(seconds, 1), "cpu_seconds": round(cpu, 1),
-               "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None, "failed": failed,
-               "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    summary = {"jobs": jobs, "cores": cores, "stages_run": len(ran), "seconds": round(seconds, 1),
+               "cpu_seconds": round(cpu, 1), "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None,
+               "failed": failed, "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     if ran:
         _write_json(root / "results" / "timings" / "run.json", summary)
         say("forceest.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
@@ -255,7 +299,7 @@ def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str]
     before = lock_outs(root)
     try:
         while True:
-            for name in [] if failed else plan.startable(running)[: max(0, jobs - len(running))]:
+            for name in [] if failed else plan.fits(running, jobs):
                 proc, log = _start(root, name, logs)
                 running[name] = (proc, log, time.perf_counter())
                 ran.append(name)
@@ -294,12 +338,18 @@ def main(argv: list[str] | None = None) -> int:
         "Reproduce the DVC pipeline with several stages at once: the same outputs and dvc.lock as `dvc repro`."))
     ap.add_argument("stages", nargs="*", help="stages to reproduce, with what they need (default: every stage)")
     ap.add_argument("-j", "--jobs", type=int, default=default_jobs(),
-                    help=f"stages at once (default here: {default_jobs()})")
+                    help=f"stages at once, at most (default: the cores, here {default_jobs()})")
+    ap.add_argument("--cores", type=int, default=None,
+                    help="a budget: the cores the stages running at once may ask for together, a stage of the "
+                         "data, the calibration, training, estimation or a study counting lstm.threads (default: "
+                         "none, --jobs alone; for a machine short of memory)")
     ap.add_argument("--root", type=Path, default=Path.cwd(), help="the checkout (default: the current folder)")
     args = ap.parse_args(argv)
-    if args.jobs < 1:
-        ap.error(f"--jobs: expected a whole number >= 1, got {args.jobs}")
-    return run(args.root, args.jobs, args.stages)
+    for name in ("jobs", "cores"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            ap.error(f"--{name}: expected a whole number >= 1, got {value}")
+    return run(args.root, args.jobs, args.stages, cores=args.cores)
 
 
 if __name__ == "__main__":
