@@ -6,10 +6,12 @@ variants:
   default:
     file: params.yaml
     what: the paper's pipeline on both arms, three run seeds, and every study beyond the paper
-    wall_s: 2889
-    cpu_s: 3498
-    how: a fresh clone's make repro, install included, rc 0, git status clean afterwards
-    day: "2026-12-22"
+    wall_s: 3285
+    cpu_s: 5576
+    how: "a fresh clone's make repro (its stages two at once), install included, rc 0, git status clean afterwards;
+      CPU-seconds of its 36 notebook stages (6048 with DVC's and every other process). One stage at a time, on
+      2026-12-22: 2889 s, 3498 CPU-s; not re-measured on this day"
+    day: "2026-12-24"
   smoke:
     file: params/smoke.yaml
     what: every stage at toy sizes; its numbers mean nothing (the end-to-end tests run it)
