@@ -287,8 +287,9 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     if ran:
         _write_json(root / "results" / "timings" / "run.json", summary)
         say("forceest.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
-    say(f"forceest.repro: {len(ran)} stages started in {seconds:.0f} s, {cpu:.0f} CPU-s of the processes it "
-        f"waited for ({summary['cores_busy']} cores busy){'; failed: ' + ', '.join(failed) if failed else ''}")
+    stages = f"{len(ran)} stage{'' if len(ran) == 1 else 's'}"
+    say(f"forceest.repro: {stages} started in {seconds:.0f} s, {cpu:.0f} CPU-s of the processes it waited for "
+        f"({summary['cores_busy']} cores busy){'; failed: ' + ', '.join(failed) if failed else ''}")
     return 1 if failed else 0
 
 
