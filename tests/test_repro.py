@@ -146,6 +146,9 @@ def test_two_at_once_the_same_lock_as_dvc_repro_and_only_what_must_rerun(tiny, t
     (plain / "b.src").write_text("B\n")
     subprocess.run(["dvc", "repro", "-q"], cwd=plain, env=_env(), check=True, capture_output=True)
     assert (tiny / "dvc.lock").read_bytes() == (plain / "dvc.lock").read_bytes()
+    (tiny / "c.src").write_text("C\n")  # a target as DVC names it: that stage and what it needs, not what follows
+    r = _lanes(tiny, "dvc.yaml:c")
+    assert r.returncode == 0 and _ran(r.stdout) == {"c"}, r.stdout
 
 
 @pytest.mark.slow
@@ -160,7 +163,7 @@ def test_a_failed_stage_is_named_and_what_depends_on_it_never_starts(tiny):
 
 def test_an_unknown_stage_or_a_dvc_yaml_dvc_cannot_read_is_one_message(tiny):
     r = _lanes(tiny, "nosuch")
-    assert r.returncode == 1 and "no stage nosuch in dvc.yaml (stages: a, b, c, d)" in r.stderr, r.stderr
+    assert r.returncode == 1 and "Stage 'nosuch' not found inside 'dvc.yaml'" in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
     (tiny / "dvc.yaml").write_text(_dvc_yaml().replace("cmd: python mk.py a", "cmd: false"))
     r = _lanes(tiny)

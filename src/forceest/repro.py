@@ -5,17 +5,21 @@
 ``dvc repro`` runs one stage at a time, and most stages keep one core busy (a figure, the report, the book, a
 study's tail); the studies need only the params check, so they can run beside the paper's own chain. DVC releases
 its repository lock while a stage's command runs, so stages started from separate processes run at once (DVC's
-parallel stage execution; ``--wait-for-lock`` queues each process for the moments it needs the lock: reading the
-graph, hashing, writing ``dvc.lock``). This module is the scheduler DVC leaves to its user:
+parallel stage execution; ``--wait-for-lock`` queues each process for the moments it needs the repository lock:
+reading the graph, hashing, writing ``dvc.lock``; the scheduler reads ``dvc.lock`` under that lock too). This
+module is the scheduler DVC leaves to its user:
 
-- the graph is DVC's own (``Repo.index.graph``); a stage starts once every stage upstream of it has finished;
+- the stages are those of DVC's own plan for ``dvc repro [STAGE ...]`` (``plan_repro`` on its active graph: frozen
+  stages, groups and ``file:stage`` targets as DVC has them); a stage starts once every stage upstream of it in
+  that plan has finished;
 - what runs is what ``dvc repro`` would run: the stages ``dvc status`` lists, and a stage downstream of one whose
   outputs changed (their entries in ``dvc.lock`` before and after). DVC itself decides again when it is started,
   so a stage whose deps turn out unchanged is skipped by DVC as it would be in one ``dvc repro``;
 - of the stages that may start, the one with the longest remaining chain of work goes first (its weight: a finished
   run's ``results/timings``, else :data:`WEIGHTS`, measured);
 - a failed stage stops every start after it; the ones running finish (their outputs are whole), its output is
-  shown, and the exit status is 1;
+  shown, and the exit status is 1; however the scheduler ends (Ctrl-C, SIGTERM passed on, an error of its own), it
+  waits for the stages it started;
 - every stage's own numbers do not depend on what runs beside it (thread counts come from params.yaml, never from
   the load), so the outputs and ``dvc.lock`` are the bytes of one ``dvc repro`` (the end-to-end test runs both).
 
@@ -30,6 +34,7 @@ import contextlib
 import json
 import os
 import resource
+import signal
 import subprocess
 import sys
 import tempfile
@@ -79,21 +84,23 @@ def _dvc(root: Path) -> list[str]:
     return [str(exe) if exe.exists() else "dvc", "--cd", str(root)]
 
 
-def graph(root: Path) -> tuple[dict[str, set[str]], list[str]]:
-    """Every stage's name and the stages directly upstream of it, from DVC's own graph of ``dvc.yaml``; and the
-    order in which one ``dvc repro`` takes them (DVC's own plan)."""
+def graph(root: Path, targets: list[str] | None = None) -> tuple[dict[str, set[str]], list[str], set[str]]:
+    """The stages one ``dvc repro [targets]`` would take, in DVC's own plan (``plan_repro`` on its active graph:
+    a frozen stage cut off from what is upstream of it, group and ``file:stage`` targets as DVC reads them), each
+    with the stages of the plan directly upstream of it; the plan's order; its always-changed stages."""
     from dvc.exceptions import DvcException
     from dvc.repo import Repo
     from dvc.repo.reproduce import collect_stages, get_active_graph, plan_repro
 
     try:
         with contextlib.chdir(root), Repo(str(root)) as repo:  # a stage's address is relative to the cwd
-            g = repo.index.graph
-            order = plan_repro(get_active_graph(g), collect_stages(repo, ["dvc.yaml"]))
-            return ({s.addressing: {d.addressing for d in g.successors(s)} for s in g.nodes},
-                    [s.addressing for s in order])
+            active = get_active_graph(repo.index.graph)
+            plan = plan_repro(active, collect_stages(repo, targets or ["dvc.yaml"]))
+            names = {s.addressing for s in plan}
+            upstream = {s.addressing: {d.addressing for d in active.successors(s)} & names for s in plan}
+            return upstream, [s.addressing for s in plan], {s.addressing for s in plan if s.always_changed}
     except DvcException as exc:
-        raise SystemExit(f"forceest.repro: DVC cannot read the pipeline in {root}: {exc}") from None
+        raise SystemExit(f"forceest.repro: {exc} (in {root})") from None
 
 
 def order_lock(root: Path, kept: list[str], order: list[str]) -> bool:
@@ -132,8 +139,31 @@ def lock_outs(root: Path) -> dict[str, list]:
     if not path.is_file():
         return {}
     loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    stages = (yaml.load(path.read_text(), Loader=loader) or {}).get("stages", {})
+    with _repo_lock(root):  # DVC rewrites dvc.lock in place, holding this lock
+        text = path.read_text()
+    stages = (yaml.load(text, Loader=loader) or {}).get("stages", {})
     return {name: entry.get("outs", []) for name, entry in stages.items()}
+
+
+@contextlib.contextmanager
+def _repo_lock(root: Path, poll_s: float = 0.05):
+    """DVC's repository lock (``.dvc/tmp/lock``, a ``zc.lockfile`` as DVC takes it), waited for."""
+    import zc.lockfile
+
+    path = root / ".dvc" / "tmp" / "lock"
+    if not path.parent.is_dir():
+        yield
+        return
+    while True:
+        try:
+            lock = zc.lockfile.LockFile(str(path))
+            break
+        except zc.lockfile.LockError:
+            time.sleep(poll_s)
+    try:
+        yield
+    finally:
+        lock.close()
 
 
 def weights(root: Path, names) -> dict[str, float]:
@@ -162,21 +192,6 @@ def remaining(upstream: dict[str, set[str]], weight: dict[str, float]) -> dict[s
         return memo[n]
 
     return {n: chain(n) for n in upstream}
-
-
-def ancestors(upstream: dict[str, set[str]], targets: list[str]) -> set[str]:
-    """The targets and every stage they need."""
-    unknown = [t for t in targets if t not in upstream]
-    if unknown:
-        raise SystemExit(f"forceest.repro: no stage {', '.join(unknown)} in dvc.yaml (stages: "
-                         f"{', '.join(sorted(upstream))})")
-    seen, todo = set(), list(targets)
-    while todo:
-        n = todo.pop()
-        if n not in seen:
-            seen.add(n)
-            todo.extend(upstream[n])
-    return seen
 
 
 class Plan:
@@ -225,7 +240,7 @@ class Plan:
 
 
 def _start(root: Path, name: str, logs: Path):
-    log = open(logs / f"{name.replace('@', '_')}.log", "w+")  # noqa: SIM115 (closed when the stage ends)
+    log = tempfile.TemporaryFile("w+b", dir=logs)  # noqa: SIM115 (closed when the stage ends)
     cmd = [*_dvc(root), "--wait-for-lock", "repro", "--single-item", name]
     return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL), log
 
@@ -269,14 +284,13 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     root = Path(root).resolve()
     t0, cpu0 = time.perf_counter(), _children_cpu()
     listed = changed(root)  # first: DVC's own words for a dvc.yaml it cannot read
-    upstream, order = graph(root)
+    upstream, order, always = graph(root, targets)
     kept = list(lock_outs(root))
-    wanted = ancestors(upstream, targets) if targets else set(upstream)
-    upstream = {n: ups & wanted for n, ups in upstream.items() if n in wanted}
-    plan = Plan(upstream, listed & wanted, remaining(upstream, weights(root, upstream)),
+    plan = Plan(upstream, listed & set(upstream), remaining(upstream, weights(root, upstream)),
                 needs(upstream, threads(root)), cores or 1 << 30)
-    say(f"forceest.repro: {len(plan.to_run)} of {len(upstream)} stages changed, up to {jobs} at once"
-        + (f" within {cores} cores" if cores else ""))
+    say(f"forceest.repro: {len(plan.to_run - always)} of {len(upstream)} stages changed"
+        + (f" (and {', '.join(sorted(always))}, always run)" if always else "")
+        + f", up to {jobs} at once" + (f" within {cores} cores" if cores else ""))
     with tempfile.TemporaryDirectory(prefix="forceest-repro-") as tmp:
         failed, ran = _loop(root, plan, jobs, Path(tmp), say)
     order_lock(root, kept, order)
@@ -284,7 +298,7 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     summary = {"jobs": jobs, "cores": cores, "stages_run": len(ran), "seconds": round(seconds, 1),
                "cpu_seconds": round(cpu, 1), "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None,
                "failed": failed, "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-    if ran:
+    if set(ran) - always:  # a run that only re-checked the params keeps the last run's record
         _write_json(root / "results" / "timings" / "run.json", summary)
         say("forceest.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
     stages = f"{len(ran)} stage{'' if len(ran) == 1 else 's'}"
@@ -293,8 +307,19 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     return 1 if failed else 0
 
 
+_RUNNING: dict[str, tuple] = {}  #: the stages' processes, for a SIGTERM to reach
+
+
+def _on_term(signum, _frame) -> None:
+    """SIGTERM (a time-out, a cancelled job): passed on to each running stage, which the scheduler then waits for."""
+    for proc, _log, _t in _RUNNING.values():
+        proc.send_signal(signum)
+    raise SystemExit(128 + signum)
+
+
 def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str], list[str]]:
-    running: dict[str, tuple] = {}
+    running = _RUNNING
+    running.clear()
     failed: list[str] = []
     ran: list[str] = []
     before = lock_outs(root)
@@ -310,7 +335,7 @@ def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str]
             name, rc = _wait_any(running)
             proc, log, started = running.pop(name)
             log.seek(0)
-            text = log.read()
+            text = log.read().decode("utf-8", errors="replace")
             log.close()
             shown = _quiet(text)
             say(shown) if shown else None
@@ -323,10 +348,10 @@ def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str]
             plan.finished(name, after.get(name) != before.get(name))
             before[name] = after.get(name)
             say(f"forceest.repro: {name} done in {time.perf_counter() - started:.0f} s")
-    except KeyboardInterrupt:
-        for proc, _log, _t in running.values():
+    finally:  # never an orphan: on Ctrl-C the stages got the signal too; on any other way out they finish
+        for proc, log, _t in running.values():
             proc.wait()
-        raise
+            log.close()
 
 
 def _children_cpu() -> float:
@@ -350,6 +375,7 @@ def main(argv: list[str] | None = None) -> int:
         value = getattr(args, name)
         if value is not None and value < 1:
             ap.error(f"--{name}: expected a whole number >= 1, got {value}")
+    signal.signal(signal.SIGTERM, _on_term)
     return run(args.root, args.jobs, args.stages, cores=args.cores)
 
 
