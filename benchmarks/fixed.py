@@ -24,6 +24,8 @@ import sys
 import time
 from pathlib import Path
 
+from forceest import repro
+
 ROOT = Path(__file__).resolve().parents[1]
 TRIVIAL = "fig7_pid_structure"
 #: what the runner imports before it starts the kernel, and what the figure notebook's kernel imports
@@ -102,9 +104,7 @@ def lanes_projection(recs: list[dict], cores: int, per_stage: int = 2) -> float:
     """A lower bound on a lanes run's stage time on ``cores`` cores: the larger of the CPU-seconds spread over
     every core and the heaviest chain of dependent stages, each at ``per_stage`` cores (a stage's own parallelism:
     ``lstm.threads``), from the graph of ``dvc.yaml`` (``forceest.repro``)."""
-    from forceest import repro
-
-    upstream, _ = repro.graph(ROOT)
+    upstream, _, _ = repro.graph(ROOT)
     cpu = {r["stage"]: r["cpu_seconds"] for r in recs}
     chain = repro.remaining(upstream, {n: cpu.get(n, 0.0) / min(per_stage, cores) for n in upstream})
     return max(sum(cpu.values()) / cores, max(chain.values(), default=0.0))

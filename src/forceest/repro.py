@@ -42,6 +42,16 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import yaml
+import zc.lockfile
+from dvc.exceptions import DvcException
+from dvc.repo import Repo
+from dvc.repo.reproduce import collect_stages, get_active_graph, plan_repro
+from dvc.utils.serialize import modify_yaml
+from ruamel.yaml.comments import CommentedMap
+
+from forceest import io
+
 #: CPU-seconds of a stage family (the name before ``@``) in a default run, from the runner's records at 90be53b
 #: and 3007ec8 (CHANGELOG): only an order in which to start stages; a finished run's own records replace them
 WEIGHTS = {"replicate": 500, "curve": 400, "sensitivity": 350, "transfer": 180, "train": 200, "calibration": 100,
@@ -65,12 +75,10 @@ def default_jobs() -> int:
 
 def threads(root: Path) -> int:
     """``lstm.threads`` of the checkout's params.yaml (1 where it cannot be read: the params stage says why)."""
-    import yaml
-
     try:
-        value = (yaml.safe_load((root / "params.yaml").read_text()) or {}).get("lstm", {}).get("threads", 1)
+        value = (io.read_yaml(root / "params.yaml") or {}).get("lstm", {}).get("threads", 1)
         return value if isinstance(value, int) and value >= 1 else 1
-    except (OSError, yaml.YAMLError, AttributeError):
+    except (ValueError, AttributeError):
         return 1
 
 
@@ -88,10 +96,6 @@ def graph(root: Path, targets: list[str] | None = None) -> tuple[dict[str, set[s
     """The stages one ``dvc repro [targets]`` would take, in DVC's own plan (``plan_repro`` on its active graph:
     a frozen stage cut off from what is upstream of it, group and ``file:stage`` targets as DVC reads them), each
     with the stages of the plan directly upstream of it; the plan's order; its always-changed stages."""
-    from dvc.exceptions import DvcException
-    from dvc.repo import Repo
-    from dvc.repo.reproduce import collect_stages, get_active_graph, plan_repro
-
     try:
         with contextlib.chdir(root), Repo(str(root)) as repo:  # a stage's address is relative to the cwd
             active = get_active_graph(repo.index.graph)
@@ -107,9 +111,6 @@ def order_lock(root: Path, kept: list[str], order: list[str]) -> bool:
     """Put ``dvc.lock``'s stages in the order one ``dvc repro`` leaves them: the entries it had before in their
     order, then the new ones in DVC's plan (stages finishing in another order append theirs in another order).
     Rewritten by DVC's own YAML writer; whether anything moved."""
-    from dvc.utils.serialize import modify_yaml
-    from ruamel.yaml.comments import CommentedMap
-
     path = root / "dvc.lock"
     if not path.is_file():
         return False
@@ -133,8 +134,6 @@ def changed(root: Path) -> set[str]:
 
 def lock_outs(root: Path) -> dict[str, list]:
     """Each stage's ``outs`` entries in ``dvc.lock`` (empty where there is no lock yet)."""
-    import yaml
-
     path = root / "dvc.lock"
     if not path.is_file():
         return {}
@@ -148,8 +147,6 @@ def lock_outs(root: Path) -> dict[str, list]:
 @contextlib.contextmanager
 def _repo_lock(root: Path, poll_s: float = 0.05):
     """DVC's repository lock (``.dvc/tmp/lock``, a ``zc.lockfile`` as DVC takes it), waited for."""
-    import zc.lockfile
-
     path = root / ".dvc" / "tmp" / "lock"
     if not path.parent.is_dir():
         yield
@@ -264,15 +261,6 @@ def _quiet(text: str) -> str:
     return "\n".join(lines).strip("\n")
 
 
-def _write_json(path: Path, obj) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(obj, f, indent=2, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)
-
-
 def _say(text: str) -> None:
     print(text, flush=True)  # as each stage ends, also when make's output goes to a file
 
@@ -299,7 +287,7 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
                "cpu_seconds": round(cpu, 1), "cores_busy": round(cpu / seconds, 2) if seconds > 0 else None,
                "failed": failed, "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     if set(ran) - always:  # a run that only re-checked the params keeps the last run's record
-        _write_json(root / "results" / "timings" / "run.json", summary)
+        io.write_json(root / "results" / "timings" / "run.json", summary)
         say("forceest.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
     stages = f"{len(ran)} stage{'' if len(ran) == 1 else 's'}"
     say(f"forceest.repro: {stages} started in {seconds:.0f} s, {cpu:.0f} CPU-s of the processes it waited for "
