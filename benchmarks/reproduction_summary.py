@@ -1,5 +1,6 @@
-"""How close a run's results are to the paper: Table II cells (the six axis rows × four methods) within ±50 %,
-the median factor off, the out-of-sample claims, Tables I–II, the extended Ave rows, the bias samples at rest.
+"""How close a run's results are to the paper: Table II cells (the six axis rows × four methods) within 1.5× of the
+paper's either way (``forceest.report.tables.FACTOR_BAND``), the median factor off, the same over the run seeds,
+the out-of-sample claims, Tables I–II, the extended Ave rows, the bias samples at rest.
 
 Usage: ``python benchmarks/reproduction_summary.py [ROOT]`` (ROOT: a checkout with results/ and models/; default .)
 """
@@ -13,18 +14,30 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from forceest.report.tables import FACTOR_BAND
+
 
 def main(root: Path) -> None:
     pc = pd.read_csv(root / "results" / "paper_comparison.csv")
     cells = pc[pc["item"].str.startswith("Table II") & ~pc["item"].str.contains("range|pct_of_range|Ave")]
     r = cells["ratio"].astype(float)
-    within = int(((r >= 0.5) & (r <= 1.5)).sum())
+    within = int(r.between(1 / FACTOR_BAND, FACTOR_BAND).sum())
     factor = float(np.exp(np.median(np.abs(np.log(r)))))
-    print(f"Table II cells within ±50 %: {within} of {len(r)}; median factor off {factor:.2f}×")
+    print(f"Table II cells within {FACTOR_BAND:g}× either way: {within} of {len(r)}; median factor off {factor:.2f}×")
     for col in ("measured_only", "bias", "vector_search", "lstm"):
         rr = cells[cells["item"].str.endswith(col)]["ratio"].astype(float)
-        print(f"  {col:14s} within ±50 %: {int(((rr >= 0.5) & (rr <= 1.5)).sum())}/{len(rr)}, "
+        print(f"  {col:14s} within {FACTOR_BAND:g}×: {int(rr.between(1 / FACTOR_BAND, FACTOR_BAND).sum())}/{len(rr)}, "
               f"median ratio {np.median(rr):.2f}")
+    seeds = pd.read_csv(root / "results" / "tables" / "table2_seeds.csv")
+    if "within_1_5x" in seeds:  # the same cells as the mean over the run seeds
+        axes = seeds[~seeds["row"].str.startswith("Ave")]
+        print(f"over {int(axes['seeds'].max())} run seeds (mean): {int(axes['within_1_5x'].sum())} of {len(axes)} "
+              f"within {FACTOR_BAND:g}×; median factor off "
+              f"{float(np.exp(np.median(np.abs(np.log(axes['ratio_to_paper']))))):.2f}×")
+        nn = seeds[(seeds["row"] == "Ave Si") & (seeds["method"] == "lstm")]
+        if len(nn):
+            print(f"Si NN (Ave) between-seed SD {float(nn['between_sd'].iloc[0]):.2f} N, "
+                  f"within-recording (bootstrap) SD {float(nn['within_sd'].iloc[0]):.2f} N")
     claims = pd.read_csv(root / "results" / "claims.csv")
     oos = claims[claims["role"] == "out_of_sample"]
     print(f"out-of-sample claims holding: {int((oos['verdict'] == 'holds').sum())} of {len(oos)}")

@@ -226,3 +226,18 @@ def test_the_sweep_shares_the_base_fit_in_one_unit_and_gives_the_rows_of_one_lev
     assert ("freespace_min", sp.freespace_s / 60.0) in shared and ("epochs_x", 1.0) in shared
     assert all(len(u) == 1 and not SE._uses_base_fit(sp, *u[0]) for u in units[1:])
     assert units[1] == [("epochs_x", 4.0)]  # the largest own fit starts first
+
+
+def test_table2_protocol_filters_the_si_nn_and_vector_search_only_and_the_book_says_so(monkeypatch):
+    """The authors' Si vector-search cells are post-SMA (FACTS §2c: their vector_search.mlx and its saved figure);
+    the Si NN row is Table I's post-filtered row; nothing else is filtered. The book's sentence reads the table."""
+    from forceest import paper
+    from forceest.book.seeds_chapter import SeedsChapter
+    from forceest.names import BASELINES
+
+    cols = {(r, m): paper.protocol_column(r, m) for r in ("classic", "si", "si_b") for m in (*BASELINES, "lstm")}
+    assert {k for k, v in cols.items() if v.endswith("_sma")} == {("si", "vector_search"), ("si", "lstm"),
+                                                                 ("si_b", "vector_search"), ("si_b", "lstm")}
+    assert SeedsChapter.sma_protocol() == "on the Si, vector search and the NN after the SMA; every other cell unfiltered"
+    monkeypatch.setattr(paper, "SMA_IN_TABLE2", {"classic": ("bias",), "si": ()})
+    assert SeedsChapter.sma_protocol() == "on the Classic, bias comp. after the SMA; every other cell unfiltered"

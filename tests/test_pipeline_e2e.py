@@ -239,9 +239,10 @@ def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
                 & ~ext["row"].str.startswith("Ave")]
     ratio = np.array([r.rmse / paper.TABLE2[r.row][paper.TABLE2_COLUMNS.index(r.method)] for r in cells.itertuples()])
     assert len(ratio) == 24
-    within = int(((ratio >= 0.5) & (ratio <= 1.5)).sum())
+    within = int(((ratio >= 1 / 1.5) & (ratio <= 1.5)).sum())
     factor = float(np.exp(np.median(np.abs(np.log(ratio)))))
-    assert f"Table II (24 cells: six axis rows × four methods): {within} within ±50 %" in head, head
+    assert f"Table II (24 cells: six axis rows × four methods): {within} within 1.5× of the paper's either way" \
+        in head, head
     assert f"median factor off {factor:.2f}×" in head, head
     assert "Data: SIMULATED" in head and "Calibrated" in head
 
@@ -641,7 +642,7 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
     exactly. The claims read the replicate as scored by the same functions (seed 1000 of the smoke run)."""
     import numpy as np
 
-    from forceest import io
+    from forceest import io, paper
     from forceest.analysis import replicates
     from forceest.config import load_params
     from forceest.estimation import filter_frame
@@ -670,7 +671,15 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
         assert row["ci_low"] <= row["ours"] <= row["ci_high"]
         assert np.isnan(row["boot_low"]) == (cid == "3b")  # a largest error has no bootstrap interval
     seeds = pd.read_csv(smoke_repo / "results" / "tables" / "table2_seeds.csv")
-    assert len(seeds) == 8 and {"seed0", "seed1000"} <= set(seeds.columns)
+    assert len(seeds) == 2 * 4 * 4 and {"seed0", "seed1000"} <= set(seeds.columns)  # robots × rows × methods
+    t2 = pd.read_csv(smoke_repo / "results" / "tables" / "table2_benchmark.csv").set_index("row")
+    for r in seeds.itertuples():  # the main run's column is Table II's cell; the mean is the seeds' mean
+        assert r.main == pytest.approx(t2.loc[r.row, r.method], rel=1e-9) and r.main == r.seed0
+        assert r.mean == pytest.approx((r.seed0 + r.seed1000) / 2) and r.ci_low <= r.mean <= r.ci_high
+        assert r.paper == paper.TABLE2[r.row][paper.TABLE2_COLUMNS.index(r.method)]
+        assert r.within_1_5x == (1 / 1.5 <= r.mean / r.paper <= 1.5)
+    assert set(seeds.loc[seeds["robot"] == "si", "column"]) == {"measured_only", "bias", "vector_search_sma",
+                                                                   "lstm_sma"}  # the paper's protocol (FACTS §2c)
     unrot = pd.read_csv(smoke_repo / "results" / "tables" / "unrotated.csv")
     assert list(unrot["robot"]) == ["si", "si"] and unrot["Ave"].iloc[1] != pytest.approx(unrot["Ave"].iloc[0])
 

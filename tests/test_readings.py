@@ -285,23 +285,51 @@ def test_table1_filter_effect_names_the_sign_of_the_reduction_on_each_robot():
     assert out.loc["robot=si", "result"] == "lowers the error on 2 of 3 axes"
 
 
-def test_table2_headline_counts_cells_within_50_percent_and_the_median_factor_per_role():
+def test_table2_headline_counts_cells_within_a_symmetric_factor_band_and_the_median_factor_per_role():
     from forceest import paper
-    from forceest.report.tables import table2_headline
+    from forceest.report.tables import FACTOR_BAND, table2_headline
 
-    # every cell exactly the paper's, but Fx Cls: measured only 2× (out of ±50 %), NN 0.6× (within)
+    # every cell exactly the paper's, but Fx Cls: measured only 2× (out), NN 0.6× (out: below 1 / 1.5, where the
+    # old ±50 % band let it in), Fy Cls bias 0.7× and vector search 1.45× (in, either way)
     rows = []
     for name, values in paper.TABLE2.items():
         row = {"row": name, **dict(zip(paper.TABLE2_COLUMNS, values, strict=True))}
         if name == "Fx Cls":
             row["measured_only"] *= 2.0
             row["lstm"] *= 0.6
+        if name == "Fy Cls":
+            row["bias"] *= 0.7
+            row["vector_search"] *= 1.45
         rows.append(row)
+    assert FACTOR_BAND == 1.5
     h = table2_headline(pd.DataFrame(rows))
-    assert (h["table2_all_cells"], h["table2_all_within_50pct"]) == (24, 23)
-    assert (h["table2_calibration_within_50pct"], h["table2_out_of_sample_within_50pct"]) == (11, 12)
-    assert h["table2_all_median_factor"] == 1.0  # 22 of 24 cells equal: the median |ln| is 0
+    assert (h["table2_all_cells"], h["table2_all_within_1_5x"]) == (24, 22)
+    assert (h["table2_calibration_within_1_5x"], h["table2_out_of_sample_within_1_5x"]) == (11, 11)
+    assert "table2_seed_mean_all_cells" not in h  # no seeds table given
+    assert h["table2_all_median_factor"] == 1.0  # 20 of 24 cells equal: the median |ln| is 0
     assert h["table2_calibration_cells"] == h["table2_out_of_sample_cells"] == 12
+
+
+def test_the_band_is_symmetric_in_the_factor():
+    from forceest.report.tables import within_band
+
+    r = pd.Series([1 / 1.5, 1 / 1.51, 0.5, 1.0, 1.5, 1.51, 2.0, float("nan")])
+    assert list(within_band(r)) == [True, False, False, True, True, False, False, False]
+    # half the paper misses exactly as double the paper does
+    assert within_band(pd.Series([0.5]))[0] == within_band(pd.Series([2.0]))[0]
+
+
+def test_the_seed_mean_headline_reads_table2_seeds():
+    from forceest import paper
+    from forceest.report.tables import table2_headline
+
+    t2 = pd.DataFrame([{"row": k, **dict(zip(paper.TABLE2_COLUMNS, v, strict=True))} for k, v in paper.TABLE2.items()])
+    seeds = pd.DataFrame([{"row": k, "method": m, "seeds": 3, "ratio_to_paper": 2.0 if k.startswith("Fz") else 1.1}
+                          for k in paper.TABLE2 for m in ("measured_only", "bias", "vector_search", "lstm")])
+    h = table2_headline(t2, seeds)
+    assert h["table2_all_within_1_5x"] == 24  # the main run: every cell the paper's
+    assert (h["table2_seed_mean_all_cells"], h["table2_seed_mean_all_within_1_5x"]) == (24, 16)  # Fz rows out
+    assert h["table2_seed_mean_out_of_sample_within_1_5x"] == 8
 
 
 def test_one_number_formatter_never_prints_minus_zero_and_marks_a_missing_value():

@@ -33,10 +33,13 @@ TRANSIENT = {"classic_settle_s": 0.030, "si_settle_s": 0.010, "si_hold_nm": -1.4
 HOMING = {"si_overshoot_nm": 1.5, "si_settle_s": 0.2}
 SMA_REDUCTION_PCT = (24.0, 21.0, 10.0)
 
-#: The paper's protocol for Table II: the causal SMA is applied to the Si NN only (the paper's
-#: Si NN row equals its Table I post-filtered row; it says nothing of filtering the Classic NN
-#: or any baseline, the authors' baseline notebooks). Our other choices are in table2_extended, never in Table II.
-SMA_IN_TABLE2 = {"classic": (), "si": ("lstm",)}
+#: The paper's protocol for Table II: the causal SMA is applied to the Si NN (the paper's Si NN row equals its
+#: Table I post-filtered row) and to the Si vector search (the authors' MATLAB script
+#: vu-maple-lab/dvrk_force_estimation indirect_method/vector_search.mlx applies a causal 30-sample moving average
+#: before its RMSE, and its saved figure reads Table II's Si vector-search row to four digits: FACTS §2c); nothing
+#: establishes a filter on the Classic NN or any other baseline cell (the authors' baseline notebooks). Every
+#: method unfiltered and filtered is in table2_extended, never in Table II.
+SMA_IN_TABLE2 = {"classic": (), "si": ("vector_search", "lstm")}
 
 
 def protocol_column(robot: str, method: str) -> str:

@@ -288,7 +288,8 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     claim_list = write_claims(params, root, scored, analysis)  # over every seed, with results/replicates
     io.write_csv(tab / "unrotated.csv", tables.unrotated(scored, metas))
     io.write_csv(res / "paper_comparison.csv", tables.paper_comparison(t1, t2, analysis))
-    io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list))
+    seeds = pd.read_csv(tab / "table2_seeds.csv")  # Table II over the run seeds, as write_claims wrote it
+    io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list, seeds))
     from forceest.report.studies import write_tables
 
     write_tables(params, root, ext, src)

@@ -12,8 +12,9 @@ more), split train / val / test as the main run splits, and every method of :dat
 it. The LSTM trains to the main run's ``lstm.epochs`` (the data axis); at ``curve.epoch_minutes`` it trains
 to the largest budget of ``curve.epochs`` once and is read at each (the best validation state within E
 epochs: the weights a fit with ``epochs=E`` gives, :meth:`LSTMEstimator.fit_budgets`) — the epoch axis.
-Every fit is scored on the main run's contact set exactly as Table II scores it (the paper's protocol: the
-Si NN after the SMA), so the curve's points and Table II's cells are one measure.
+Every fit is scored on the main run's contact set exactly as Table II scores it (the paper's protocol,
+``paper.protocol_column``: on the Si the NN and vector search after the SMA), so the curve's points and Table II's
+cells are one measure.
 
 One row per (robot, replicate, minutes, epochs, method, axis) of ``results/curve/{robot}.csv``; the
 methods without epochs carry the main run's ``lstm.epochs`` (the hybrid its residual's budget).

@@ -145,13 +145,20 @@ class PaperChapters:
 
     @staticmethod
     def _table2_line(h: dict) -> str:
-        return (f"- **Table II** ({h['table2_all_cells']} cells: six axis rows × four methods): "
-                f"**{h['table2_all_within_50pct']} within ±50 %** of the paper's, median factor off "
+        line = (f"- **Table II** ({h['table2_all_cells']} cells: six axis rows × four methods): "
+                f"**{h['table2_all_within_1_5x']} within 1.5× of the paper's either way**, median factor off "
                 f"**{h['table2_all_median_factor']:.2f}×** — out of sample (vector search, NN) "
-                f"{h['table2_out_of_sample_within_50pct']} of {h['table2_out_of_sample_cells']}, "
+                f"{h['table2_out_of_sample_within_1_5x']} of {h['table2_out_of_sample_cells']}, "
                 f"{h['table2_out_of_sample_median_factor']:.2f}×; calibration columns (measured only, bias) "
-                f"{h['table2_calibration_within_50pct']} of {h['table2_calibration_cells']}, "
+                f"{h['table2_calibration_within_1_5x']} of {h['table2_calibration_cells']}, "
                 f"{h['table2_calibration_median_factor']:.2f}×.")
+        if "table2_seed_mean_all_cells" in h:  # the same cells as the mean over the run seeds
+            line += (f" As the mean over the run seeds: {h['table2_seed_mean_all_within_1_5x']} of "
+                     f"{h['table2_seed_mean_all_cells']} within 1.5×, median factor off "
+                     f"{h['table2_seed_mean_all_median_factor']:.2f}× (out of sample "
+                     f"{h['table2_seed_mean_out_of_sample_within_1_5x']}, calibration "
+                     f"{h['table2_seed_mean_calibration_within_1_5x']}).")
+        return line
 
     def claims_md(self, role: str) -> str:
         df = self.claims[self.claims["role"] == role].copy()

@@ -1,8 +1,12 @@
-"""The book's text on what the verdicts rest on: the run seeds (``claims.csv``'s seed columns, ``table2_seeds.csv``)
-and the authors' unrotated Si measured-only forces (``unrotated.csv``). A mixin of :class:`forceest.book.Context`."""
+"""The book's text on what the verdicts rest on: Table II's protocol (``paper.SMA_IN_TABLE2``), the run seeds
+(``claims.csv``'s seed columns, ``table2_seeds.csv``) and the authors' unrotated Si measured-only forces
+(``unrotated.csv``). A mixin of :class:`forceest.book.Context`."""
 
 from __future__ import annotations
 
+import pandas as pd
+
+from forceest import paper
 from forceest.book.fmt import _md, words
 
 
@@ -31,11 +35,21 @@ class SeedsChapter:
                 f"**{n_flip}** {_verb(n_flip)} in some seeds and not in others (\"mixed\", never robust"
                 f"{': ' + ', '.join(flips) if flips else ''}), **{n_none}** in none.")
 
+    @staticmethod
+    def sma_protocol() -> str:
+        """Which cells of Table II are scored after the SMA, read from ``paper.SMA_IN_TABLE2`` (the one place the
+        protocol is decided): 'on the Si, vector search and the NN after the SMA; every other cell unfiltered'."""
+        arm = {"classic": "Classic", "si": "Si"}
+        arms = [f"on the {arm.get(r, r)}, {' and '.join('the NN' if m == 'lstm' else words(m) for m in ms)}"
+                for r, ms in paper.SMA_IN_TABLE2.items() if ms]
+        return f"{'; '.join(arms)} after the SMA; every other cell unfiltered" if arms else "every cell unfiltered"
+
     def seeds_md(self) -> str:
         """Table II's Ave cells on every seed, with the between-seed and within-recording SDs."""
         df = self._tab("table2_seeds")
         if df.empty:
             return "*(no F/T sensor: Table II is not made, so neither is its spread over seeds)*"
+        df = df[df["row"].str.startswith("Ave")].copy()
         seed_cols = [c for c in df.columns if c.startswith("seed") and c != "seeds"]
         df["method"] = df["method"].map(words)
         cols = ["robot", "method", "column", *seed_cols, "mean", "between_sd", "within_sd", "between_over_within"]
@@ -43,6 +57,22 @@ class SeedsChapter:
                  "between_sd": "SD between seeds", "within_sd": f"bootstrap SD (seed {self.params.seed})",
                  "between_over_within": "SD between ÷ bootstrap SD"}
         return _md(df[cols].rename(columns=names), floatfmt=".3f")
+
+    def table2_seeds_md(self) -> str:
+        """Table II cell by cell: the paper's number, the main run's (Table II above), the mean over the run seeds
+        with its 95 % interval, the mean's factor to the paper and whether it lies within 1.5× either way."""
+        df = self._tab("table2_seeds")
+        if df.empty:
+            return "*(no F/T sensor: Table II is not made, so neither is its spread over seeds)*"
+        n = int(df["seeds"].max())
+        df = df.assign(method=df["method"].map(words),
+                       interval=[f"[{lo:.2f}, {hi:.2f}]" for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)],
+                       band=["—" if pd.isna(r) else "yes" if ok else "no"
+                             for r, ok in zip(df["ratio_to_paper"], df["within_1_5x"], strict=True)])
+        names = {"main": f"main run (seed {self.params.seed})", "mean": f"mean of {n} seed{'s' if n > 1 else ''}",
+                 "interval": "95 % interval", "ratio_to_paper": "mean ÷ paper", "band": "within 1.5×"}
+        cols = ["row", "method", "paper", "main", "mean", "interval", "ratio_to_paper", "band"]
+        return _md(df[cols].rename(columns=names))
 
     def unrotated_text(self) -> str:
         """The authors' unrotated Si measured-only forces against ours, from ``unrotated.csv``."""

@@ -206,7 +206,8 @@ def _log_axis(ax) -> None:
 def fig_methods(frames: dict, stem: Path) -> list[Path]:
     """Fig. 4: on each arm, the F/T sensor's force (top), each method's error on each axis against it (one panel
     per axis: on the Classic the estimates lie within a newton of a ±40 N force, so the force traces alone cannot
-    tell the methods apart), and each method's error norm (bottom)."""
+    tell the methods apart), and each method's error norm (bottom); each method as Table II scores it
+    (``paper.protocol_column``)."""
     from forceest.paper import protocol_column
 
     robots = list(frames)
@@ -218,9 +219,8 @@ def fig_methods(frames: dict, stem: Path) -> list[Path]:
     for c, robot in enumerate(robots):
         frame, meta = frames[robot]
         w = _window(frame)
-        nn = protocol_column(robot, "lstm")  # the NN as Table II scores it on this robot
-        series = [("measured_only", "measured_only"), ("bias", "bias"), ("vector_search", "vector_search"),
-                  ("lstm_sma" if nn.endswith("_sma") else "lstm", nn)]
+        # each method as Table II scores it on this robot (on the Si: vector search and the NN after the SMA)
+        series = [(m, protocol_column(robot, m)) for m in ("measured_only", "bias", "vector_search", "lstm")]
         col = {"t": w["t"].to_numpy()}
         truth = w[[f"truth_{a}" for a in AXES]].to_numpy()
         for j, a in enumerate(AXES):

@@ -29,8 +29,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from forceest.metrics import column_rmse
-from forceest.names import BASELINES
+from forceest import paper
+from forceest.metrics import column_rmse, interval
+from forceest.names import AXES, BASELINES
 from forceest.paper import protocol_column
 from forceest.report.claims import (
     Claim,
@@ -41,6 +42,7 @@ from forceest.report.claims import (
     robust,
     shown,
 )
+from forceest.report.tables import within_band
 
 
 def read_replicates(root: Path, robots: list[str], k: int) -> tuple[dict[int, dict], dict[int, dict]]:
@@ -69,25 +71,50 @@ def seed_claims(frames: dict[int, dict], analyses: dict[int, dict], scored: bool
     return {s: (rmse_claims(frames[s], s) if scored else []) + experiment_claims(analyses[s]) for s in sorted(frames)}
 
 
+def _cell(a: np.ndarray, i: int) -> np.ndarray:
+    """Axis ``i`` of per-axis RMSE (the last axis of ``a``), or their mean for i = 3 (Table II's Ave row)."""
+    return a[..., i] if i < 3 else a.mean(axis=-1)
+
+
 def table2_seeds(main: dict, replicates: dict[int, dict], main_seed: int) -> pd.DataFrame:
-    """Table II's Ave cells (the paper's protocol) on every seed: one row per robot and method with ours per seed,
-    their mean and SD, the main run's bootstrap SD and the ratio of the two (how much one recording hides)."""
+    """Table II's RMSE cells (the paper's protocol, six axis rows and the Ave rows × the four methods) on every run
+    seed: per cell ours per seed, the main run's value, their mean with the 95 % t interval that the claims use
+    (the SD the larger of the seeds' SD and their mean bootstrap SD; one seed: the main run's bootstrap interval),
+    the paper's number, the mean's ratio to it and whether that lies within 1.5× either way, and the two spreads
+    (between seeds, within the main run's recording) with their ratio (how much one recording hides)."""
     runs = {main_seed: main, **replicates}
     rows = []
-    for robot, frame in main.items():
-        reps = Replicates(frame, main_seed)
-        for m in (*BASELINES, "lstm"):
-            col = protocol_column(robot, m)
-            per = {s: float(np.mean(column_rmse(f[robot], col))) for s, f in runs.items() if robot in f}
-            v = np.array(list(per.values()))
-            between = float(v.std(ddof=1)) if len(v) > 1 else float("nan")
-            within = float(np.std(reps.ave(col), ddof=1))
-            rows.append({"robot": robot, "method": m, "column": col, "seeds": len(v),
-                         **{f"seed{s}": x for s, x in per.items()}, "mean": float(v.mean()), "between_sd": between,
-                         "within_sd": within, "between_over_within": between / within if within > 0 else float("nan")})
+    for robot in main:
+        tag = paper.robot_tag(robot)
+        boot = {s: Replicates(f[robot], s) for s, f in runs.items() if robot in f}
+        cols = {m: protocol_column(robot, m) for m in (*BASELINES, "lstm")}
+        per = {m: {s: column_rmse(f[robot], c) for s, f in runs.items() if robot in f} for m, c in cols.items()}
+        reps = {m: {s: b.rmse(c) for s, b in boot.items()} for m, c in cols.items()}
+        for i, axis in enumerate((*AXES, "Ave")):
+            for m, col in cols.items():
+                v = np.array([float(_cell(x, i)) for x in per[m].values()])
+                within = [float(np.std(_cell(r, i), ddof=1)) for r in reps[m].values()]
+                row = f"{axis} {tag}"
+                target = paper.TABLE2[row][paper.TABLE2_COLUMNS.index(m)] if row in paper.TABLE2 else float("nan")
+                mean = float(v.mean())
+                if len(v) > 1:
+                    between = float(v.std(ddof=1))
+                    sd = max(between, float(np.mean(within)))  # the claims' guard (the module docstring)
+                    half = float(stats.t.ppf(0.975, len(v) - 1)) * sd / np.sqrt(len(v))
+                    lo, hi = mean - half, mean + half
+                else:
+                    between, (lo, hi) = float("nan"), interval(_cell(reps[m][main_seed], i))
+                rows.append({"row": row, "robot": robot, "method": m, "column": col, "seeds": len(v),
+                             **{f"seed{s}": x for s, x in zip(per[m], v, strict=True)}, "main": float(v[0]),
+                             "mean": mean, "ci_low": lo, "ci_high": hi, "paper": target,
+                             "ratio_to_paper": mean / target,
+                             "between_sd": between, "within_sd": within[0],
+                             "between_over_within": between / within[0] if within[0] > 0 else float("nan")})
     seed_cols = [f"seed{s}" for s in runs]
-    return pd.DataFrame(rows, columns=["robot", "method", "column", "seeds", *seed_cols, "mean", "between_sd",
-                                       "within_sd", "between_over_within"])
+    df = pd.DataFrame(rows, columns=["row", "robot", "method", "column", "seeds", *seed_cols, "main", "mean",
+                                     "ci_low", "ci_high", "paper", "ratio_to_paper", "within_1_5x", "between_sd",
+                                     "within_sd", "between_over_within"])
+    return df.assign(within_1_5x=within_band(df["ratio_to_paper"].astype(float)))
 
 
 #: the verdict of a claim that holds in some seeds and not in others

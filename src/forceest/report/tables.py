@@ -22,9 +22,9 @@ def method_rmse(frame: pd.DataFrame, method: str, filtered: bool = False) -> np.
 
 
 def table2(results: dict[str, pd.DataFrame]) -> pd.DataFrame:
-    """Table II as the paper computed it: the SMA on the Si NN only (``paper.SMA_IN_TABLE2``;
-    the paper's Si NN row equals Table I's post-filtered row), everything else unfiltered;
-    range of the sensor force; NN RMSE % of range."""
+    """Table II as the paper computed it: the SMA on the Si NN and the Si vector search (``paper.SMA_IN_TABLE2``:
+    the paper's Si NN row equals Table I's post-filtered row; the authors' vector-search script filters the Si's),
+    everything else unfiltered; range of the sensor force; NN RMSE % of range."""
     rows = []
     for robot, frame in results.items():
         tag = paper.robot_tag(robot)
@@ -261,10 +261,16 @@ def paper_comparison(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict | None =
     return pd.DataFrame(rows, columns=["item", "paper", "ours", "ratio", "role"])
 
 
-#: "within ±50 % of the paper": WITHIN_PAPER[0] ≤ ours / paper ≤ WITHIN_PAPER[1]
-WITHIN_PAPER = (0.5, 1.5)
+#: "within 1.5× of the paper, either way": 1 / FACTOR_BAND ≤ ours / paper ≤ FACTOR_BAND — symmetric in the factor, so
+#: a cell half the paper's misses as a cell 1.5× the paper's does (the band ±50 % was one-sided: 0.5× passed)
+FACTOR_BAND = 1.5
 #: Table II's method columns by their role in the pre-registered split (chapter world)
 TABLE2_ROLES = {"calibration": ("measured_only", "bias"), "out_of_sample": ("vector_search", "lstm")}
+
+
+def within_band(ratio: pd.Series) -> pd.Series:
+    """Whether each ratio ours / paper lies within :data:`FACTOR_BAND` either way (NaN: no)."""
+    return ratio.between(1 / FACTOR_BAND, FACTOR_BAND)
 
 
 def table2_ratios(t2: pd.DataFrame) -> pd.DataFrame:
@@ -281,26 +287,39 @@ def table2_ratios(t2: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["row", "method", "role", "ratio"])
 
 
-def table2_headline(t2: pd.DataFrame) -> dict:
-    """How close Table II came, per role and in all: cells within ±50 % of the paper's and the median factor
-    off, exp(median |ln(ours / paper)|) (1 = equal; 2 = half or double)."""
-    cells = table2_ratios(t2)
+def _seed_ratios(seeds: pd.DataFrame) -> pd.DataFrame:
+    """The same 24 cells from ``table2_seeds.csv``: the mean over the run seeds / paper."""
+    axes = seeds[~seeds["row"].str.startswith("Ave") & seeds["row"].isin(list(paper.TABLE2))]
+    role = {m: k for k, cols in TABLE2_ROLES.items() for m in cols}
+    return pd.DataFrame({"row": axes["row"], "method": axes["method"], "role": axes["method"].map(role),
+                         "ratio": axes["ratio_to_paper"]})
+
+
+def table2_headline(t2: pd.DataFrame, seeds: pd.DataFrame | None = None) -> dict:
+    """How close Table II came, per role and in all: cells within :data:`FACTOR_BAND` of the paper's either way and
+    the median factor off, exp(median |ln(ours / paper)|) (1 = equal; 2 = half or double) — for the main run's
+    Table II and, from ``seeds`` (``table2_seeds.csv``), for the mean over the run seeds."""
     out: dict = {}
-    for role in ("all", *TABLE2_ROLES):
-        r = cells["ratio"] if role == "all" else cells.loc[cells["role"] == role, "ratio"]
-        within = r.between(*WITHIN_PAPER)
-        out[f"table2_{role}_cells"] = int(len(r))
-        out[f"table2_{role}_within_50pct"] = int(within.sum())
-        out[f"table2_{role}_median_factor"] = round(float(np.exp(np.median(np.abs(np.log(r))))), 4) if len(r) else None
+    for prefix, cells in (("table2", table2_ratios(t2)),
+                          ("table2_seed_mean", None if seeds is None or seeds.empty else _seed_ratios(seeds))):
+        if cells is None:
+            continue
+        for role in ("all", *TABLE2_ROLES):
+            r = cells["ratio"] if role == "all" else cells.loc[cells["role"] == role, "ratio"]
+            out[f"{prefix}_{role}_cells"] = int(len(r))
+            out[f"{prefix}_{role}_within_1_5x"] = int(within_band(r).sum())
+            out[f"{prefix}_{role}_median_factor"] = (round(float(np.exp(np.median(np.abs(np.log(r))))), 4)
+                                                     if len(r) else None)
     return out
 
 
-def metrics(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict, claims: list) -> dict:
-    """The flat numbers DVC tracks (``dvc metrics show``)."""
+def metrics(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict, claims: list,
+            seeds: pd.DataFrame | None = None) -> dict:
+    """The flat numbers DVC tracks (``dvc metrics show``); ``seeds``: ``table2_seeds.csv`` (Table II over the seeds)."""
     from forceest.report.claims import headline
 
     out: dict = {"table2": {}, "table1": {}, "claims": {c.id: c.verdict for c in claims},
-                 "headline": {**headline(claims), **table2_headline(t2)}}
+                 "headline": {**headline(claims), **table2_headline(t2, seeds)}}
     for _, r in t2.iterrows():
         out["table2"][r["row"].replace(" ", "_")] = {c: round(float(r[c]), 4) for c in paper.TABLE2_COLUMNS}
     for _, r in t1.iterrows():
