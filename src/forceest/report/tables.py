@@ -262,7 +262,7 @@ def paper_comparison(t1: pd.DataFrame, t2: pd.DataFrame, analysis: dict | None =
 
 
 #: "within 1.5× of the paper, either way": 1 / FACTOR_BAND ≤ ours / paper ≤ FACTOR_BAND — symmetric in the factor, so
-#: a cell half the paper's misses as a cell 1.5× the paper's does (the band ±50 % was one-sided: 0.5× passed)
+#: a cell at half the paper's number misses as one at double it does (the old band, ±50 %, let 0.5× pass, not 2×)
 FACTOR_BAND = 1.5
 #: Table II's method columns by their role in the pre-registered split (chapter world)
 TABLE2_ROLES = {"calibration": ("measured_only", "bias"), "out_of_sample": ("vector_search", "lstm")}
