@@ -238,6 +238,7 @@ def test_table2_protocol_filters_the_si_nn_and_vector_search_only_and_the_book_s
     cols = {(r, m): paper.protocol_column(r, m) for r in ("classic", "si", "si_b") for m in (*BASELINES, "lstm")}
     assert {k for k, v in cols.items() if v.endswith("_sma")} == {("si", "vector_search"), ("si", "lstm"),
                                                                  ("si_b", "vector_search"), ("si_b", "lstm")}
-    assert SeedsChapter.sma_protocol() == "on the Si, vector search and the NN after the SMA; every other cell unfiltered"
+    want = "on the Si, vector search and the NN after the SMA; every other cell unfiltered"
+    assert SeedsChapter.sma_protocol() == want
     monkeypatch.setattr(paper, "SMA_IN_TABLE2", {"classic": ("bias",), "si": ()})
     assert SeedsChapter.sma_protocol() == "on the Classic, bias comp. after the SMA; every other cell unfiltered"

@@ -200,6 +200,12 @@ def test_no_built_page_shows_template_syntax_nan_or_calls_the_sensor_truth(smoke
             for m in re.finditer(pattern, text):
                 bad.setdefault(page.relative_to(html).as_posix(), []).append(text[max(0, m.start() - 60):m.end() + 40])
     assert not bad, "\n".join(f"{p}: {hits[:3]}" for p, hits in sorted(bad.items()))
+    # every citation resolved: an unresolved one renders as an empty span (all of them did while the bibliography
+    # was a bullet list, which sphinxcontrib-bibtex resolves no citation against)
+    empty = {p.relative_to(html).as_posix() for p in pages if re.search(r'class="bibtex-citation"[^>]*></span>',
+                                                                        p.read_text())}
+    assert not empty, sorted(empty)
+    assert "study of Yang et al." in _text((html / "generated" / "intro.html").read_text())
 
 
 def test_the_readme_and_every_help_link_to_pages_and_anchors_of_the_built_book(smoke_repo):
@@ -241,9 +247,10 @@ def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
     assert len(ratio) == 24
     within = int(((ratio >= 1 / 1.5) & (ratio <= 1.5)).sum())
     factor = float(np.exp(np.median(np.abs(np.log(ratio)))))
-    assert f"Table II (24 cells: six axis rows × four methods): {within} within 1.5× of the paper's either way" \
-        in head, head
-    assert f"median factor off {factor:.2f}×" in head, head
+    assert (f"Table II (24 cells: six axis rows × four methods; the main run): {within} within a factor of 1.5 of "
+            "the paper's value, above or below") in head, head
+    assert f"the median cell is off by a factor of {factor:.2f}" in head, head
+    assert "Averaged over the run seeds:" in head, head
     assert "Data: SIMULATED" in head and "Calibrated" in head
 
 

@@ -123,3 +123,21 @@ def test_outputs_apart_from_inputs_pass_and_overlapping_ones_are_refused(tmp_pat
     for how, outs in bad.items():
         with pytest.raises(ValueError, match=f"--out: .* {how} the --"):
             check_outputs(outs, [("--in", tmp_path / "link.parquet")], folders=[("--model", tmp_path / "model")])
+
+
+def test_a_book_build_with_an_unresolved_citation_fails_naming_it(monkeypatch, capsys, tmp_path):
+    """Sphinx leaves an unresolved citation as an empty span and exits 0: the builder stops on it instead."""
+    import subprocess
+
+    import pytest
+
+    from forceest.book import builder
+
+    out = ("reading sources...\n/x/generated/intro.md:5: WARNING: could not find bibtex key \"yang2024\"\n"
+           "build succeeded")
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 0, out, ""))
+    with pytest.raises(SystemExit, match="1 citation"):
+        builder._jupyter_book(tmp_path, "html")
+    assert 'could not find bibtex key "yang2024"' in capsys.readouterr().err
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 0, "build succeeded", ""))
+    builder._jupyter_book(tmp_path, "html")  # a clean build passes

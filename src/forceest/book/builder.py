@@ -80,12 +80,22 @@ def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
 
 
+#: Sphinx warnings that leave a hole in a page, so the build stops on them: a citation whose key no bibliography
+#: resolves renders as an empty span (every one did while the bibliography was a bullet list, which
+#: sphinxcontrib-bibtex never resolves a citation against)
+FATAL_WARNINGS = ("could not find bibtex key",)
+
+
 def _jupyter_book(book: Path, builder: str) -> None:
     cmd = [str(Path(sys.executable).with_name("jupyter-book")), "build", str(book), "--quiet", "--builder", builder]
     result = subprocess.run(cmd, capture_output=True, text=True)
     if result.returncode != 0:
         sys.stderr.write(result.stdout[-4000:] + result.stderr[-4000:])
         raise SystemExit(f"book: jupyter-book build --builder {builder} failed ({result.returncode})")
+    fatal = [ln for ln in (result.stdout + result.stderr).splitlines() if any(w in ln for w in FATAL_WARNINGS)]
+    if fatal:
+        sys.stderr.write("\n".join(fatal[:20]) + "\n")
+        raise SystemExit(f"book: jupyter-book build --builder {builder}: {len(fatal)} citation(s) left empty")
 
 
 NO_CHROMIUM = "Chromium was not installed when it was built"

@@ -14,7 +14,7 @@
   error on the free-space torque, measurement noise included) maps to the force error F̂ − F_true = J⁻ᵀ e, the sum
   over the joints of J⁻ᵀ[:, j] e_j; ``rms`` is the RMS of joint j's term [N] (mean over x, y, z; in the estimates'
   frame), ``torque_rms`` that of e_j [N·m; N], ``share`` its mean square over the sum of the six (the terms are
-  not orthogonal: ``total_rms`` is the RMS of their sum). Unfiltered forces (the NN before the SMA).
+  not orthogonal: ``total_rms`` is the RMS of their sum). Unfiltered forces (every method before the SMA).
 - **Quasi-static share** (``quasi_static.csv``): the fraction of samples at which every joint moves slower than the
   bias baseline's near-static thresholds (from its model), on the training free space and on the contact set.
 """
