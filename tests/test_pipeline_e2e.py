@@ -248,7 +248,7 @@ def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
     within = int(((ratio >= 1 / 1.5) & (ratio <= 1.5)).sum())
     factor = float(np.exp(np.median(np.abs(np.log(ratio)))))
     assert (f"Table II (24 cells: six axis rows × four methods; the main run): {within} within a factor of 1.5 of "
-            "the paper's value, above or below") in head, head
+            "the paper's value") in head, head
     assert f"the median cell is off by a factor of {factor:.2f}" in head, head
     assert "Averaged over the run seeds:" in head, head
     assert "Data: SIMULATED" in head and "Calibrated" in head
