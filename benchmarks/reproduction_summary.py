@@ -29,8 +29,8 @@ def main(root: Path) -> None:
         print(f"  {col:14s} within {FACTOR_BAND:g}×: {int(rr.between(1 / FACTOR_BAND, FACTOR_BAND).sum())}/{len(rr)}, "
               f"median ratio {np.median(rr):.2f}")
     seeds = pd.read_csv(root / "results" / "tables" / "table2_seeds.csv")
-    if "within_1_5x" in seeds:  # the same cells as the mean over the run seeds
-        axes = seeds[~seeds["row"].str.startswith("Ave")]
+    if "within_1_5x" in seeds and len(seeds) and int(seeds["seeds"].max()) > 1:  # the same cells, mean over seeds
+        axes = seeds[~seeds["row"].str.startswith("Ave") & seeds["paper"].notna()]  # a unit (si_b) has no paper cell
         print(f"over {int(axes['seeds'].max())} run seeds (mean): {int(axes['within_1_5x'].sum())} of {len(axes)} "
               f"within {FACTOR_BAND:g}×; median factor off "
               f"{float(np.exp(np.median(np.abs(np.log(axes['ratio_to_paper']))))):.2f}×")

@@ -466,10 +466,10 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
         params.write_text(text)
     try:
         ran = set(re.findall(r"Running stage '([^']+)'", out))
-        # the sensitivity sweep scores the Si NN after the same SMA, so it depends on filter.k too
+        # the sensitivity sweep scores the Si NN and vector search after the same SMA, so it depends on filter.k too
         # so does the transfer study (its scores after the SMA); the filter study keeps the paper's k = 30
-        # and the learning curve (Table II's protocol: the Si NN after the SMA), and the factorial design (each
-        # corner's RMSE after the SMA)
+        # and the learning curve (Table II's protocol: the Si NN and vector search after the SMA), and the
+        # factorial design (each corner's RMSE after the SMA)
         assert ran == {"params", "filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "transfer",
                        "curve@classic", "curve@si", "factorial@classic", "factorial@si", "report", "fig3_filter",
                        "fig4_methods", "fig8_sensitivity", "fig10_transfer", "fig11_curve", "fig12_anatomy",

@@ -129,3 +129,53 @@ def test_the_mean_over_seeds_reads_in_the_unit_of_its_claim():
     out = SD.over_seeds([cal], {1000: [dataclasses.replace(cal, ours=0.0003)]}, 0)[0]
     assert out.ours_text.startswith("0.6 ms (mean of 2 seeds); seed 0: 0.9 ms")
     assert C.shown("5b", -1.4725) == "−1.472 N·m" and C.shown("2a", 19.2) == "19.20×"
+
+
+def _frames(errs: dict[str, float], seed: int, n: int = 2000) -> pd.DataFrame:
+    """A contact set with the sensor's force and every Table II column (and its _sma) off by a normal error."""
+    rng = np.random.default_rng(seed)
+    truth = rng.normal(0, 5, (n, 3))
+    cols = {f"truth_F{a}": truth[:, i] for i, a in enumerate("xyz")}
+    for m, e in errs.items():
+        for col in (m, f"{m}_sma"):
+            noise = rng.normal(0, e, (n, 3))
+            cols.update({f"{col}_F{a}": truth[:, i] + noise[:, i] for i, a in enumerate("xyz")})
+    return pd.DataFrame(cols)
+
+
+ERRS = {"measured_only": 3.0, "bias": 2.0, "vector_search": 1.5, "lstm": 1.0}
+
+
+def test_table2_over_seeds_is_every_cell_with_the_claims_interval_rule():
+    main = {"classic": _frames(ERRS, 0), "si": _frames(ERRS, 1)}
+    reps = {1000: {"classic": _frames({m: 1.3 * e for m, e in ERRS.items()}, 2), "si": _frames(ERRS, 3)},
+            2000: {"classic": _frames({m: 0.8 * e for m, e in ERRS.items()}, 4), "si": _frames(ERRS, 5)}}
+    df = SD.table2_seeds(main, reps, 0)
+    assert len(df) == 2 * 4 * 4 and list(df["row"][:4]) == ["Fx Cls"] * 4  # row by row, the four methods in each
+    assert set(df.loc[df["robot"] == "si", "column"]) == {"measured_only", "bias", "vector_search_sma", "lstm_sma"}
+    r = df[(df["row"] == "Fy Cls") & (df["method"] == "lstm")].iloc[0]
+    per = [float(np.sqrt(np.mean((f["classic"]["lstm_Fy"] - f["classic"]["truth_Fy"]) ** 2)))
+           for f in (main, reps[1000], reps[2000])]
+    assert (r["seed0"], r["seed1000"], r["seed2000"]) == pytest.approx(per) and r["main"] == r["seed0"]
+    within = [float(np.std(C.Replicates(f["classic"], s).rmse("lstm")[:, 1], ddof=1))
+              for s, f in ((0, main), (1000, reps[1000]), (2000, reps[2000]))]
+    sd = max(float(np.std(per, ddof=1)), float(np.mean(within)))  # the claims' guard
+    half = stats.t.ppf(0.975, 2) * sd / np.sqrt(3)
+    assert (r["ci_low"], r["ci_high"]) == pytest.approx((np.mean(per) - half, np.mean(per) + half))
+    assert r["paper"] == 0.90 and r["ratio_to_paper"] == pytest.approx(np.mean(per) / 0.90)
+    assert r["within_1_5x"] == (1 / 1.5 <= r["ratio_to_paper"] <= 1.5)
+    ave = df[(df["row"] == "Ave Si") & (df["method"] == "bias")].iloc[0]
+    axes = df[df["row"].isin(["Fx Si", "Fy Si", "Fz Si"]) & (df["method"] == "bias")]
+    assert ave["mean"] == pytest.approx(axes["mean"].mean())  # the Ave row: the mean of the axes, per seed
+
+
+def test_table2_over_one_seed_keeps_the_main_runs_bootstrap_and_a_unit_has_no_paper_number():
+    df = SD.table2_seeds({"si_b": _frames(ERRS, 6)}, {}, 0)
+    r = df[(df["row"] == "Fz Si-b") & (df["method"] == "vector_search")].iloc[0]
+    assert r["seeds"] == 1 and r["column"] == "vector_search_sma" and np.isnan(r["between_sd"])
+    boot = C.Replicates(_frames(ERRS, 6), 0).rmse("vector_search_sma")[:, 2]
+    assert (r["ci_low"], r["ci_high"]) == pytest.approx(np.quantile(boot, [0.025, 0.975]))
+    assert np.isnan(r["paper"]) and not r["within_1_5x"]
+    h = tables.table2_headline(pd.DataFrame(columns=["row"]), df)
+    assert "table2_seed_mean_all_cells" not in h and h["table2_band"] == 1.5  # one seed: no "mean over seeds"
+    assert SD.table2_seeds({}, {}, 0).empty  # no F/T sensor: no cell

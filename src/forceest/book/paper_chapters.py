@@ -146,13 +146,14 @@ class PaperChapters:
     @staticmethod
     def _table2_line(h: dict) -> str:
         line = (f"- **Table II** ({h['table2_all_cells']} cells: six axis rows × four methods; the main run): "
-                f"**{h['table2_all_within_1_5x']} within a factor of 1.5 of the paper's value**, above or below; "
+                f"**{h['table2_all_within_1_5x']} within a factor of {h['table2_band']:g} of the paper's value**, "
+                "above or below; "
                 f"the median cell is off by a factor of **{h['table2_all_median_factor']:.2f}** — out of sample "
                 f"(vector search, NN) {h['table2_out_of_sample_within_1_5x']} of {h['table2_out_of_sample_cells']} "
                 f"within, median factor {h['table2_out_of_sample_median_factor']:.2f}; calibration columns "
                 f"(measured only, bias) {h['table2_calibration_within_1_5x']} of {h['table2_calibration_cells']}, "
                 f"{h['table2_calibration_median_factor']:.2f}.")
-        if "table2_seed_mean_all_cells" in h:  # the same cells as the mean over the run seeds
+        if "table2_seed_mean_all_cells" in h:  # the same cells as the mean over the run seeds (more than one)
             line += (f" Averaged over the run seeds: {h['table2_seed_mean_all_within_1_5x']} of "
                      f"{h['table2_seed_mean_all_cells']} within, median factor "
                      f"{h['table2_seed_mean_all_median_factor']:.2f} (out of sample "

@@ -44,6 +44,14 @@ class SeedsChapter:
                 for r, ms in paper.SMA_IN_TABLE2.items() if ms]
         return f"{'; '.join(arms)} after the SMA; every other cell unfiltered" if arms else "every cell unfiltered"
 
+    @staticmethod
+    def sma_cells() -> str:
+        """The cells of Table II scored after the SMA, from ``paper.SMA_IN_TABLE2``: 'the Si's vector search and NN'."""
+        arm = {"classic": "Classic", "si": "Si"}
+        parts = [f"the {arm.get(r, r)}'s {' and '.join('NN' if m == 'lstm' else words(m) for m in ms)}"
+                 for r, ms in paper.SMA_IN_TABLE2.items() if ms]
+        return " and ".join(parts) or "none"
+
     def seeds_md(self) -> str:
         """Table II's Ave cells on every seed, with the between-seed and within-recording SDs."""
         df = self._tab("table2_seeds")
@@ -69,8 +77,9 @@ class SeedsChapter:
                        interval=[f"[{lo:.2f}, {hi:.2f}]" for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)],
                        band=["—" if pd.isna(r) else "yes" if ok else "no"
                              for r, ok in zip(df["ratio_to_paper"], df["within_1_5x"], strict=True)])
+        band = self.headline["table2_band"]
         names = {"main": f"main run (seed {self.params.seed})", "mean": f"mean of {n} seed{'s' if n > 1 else ''}",
-                 "interval": "95 % interval", "ratio_to_paper": "mean ÷ paper", "band": "within 1.5×"}
+                 "interval": "95 % interval", "ratio_to_paper": "mean ÷ paper", "band": f"within {band:g}×"}
         cols = ["row", "method", "paper", "main", "mean", "interval", "ratio_to_paper", "band"]
         return _md(df[cols].rename(columns=names))
 

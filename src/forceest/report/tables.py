@@ -298,10 +298,11 @@ def _seed_ratios(seeds: pd.DataFrame) -> pd.DataFrame:
 def table2_headline(t2: pd.DataFrame, seeds: pd.DataFrame | None = None) -> dict:
     """How close Table II came, per role and in all: cells within :data:`FACTOR_BAND` of the paper's either way and
     the median factor off, exp(median |ln(ours / paper)|) (1 = equal; 2 = half or double) — for the main run's
-    Table II and, from ``seeds`` (``table2_seeds.csv``), for the mean over the run seeds."""
-    out: dict = {}
+    Table II and, from ``seeds`` (``table2_seeds.csv``) where it has more than one seed, for the mean over them."""
+    out: dict = {"table2_band": FACTOR_BAND}  # the book prints the band from here
+    several = seeds is not None and not seeds.empty and int(seeds["seeds"].max()) > 1  # one seed: the main run again
     for prefix, cells in (("table2", table2_ratios(t2)),
-                          ("table2_seed_mean", None if seeds is None or seeds.empty else _seed_ratios(seeds))):
+                          ("table2_seed_mean", _seed_ratios(seeds) if several else None)):
         if cells is None:
             continue
         for role in ("all", *TABLE2_ROLES):
