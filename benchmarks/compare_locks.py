@@ -14,8 +14,21 @@ from pathlib import Path
 import yaml
 
 
+def _refuse(why: str) -> None:
+    print(f"compare_locks: {why}", file=sys.stderr)
+    raise SystemExit(2)
+
+
 def _stages(path: Path) -> dict:
-    return (yaml.safe_load(path.read_text()) or {}).get("stages", {})
+    """The ``stages`` mapping of a ``dvc.lock``; a file that is not one ends the script with one line (exit 2)."""
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        _refuse(f"{path}: not a readable dvc.lock ({type(exc).__name__})")
+    stages = data.get("stages") if isinstance(data, dict) else None
+    if not isinstance(stages, dict) or not all(isinstance(s, dict) for s in stages.values()):
+        _refuse(f"{path}: stages: expected a mapping of stage name → its lock entry")
+    return stages
 
 
 def _outs(stages: dict) -> dict[str, tuple]:
