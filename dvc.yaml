@@ -19,6 +19,7 @@ stages:
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/names.py
+    - src/forceest/ranges.py
     - src/forceest/study_params.py
     - src/forceest/world.py
     outs:  # cached like every output, so that `dvc pull` restores them with the rest
@@ -53,6 +54,7 @@ stages:
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/paper.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/robots
@@ -86,6 +88,7 @@ stages:
       - src/forceest/data/bags.py
       - src/forceest/data/csvscan.py
       - src/forceest/data/ingest.py
+      - src/forceest/data/plausible.py
       - src/forceest/data/readers.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
@@ -93,6 +96,7 @@ stages:
       - src/forceest/jsonio.py
       - src/forceest/names.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
@@ -137,6 +141,7 @@ stages:
       - src/forceest/jsonio.py
       - src/forceest/names.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/study_params.py
@@ -182,6 +187,7 @@ stages:
       - src/forceest/names.py
       - src/forceest/paper.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/study_params.py
@@ -225,6 +231,7 @@ stages:
       - src/forceest/names.py
       - src/forceest/paper.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/study_params.py
@@ -264,6 +271,7 @@ stages:
       - src/forceest/names.py
       - src/forceest/paper.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/study_params.py
@@ -298,6 +306,7 @@ stages:
     - src/forceest/metrics.py
     - src/forceest/names.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -343,6 +352,7 @@ stages:
       - src/forceest/names.py
       - src/forceest/paper.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
@@ -391,6 +401,7 @@ stages:
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/report/__init__.py
       - src/forceest/report/readings.py
       - src/forceest/robots
@@ -431,6 +442,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/sim
@@ -488,6 +500,7 @@ stages:
       - src/forceest/names.py
       - src/forceest/paper.py
       - src/forceest/pipeline.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
@@ -540,6 +553,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/robots
     - src/forceest/runner.py
     - src/forceest/study_params.py
@@ -586,6 +600,7 @@ stages:
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
@@ -639,6 +654,7 @@ stages:
       - src/forceest/metrics.py
       - src/forceest/names.py
       - src/forceest/paper.py
+      - src/forceest/ranges.py
       - src/forceest/robots
       - src/forceest/runner.py
       - src/forceest/sim
@@ -692,6 +708,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
@@ -764,6 +781,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
@@ -802,6 +820,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
@@ -845,6 +864,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
@@ -887,6 +907,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
@@ -927,6 +948,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
@@ -968,6 +990,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
@@ -1012,6 +1035,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/claims.py
     - src/forceest/report/figures.py
@@ -1064,6 +1088,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
@@ -1123,6 +1148,7 @@ stages:
     - src/forceest/numbers.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
@@ -1177,6 +1203,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/figures.py
@@ -1217,6 +1244,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
@@ -1262,6 +1290,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/paper.py
     - src/forceest/pipeline.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/anatomy.py
     - src/forceest/report/figures.py
@@ -1334,6 +1363,7 @@ stages:
     - src/forceest/names.py
     - src/forceest/numbers.py
     - src/forceest/paper.py
+    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py

@@ -156,6 +156,12 @@ def _case_hidden_huge(w):
     return _est(w)
 
 
+def _case_hidden_other(w):
+    _edit_json(w / "model_si" / "lstm" / "config.json", lambda c: c["hp"].__setitem__("hidden", 2000))
+    _rehash(w / "model_si")
+    return _est(w)
+
+
 def _case_manifest_deep(w):
     p = w / "model_si" / MANIFEST
     p.write_text(p.read_text().rstrip()[:-1] + ', "deep": ' + DEEP + "}")
@@ -798,9 +804,9 @@ CASES = [
     ("train-robot-mismatch", _case_train_robot, "--robot: 'classic' but"),
     ("vs_k-0", _case_vs_k_zero, "baselines.vs_k: expected an integer ≥ 1"),
     ("vs_k-above-table", _case_vs_k_table, "baselines.vs_k: expected at most the table size"),
-    ("threads-0", _case_threads, "lstm.threads: expected a positive integer"),
-    ("lr-negative", _case_lr, "lstm.lr: expected a learning rate"),
-    ("window-0", _case_window, "data.window: expected a window of at least 1"),
+    ("threads-0", _case_threads, "lstm.threads: expected an integer in 1 .. 512, got 0"),
+    ("lr-negative", _case_lr, "lstm.lr: expected a number in (0, 1)"),
+    ("window-0", _case_window, "data.window: expected an integer ≥ 1 (samples)"),
     ("damping-negative", _case_damping, "forces.damping"),
     ("params-unknown-key", _case_unknown_key, "lstm.hiden: unknown key (did you mean 'hidden'?)"),
     ("params-invalid-yaml", _case_params_yaml, "bad.yaml: not valid YAML"),
@@ -855,26 +861,28 @@ CASES = [
     ("model-newer-version", _case_model_newer_version, "manifest.json: field 'forceest': a model written by "
                                                        "forceest 0.1.x or older (this one was written by "
                                                        "forceest 9.9.0"),
-    ("rate-1e-9", _case_rate_tiny, "argument --rate: expected a positive sampling rate in Hz in 1 .. 100000"),
+    ("rate-1e-9", _case_rate_tiny, "argument --rate: expected a number in [1, 100000] Hz"),
     ("methods-empty", _case_methods_empty, "--methods: expected a comma-separated list of method names"),
-    ("seed-negative", _case_seed_negative, "argument --seed: expected a random seed, a whole number 0 .. 2147483647"),
-    ("seed-2^64", _case_seed_huge, "argument --seed: expected a random seed, a whole number 0 .. 2147483647"),
+    ("seed-negative", _case_seed_negative, "argument --seed: expected an integer in 0 .. 2,147,483,647"),
+    ("seed-2^64", _case_seed_huge, "argument --seed: expected an integer in 0 .. 2,147,483,647"),
     ("time-duplicated", _case_time_duplicated, "field 't': strictly increasing time (duplicated at row 10: "
                                                "0.009 then 0.009 s)"),
     ("evaluate-out-is-the-estimates", _case_eval_out_is_estimates, "est.parquet is the --estimates"),
     ("estimate-out-inside-the-model", _case_estimate_out_in_model, "manifest.json lies inside the --model"),
     ("train-out-holds-the-freespace", _case_train_out_holds_freespace, "fs holds the --freespace"),
     ("ingest-out-is-an-in-through-a-link", _case_ingest_out_is_in_through_a_link, "si_fs.parquet is the --in"),
-    ("known-force-1e308", _case_known_force_huge, "argument --known-force: expected three numbers FX,FY,FZ [N], "
-                                                  "each within ±1000 N"),
+    ("known-force-1e308", _case_known_force_huge, "argument --known-force: expected three numbers FX,FY,FZ, each a "
+                                                  "number in [-1000, 1000] N"),
     ("npy-claims-1e12-rows", _case_npy_claims_huge, "torques.npy: field 'vector_search/torques.npy': a NumPy "
                                                     "array file whose header matches its size (shape (1000000000000"),
     ("faiss-claims-2^28-vectors", _case_faiss_claims_huge, "index.faiss: field 'vector_search/index.faiss': a FAISS "
                                                            "index whose header matches its size (it claims 268435456"),
     ("faiss-codes-2^40", _case_faiss_codes_huge, "index.faiss: field 'vector_search/index.faiss': a flat FAISS index "
                                                  "of"),
-    ("model-hidden-12000", _case_hidden_huge, "joint1.pt: field 'joint1.pt': a state_dict of JointLSTM(hidden=12000, "
-                                              "head=4) (the checkpoint holds hidden=8, head=4)"),
+    ("model-hidden-12000", _case_hidden_huge, "config.json: field 'hp': the hyper-parameters forceest wrote "
+                                              "(lstm.hidden: expected an integer in 1 .. 2,048, got 12000)"),
+    ("model-hidden-other", _case_hidden_other, "joint1.pt: field 'joint1.pt': a state_dict of JointLSTM(hidden=2000, "
+                                               "head=4) (the checkpoint holds hidden=8, head=4)"),
     ("manifest-nested-deep", _case_manifest_deep, "manifest.json: field 'manifest': JSON nested at most 64 levels"),
     ("config-nested-deep", _case_config_deep, "bias/config.json: field 'config.json': JSON nested at most 64"),
     ("meta-nested-deep", _case_meta_deep, "si_ct.parquet: field 'meta': JSON nested at most 64 levels"),
@@ -887,10 +895,10 @@ CASES = [
     ("qd-spike-train", _case_qd_spike_train, "si_fs.parquet: field 'qd2': joint velocities no PSM exceeds"),
     ("qd-spike-estimate", _case_qd_spike_estimate, "si_ct.parquet: field 'qd2': joint velocities no PSM exceeds"),
     ("params-filter.k-1e7", _case_params_k_huge, "bad.yaml: filter.k: expected at most the longest episode"),
-    ("params-inf", _case_params_inf, "bad.yaml: forces.damping: expected a finite number, got inf"),
-    ("params-hidden-2^70", _case_params_hidden_huge, "bad.yaml: lstm.hidden: expected an integer of at most "
-                                                     "2,147,483,647 in size"),
-    ("params-seed-2^64", _case_params_seed_huge, "bad.yaml: seed: expected an integer of at most 2,147,483,647"),
+    ("params-inf", _case_params_inf, "bad.yaml: forces.damping: expected a number ≥ 0, got inf"),
+    ("params-hidden-2^70", _case_params_hidden_huge, "bad.yaml: lstm.hidden: expected an integer in 1 .. 2,048, "
+                                                     "got 1180591620717411303424"),
+    ("params-seed-2^64", _case_params_seed_huge, "bad.yaml: seed: expected an integer in 0 .. 2,147,483,647, got"),
     ("train-100-Hz-file", _case_train_slower_than_params, "slow.parquet: field 'rate_hz': at least data.rate_hz = "
                                                           "200 Hz, the estimators' rate (this is 100 Hz"),
     ("tau-zero-ingest", _case_tau_zero_ingest, "lab.csv: field 'tau4': a measured joint effort (this column is 0 in "
@@ -901,7 +909,7 @@ CASES = [
     ("hole-ingest", _case_hole_ingest, "si_fs.parquet: field 't': samples without a hole inside an episode"),
     ("out-is-a-fifo", _case_out_is_a_fifo, "pipe: field 'out': a file path for --out (this is a device, FIFO or "
                                            "socket"),
-    ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a positive time shift in seconds (≤ 30)"),
+    ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a number in (0, 30] s, got '1e9'"),
 ]
 
 
@@ -913,35 +921,15 @@ def _listing(folder: Path) -> set[str]:
 def test_bad_input_exits_2_with_one_line_and_leaves_nothing(ctx, capsys, make, named):
     argv = make(ctx)
     before = _listing(ctx)
-    with pytest.raises(SystemExit) if _argparse_case(argv) else _nullcontext() as exc_info:
-        code = main(argv)
-    if exc_info is not None and hasattr(exc_info, "value"):
-        code = exc_info.value.code
+    code = main(argv)
     err = capsys.readouterr().err
     assert code == 2, err
     assert named in err, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    if not _argparse_case(argv):
-        assert len(lines) == 1 and lines[0].startswith(f"forceest {argv[0]}: error: "), err
+    lines = [ln for ln in err.splitlines() if ln.strip()]  # argparse's own refusals too: no usage block
+    assert len(lines) == 1 and lines[0].startswith(f"forceest {argv[0]}: error: "), err
     assert "Traceback" not in err and "np.float64" not in err
     after = _listing(ctx)
     assert after == before, f"left behind: {sorted(after - before)}; removed: {sorted(before - after)}"
-
-
-def _argparse_case(argv) -> bool:
-    """Arguments argparse itself rejects (its usage line, then one error line)."""
-    text = " ".join(argv)
-    return any(s in text for s in ("--duration nan", "--k 0", "--epochs 0", "--rate 1e-9", "--seed -1",
-                                   f"--seed {2**64}",
-                                   "--known-force 1e308", "--max-lag 1e9"))
-
-
-class _nullcontext:
-    def __enter__(self):
-        return None
-
-    def __exit__(self, *exc):
-        return False
 
 
 def test_every_case_written_is_in_the_catalogue_once():

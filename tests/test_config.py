@@ -51,17 +51,17 @@ def test_committed_params_files_load():
     ("data: {source: files, reference: {ecm: a.csv}}", "data.reference"),
     # issue 40, family 4: what passed the checker and failed later (a C++ overflow, an endless run)
     ("robots: []", "robots: expected at least one arm"),
-    ("sim: {freespace_s: .inf}", "sim.freespace_s: expected a finite number"),
-    ("forces: {cond_threshold: .inf}", "forces.cond_threshold: expected a finite number"),
-    ("baselines: {bias_noise_multiple: .inf}", "baselines.bias_noise_multiple: expected a finite number"),
-    ("seed: 18446744073709551616", "seed: expected an integer of at most"),
-    ("lstm: {hidden: 1180591620717411303424}", "lstm.hidden: expected an integer of at most"),
+    ("sim: {freespace_s: .inf}", "sim.freespace_s: expected a number in (0, 100000) s, got inf"),
+    ("forces: {cond_threshold: .inf}", "forces.cond_threshold: expected a number ≥ 1, got inf"),
+    ("baselines: {bias_noise_multiple: .inf}", "baselines.bias_noise_multiple: expected a number > 0, got inf"),
+    ("seed: 18446744073709551616", "seed: expected an integer in 0 .. 2,147,483,647, got 18446744073709551616"),
+    ("lstm: {hidden: 1180591620717411303424}", "lstm.hidden: expected an integer in 1 .. 2,048, got"),
     ("data: {window: .inf}", "data.window: expected int, got inf"),
 ])
 def test_bad_values_name_the_key(tmp_path, text, key):
     path = tmp_path / "params.yaml"
     path.write_text(text)
-    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+    with pytest.raises(ConfigError, match=re.escape(key)):
         load_params(path)
 
 
@@ -231,3 +231,26 @@ def test_every_documented_way_of_writing_a_labs_params_passes_the_checker_and_dv
                 assert _resolves(params, key), f"{variant}: stage {name} declares param {key}, missing"
         for key in re.findall(r"\$\{([\w.]+)\}", str(st.get("cmd", ""))):
             assert key == "item" or _resolves(params, key), f"{variant}: stage {name}'s command uses ${{{key}}}"
+
+
+def test_config_check_that_cannot_write_its_stamp_says_so_in_one_line(tmp_path, capsys, monkeypatch):
+    """Issue 40, family 6: a FIFO or device as --stamp is refused (a write would replace it with a file), and a
+    write that fails (a full disk, a read-only folder) is one line naming the file, not a traceback."""
+    import errno
+    import os
+
+    from forceest import config, io
+
+    os.mkfifo(tmp_path / "pipe")
+    assert config.main(["check", "params.yaml", "--stamp", str(tmp_path / "pipe")]) == 2
+    err = capsys.readouterr().err
+    assert "pipe: field 'out': a file path (this is a device, FIFO or socket" in err and len(err.splitlines()) == 1
+    assert (tmp_path / "pipe").is_fifo()
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(io, "write_text", full)
+    assert config.main(["check", "params.yaml", "--stamp", str(tmp_path / "ok")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"params: {tmp_path / 'ok'}: cannot write it (No space left on device)\n"

@@ -258,5 +258,5 @@ def test_what_a_stranger_tried_is_refused_before_anything_is_written(lab, tmp_pa
     assert r.returncode == 2 and "mapping.q2" in r.stderr and "already mapped to 'q1'" in r.stderr
     r = inproc("ingest", "--format", "csv", "--robot", "classic", "--no-header", "--rate", "0", "--mapping",
                tmp_path / "dup.yaml", "--in", lab / "run_a.csv", "--out", tmp_path / "x.parquet", ok=False)
-    assert r.returncode == 2 and "sampling rate in Hz" in r.stderr
+    assert r.returncode == 2 and "argument --rate: expected a number in [1, 100000] Hz" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dup.yaml", "notes"]

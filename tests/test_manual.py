@@ -33,8 +33,7 @@ def test_every_subcommand_has_its_section_an_example_that_parses_and_its_options
 
 @pytest.mark.parametrize("command", [None, *COMMANDS])
 def test_every_help_ends_with_the_book_page_that_explains_it(command, capsys):
-    with pytest.raises(SystemExit):
-        cli.main([command, "--help"] if command else ["--help"])
+    assert cli.main([command, "--help"] if command else ["--help"]) == 0
     out = capsys.readouterr().out
     last = " ".join(out.strip().splitlines()[-2:])
     assert cli.MANUAL + (f"#forceest-{command}" if command else "") in last.replace("\n", " "), last

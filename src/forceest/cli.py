@@ -32,8 +32,16 @@ class _Help(argparse.HelpFormatter):
                              break_long_words=False, break_on_hyphens=False)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a bad argument is one line (no usage block), its text shown inert, exit status 2."""
+
+    def error(self, message: str):
+        text = " ".join(message.split())
+        self.exit(2, visible(f"{self.prog}: error: {text} (see '{self.prog} --help')") + "\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="forceest", epilog=manual_line(),
+    parser = _Parser(prog="forceest", epilog=manual_line(),
                                      description="Sensorless tip-force estimation on dVRK PSM arms (Classic, Si): "
                                      "simulate or ingest recordings, train the estimators, estimate, evaluate.",
                                      formatter_class=_Help)
@@ -50,7 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     from forceest.errors import RecordingError
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a bad argument (2, one line): a status, as every other refusal
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args) or 0)
     except (RecordingError, ConfigError, ValueError, OSError) as exc:

@@ -15,6 +15,7 @@ import numpy as np
 
 from forceest import jsonio
 from forceest.errors import RecordingError
+from forceest.ranges import RULES
 
 #: the streams a rosbag ``--topic`` may rename
 TOPIC_KEYS = ("joints", "jacobian", "wrench")
@@ -22,63 +23,50 @@ TOPIC_KEYS = ("joints", "jacobian", "wrench")
 
 # --- argparse types ----------------------------------------------------------------------------
 
-def positive_number(what: str, upper: float = np.inf, lower: float = 0.0):
-    """An argparse type: a finite number in (0, upper] (and ≥ ``lower`` when given), the message naming ``what``."""
-    def parse(text: str) -> float:
+def ranged(key: str):
+    """An argparse type for a value of the one range table (:data:`forceest.ranges.RULES`): the same bounds and
+    words as the params checker and the constructors give that key."""
+    rule = RULES[key]
+
+    def parse(text: str):
         try:
-            value = float(text)
+            value = int(text) if rule.kind is int else float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if not np.isfinite(value) or not 0 < value <= upper or value < lower:
-            bound = f" in {lower:g} .. {upper:g}" if lower > 0 else (f" (≤ {upper:g})" if np.isfinite(upper) else "")
-            raise argparse.ArgumentTypeError(f"expected a positive {what.removeprefix('a ')}{bound}, got {text!r}")
+            value = None
+        if value is None or not rule.holds(value):
+            raise argparse.ArgumentTypeError(f"expected {rule.expected()}, got {text[:40]!r}")
         return value
 
+    parse.__name__ = key  # argparse names the type in its own messages
     return parse
 
 
 #: a positive duration [s]
-seconds = positive_number("a number of seconds")
+seconds = ranged("simulate.duration")
 #: the largest time shift `evaluate --mode reference` searches [s]: each shift costs a pass over the overlap
-max_lag = positive_number("a time shift in seconds", upper=30.0)
-#: a sampling rate [Hz], 1 Hz .. 100 kHz (a dVRK arm streams at 100 Hz .. a few kHz)
-rate = positive_number("a sampling rate in Hz", upper=100_000, lower=1.0)
+max_lag = ranged("evaluate.max_lag")
+#: a sampling rate [Hz] (a dVRK arm streams at 100 Hz .. a few kHz)
+rate = ranged("ingest.rate")
+#: a random seed: the params' ``seed``
+seed = ranged("seed")
+#: the LSTM's epochs: the params' ``lstm.epochs``
+epochs = ranged("lstm.epochs")
+#: the SMA's window: the params' ``filter.k``
+window_k = ranged("filter.k")
 
 
-def seed(text: str) -> int:
-    """An argparse type: a whole number 0 .. 2**31 - 1 (a random seed; the params checker's bound for ``seed``)."""
-    from forceest.config import MAX_INT
-
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= MAX_INT:
-        raise argparse.ArgumentTypeError(f"expected a random seed, a whole number 0 .. {MAX_INT}, got {text[:40]!r}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    """An argparse type: a whole number ≥ 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
-    return value
-
-
-def numbers(count: int, what: str, bound: float = np.inf):
-    """An argparse type: ``count`` finite numbers (each within ±``bound``) separated by commas or spaces, else one
-    clear line."""
+def numbers(count: int, what: str, key: str | None = None):
+    """An argparse type: ``count`` finite numbers (each allowed by the range table's ``key``, when given) separated
+    by commas or spaces, else one clear line."""
     def parse(text: str) -> tuple[float, ...]:
         try:
             values = tuple(float(x) for x in text.replace(",", " ").split())
         except ValueError:
             values = ()
-        if len(values) != count or not np.isfinite(values).all() or (np.abs(values) > bound).any():
-            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        if len(values) != count or not np.isfinite(values).all() or (key and not all(map(RULES[key].holds,
+                                                                                          values))):
+            bound = f", each {RULES[key].expected()}" if key else ""
+            raise argparse.ArgumentTypeError(f"expected {what}{bound}, got {text[:80]!r}")
         return values
 
     return parse
@@ -86,8 +74,8 @@ def numbers(count: int, what: str, bound: float = np.inf):
 
 #: a joint configuration q1..q6
 six_numbers = numbers(6, "six finite numbers (q1..q6)")
-#: a force FX,FY,FZ [N]: a tip load a PSM can bear (an ATI Gamma reads ±130 N in x, y and ±400 N in z)
-force3 = numbers(3, "three numbers FX,FY,FZ [N], each within ±1000 N", bound=1000.0)
+#: a force FX,FY,FZ [N]: a tip load a PSM can bear
+force3 = numbers(3, "three numbers FX,FY,FZ", key="evaluate.known_force")
 
 
 def delimiter(text: str) -> str:
@@ -316,39 +304,14 @@ def eval_paths(estimates: str, mode: str, out: str | None = None) -> tuple[Path,
     return csv_path, json_path
 
 
-#: a step inside one episode this many times its median (and over 0.5 s) is a hole, not jitter or a dropped message
-GAP_STEPS = 10
-
-
-def check_recording(rec, path, command: str) -> None:
-    """What a recording's schema allows but no arm records (issue 40, family 3), before a command uses it: a joint's
-    effort 0 in every row, or a hole in time inside an episode (resampling would fill it with invented rows), are
-    refused naming the file, field and row; a joint that never moves in free space (what the estimators learn
-    from: a contact recording may hold the wrist still) is a named warning on stderr."""
+def check_recording(rec, path, command: str, kind: str | None = None) -> None:
+    """What a recording's schema allows but no arm records, before a command uses it
+    (:func:`forceest.data.plausible.check`): refused naming the file, field and row, or a named warning on stderr.
+    ``kind``: what the command takes it for ('freespace' for train; None: the recording's own)."""
     import sys
 
-    import numpy as np
-
-    from forceest.data import schema as S
+    from forceest.data import plausible
     from forceest.errors import visible
 
-    f = rec.frame
-    for col in S.TAU:
-        if not f[col].to_numpy().any():
-            raise RecordingError(path, col, "a measured joint effort (this column is 0 in every row: was it recorded?)")
-    t, ep = f["t"].to_numpy(), f["episode"].to_numpy()
-    step = np.diff(t)
-    inside = ep[1:] == ep[:-1]
-    if inside.any():
-        median = float(np.median(step[inside]))
-        holes = np.flatnonzero(inside & (step > max(GAP_STEPS * median, 0.5)))
-        if holes.size:
-            r = int(holes[0])
-            raise RecordingError(path, "t", f"samples without a hole inside an episode (episode {ep[r]}: "
-                                 f"{step[r]:.3g} s between rows {r} and {r + 1}, the median step is {median:.3g} s; "
-                                 "resampling would "
-                                 "invent the rows between: give the part after it its own episode number)")
-    for col in S.Q if rec.meta.get("kind") == "freespace" or command == "train" else ():
-        if f[col].nunique() == 1:
-            print(visible(f"forceest {command}: warning: {path}: field {col!r}: a joint that moves (it is "
-                          f"{f[col].iat[0]:.6g} in every row: its estimators learn nothing about it)"), file=sys.stderr)
+    for warning in plausible.check(rec, path, kind or ("freespace" if command == "train" else None)):
+        print(visible(f"forceest {command}: warning: {warning}"), file=sys.stderr)

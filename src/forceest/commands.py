@@ -356,7 +356,7 @@ def _add_train(sub) -> None:
                    help="canonical free-space .parquet file(s); each one or more episodes")
     p.add_argument("--out", required=True, help="model folder")
     p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
-    p.add_argument("--epochs", type=A.positive_int, default=None, help="LSTM epochs (default lstm.epochs)")
+    p.add_argument("--epochs", type=A.epochs, default=None, help="LSTM epochs (default lstm.epochs)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--quiet", action="store_true", help="no progress lines while fitting")
     p.set_defaults(func=cmd_train)
@@ -368,7 +368,7 @@ def _add_estimate(sub) -> None:
     p.add_argument("--recording", required=True, help="canonical .parquet recording (ingest's output)")
     p.add_argument("--out", required=True, help="output .parquet")
     p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
-    p.add_argument("--k", type=A.positive_int, default=None, help="SMA window (default filter.k)")
+    p.add_argument("--k", type=A.window_k, default=None, help="SMA window (default filter.k)")
     p.add_argument("--methods", default=None, help="comma-separated subset of the model's methods "
                    "(default: all; a model without the paper's four is refused unless a subset is named)")
     p.add_argument("--torques", action="store_true", help="also write τ̂ of every method per joint and the "

@@ -12,6 +12,7 @@ from typing import Any, get_type_hints
 from forceest import world as _world
 from forceest.errors import visible
 from forceest.io import short
+from forceest.ranges import MAX_INT, RULES
 from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
     CurveParams,
     FactorialParams,
@@ -167,10 +168,6 @@ def _build(cls, values: Any, where: str, path: str):
     return cls(**kwargs)
 
 
-#: the largest integer any parameter takes (a C int: torch, FAISS and NumPy's seeds take one)
-MAX_INT = 2**31 - 1
-
-
 def _check(hint, value, key: str, path: str):
     text = str(hint)
     if hint is bool:
@@ -191,6 +188,8 @@ def _check(hint, value, key: str, path: str):
     if not ok:
         raise ConfigError(f"{path}: {key}: expected {getattr(hint, '__name__', text.replace('typing.', ''))}, got "
                           f"{short(value)}")
+    if key in RULES:  # the one range table says what it allows, in its words (validate, _validate_ranges)
+        return value
     if hint is float and not math.isfinite(value):  # .inf / .nan: no duration, rate or threshold is infinite
         raise ConfigError(f"{path}: {key}: expected a finite number, got {short(value)}")
     if hint is int and not abs(value) <= MAX_INT:  # 2**64 as a seed or 2**70 as a size overflowed in C++, later
@@ -204,8 +203,29 @@ def _checker(path: str):
     return bad
 
 
+_ABSENT = object()
+
+
+def _dotted(p: Params, key: str):
+    """The value of a dotted key, or _ABSENT where params.yaml has no such key (a rule of the CLI or a constructor)."""
+    node = p
+    for part in key.split("."):
+        if not dataclasses.is_dataclass(node) or part not in {f.name for f in dataclasses.fields(node)}:
+            return _ABSENT
+        node = getattr(node, part)
+    return node
+
+
+def _validate_ranges(p: Params, bad) -> None:
+    """Every key of the one range table (forceest.ranges.RULES) that params.yaml holds."""
+    for key, rule in RULES.items():
+        value = _dotted(p, key)
+        if value is not _ABSENT and not rule.holds(value):
+            bad(key, rule.expected(), value)
+
+
 def _validate_run(p: Params, bad) -> None:
-    """seed, robots, sim.*, data.*"""
+    """robots, data.* (what a single value's range cannot say)"""
     from forceest.names import ROBOTS, is_robot_name
 
     if not p.robots:
@@ -215,22 +235,6 @@ def _validate_run(p: Params, bad) -> None:
             bad("robots", f"a list of arms: {ROBOTS}, or units of one kind named kind_label (si_a, si_b)", p.robots)
     if len(set(p.robots)) != len(p.robots):
         bad("robots", "each arm once", p.robots)
-    for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s", "ablation_s"):
-        if not getattr(p.sim, key) > 0:
-            bad(f"sim.{key}", "a positive duration in seconds", getattr(p.sim, key))
-    if p.data.source not in ("sim", "files"):
-        bad("data.source", "'sim' or 'files'", p.data.source)
-    if not (0 < p.data.val_frac < 0.5 and 0 < p.data.test_frac < 0.5):
-        bad("data.val_frac / data.test_frac", "fractions in (0, 0.5)", (p.data.val_frac, p.data.test_frac))
-    if not 0 < p.data.rate_hz <= 1000:
-        bad("data.rate_hz", "a rate in (0, 1000] Hz", p.data.rate_hz)
-    if p.seed < 0:
-        bad("seed", "an integer ≥ 0", p.seed)
-    for key in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s", "ablation_s"):
-        if not getattr(p.sim, key) < 1e5:
-            bad(f"sim.{key}", "a duration below 1e5 s (about 200 GB of simulated data)", getattr(p.sim, key))
-    if p.data.window < 1:
-        bad("data.window", "a window of at least 1 sample", p.data.window)
     for kind in ("freespace", "contact", "reference", "known_force"):
         for robot in getattr(p.data, kind):
             if not is_robot_name(robot):
@@ -246,45 +250,11 @@ def _validate_run(p: Params, bad) -> None:
             bad(f"data.known_force.{robot}", "[Fx, Fy, Fz]: three finite numbers, base frame [N]", f)
 
 
-def _validate_methods(p: Params, bad) -> None:
-    """lstm.*, baselines.*, model_based.*, forces.*, filter.*"""
-    for key in ("hidden", "head", "epochs", "batch", "val_every", "patience", "threads"):
-        if getattr(p.lstm, key) < 1:
-            bad(f"lstm.{key}", "a positive integer", getattr(p.lstm, key))
-    if p.lstm.plateau_patience < 0:
-        bad("lstm.plateau_patience", "an integer ≥ 0", p.lstm.plateau_patience)
-    if p.lstm.precision not in ("fp32", "bf16"):
-        bad("lstm.precision", "'fp32' or 'bf16'", p.lstm.precision)
-    if not (0 < p.lstm.lr < 1):
-        bad("lstm.lr", "a learning rate in (0, 1)", p.lstm.lr)
-    if p.baselines.vs_index not in ("flat", "ivf"):
-        bad("baselines.vs_index", "'flat' or 'ivf'", p.baselines.vs_index)
-    for key in ("vs_k", "vs_nlist", "vs_nprobe"):
-        if getattr(p.baselines, key) < 1:
-            bad(f"baselines.{key}", "an integer ≥ 1 (vs_k is also checked against the table size when fitted)",
-                getattr(p.baselines, key))
-    if p.baselines.bias_velocity_threshold < 0 or not p.baselines.bias_noise_multiple > 0:
-        bad("baselines.bias_velocity_threshold / bias_noise_multiple", "a threshold ≥ 0 and a multiple > 0",
-            (p.baselines.bias_velocity_threshold, p.baselines.bias_noise_multiple))
-    mb = p.model_based
-    if not (mb.coulomb_velocity > 0 and mb.accel_cutoff_hz > 0 and mb.hybrid_epochs >= 1):
-        bad("model_based.coulomb_velocity / accel_cutoff_hz / hybrid_epochs", "positive values",
-            (mb.coulomb_velocity, mb.accel_cutoff_hz, mb.hybrid_epochs))
-    if not p.forces.damping >= 0:
-        bad("forces.damping", "a damping λ² ≥ 0", p.forces.damping)
-    if not p.forces.cond_threshold >= 1:
-        bad("forces.cond_threshold", "a condition number ≥ 1", p.forces.cond_threshold)
-    if p.forces.frame not in ("sensor", "base"):
-        bad("forces.frame", "'sensor' or 'base'", p.forces.frame)
-    if p.filter.k < 1:
-        bad("filter.k", "a window of at least 1 sample", p.filter.k)
-
-
 def validate(p: Params, path: str = "params.yaml") -> Params:
     """Range checks that types alone cannot express: the run and its data, the methods, the studies."""
     bad = _checker(path)
+    _validate_ranges(p, bad)
     _validate_run(p, bad)
-    _validate_methods(p, bad)
     validate_studies(p, bad)
     validate_curve(p, bad)
     validate_replicates(p, bad)
@@ -371,10 +341,18 @@ def main(argv: list[str] | None = None) -> int:
         print(visible(f"params: {args.path}: {compute.BF16_REFUSED}"), file=sys.stderr)
         return 2
 
-    if args.stamp is not None:
-        io.write_text(args.stamp, "params.yaml: every key known, typed and in range\n")
-    if args.pipeline is not None:
-        io.write_text(args.pipeline, Path("dvc.yaml").read_text())
+    for out, text in ((args.stamp, "params.yaml: every key known, typed and in range\n"),
+                      (args.pipeline, None)):
+        if out is None:
+            continue
+        try:
+            io.write_text(out, Path("dvc.yaml").read_text() if text is None else text)
+        except OSError as exc:  # a read-only folder, a full disk: one line naming the file, no traceback
+            print(visible(f"params: {exc.filename or out}: cannot write it ({exc.strerror or exc})"), file=sys.stderr)
+            return 2
+        except ValueError as exc:  # io's own refusal (a device, a missing folder), which names the file
+            print(visible(f"params: {exc}"), file=sys.stderr)
+            return 2
     return 0
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from forceest import ranges
 from forceest.data.schema import episode_segments
 
 
@@ -13,8 +14,7 @@ def sma(x: np.ndarray, k: int = 30, episodes: np.ndarray | None = None) -> np.nd
     Never reaches across an episode boundary; the first k−1 samples of an episode average
     what is available. Works along axis 0 of (n,) or (n, m) arrays.
     """
-    if k < 1:
-        raise ValueError(f"filter.k: expected a window of at least 1 sample, got {k}")
+    k = ranges.check("filter.k", k)
     x = np.asarray(x, dtype=float)
     eps = np.zeros(len(x), dtype=np.int64) if episodes is None else np.asarray(episodes)
     out = np.empty_like(x)
@@ -39,6 +39,7 @@ class StreamingSMA:
     """The same filter one sample at a time (a ring buffer); matches :func:`sma`."""
 
     def __init__(self, k: int, dim: int):
+        k = ranges.check("filter.k", k)
         self.k, self.buf, self.n, self.sum = k, np.zeros((k, dim)), 0, np.zeros(dim)
 
     def step(self, x: np.ndarray) -> np.ndarray:

@@ -69,6 +69,9 @@ def _check_target(path: Path, folder: bool) -> None:
         raise RecordingError(path, "out", "a folder path, not an existing file")
     if not folder and path.is_dir():
         raise RecordingError(path, "out", "a file path, not a folder")
+    if path.exists() and not (path.is_file() or path.is_dir()):  # a rename would put a file in its place
+        raise RecordingError(path, "out", "a file path (this is a device, FIFO or socket, which writing would replace "
+                             "with a file)")
     if not os.access(path.parent, os.W_OK):
         raise RecordingError(path, "out", f"a writable folder ({path.parent} is not writable)")
 

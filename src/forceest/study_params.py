@@ -161,13 +161,34 @@ def validate_studies(p, bad) -> None:
             "and below 1e5 s", tp.freespace_s)
 
 
+def curve_size_splits(p, minutes: float) -> bool:
+    """Whether the curve stage can split ``minutes`` of free space (analysis.curve.one_size): the cut points of
+    ``preprocess.split`` (which this layer may not import; tests/test_ranges.py holds the two to the same answer, size
+    by size) on as many rows, in the simulator's episodes (one episode for a lab's files), leave a validation and a
+    test split once the cuts snap to whole LSTM windows."""
+    import numpy as np
+
+    n, window = int(round(60.0 * minutes * p.data.rate_hz)), p.data.window  # analysis.transfer.first_seconds
+    if n < 3 * window:
+        return False
+    per_episode = max(int(round(p.sim.episode_s * p.data.rate_hz)), 1) if p.data.source == "sim" else n
+    cuts = []
+    for frac in np.cumsum(p.data.split_fractions)[:-1]:
+        i = int(round(frac * n))
+        back = (i % per_episode) % window  # the sample's index within its episode, to the window before it
+        i = i - back if back < window / 2 or i - back + window > n else i - back + window
+        cuts.append(int(np.clip(i, 1, n - 1)))
+    return cuts[0] < cuts[1] < n
+
+
 def validate_curve(p, bad) -> None:
     """curve.*"""
     cp, lp = p.curve, p.lstm
     window_s = p.data.window / p.data.rate_hz
-    if not positive_levels(cp.minutes, 1e4) or 60 * min(cp.minutes) < 3 * window_s:
-        bad("curve.minutes", f"a non-empty list of sizes below 1e4 min, each at least 3 LSTM windows "
-            f"({3 * window_s:g} s) to split into train / val / test", cp.minutes)
+    if not positive_levels(cp.minutes, 1e4) or not all(map(lambda m: curve_size_splits(p, m), cp.minutes)):
+        bad("curve.minutes", f"a non-empty list of sizes below 1e4 min, each large enough that its validation and "
+            f"test fractions ({p.data.val_frac:g}, {p.data.test_frac:g}) hold whole LSTM windows ({window_s:g} s) "
+            "once the cuts snap to them", cp.minutes)
     if not 1 <= cp.replicates <= 100:
         bad("curve.replicates", "a count in [1, 100]", cp.replicates)
     if (not cp.epochs or not all(isinstance(e, int) and not isinstance(e, bool) and e >= 1 for e in cp.epochs)

@@ -381,7 +381,10 @@ class PaperChapters:
         return _md(pd.DataFrame(rows), floatfmt=".4g")
 
     def config_docs(self) -> str:
-        rows = [{"key": f"{prefix}.{key}", "value": _short(getattr(getattr(self.params, prefix), key)), "meaning": doc}
+        from forceest.ranges import RULES
+
+        rows = [{"key": f"{prefix}.{key}", "value": _short(getattr(getattr(self.params, prefix), key)), "meaning": doc,
+                 "allowed": RULES[f"{prefix}.{key}"].expected() if f"{prefix}.{key}" in RULES else ""}
                 for prefix, cls in PARAM_SECTIONS for key, _default, doc in field_docs(cls)]
         return _md(pd.DataFrame(rows))
 

@@ -8,8 +8,12 @@ list of them (the episodes of one recording). What each entry names is kept in t
 
 from __future__ import annotations
 
+import sys
+
 from forceest.config import Params
+from forceest.data import plausible
 from forceest.data import schema as S
+from forceest.errors import visible
 from forceest.names import kind as arm_kind
 
 #: the recordings a lab lists per robot: free space (required), contact (required), the unloaded reference run
@@ -44,4 +48,6 @@ def read_entry(params: Params, kind: str, robot: str) -> S.Recording | None:
     rec = concat_episodes(recs, paths)  # several free-space files: the episodes of one recording
     rec.meta["kind"] = kind
     rec.meta.setdefault("origin", str(paths[0]))  # a Parquet file keeps no path of its own: the page names it
+    for warning in plausible.check(rec, ", ".join(map(str, paths)), kind):  # what the CLI's routes check too
+        print(visible(f"data.{kind}.{robot}: warning: {warning}"), file=sys.stderr)
     return rec

@@ -24,20 +24,27 @@ from typing import ClassVar
 
 import numpy as np
 
-from forceest import jsonio
+from forceest import jsonio, ranges
 from forceest.data.schema import Recording
 from forceest.errors import ModelError, NotFittedError
+from forceest.ranges import RULES
 
 
 def check_int(key: str, value, low: int = 1) -> int:
-    """An integer ≥ ``low`` (named by its params key), else ValueError."""
+    """An integer that the one range table (:data:`forceest.ranges.RULES`) allows for its params key, or, for a
+    run-time argument the table does not hold, an integer ≥ ``low``; else ValueError naming the key."""
+    if key in RULES:
+        return ranges.check(key, value)
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ValueError(f"{key}: expected an integer ≥ {low}, got {value!r}")
     return int(value)
 
 
 def check_float(key: str, value, low: float = 0.0, strict: bool = True) -> float:
-    """A finite number > ``low`` (≥ when not strict), else ValueError."""
+    """A number that the range table allows for its params key, or, for a key it does not hold, a finite number
+    > ``low`` (≥ when not strict); else ValueError naming the key."""
+    if key in RULES:
+        return ranges.check(key, value)
     ok = isinstance(value, (int, float, np.floating)) and not isinstance(value, bool) and np.isfinite(value)
     if not ok or (value <= low if strict else value < low):
         raise ValueError(f"{key}: expected a number {'>' if strict else '≥'} {low:g}, got {value!r}")

@@ -1,0 +1,168 @@
+"""What a recording's schema allows but no arm records (issue 40, family 3), checked on every route a recording
+takes into the estimators: the CLI's ingest, train and estimate, and the pipeline's data stage for a lab's files
+(``data.source: files``). :func:`forceest.data.schema.validate` checks each value (types, limits, speeds, the rate);
+this module checks how the values hang together.
+
+Refused (a :class:`~forceest.errors.RecordingError` naming the file, field and row), because no estimate from such a
+file means what it says: a joint effort 0 in every row; a hole in time inside an episode (resampling would invent
+the rows between); a rate that changes inside an episode (resampling takes one rate); joint velocities that do not
+integrate to the positions' change (another unit, another joint's, reversed in sign or time, or not recorded); a
+free-space recording whose simulated truth or F/T sensor says the tip touched something.
+
+A named warning (the data are only implausible, a real arm may record them): a joint that never moves in free space
+(its estimators learn nothing about it), and efforts far below the friction a moving PSM joint must overcome (mN·m
+for N·m?).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from forceest.data import schema as S
+from forceest.errors import RecordingError
+
+#: a step inside one episode this many times its median (and over 0.5 s) is a hole, not jitter or a dropped message
+GAP_STEPS = 10
+#: steps per block when looking for a change of rate: a block's median step is robust to jitter and dropped messages
+RATE_BLOCK = 50
+#: a block whose median step differs from the recording's by this factor either way is at another rate
+RATE_FACTOR = 1.5
+#: the blocks velocities are integrated over [s], and how far the integral of q̇ may sit from the change of q
+VELOCITY_BLOCK_S = 1.0
+VELOCITY_SLOPE = (0.5, 2.0)
+#: a joint "moves" when the RMS of its change over those blocks exceeds this [rad | m]
+MOVES = 1e-3
+#: efforts below this fraction of the arm's Coulomb friction in every one of joints 1-3 while they move: a unit slip
+EFFORT_FLOOR = 0.02
+#: a free-space recording's F/T sensor reading more than this RMS [N] over the recording: the tip is touching
+FREESPACE_FORCE_RMS = 5.0
+
+
+def check(rec: S.Recording, path, kind: str | None) -> list[str]:
+    """Refuse what no arm records; return the named warnings (the caller shows them). ``kind``: 'freespace',
+    'contact' or None (unknown: the recording's own ``meta.kind``)."""
+    kind = kind or rec.meta.get("kind")
+    _efforts_recorded(rec, path)
+    _no_holes(rec, path)
+    _one_rate(rec, path)
+    _velocities_match(rec, path)
+    if kind == "freespace":
+        _free_of_contact(rec, path)
+    warnings = []
+    if kind == "freespace":
+        warnings += [f"{path}: field {col!r}: a joint that moves (it is {rec.frame[col].iat[0]:.6g} in every row: "
+                     "its estimators learn nothing about it)" for col in S.Q if rec.frame[col].nunique() == 1]
+    warnings += _effort_scale(rec, path)
+    return warnings
+
+
+def _efforts_recorded(rec: S.Recording, path) -> None:
+    for col in S.TAU:
+        if not rec.frame[col].to_numpy().any():
+            raise RecordingError(path, col, "a measured joint effort (this column is 0 in every row: was it recorded?)")
+
+
+def _episodes(rec: S.Recording):
+    """(first row, rows) of each episode."""
+    ep = rec.frame["episode"].to_numpy()
+    starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]])
+    return zip(starts, np.diff(np.r_[starts, len(ep)]), strict=True)
+
+
+def _inside_steps(rec: S.Recording) -> tuple[np.ndarray, np.ndarray, float]:
+    t, ep = rec.frame["t"].to_numpy(), rec.frame["episode"].to_numpy()
+    step, inside = np.diff(t), ep[1:] == ep[:-1]
+    return step, inside, float(np.median(step[inside])) if inside.any() else float("nan")
+
+
+def _no_holes(rec: S.Recording, path) -> None:
+    step, inside, median = _inside_steps(rec)
+    holes = np.flatnonzero(inside & (step > max(GAP_STEPS * median, 0.5))) if inside.any() else []
+    if len(holes):
+        r, ep = int(holes[0]), rec.frame["episode"].to_numpy()
+        raise RecordingError(path, "t", f"samples without a hole inside an episode (episode {ep[r]}: {step[r]:.3g} s "
+                             f"between rows {r} and {r + 1}, the median step is {median:.3g} s; resampling would "
+                             "invent the rows between: give the part after it its own episode number)")
+
+
+def _one_rate(rec: S.Recording, path) -> None:
+    step, inside, median = _inside_steps(rec)
+    t = rec.frame["t"].to_numpy()
+    for start, rows in _episodes(rec):
+        steps = np.diff(t[start:start + rows])
+        blocks = len(steps) // RATE_BLOCK
+        if blocks < 2:
+            continue
+        block = np.median(steps[: blocks * RATE_BLOCK].reshape(blocks, RATE_BLOCK), axis=1)
+        off = np.flatnonzero((block > RATE_FACTOR * median) | (block < median / RATE_FACTOR))
+        if off.size:
+            r = int(start + off[0] * RATE_BLOCK)
+            raise RecordingError(path, "t", f"one sampling rate inside an episode (the median step is {median:.3g} s, "
+                                 f"but {block[off[0]]:.3g} s from about row {r}: resampling takes one rate; give each "
+                                 "rate its own file or episode)")
+
+
+def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint: the RMS change of q over ~1 s blocks, and the slope of ∫q̇ dt on that change (1 when they agree)."""
+    f = rec.frame
+    t, q, qd = f["t"].to_numpy(), f[S.Q].to_numpy(float), f[S.QD].to_numpy(float)
+    dqs, iqs = [], []
+    for start, rows in _episodes(rec):
+        ts = t[start:start + rows]
+        if rows < 3:
+            continue
+        n = max(int(round(VELOCITY_BLOCK_S / max(np.median(np.diff(ts)), 1e-9))), 2)
+        edges = np.arange(start, start + rows, n)
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            seg = slice(a, b + 1)
+            dqs.append(q[b] - q[a])
+            iqs.append(np.trapezoid(qd[seg], t[seg], axis=0))
+    if not dqs:
+        return np.zeros(6), np.ones(6)
+    dq, iq = np.asarray(dqs), np.asarray(iqs)
+    power = (dq**2).sum(axis=0)
+    slope = np.where(power > 0, (dq * iq).sum(axis=0) / np.where(power > 0, power, 1.0), 1.0)
+    return np.sqrt(power / len(dq)), slope
+
+
+def _velocities_match(rec: S.Recording, path) -> None:
+    moves, slope = _velocity_slopes(rec)
+    lo, hi = VELOCITY_SLOPE
+    for j in range(6):
+        if moves[j] > MOVES and not lo <= slope[j] <= hi:
+            unit = "m" if j == 2 else "rad"
+            raise RecordingError(path, S.QD[j], f"joint velocities whose integral over {VELOCITY_BLOCK_S:g} s blocks "
+                                 f"matches the change of {S.Q[j]} (it is {slope[j]:.2g} × that change, while "
+                                 f"{S.Q[j]} moves {moves[j]:.3g} {unit} RMS a block: another unit, another joint's, "
+                                 "reversed, or not recorded?)")
+
+
+def _free_of_contact(rec: S.Recording, path) -> None:
+    f = rec.frame
+    truth = [c for c in S.GT_F if c in f.columns]
+    if truth and np.abs(f[truth].to_numpy(float)).max() > 0:
+        r = int(np.flatnonzero(np.abs(f[truth].to_numpy(float)).max(axis=1) > 0)[0])
+        raise RecordingError(path, truth[0], f"a free-space recording (its simulated tip force is not 0 from row {r}: "
+                             "a contact recording given as free space?)")
+    wrench = [c for c in S.WRENCH[:3] if c in f.columns]
+    if wrench:
+        rms = float(np.sqrt((f[wrench].to_numpy(float) ** 2).sum(axis=1).mean()))
+        if rms > FREESPACE_FORCE_RMS:
+            raise RecordingError(path, wrench[0], f"a free-space recording (its F/T sensor reads {rms:.3g} N RMS, "
+                                 f"above {FREESPACE_FORCE_RMS:g} N: a contact recording given as free space?)")
+
+
+def _effort_scale(rec: S.Recording, path) -> list[str]:
+    from forceest.robots.params import spec_for
+
+    robot = rec.meta.get("robot")
+    if robot not in S.ROBOTS:
+        return []
+    moves, _ = _velocity_slopes(rec)
+    coulomb = np.asarray(spec_for(robot).coulomb[:3])
+    rms = np.sqrt((rec.frame[S.TAU[:3]].to_numpy(float) ** 2).mean(axis=0))
+    if (moves[:3] > MOVES).all() and (rms < EFFORT_FLOOR * coulomb).all():
+        shown = ", ".join(f"{c} {v:.3g}" for c, v in zip(S.TAU[:3], rms, strict=True))
+        return [f"{path}: field {S.TAU[0]!r}: efforts a moving PSM exerts (RMS {shown} N·m | N, below "
+                f"{EFFORT_FLOOR:g} × the {robot}'s Coulomb friction in each joint: in mN·m, or scaled?)"]
+    return []
