@@ -22,6 +22,7 @@ stages:
     - src/forceest/ranges.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     outs:  # cached like every output, so that `dvc pull` restores them with the rest
     - results/params.ok
     - results/pipeline.yaml  # a copy of dvc.yaml, for the book's reproduce boxes
@@ -61,6 +62,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     params:
     - variant
     - world
@@ -102,6 +104,7 @@ stages:
       - src/forceest/sim
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       params:
       - seed
       - data.source
@@ -146,6 +149,7 @@ stages:
       - src/forceest/runner.py
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       - data/raw/${item}_freespace.parquet
       - data/raw/${item}_contact.parquet
       params:  # the whole section: a lab's params may leave data.reference or data.known_force out
@@ -192,6 +196,7 @@ stages:
       - src/forceest/runner.py
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       - data/prepared/${item}
       params:
       - seed
@@ -236,6 +241,7 @@ stages:
       - src/forceest/runner.py
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       - data/prepared/${item}
       - models/${item}
       params:
@@ -276,6 +282,7 @@ stages:
       - src/forceest/runner.py
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       - results/estimates/${item}.parquet
       params:
       - filter.k
@@ -312,6 +319,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - data/raw
     params:
     - robots
@@ -358,6 +366,7 @@ stages:
       - src/forceest/sim
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       params:
       - seed
       - robots
@@ -408,6 +417,7 @@ stages:
       - src/forceest/runner.py
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       - results/estimates/${item}.parquet
       params:
       - tradeoff
@@ -448,6 +458,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     params:
     - seed
     - transfer
@@ -506,6 +517,7 @@ stages:
       - src/forceest/sim
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       - data/prepared/${item}/contact.parquet
       params:
       - seed
@@ -558,6 +570,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - models
     - data/prepared
     params:
@@ -606,6 +619,7 @@ stages:
       - src/forceest/sim
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       params:
       - seed
       - replicates
@@ -660,6 +674,7 @@ stages:
       - src/forceest/sim
       - src/forceest/study_params.py
       - src/forceest/world.py
+      - src/forceest/yamlio.py
       params:
       - seed
       - factorial
@@ -726,6 +741,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/filtered
     - results/analysis.json
     - results/sensitivity
@@ -790,6 +806,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - data/raw
     params:
     - robots
@@ -829,6 +846,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - models
     - data/raw
     params:
@@ -873,6 +891,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/filtered
     params:
     - robots
@@ -916,6 +935,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/filtered
     params:
     - robots
@@ -957,6 +977,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - data/raw
     - results/analysis.json
     params:
@@ -999,6 +1020,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - data/raw
     - results/analysis.json
     params:
@@ -1046,6 +1068,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/analysis.json
     params:
     - robots
@@ -1106,6 +1129,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/sensitivity
     params:
     - robots
@@ -1166,6 +1190,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/tradeoff
     - results/estimates  # only the data source, for the title
     params:
@@ -1214,6 +1239,7 @@ stages:
     - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/transfer
     params:
     - robots
@@ -1254,6 +1280,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/tables/curve_points.csv
     - results/tables/curve_fit.csv
     params:
@@ -1300,6 +1327,7 @@ stages:
     - src/forceest/runner.py
     - src/forceest/study_params.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/tables/anatomy.csv
     - results/tables/sma_split.csv
     params:
@@ -1371,6 +1399,7 @@ stages:
     - src/forceest/study_params.py
     - src/forceest/text.py
     - src/forceest/world.py
+    - src/forceest/yamlio.py
     - results/pipeline.yaml
     - results/calibration
     - results/tables

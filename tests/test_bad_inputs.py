@@ -299,6 +299,34 @@ def _case_out_is_a_fifo(w):
     return _est(w)[:-1] + [str(w / "out" / "pipe")]
 
 
+# a catalogue's re-run (issue 40): a FIFO given as an input is named as one, not "not found"; an output name that
+# is not UTF-8 (pyarrow's bare UnicodeEncodeError); a NaN in an estimates file (a NaN RMSE, and NaN in the JSON)
+
+def _case_csv_in_fifo(w):
+    os.mkfifo(w / "in.csv")
+    return _ingest(w, w / "in.csv", "csv", "--rate", "200")
+
+
+def _case_recording_fifo(w):
+    os.mkfifo(w / "r.parquet")
+    return _est(w, rec="r.parquet")
+
+
+def _case_manifest_fifo(w):
+    (w / "model_si" / "manifest.json").unlink()
+    os.mkfifo(w / "model_si" / "manifest.json")
+    return _est(w)
+
+
+def _case_out_not_utf8(w):
+    return _ingest(w, w / "si_fs.parquet")[:-1] + [os.fsdecode(bytes(w / "out") + b"/o\xff.parquet")]
+
+
+def _case_estimates_nan(w):
+    _rewrite(w / "est.parquet", lambda f, _m: f.__setitem__("bias_Fx", f["bias_Fx"].where(f.index != 10)))
+    return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
+
+
 # --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
 
 # issue 40, family 5: an output that would destroy an input is refused before any work
@@ -802,11 +830,11 @@ CASES = [
     ("train-out-unwritable", _case_train_out_unwritable, "forceest-model: field 'out': a writable folder"),
     ("train-out-not-empty", _case_train_out_full, "no manifest.json: not a model, so it is left alone"),
     ("train-robot-mismatch", _case_train_robot, "--robot: 'classic' but"),
-    ("vs_k-0", _case_vs_k_zero, "baselines.vs_k: expected an integer ≥ 1"),
+    ("vs_k-0", _case_vs_k_zero, "baselines.vs_k: expected an integer in 1 .. 2,147,483,647"),
     ("vs_k-above-table", _case_vs_k_table, "baselines.vs_k: expected at most the table size"),
     ("threads-0", _case_threads, "lstm.threads: expected an integer in 1 .. 512, got 0"),
     ("lr-negative", _case_lr, "lstm.lr: expected a number in (0, 1)"),
-    ("window-0", _case_window, "data.window: expected an integer ≥ 1 (samples)"),
+    ("window-0", _case_window, "data.window: expected an integer in 1 .. 2,147,483,647 (samples)"),
     ("damping-negative", _case_damping, "forces.damping"),
     ("params-unknown-key", _case_unknown_key, "lstm.hiden: unknown key (did you mean 'hidden'?)"),
     ("params-invalid-yaml", _case_params_yaml, "bad.yaml: not valid YAML"),
@@ -861,7 +889,7 @@ CASES = [
     ("model-newer-version", _case_model_newer_version, "manifest.json: field 'forceest': a model written by "
                                                        "forceest 0.1.x or older (this one was written by "
                                                        "forceest 9.9.0"),
-    ("rate-1e-9", _case_rate_tiny, "argument --rate: expected a number in [1, 100000] Hz"),
+    ("rate-1e-9", _case_rate_tiny, "argument --rate: expected a number in [10, 10000] Hz"),
     ("methods-empty", _case_methods_empty, "--methods: expected a comma-separated list of method names"),
     ("seed-negative", _case_seed_negative, "argument --seed: expected an integer in 0 .. 2,147,483,647"),
     ("seed-2^64", _case_seed_huge, "argument --seed: expected an integer in 0 .. 2,147,483,647"),
@@ -909,6 +937,12 @@ CASES = [
     ("hole-ingest", _case_hole_ingest, "si_fs.parquet: field 't': samples without a hole inside an episode"),
     ("out-is-a-fifo", _case_out_is_a_fifo, "pipe: field 'out': a file path for --out (this is a device, FIFO or "
                                            "socket"),
+    ("csv-in-fifo", _case_csv_in_fifo, "in.csv: field 'path': a regular CSV file (this is a FIFO (named pipe))"),
+    ("recording-fifo", _case_recording_fifo, "r.parquet: field 'path': a regular Parquet file (this is a FIFO"),
+    ("manifest-fifo", _case_manifest_fifo, "manifest.json: field 'manifest': the manifest that training writes last, a "
+                                           "regular file (this is a FIFO"),
+    ("out-not-utf8", _case_out_not_utf8, "field 'out': a file name in UTF-8 (this one holds bytes that are not"),
+    ("estimates-nan", _case_estimates_nan, "est.parquet: field 'bias_Fx': finite numbers (nan at row 10"),
     ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a number in (0, 30] s, got '1e9'"),
 ]
 

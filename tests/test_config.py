@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
-from forceest.io import MAX_YAML_DEPTH
+from forceest.yamlio import MAX_YAML_DEPTH
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -125,7 +125,7 @@ def test_yaml_aliases_are_refused_before_anything_expands_them(tmp_path):
 
 @pytest.mark.parametrize("reader", ["params", "mapping"])
 def test_one_yaml_reader_refuses_duplicates_depth_aliases_and_pipes(tmp_path, reader):
-    """Issue 40: params.yaml and a --mapping go through one reader (forceest.io.read_yaml). A key given twice (the
+    """Issue 40: params.yaml and a --mapping go through one reader (forceest.yamlio.read_yaml). A key given twice (the
     last would silently win), nesting 10 000 deep (a RecursionError), an alias bomb and a FIFO (a read that never
     returns) are each one line naming the file, the line and what was seen."""
     import os
@@ -254,3 +254,15 @@ def test_config_check_that_cannot_write_its_stamp_says_so_in_one_line(tmp_path, 
     assert config.main(["check", "params.yaml", "--stamp", str(tmp_path / "ok")]) == 2
     err = capsys.readouterr().err
     assert err == f"params: {tmp_path / 'ok'}: cannot write it (No space left on device)\n"
+
+
+def test_config_checks_bad_arguments_are_one_inert_line(capsys):
+    """The params check's own arguments get the CLI's treatment: one line, no usage block, no raw ESC."""
+    from forceest import config
+
+    for argv, words in ((["chek"], "argument action: invalid choice: 'chek'"),
+                        (["check", "params.yaml", "\x1b[2J\x1b]0;pwn\x07"], "unrecognized arguments: \\x1b[2J")):
+        with pytest.raises(SystemExit) as exc:
+            config.main(argv)
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and len(err.splitlines()) == 1 and words in err and "\x1b" not in err, err

@@ -39,10 +39,7 @@ def inproc(*args, ok: bool = True) -> subprocess.CompletedProcess:
 
     out, err = _io.StringIO(), _io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as exc:  # argparse
-            code = exc.code
+        code = main([str(a) for a in args])  # argparse's refusals too: main returns their status
     r = subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
     if ok:
         assert code == 0, r.stderr[-2000:]
@@ -258,5 +255,5 @@ def test_what_a_stranger_tried_is_refused_before_anything_is_written(lab, tmp_pa
     assert r.returncode == 2 and "mapping.q2" in r.stderr and "already mapped to 'q1'" in r.stderr
     r = inproc("ingest", "--format", "csv", "--robot", "classic", "--no-header", "--rate", "0", "--mapping",
                tmp_path / "dup.yaml", "--in", lab / "run_a.csv", "--out", tmp_path / "x.parquet", ok=False)
-    assert r.returncode == 2 and "argument --rate: expected a number in [1, 100000] Hz" in r.stderr
+    assert r.returncode == 2 and "argument --rate: expected a number in [10, 10000] Hz" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dup.yaml", "notes"]

@@ -67,6 +67,12 @@ def _qd_swapped(f):  # another joint's velocity
     return f
 
 
+def _qd_swapped_coupled(f):  # q2 moving with q1 (as in teleoperation), then qd1 and qd2 swapped: slopes alone pass
+    f["q2"], f["qd2"] = f["q2"] + 0.7 * (f["q1"] - f["q1"].iat[0]), f["qd2"] + 0.7 * f["qd1"]
+    f[["qd1", "qd2"]] = f[["qd2", "qd1"]].to_numpy()
+    return f
+
+
 def _positions_reversed(f):  # q played backwards, q̇ forwards
     f[S.Q] = f[S.Q].to_numpy()[::-1]
     return f
@@ -85,9 +91,11 @@ def _mn_m(f):  # efforts in mN·m read as N·m ÷ 1000
 REFUSED = [  # (edit, the free-space file's field named, words of the line)
     (_qd_zero, "qd1", "joint velocities whose integral over 1 s blocks matches the change of q1 (it is 0 ×"),
     (_qd_flipped, "qd1", "(it is -1 ×"),
-    (_qd_swapped, "qd1", "another unit, another joint's, reversed, or not recorded?"),
+    (_qd_swapped, "qd1", "the velocity of q1 (over 1 s blocks its integral follows the change of q2"),
+    (_qd_swapped_coupled, "qd1", "the velocity of q1 (over 1 s blocks its integral follows the change of q2"),
     (_positions_reversed, "qd1", "(it is -"),
-    (_two_rates, "t", "one sampling rate inside an episode (the median step is 0.001 s, but 0.01 s from about row"),
+    (_two_rates, "t", "one sampling rate inside an episode (the median step is 0.001 s, but 0.01 s for 5.5 s "
+                      "from about row"),
 ]
 
 
@@ -125,7 +133,8 @@ def test_what_no_arm_records_is_refused_on_every_route(work, capsys, route, edit
 
 @pytest.mark.parametrize("route", ["ingest", "train", "pipeline"])
 def test_a_contact_recording_given_as_free_space_is_refused(work, capsys, route):
-    """By its simulated tip force, and, without it, by its F/T sensor (11 N RMS here, above 5 N)."""
+    """By its simulated tip force, and, without it, by its F/T sensor (4.5 N RMS about its median here, above
+    3 N)."""
     for drop, field in (((), "gt_Fx"), (S.GT_F, "Fx")):
         _rewrite(work / "contact.parquet", lambda f, drop=drop: f.drop(columns=list(drop)))
         if route == "pipeline":
@@ -163,7 +172,8 @@ def test_a_joint_that_never_moves_in_free_space_is_a_named_warning(work, capsys)
 
 
 def test_the_simulators_recordings_pass_untouched(base):
-    """Every check passes the recordings it is meant to pass: both arms, both kinds, at 1 kHz and resampled."""
+    """Every check passes the recordings it is meant to pass: the Si's free space and contact, at 1 kHz and
+    resampled (the Classic's: tests/test_lab_files.py's fixtures, through ingest)."""
     from forceest.data import preprocess as P
 
     for kind in ("freespace", "contact"):

@@ -33,25 +33,67 @@ def _params_keys(node=Params(), prefix="") -> set[str]:
 
 
 def test_every_rule_names_a_params_key_or_a_command_lines_value():
-    cli_only = {k for k in RULES if k.split(".")[0] in ("simulate", "ingest", "evaluate")}
+    cli_only = {k for k in RULES if k.split(".")[0] in ("simulate", "evaluate")} | {"known_force",
+                                                                                    "recording.rate_hz"}
     constructor_only = {"model_based.rcond"}
     assert set(RULES) - cli_only - constructor_only <= _params_keys()
     assert all(r.why for r in RULES.values()), [k for k, r in RULES.items() if not r.why]
 
 
-def test_every_params_key_a_constructor_checks_is_in_the_table():
-    """The estimators name the params key of each keyword they check (check_int / check_float): each of those keys
-    has its rule in the table, so no constructor keeps a bound of its own for a params value."""
+def _constructors():
+    """(params key, estimator class, keyword) for every keyword a constructor checks by its params key."""
+    from forceest.estimators import ESTIMATORS, EXTRA_ESTIMATORS
+
+    lstm = {"hidden": "lstm.hidden", "head": "lstm.head", "epochs": "lstm.epochs", "batch": "lstm.batch",
+            "lr": "lstm.lr", "val_every": "lstm.val_every", "patience": "lstm.patience",
+            "plateau_patience": "lstm.plateau_patience", "threads": "lstm.threads", "window": "data.window",
+            "seed": "seed", "precision": "lstm.precision"}
+    every = {**ESTIMATORS, **EXTRA_ESTIMATORS}
+    out = [(key, every["lstm"], kw) for kw, key in lstm.items()]
+    out += [("baselines.bias_velocity_threshold", every["bias"], "velocity_threshold"),
+            ("baselines.bias_noise_multiple", every["bias"], "noise_multiple"),
+            ("baselines.vs_nlist", every["vector_search"], "nlist"), ("baselines.vs_k", every["vector_search"], "k"),
+            ("baselines.vs_nprobe", every["vector_search"], "nprobe"), ("seed", every["vector_search"], "seed"),
+            ("model_based.coulomb_velocity", every["model_based"], "coulomb_velocity"),
+            ("model_based.accel_cutoff_hz", every["model_based"], "accel_cutoff_hz"),
+            ("model_based.rcond", every["model_based"], "rcond")]
+    return out
+
+
+def _outside(rule):
+    """Values the rule refuses: just past each bound, a bool, and an integer of 400 digits."""
+    if isinstance(rule, Choice):
+        return ["nonesuch", 1]
+    step = 1 if rule.kind is int else 1e-9
+    bad = [True, 10**400 if rule.kind is float else -(10**400)]
+    if rule.low is not None:
+        bad.append(rule.low if rule.open_low else rule.low - step)
+    if rule.high is not None:
+        bad.append(rule.high if rule.open_high else rule.high + step)
+    return bad
+
+
+@pytest.mark.parametrize(("key", "cls", "keyword"), _constructors(), ids=lambda x: getattr(x, "__name__", str(x)))
+def test_each_constructor_refuses_what_the_table_refuses_in_its_words(key, cls, keyword):
+    """The estimators' keyword checks read the table by params key: a value past a bound is refused naming the key
+    with the table's words, as the params checker and the command line refuse it."""
+    rule = RULES[key]
+    for value in _outside(rule):
+        with pytest.raises(ValueError, match=f"^{re.escape(f'{key}: expected {rule.expected()}')}"):
+            cls(**{keyword: value})
+
+
+def test_every_params_key_a_constructor_names_is_in_the_table():
+    """No constructor keeps a bound of its own: every params key it names in a check is the table's."""
     keys = set()
     for path in (SRC / "estimators").glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if (isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("check_int", "check_float")
                     and node.args and isinstance(node.args[0], ast.Constant)):
                 keys.add(node.args[0].value)
-            if isinstance(node, ast.JoinedStr) and isinstance(node.values[0], ast.Constant):
-                pass
-    keys.discard("epochs"), keys.discard("budget"), keys.discard("max_windows")  # run-time arguments, not params
+    keys -= {"epochs", "budget", "max_windows"}  # run-time arguments, not params
     assert keys and keys <= set(RULES), sorted(keys - set(RULES))
+    assert keys <= {k for k, _c, _kw in _constructors()}, sorted(keys - {k for k, _c, _kw in _constructors()})
 
 
 @pytest.mark.parametrize(("rule", "good", "bad"), [
@@ -68,7 +110,7 @@ def test_a_rule_allows_what_it_says_and_nothing_else(rule, good, bad):
 def test_the_words_of_a_rule():
     assert ranges.expected("lstm.lr") == "a number in (0, 1)"
     assert ranges.expected("data.rate_hz") == "a number in (0, 1000] Hz"
-    assert ranges.expected("filter.k") == "an integer ≥ 1 (samples)"
+    assert ranges.expected("filter.k") == "an integer in 1 .. 2,147,483,647 (samples)"
     assert ranges.expected("seed") == "an integer in 0 .. 2,147,483,647"
     assert ranges.expected("lstm.hidden") == "an integer in 1 .. 2,048"
 
@@ -105,9 +147,9 @@ def test_params_the_command_line_and_the_constructor_refuse_alike(key, value, fl
 
 def test_the_filters_constructors_read_the_table():
     for bad in (0, 2.5, True):
-        with pytest.raises(ValueError, match="filter.k: expected an integer ≥ 1"):
+        with pytest.raises(ValueError, match="filter.k: expected an integer in 1 .. 2,147,483,647"):
             sma(np.zeros(4), k=bad)
-        with pytest.raises(ValueError, match="filter.k: expected an integer ≥ 1"):
+        with pytest.raises(ValueError, match="filter.k: expected an integer in 1 .. 2,147,483,647"):
             StreamingSMA(bad, 3)
     assert sma(np.arange(4.0), k=np.int64(2))[-1] == 2.5
 
@@ -131,9 +173,9 @@ def test_a_size_the_curve_stage_cannot_split_is_refused_by_the_checker():
         else:
             with pytest.raises(ConfigError, match="curve.minutes: expected a non-empty list of sizes"):
                 validate(p, "p.yaml")
-    for source, episode_s in (("files", 60.0), ("sim", 60.0), ("sim", 7.3)):  # one episode; the simulator's
-        p.data.source, p.sim.episode_s = source, episode_s
-        per = int(round(episode_s * 200)) if source == "sim" else 10**9
+    for source, episode_s in (("files", 60.0), ("sim", 60.0), ("files", 7.3), ("sim", 7.3)):
+        p.data.source, p.sim.episode_s = source, episode_s  # the curve simulates its free space for a lab's run too
+        per = int(round(episode_s * 200))
         for n in range(250, 4000, 23):  # the checker's verdict is the split's own, size by size
             rows = S.Recording(pd.DataFrame({"episode": np.arange(n) // per}), {})
             try:
@@ -142,3 +184,48 @@ def test_a_size_the_curve_stage_cannot_split_is_refused_by_the_checker():
             except S.RecordingError:
                 splits = False
             assert curve_size_splits(p, n / 200 / 60) == splits, (source, episode_s, n)
+
+
+def test_an_integer_of_hundreds_of_digits_is_refused_in_one_line(tmp_path, capsys):
+    huge = "1" + "0" * 400
+    for text, words in ((f"seed: {huge}", "seed: expected an integer in 0 .. 2,147,483,647"),
+                        (f"forces: {{damping: {huge}}}", "forces.damping: expected a finite number"),
+                        (f"lstm: {{hidden: {huge}}}", "lstm.hidden: expected an integer in 1 .. 2,048")):
+        (tmp_path / "p.yaml").write_text(text)
+        with pytest.raises(ConfigError, match=re.escape(words)):
+            from forceest.config import load_params
+
+            load_params(tmp_path / "p.yaml")
+    assert main([*SIM, "--seed", huge]) == 2
+    assert "argument --seed: expected an integer in 0 .. 2,147,483,647" in capsys.readouterr().err
+
+
+def test_what_a_study_derives_from_its_keys_is_checked_by_the_same_rules():
+    """Epoch budgets and replicate seeds a study computes pass the checker only if the stage can use them."""
+    for raw, words in (({"curve": {"epochs": [10, 2_000_000]}}, "curve.epochs: expected epoch budgets of an integer "
+                        "in 1 .. 1,000,000"),
+                       ({"sensitivity": {"epochs": 2_000_000}}, "sensitivity.epochs × sensitivity.epochs_x"),
+                       ({"lstm": {"epochs": 900_000}, "factorial": {"epochs_x": [1.0, 4.0]}},
+                        "lstm.epochs × factorial.epochs_x"),
+                       ({"seed": 2**31 - 10}, "seed: expected a seed whose replicates' run seeds")):
+        with pytest.raises(ConfigError, match=re.escape(words)):
+            params_from_dict(raw, "p.yaml")
+
+
+def test_a_known_load_and_a_recordings_rate_mean_the_same_wherever_given():
+    with pytest.raises(ConfigError, match=re.escape("data.known_force.si: expected [Fx, Fy, Fz] in the base frame, "
+                                                    "each a number in [-1000, 1000] N")):
+        params_from_dict({"data": {"source": "files", "known_force": {"si": [0, 0, 1e308]}}}, "p.yaml")
+    assert ranges.expected("recording.rate_hz") == "a number in [10, 10000] Hz"
+    from forceest.data import readers
+
+    assert readers.RATE_FROM_T == (10, 10_000)
+
+
+def test_a_float_in_exponent_form_is_a_number(tmp_path):
+    """YAML 1.2 (and DVC) read 1e-3 as a number; PyYAML read it as a string, which the checker refused."""
+    from forceest.config import load_params
+
+    (tmp_path / "p.yaml").write_text("lstm: {lr: 1e-3}\nforces: {damping: -0}\nvariant: 1e3x\n")
+    p = load_params(tmp_path / "p.yaml")
+    assert p.lstm.lr == 0.001 and p.variant == "1e3x"

@@ -173,3 +173,34 @@ def test_an_unknown_stage_or_a_dvc_yaml_dvc_cannot_read_is_one_message(tiny):
     assert r.returncode == 2 and "--jobs: expected a whole number >= 1" in r.stderr
     r = _lanes(tiny, "--cores", "-1")
     assert r.returncode == 2 and "--cores: expected a whole number >= 1" in r.stderr
+
+
+@pytest.mark.parametrize("signum", ["SIGTERM", "SIGINT"])
+def test_a_signal_to_the_scheduler_reaches_the_command_each_stage_runs(tiny, signum):
+    """A SIGTERM (a time-out, a cancelled job) or Ctrl-C to ``forceest.repro`` ends every stage's command as well as
+    DVC: passed to DVC alone, it ended DVC and left the stage's runner and kernel running as orphans of init."""
+    import signal
+    import time
+
+    (tiny / "mk.py").write_text("import os, pathlib, sys, time\n"
+                                "pathlib.Path(f'pid_{sys.argv[1]}').write_text(str(os.getpid()))\n"
+                                "time.sleep(300)\n")
+    proc = subprocess.Popen([sys.executable, "-m", "forceest.repro", "--root", str(tiny), "-j", "2"], env=_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    pidfile = tiny / "pid_a"
+    for _ in range(600):
+        if pidfile.exists() and pidfile.read_text():
+            break
+        time.sleep(0.1)
+    child = int(pidfile.read_text())
+    proc.send_signal(getattr(signal, signum))
+    assert proc.wait(timeout=60) != 0
+    for _ in range(100):
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(child, signal.SIGKILL)
+        pytest.fail(f"the stage's command (pid {child}) outlived the scheduler")

@@ -16,7 +16,6 @@ it; then re-measures every calibration target on fresh seeds and writes the tabl
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import sys
@@ -30,7 +29,7 @@ import pandas as pd
 from forceest import world as W
 from forceest.analysis import calibration as C
 from forceest.config import Params, load_params
-from forceest.errors import visible
+from forceest.errors import OneLineParser, visible
 from forceest.io import atomic_dir, write_csv, write_text
 
 RESULT = W.CALIBRATION_FILE
@@ -235,7 +234,7 @@ def check(params_path: str, out: Path) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m forceest.calibrate", description=__doc__.split("\n\n")[0])
+    ap = OneLineParser(prog="python -m forceest.calibrate", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="search the calibrated parameters (minutes to an hour)")
     r.add_argument("--params", default="params.yaml")

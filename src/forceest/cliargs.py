@@ -45,8 +45,8 @@ def ranged(key: str):
 seconds = ranged("simulate.duration")
 #: the largest time shift `evaluate --mode reference` searches [s]: each shift costs a pass over the overlap
 max_lag = ranged("evaluate.max_lag")
-#: a sampling rate [Hz] (a dVRK arm streams at 100 Hz .. a few kHz)
-rate = ranged("ingest.rate")
+#: a recording's sampling rate [Hz] (a dVRK arm streams at 100 Hz .. a few kHz)
+rate = ranged("recording.rate_hz")
 #: a random seed: the params' ``seed``
 seed = ranged("seed")
 #: the LSTM's epochs: the params' ``lstm.epochs``
@@ -75,7 +75,7 @@ def numbers(count: int, what: str, key: str | None = None):
 #: a joint configuration q1..q6
 six_numbers = numbers(6, "six finite numbers (q1..q6)")
 #: a force FX,FY,FZ [N]: a tip load a PSM can bear
-force3 = numbers(3, "three numbers FX,FY,FZ", key="evaluate.known_force")
+force3 = numbers(3, "three numbers FX,FY,FZ", key="known_force")
 
 
 def delimiter(text: str) -> str:
@@ -235,8 +235,8 @@ def method_list(text: str | None) -> list[str] | None:
 
 
 def _load_yaml(mp: Path) -> dict:
-    """The file's YAML (:func:`forceest.io.read_yaml`: the one reader of a user's YAML), which must be a mapping."""
-    from forceest.io import read_yaml
+    """The file's YAML (:func:`forceest.yamlio.read_yaml`: the one reader of a user's YAML), which must be a mapping."""
+    from forceest.yamlio import read_yaml
 
     def refuse(message: str) -> RecordingError:  # the reader's words, as what was expected of the field
         why = message.removeprefix(f"{mp}: ")

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from forceest import world as _world
-from forceest.errors import visible
+from forceest.errors import OneLineParser, visible
 from forceest.io import short
 from forceest.ranges import MAX_INT, RULES
 from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
@@ -21,6 +21,7 @@ from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sec
     TradeoffParams,
     TransferParams,
     replicate_seeds,
+    validate_budgets,
     validate_curve,
     validate_factorial,
     validate_replicates,
@@ -176,7 +177,10 @@ def _check(hint, value, key: str, path: str):
         ok = isinstance(value, int) and not isinstance(value, bool)
     elif hint is float:
         ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        value = float(value) if ok else value
+        try:
+            value = float(value) if ok else value
+        except OverflowError:  # an integer of hundreds of digits: no float holds it
+            raise ConfigError(f"{path}: {key}: expected a finite number, got {short(value)}") from None
     elif hint is str:
         ok = isinstance(value, str)
     elif "list" in text:
@@ -244,10 +248,9 @@ def _validate_run(p: Params, bad) -> None:
                 bad(f"data.{kind}.{robot}", "data.source: files (a simulated contact set has its F/T sensor)",
                     p.data.source)
     for robot, f in p.data.known_force.items():
-        ok = isinstance(f, list | tuple) and len(f) == 3 and all(isinstance(x, int | float) and math.isfinite(x)
-                                                                 and not isinstance(x, bool) for x in f)
-        if not ok:
-            bad(f"data.known_force.{robot}", "[Fx, Fy, Fz]: three finite numbers, base frame [N]", f)
+        if not (isinstance(f, list | tuple) and len(f) == 3 and all(map(RULES["known_force"].holds, f))):
+            bad(f"data.known_force.{robot}", f"[Fx, Fy, Fz] in the base frame, each {RULES['known_force'].expected()}",
+                f)
 
 
 def validate(p: Params, path: str = "params.yaml") -> Params:
@@ -256,6 +259,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
     _validate_ranges(p, bad)
     _validate_run(p, bad)
     validate_studies(p, bad)
+    validate_budgets(p, bad)
     validate_curve(p, bad)
     validate_replicates(p, bad)
     validate_factorial(p, bad)
@@ -266,7 +270,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
 def load_params(path: str | Path = "params.yaml") -> Params:
     """Read, type-check and range-check ``params.yaml``."""
     path = Path(path)
-    from forceest.io import read_yaml
+    from forceest.yamlio import read_yaml
 
     raw = read_yaml(path, ConfigError, "a params.yaml file") or {}
     return validate(_build(Params, raw, "", str(path)), str(path))
@@ -320,10 +324,9 @@ def main(argv: list[str] | None = None) -> int:
     anywhere in ``params.yaml`` stops ``dvc repro`` before anything runs — not only in the stages
     that happen to read it. The stamp file's content never changes, so it re-runs nothing.
     """
-    import argparse
     import sys
 
-    ap = argparse.ArgumentParser(prog="python -m forceest.config")
+    ap = OneLineParser(prog="python -m forceest.config")
     ap.add_argument("action", choices=["check"])
     ap.add_argument("path", nargs="?", default="params.yaml")
     ap.add_argument("--stamp", type=Path, help="write this file when the params are valid")
@@ -341,12 +344,18 @@ def main(argv: list[str] | None = None) -> int:
         print(visible(f"params: {args.path}: {compute.BF16_REFUSED}"), file=sys.stderr)
         return 2
 
-    for out, text in ((args.stamp, "params.yaml: every key known, typed and in range\n"),
-                      (args.pipeline, None)):
+    pipeline = None
+    if args.pipeline is not None:
+        try:
+            pipeline = Path("dvc.yaml").read_text()
+        except OSError as exc:  # read here, so that a missing dvc.yaml is not told as an output that failed
+            print(visible(f"params: dvc.yaml: cannot read it for --pipeline ({exc.strerror or exc})"), file=sys.stderr)
+            return 2
+    for out, text in ((args.stamp, "params.yaml: every key known, typed and in range\n"), (args.pipeline, pipeline)):
         if out is None:
             continue
         try:
-            io.write_text(out, Path("dvc.yaml").read_text() if text is None else text)
+            io.write_text(out, text)
         except OSError as exc:  # a read-only folder, a full disk: one line naming the file, no traceback
             print(visible(f"params: {exc.filename or out}: cannot write it ({exc.strerror or exc})"), file=sys.stderr)
             return 2

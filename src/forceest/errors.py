@@ -5,6 +5,7 @@ The command line turns every one of them into one line on stderr and exit status
 
 from __future__ import annotations
 
+import argparse
 import os
 import unicodedata
 
@@ -42,3 +43,11 @@ def visible(text: object, keep: str = "") -> str:
     if not any(_hidden(ch) and ch not in keep for ch in s):
         return s
     return "".join(ch.encode("unicode_escape").decode("ascii") if _hidden(ch) and ch not in keep else ch for ch in s)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a bad argument is one line (no usage block), its text shown inert, and exit status 2."""
+
+    def error(self, message: str):
+        text = " ".join(message.split())
+        self.exit(2, visible(f"{self.prog}: error: {text} (see '{self.prog} --help')") + "\n")

@@ -70,6 +70,12 @@ def check_estimates(frame: pd.DataFrame, meta: dict, where, hint: str = "estimat
     if missing or not names:
         raise RecordingError(where, f"{(missing or ['methods'])[0]}_Fx", f"the force columns of every method "
                              f"meta.methods lists ({names}); missing for {missing} (a damaged or edited file)")
+    numeric = frame.select_dtypes("number")
+    bad = ~np.isfinite(numeric.to_numpy(dtype=float))
+    if bad.any():  # an RMSE over it would be NaN, and NaN is no JSON
+        r, c = np.argwhere(bad)[0]
+        raise RecordingError(where, numeric.columns[c], f"finite numbers ({numeric.iat[r, c]} at row {r}: a damaged or "
+                             "edited file)")
 
 
 def _present(frame: pd.DataFrame) -> list[str]:

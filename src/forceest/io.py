@@ -69,6 +69,11 @@ def _check_target(path: Path, folder: bool) -> None:
         raise RecordingError(path, "out", "a folder path, not an existing file")
     if not folder and path.is_dir():
         raise RecordingError(path, "out", "a file path, not a folder")
+    try:
+        os.fsdecode(path).encode("utf-8")
+    except UnicodeEncodeError:  # pyarrow encodes a path as UTF-8: deep inside it, this was a bare UnicodeEncodeError
+        raise RecordingError(path, "out", "a file name in UTF-8 (this one holds bytes that are not: rename it)") \
+            from None
     if path.exists() and not (path.is_file() or path.is_dir()):  # a rename would put a file in its place
         raise RecordingError(path, "out", "a file path (this is a device, FIFO or socket, which writing would replace "
                              "with a file)")
@@ -252,13 +257,31 @@ def write_frame(path, frame: pd.DataFrame, meta: dict | None = None) -> Path:
     return Path(path)
 
 
+def _kind(mode: int) -> str:
+    import stat
+
+    return ("a folder" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
+            else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+
+
+def missing_file(path, what: str) -> str:
+    """What a reader expected of ``path``, which is not a regular file: 'an existing {what}' where nothing is there,
+    else 'a regular {what} (this is a FIFO (named pipe))' (a FIFO or a device was told "not found")."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return f"an existing {what}"
+    return f"a regular {what} (this is {_kind(mode)})"
+
+
 def read_table(path, columns: list[str] | None = None):
     """A Parquet file as a pyarrow Table, its page checksums verified; one clear error otherwise."""
     import pyarrow.parquet as pq
 
     path = Path(path)
     if not path.is_file():
-        raise RecordingError(path, "path", "an existing Parquet file")
+        raise RecordingError(path, "path", missing_file(path, "Parquet file"))
     if path.stat().st_size == 0:
         raise RecordingError(path, "path", "a non-empty Parquet file (the file is empty)")
     try:
@@ -307,8 +330,6 @@ def sha256(path) -> str:
 
 # --- small, safe reads of the YAML a user writes (params.yaml, mapping files) --------------------------
 
-MAX_YAML_BYTES = 1_000_000  #: a params or mapping file larger than this is refused unread
-MAX_YAML_DEPTH = 32  #: nesting deeper than this is refused (forceest's files nest four deep)
 
 
 def short(value, limit: int = 80) -> str:
@@ -331,10 +352,7 @@ def read_small(path: str | os.PathLike, limit: int, error=ValueError, what: str 
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode)
-                    else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
-                    else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-            raise error(f"{path}: expected {what}, a regular file (this is {kind})")
+            raise error(f"{path}: expected {what}, a regular file (this is {_kind(st.st_mode)})")
         if st.st_size > limit:
             raise error(f"{path}: expected {small} (at most {limit} bytes), got {st.st_size} bytes")
         chunks, left = [], limit + 1
@@ -347,51 +365,3 @@ def read_small(path: str | os.PathLike, limit: int, error=ValueError, what: str 
     if len(data) > limit:
         raise error(f"{path}: expected {small} (at most {limit} bytes); it grew while it was read")
     return data
-
-
-def read_yaml(path: str | os.PathLike, error=ValueError, what: str = "a YAML file"):
-    """The one reader of the YAML a user writes (params files, ``--mapping``): a small regular file, no aliases (nested
-    ones expand to billions of nodes), each key of a mapping once (a duplicate would silently win), at most
-    :data:`MAX_YAML_DEPTH` levels deep. Raises ``error(message)`` naming the file and the line."""
-    import yaml
-
-    class Strict(yaml.SafeLoader):
-        depth = 0
-
-        def compose_node(self, parent, index):
-            mark = self.peek_event().start_mark
-            if self.check_event(yaml.AliasEvent):
-                raise error(f"{path}: line {mark.line + 1}: a YAML alias (*name); expected plain values "
-                            "(aliases are not supported: write the value out)")
-            self.depth += 1
-            if self.depth > MAX_YAML_DEPTH:
-                raise error(f"{path}: line {mark.line + 1}: nesting deeper than {MAX_YAML_DEPTH} levels; expected "
-                            "the flat sections of forceest's files")
-            try:
-                return super().compose_node(parent, index)
-            finally:
-                self.depth -= 1
-
-        def construct_mapping(self, node, deep=False):
-            seen: dict = {}
-            for key_node, _ in node.value if isinstance(node, yaml.MappingNode) else ():
-                if key_node.tag == "tag:yaml.org,2002:merge":  # `<<:` merges (SafeLoader's own rule)
-                    continue
-                key, line = self.construct_object(key_node, deep=True), key_node.start_mark.line + 1
-                try:
-                    if key in seen:
-                        raise error(f"{path}: line {line}: the key {short(key)} appears twice in one mapping (first "
-                                    f"at line {seen[key]}); expected each key once")
-                    seen[key] = line
-                except TypeError:  # an unhashable key: SafeLoader refuses it, naming the line
-                    continue
-            return super().construct_mapping(node, deep)
-
-    path = Path(path)
-    data = read_small(path, MAX_YAML_BYTES, error, what, "a small YAML file")
-    try:
-        return yaml.load(data.decode(), Loader=Strict)  # noqa: S506 (a SafeLoader subclass)
-    except yaml.YAMLError as exc:
-        raise error(f"{path}: not valid YAML ({short(str(exc), 300)})") from None
-    except UnicodeDecodeError as exc:
-        raise error(f"{path}: expected UTF-8 text ({exc.reason})") from None

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 #: the largest integer any parameter takes (a C int: torch, FAISS and NumPy's seeds take one)
 MAX_INT = 2**31 - 1
 
@@ -30,19 +32,22 @@ class Range:
     why: str = ""
 
     def holds(self, value) -> bool:
-        """Whether ``value`` is of this kind (a bool is not a number) and within the bounds; a float finite."""
+        """Whether ``value`` is of this kind (a bool is not a number; a NumPy scalar is, an array is not) and within
+        the bounds; a float finite."""
+        if isinstance(value, np.generic):
+            value = value.item()
         if isinstance(value, bool) or not isinstance(value, int | float):
-            try:  # NumPy scalars
-                value = value.item()
-            except AttributeError:
-                return False
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                return False
+            return False
         if self.kind is int and not isinstance(value, int):
             return False
-        if not math.isfinite(value):
-            return False
-        lo = self.low if self.kind is float or self.low is not None else -MAX_INT
+        if self.kind is float:
+            try:
+                value = float(value)  # an int of 400 digits has no float: refused, as an inf is
+            except OverflowError:
+                return False
+            if not math.isfinite(value):
+                return False
+        lo = self.low
         hi = self.high if self.high is not None else (MAX_INT if self.kind is int else None)
         if lo is not None and (value <= lo if self.open_low else value < lo):
             return False
@@ -52,7 +57,7 @@ class Range:
         """What is expected, in words: 'an integer in 1 .. 2048', 'a number in (0, 1)', 'a number > 0 s'."""
         noun = "an integer" if self.kind is int else "a number"
         unit = "" if not self.unit else f" ({self.unit})" if self.kind is int else f" {self.unit}"
-        hi = self.high
+        hi = self.high if self.high is not None else (MAX_INT if self.kind is int else None)  # a C int, said
         if self.low is not None and hi is not None:
             if self.kind is int:
                 return f"{noun} in {self.low:g} .. {int(hi):,}{unit}"
@@ -120,10 +125,13 @@ RULES: dict[str, Range | Choice] = {
                       "filtered)"),
     # the command line's own values
     "simulate.duration": Range(float, 0, open_low=True, unit="s", why="checked against memory when simulated"),
-    "ingest.rate": Range(float, 1, 100_000, unit="Hz", why="a dVRK arm streams at 100 Hz .. a few kHz"),
+    "recording.rate_hz": Range(float, 10, 10_000, unit="Hz", why="a recording's sampling rate (--rate, a lab entry's "
+                               "rate_hz, or its time column's): a dVRK arm streams at 100 Hz .. a few kHz; outside "
+                               "it the time is almost surely in another unit"),
     "evaluate.max_lag": Range(float, 0, 30, True, False, "s", "each shift searched costs a pass over the overlap"),
-    "evaluate.known_force": Range(float, -1000, 1000, unit="N", why="a load a PSM's tip bears (an ATI Gamma "
-                                  "reads ±130 N in x, y and ±400 N in z)"),
+    "known_force": Range(float, -1000, 1000, unit="N", why="each of Fx, Fy, Fz of a known load (--known-force, "
+                         "data.known_force): a load a PSM's tip bears (an ATI Gamma reads ±130 N in x, y and "
+                         "±400 N in z)"),
 }
 
 

@@ -29,7 +29,6 @@ the processes it waited for: their ratio is how many cores the run kept busy.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import json
 import os
@@ -50,7 +49,8 @@ from dvc.repo.reproduce import collect_stages, get_active_graph, plan_repro
 from dvc.utils.serialize import modify_yaml
 from ruamel.yaml.comments import CommentedMap
 
-from forceest import io
+from forceest import io, yamlio
+from forceest.errors import OneLineParser
 
 #: CPU-seconds of a stage family (the name before ``@``) in a default run, from the runner's records at 90be53b
 #: and 3007ec8 (CHANGELOG): only an order in which to start stages; a finished run's own records replace them
@@ -76,7 +76,7 @@ def default_jobs() -> int:
 def threads(root: Path) -> int:
     """``lstm.threads`` of the checkout's params.yaml (1 where it cannot be read: the params stage says why)."""
     try:
-        value = (io.read_yaml(root / "params.yaml") or {}).get("lstm", {}).get("threads", 1)
+        value = (yamlio.read_yaml(root / "params.yaml") or {}).get("lstm", {}).get("threads", 1)
         return value if isinstance(value, int) and value >= 1 else 1
     except (ValueError, AttributeError):
         return 1
@@ -239,7 +239,10 @@ class Plan:
 def _start(root: Path, name: str, logs: Path):
     log = tempfile.TemporaryFile("w+b", dir=logs)  # noqa: SIM115 (closed when the stage ends)
     cmd = [*_dvc(root), "--wait-for-lock", "repro", "--single-item", name]
-    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL), log
+    # its own process group: a signal passed on reaches DVC and the command DVC runs (a SIGTERM to DVC alone
+    # ended DVC and left its stage's runner and kernel running, orphans of init)
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            start_new_session=True), log
 
 
 def _wait_any(running: dict, poll_s: float = 0.25) -> tuple[str, int]:
@@ -299,9 +302,13 @@ _RUNNING: dict[str, tuple] = {}  #: the stages' processes, for a SIGTERM to reac
 
 
 def _on_term(signum, _frame) -> None:
-    """SIGTERM (a time-out, a cancelled job): passed on to each running stage, which the scheduler then waits for."""
+    """SIGTERM (a time-out, a cancelled job) or Ctrl-C: passed on to each running stage's process group (DVC and the
+    command it runs), which the scheduler then waits for."""
     for proc, _log, _t in _RUNNING.values():
-        proc.send_signal(signum)
+        try:
+            os.killpg(proc.pid, signum)
+        except ProcessLookupError:  # that stage has just ended
+            pass
     raise SystemExit(128 + signum)
 
 
@@ -336,7 +343,7 @@ def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str]
             plan.finished(name, after.get(name) != before.get(name))
             before[name] = after.get(name)
             say(f"forceest.repro: {name} done in {time.perf_counter() - started:.0f} s")
-    finally:  # never an orphan: on Ctrl-C the stages got the signal too; on any other way out they finish
+    finally:  # never an orphan: on a signal the stages got it too (_on_term); on any other way out they finish
         for proc, log, _t in running.values():
             proc.wait()
             log.close()
@@ -348,7 +355,7 @@ def _children_cpu() -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m forceest.repro", description=(
+    ap = OneLineParser(prog="python -m forceest.repro", description=(
         "Reproduce the DVC pipeline with several stages at once: the same outputs and dvc.lock as `dvc repro`."))
     ap.add_argument("stages", nargs="*", help="stages to reproduce, with what they need (default: every stage)")
     ap.add_argument("-j", "--jobs", type=int, default=default_jobs(),
@@ -363,7 +370,8 @@ def main(argv: list[str] | None = None) -> int:
         value = getattr(args, name)
         if value is not None and value < 1:
             ap.error(f"--{name}: expected a whole number >= 1, got {value}")
-    signal.signal(signal.SIGTERM, _on_term)
+    for signum in (signal.SIGTERM, signal.SIGINT):  # the stages run in groups of their own: no terminal reaches them
+        signal.signal(signum, _on_term)
     return run(args.root, args.jobs, args.stages, cores=args.cores)
 
 

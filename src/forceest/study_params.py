@@ -85,6 +85,26 @@ class FactorialParams:
 FACTORIAL_BASE = {"friction": 1.0, "effort_noise": 1.0, "contact_speed": 1.0, "mass_scale": 1.0, "epochs_x": 1.0}
 
 
+def validate_budgets(p, bad) -> None:
+    """The epochs and seeds a study derives from its keys are epochs and seeds by the one range table (an epoch
+    budget of 2,000,000 passed the checker and failed in the stage, naming lstm.epochs)."""
+    from forceest.ranges import RULES
+
+    epochs, seed = RULES["lstm.epochs"], RULES["seed"]
+    derived = {"sensitivity.epochs × sensitivity.epochs_x": [p.sensitivity.epochs * x for x in p.sensitivity.epochs_x
+                                                              if isinstance(x, int | float)],
+               "curve.epochs": list(p.curve.epochs),
+               "lstm.epochs × factorial.epochs_x": [p.lstm.epochs * x for x in p.factorial.epochs_x
+                                                     if isinstance(x, int | float)]}
+    for key, budgets in derived.items():
+        if not all(epochs.holds(max(1, int(round(b)))) if isinstance(b, int | float) else False for b in budgets):
+            bad(key, f"epoch budgets of {epochs.expected()}", budgets)
+    most = max(p.replicates.count, p.curve.replicates, p.factorial.replicates)
+    if not seed.holds(p.seed + REPLICATE_SEED_STRIDE * most):
+        bad("seed", f"a seed whose replicates' run seeds (seed + {REPLICATE_SEED_STRIDE} × r, r up to {most}) are "
+            f"seeds too: {seed.expected()}", p.seed)
+
+
 def validate_factorial(p, bad) -> None:
     """factorial.*"""
     fp = p.factorial
@@ -154,8 +174,8 @@ def validate_studies(p, bad) -> None:
         bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
     window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted
     if min(tp.finetune_s) < window_s:
-        bad("transfer.finetune_s", f"durations of at least one LSTM window (data.window / data.rate_hz = "
-            f"{window_s:g} s)", tp.finetune_s)
+        bad("transfer.finetune_s", f"durations of at least one LSTM window (data.window = {p.data.window:,} samples "
+            f"at data.rate_hz = {p.data.rate_hz:g} Hz is {window_s:g} s: is the window what you meant?)", tp.finetune_s)
     if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
         bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
             "and below 1e5 s", tp.freespace_s)
@@ -164,14 +184,14 @@ def validate_studies(p, bad) -> None:
 def curve_size_splits(p, minutes: float) -> bool:
     """Whether the curve stage can split ``minutes`` of free space (analysis.curve.one_size): the cut points of
     ``preprocess.split`` (which this layer may not import; tests/test_ranges.py holds the two to the same answer, size
-    by size) on as many rows, in the simulator's episodes (one episode for a lab's files), leave a validation and a
-    test split once the cuts snap to whole LSTM windows."""
+    by size) on as many rows, in the simulator's episodes (the curve simulates its free space, a lab's run too),
+    leave a validation and a test split once the cuts snap to whole LSTM windows."""
     import numpy as np
 
     n, window = int(round(60.0 * minutes * p.data.rate_hz)), p.data.window  # analysis.transfer.first_seconds
     if n < 3 * window:
         return False
-    per_episode = max(int(round(p.sim.episode_s * p.data.rate_hz)), 1) if p.data.source == "sim" else n
+    per_episode = max(int(round(p.sim.episode_s * p.data.rate_hz)), 1)  # the curve always simulates its free space
     cuts = []
     for frac in np.cumsum(p.data.split_fractions)[:-1]:
         i = int(round(frac * n))

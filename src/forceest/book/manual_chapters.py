@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import io
+from forceest import yamlio
 from forceest.book.fmt import _md
 from forceest.config import load_params
 
@@ -22,7 +22,7 @@ class ManualChapters:
     """The page "Variants and studies" (a mixin of :class:`forceest.book.context.Context`)."""
 
     def variants_record(self) -> dict:
-        return io.read_yaml(self.root / VARIANTS, what="the variants' measurements")
+        return yamlio.read_yaml(self.root / VARIANTS, what="the variants' measurements")
 
     def variant_sizes(self) -> pd.DataFrame:
         """Each variant's sizes, read from its own params file (what it runs, not what a sentence says)."""

@@ -54,7 +54,7 @@ class Results:
     """Everything the chapter templates can use from ``results/``, ``models/`` and the raw data's metadata."""
 
     def __init__(self, root: Path, params, params_file: Path = Path("params.yaml")):
-        from forceest import io
+        from forceest import yamlio
 
         self.root, self.params = Path(root), params
         self._tables: dict[str, pd.DataFrame] = {}
@@ -69,7 +69,7 @@ class Results:
         self.readings = Readings(self._tab("readings"))
         self.headline = self.metrics["headline"]
         # the one strict reader of the params (aliases, duplicate keys and depth refused), as the params stage read it
-        self.graph = StageGraph(res / "pipeline.yaml", io.read_yaml(params_file, what="params"))
+        self.graph = StageGraph(res / "pipeline.yaml", yamlio.read_yaml(params_file, what="params"))
         metas = {(r, k): S.read_meta(self.root / "data" / "raw" / f"{r}_{k}.parquet")
                  for r in params.robots for k in ("freespace", "contact")}
         sources = {m.get("source") for m in metas.values()}  # free space and contact: a mix is MIXED

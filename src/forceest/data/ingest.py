@@ -45,9 +45,9 @@ def read_entry(params: Params, kind: str, robot: str) -> S.Recording | None:
         s2b = one.pop("sensor_to_base", None)
         recs.append(read_any(path, fmt, robot=arm_kind(robot), sensor_to_base=s2b, **one))
         paths.append(path)
+        for warning in plausible.check(recs[-1], path, kind):  # what the CLI's routes check, file by file
+            print(visible(f"data.{kind}.{robot}: warning: {warning}"), file=sys.stderr)
     rec = concat_episodes(recs, paths)  # several free-space files: the episodes of one recording
     rec.meta["kind"] = kind
     rec.meta.setdefault("origin", str(paths[0]))  # a Parquet file keeps no path of its own: the page names it
-    for warning in plausible.check(rec, ", ".join(map(str, paths)), kind):  # what the CLI's routes check too
-        print(visible(f"data.{kind}.{robot}: warning: {warning}"), file=sys.stderr)
     return rec

@@ -25,17 +25,21 @@ from forceest.errors import RecordingError
 GAP_STEPS = 10
 #: steps per block when looking for a change of rate: a block's median step is robust to jitter and dropped messages
 RATE_BLOCK = 50
-#: a block whose median step differs from the recording's by this factor either way is at another rate
+#: a block whose median step differs from the recording's by this factor either way is at another rate, when such
+#: blocks follow one another for this long [s] (a rosbag that dropped every other message for 0.2 s is not refused)
 RATE_FACTOR = 1.5
+RATE_SPAN_S = 2.0
 #: the blocks velocities are integrated over [s], and how far the integral of q̇ may sit from the change of q
 VELOCITY_BLOCK_S = 1.0
 VELOCITY_SLOPE = (0.5, 2.0)
+#: a joint's ∫q̇ correlating above SWAP_CORR with another joint's change, and SWAP_MARGIN more than with its own: swapped
+SWAP_CORR, SWAP_MARGIN = 0.95, 0.05
 #: a joint "moves" when the RMS of its change over those blocks exceeds this [rad | m]
 MOVES = 1e-3
 #: efforts below this fraction of the arm's Coulomb friction in every one of joints 1-3 while they move: a unit slip
 EFFORT_FLOOR = 0.02
-#: a free-space recording's F/T sensor reading more than this RMS [N] over the recording: the tip is touching
-FREESPACE_FORCE_RMS = 5.0
+#: a free-space recording's F/T sensor varying by more than this RMS [N] about its median: the tip is touching
+FREESPACE_FORCE_RMS = 3.0
 
 
 def check(rec: S.Recording, path, kind: str | None) -> list[str]:
@@ -94,16 +98,20 @@ def _one_rate(rec: S.Recording, path) -> None:
         if blocks < 2:
             continue
         block = np.median(steps[: blocks * RATE_BLOCK].reshape(blocks, RATE_BLOCK), axis=1)
-        off = np.flatnonzero((block > RATE_FACTOR * median) | (block < median / RATE_FACTOR))
-        if off.size:
-            r = int(start + off[0] * RATE_BLOCK)
-            raise RecordingError(path, "t", f"one sampling rate inside an episode (the median step is {median:.3g} s, "
-                                 f"but {block[off[0]]:.3g} s from about row {r}: resampling takes one rate; give each "
-                                 "rate its own file or episode)")
+        off = (block > RATE_FACTOR * median) | (block < median / RATE_FACTOR)
+        # a run of such blocks lasting RATE_SPAN_S is another rate; a shorter one, messages dropped for a moment
+        edges = np.flatnonzero(np.diff(np.r_[0, off.astype(int), 0]))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            if RATE_BLOCK * block[a:b].sum() >= RATE_SPAN_S:
+                r = int(start + a * RATE_BLOCK)
+                raise RecordingError(path, "t", f"one sampling rate inside an episode (the median step is "
+                                     f"{median:.3g} s, but {block[a]:.3g} s for {RATE_BLOCK * block[a:b].sum():.3g} s "
+                                     f"from about row {r}: resampling takes one rate; give each rate its own file or "
+                                     "episode)")
 
 
-def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
-    """Per joint: the RMS change of q over ~1 s blocks, and the slope of ∫q̇ dt on that change (1 when they agree)."""
+def _blocks(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
+    """Over ~1 s blocks of each episode: the change of q, and the integral of q̇ dt (n_blocks, 6) each."""
     f = rec.frame
     t, q, qd = f["t"].to_numpy(), f[S.Q].to_numpy(float), f[S.QD].to_numpy(float)
     dqs, iqs = [], []
@@ -117,9 +125,14 @@ def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
             seg = slice(a, b + 1)
             dqs.append(q[b] - q[a])
             iqs.append(np.trapezoid(qd[seg], t[seg], axis=0))
-    if not dqs:
+    return np.asarray(dqs).reshape(-1, 6), np.asarray(iqs).reshape(-1, 6)
+
+
+def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint: the RMS change of q over ~1 s blocks, and the slope of ∫q̇ dt on that change (1 when they agree)."""
+    dq, iq = _blocks(rec)
+    if not len(dq):
         return np.zeros(6), np.ones(6)
-    dq, iq = np.asarray(dqs), np.asarray(iqs)
     power = (dq**2).sum(axis=0)
     slope = np.where(power > 0, (dq * iq).sum(axis=0) / np.where(power > 0, power, 1.0), 1.0)
     return np.sqrt(power / len(dq)), slope
@@ -127,14 +140,35 @@ def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
 
 def _velocities_match(rec: S.Recording, path) -> None:
     moves, slope = _velocity_slopes(rec)
+    _velocities_of_their_joints(rec, path, moves)
     lo, hi = VELOCITY_SLOPE
     for j in range(6):
         if moves[j] > MOVES and not lo <= slope[j] <= hi:
             unit = "m" if j == 2 else "rad"
             raise RecordingError(path, S.QD[j], f"joint velocities whose integral over {VELOCITY_BLOCK_S:g} s blocks "
                                  f"matches the change of {S.Q[j]} (it is {slope[j]:.2g} × that change, while "
-                                 f"{S.Q[j]} moves {moves[j]:.3g} {unit} RMS a block: another unit, another joint's, "
-                                 "reversed, or not recorded?)")
+                                 f"{S.Q[j]} moves {moves[j]:.3g} {unit} RMS a block: velocities in another unit, "
+                                 "another joint's, reversed or not recorded, or the time column or --rate in another "
+                                 "unit?)")
+
+
+def _velocities_of_their_joints(rec: S.Recording, path, moves: np.ndarray) -> None:
+    """A joint's ∫q̇ that follows another joint's change far better than its own is that joint's velocity (two
+    columns swapped; q1 and q2 move together in teleoperation, so the slopes alone passed a swap of qd1 and qd2)."""
+    dq, iq = _blocks(rec)
+    if len(dq) < 10:
+        return
+    with np.errstate(invalid="ignore", divide="ignore"):  # a joint that never moves has no correlation (NaN)
+        corr = np.corrcoef(iq.T, dq.T)[:6, 6:]  # corr[j, k]: ∫qd_j against Δq_k
+    for j in np.flatnonzero(moves > MOVES):
+        r = np.where((moves > MOVES) & np.isfinite(corr[j]), np.abs(corr[j]), -1.0)
+        k = int(np.argmax(r))  # a constant ∫q̇ (velocities of 0) has no correlation: the slope check names it
+        own = abs(corr[j, j]) if np.isfinite(corr[j, j]) else 0.0
+        if k != j and r[k] > SWAP_CORR and r[k] - own > SWAP_MARGIN:
+            raise RecordingError(path, S.QD[j], f"the velocity of {S.Q[j]} (over {VELOCITY_BLOCK_S:g} s blocks its "
+                                 f"integral follows the change of {S.Q[k]} (correlation {corr[j, k]:.2f}) far better "
+                                 f"than that of {S.Q[j]} ({corr[j, j]:.2f}): columns swapped or mapped to the wrong "
+                                 "joint?)")
 
 
 def _free_of_contact(rec: S.Recording, path) -> None:
@@ -145,11 +179,16 @@ def _free_of_contact(rec: S.Recording, path) -> None:
         raise RecordingError(path, truth[0], f"a free-space recording (its simulated tip force is not 0 from row {r}: "
                              "a contact recording given as free space?)")
     wrench = [c for c in S.WRENCH[:3] if c in f.columns]
-    if wrench:
-        rms = float(np.sqrt((f[wrench].to_numpy(float) ** 2).sum(axis=1).mean()))
-        if rms > FREESPACE_FORCE_RMS:
-            raise RecordingError(path, wrench[0], f"a free-space recording (its F/T sensor reads {rms:.3g} N RMS, "
-                                 f"above {FREESPACE_FORCE_RMS:g} N: a contact recording given as free space?)")
+    if wrench:  # about each episode's median: a sensor never zeroed, or reading its tool's weight, is not contact
+        x = np.array(f[wrench].to_numpy(float), dtype=float)  # a copy: the frame may hand out a read-only view
+        for start, rows in _episodes(rec):
+            x[start:start + rows] -= np.median(x[start:start + rows], axis=0)
+        rms = np.sqrt((x**2).mean(axis=0))
+        if rms.max() > FREESPACE_FORCE_RMS:
+            c = int(np.argmax(rms))
+            raise RecordingError(path, wrench[c], f"a free-space recording (its F/T sensor's {wrench[c]} varies by "
+                                 f"{rms[c]:.3g} N RMS about its median, above {FREESPACE_FORCE_RMS:g} N: a contact "
+                                 "recording given as free space?)")
 
 
 def _effort_scale(rec: S.Recording, path) -> list[str]:

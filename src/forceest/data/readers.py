@@ -21,9 +21,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from forceest import io
 from forceest.data import schema as S
 from forceest.data.bags import DEFAULT_TOPICS, MSGTYPES, read_streams, write_rosbag
 from forceest.data.csvscan import read_options
+from forceest.ranges import RULES
 
 __all__ = ["CANONICAL", "DEFAULT_TOPICS", "FORMATS", "MSGTYPES", "assemble", "canonical_help", "concat_episodes",
            "mapping_template", "read_any", "read_authors_csv", "read_generic_csv", "read_rosbag", "write_rosbag"]
@@ -82,8 +84,9 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
     return S.validate(S.Recording(frame, meta), where)
 
 
-#: the sampling rates a time column may give [Hz]: outside them t is almost surely in another unit
-RATE_FROM_T = (10.0, 10_000.0)
+#: the sampling rates a time column may give [Hz]: outside them t is almost surely in another unit (the one range
+#: table's rule for a recording's rate, whoever gives it)
+RATE_FROM_T = (RULES["recording.rate_hz"].low, RULES["recording.rate_hz"].high)
 
 
 def _rate_from_t(t: np.ndarray, where) -> float:
@@ -105,7 +108,7 @@ def _rate_from_t(t: np.ndarray, where) -> float:
 
 def _read_numeric_csv(path: Path, n_cols: int, name: str) -> np.ndarray:
     if not path.is_file():
-        raise S.RecordingError(path, name, "an existing CSV file")
+        raise S.RecordingError(path, name, io.missing_file(path, "CSV file"))
     if path.stat().st_size == 0:
         raise S.RecordingError(path, name, f"{n_cols} numeric columns (the file is empty)")
     try:
@@ -186,7 +189,7 @@ def mapping_template() -> str:
 
 def _read_table(path: Path, header: bool, delimiter: str) -> pd.DataFrame:
     if not path.is_file():
-        raise S.RecordingError(path, "path", "an existing CSV file")
+        raise S.RecordingError(path, "path", io.missing_file(path, "CSV file"))
     if path.stat().st_size == 0:
         raise S.RecordingError(path, "t", "a CSV with data (the file is empty)")
     options, first = read_options(path, header, delimiter)  # comment lines, trailing delimiters, wide lines
@@ -296,6 +299,8 @@ def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base
     if cols.source("t") is not None:
         t = cols.get("t")
     elif rate_hz is not None:
+        if not RULES["recording.rate_hz"].holds(rate_hz):  # --rate or a lab entry's rate_hz in params.yaml
+            raise S.RecordingError(path, "rate_hz", f"{RULES['recording.rate_hz'].expected()} (got {rate_hz!r:.40})")
         t = np.arange(len(df)) / float(rate_hz)
     else:
         raise S.RecordingError(path, "t", "a time column in the mapping, or --rate HZ for a file without one")

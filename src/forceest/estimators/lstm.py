@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from forceest import ranges
 from forceest.data import schema as S
 from forceest.data.preprocess import max_torque as torque_scale
 from forceest.data.preprocess import windows
@@ -146,8 +147,7 @@ class LSTMEstimator(TorqueEstimator):
             max_torque = [float(x) for x in mt]
         if device not in (None, "cpu", "cuda"):
             raise ValueError(f"device: expected 'cpu', 'cuda' or None (auto), got {device!r}")
-        if precision not in ("fp32", "bf16"):
-            raise ValueError(f"lstm.precision: expected 'fp32' or 'bf16', got {precision!r}")
+        precision = ranges.check("lstm.precision", precision)
         self.max_torque = max_torque  #: a fixed Tanh scale per joint; None: the training data's
         self.precision = precision
         self.threads, self.progress, self.device = check_int("lstm.threads", threads), progress, device

@@ -54,6 +54,8 @@ def read_manifest(folder: str | Path) -> dict:
         raise ModelError(folder, "model", "a model folder written by `forceest train` or the pipeline "
                          "(not found)" if not folder.exists() else "a model folder, not a file")
     path = folder / MANIFEST
+    if path.exists() and not path.is_file():
+        raise ModelError(path, "manifest", f"the manifest that training writes last, {io.missing_file(path, 'file')}")
     if not path.is_file():
         raise ModelError(path, "manifest", "the manifest that training writes last (missing: not a model "
                          "folder, written by an older forceest, or an interrupted train — train again)")
