@@ -327,6 +327,11 @@ def _case_estimates_nan(w):
     return ["evaluate", "--estimates", str(w / "est.parquet"), "--out", str(w / "out" / "r.json")]
 
 
+def _case_mapping_column_out_of_range(w):
+    (w / "m.yaml").write_text(yaml.safe_dump({"t": "t", **{c: c for c in (*S.Q, *S.QD, *S.TAU)}, "q1": 99}))
+    return _ingest(w, _csv(w), "csv", "--mapping", str(w / "m.yaml"))
+
+
 # --- the catalogue: (id, make(work) → argv, what the one line must name) ----------------------------------
 
 # issue 40, family 5: an output that would destroy an input is refused before any work
@@ -935,13 +940,14 @@ CASES = [
     ("hole-train", _case_hole_train, "si_fs.parquet: field 't': samples without a hole inside an episode (episode"),
     ("hole-estimate", _case_hole_estimate, "si_ct.parquet: field 't': samples without a hole inside an episode"),
     ("hole-ingest", _case_hole_ingest, "si_fs.parquet: field 't': samples without a hole inside an episode"),
-    ("out-is-a-fifo", _case_out_is_a_fifo, "pipe: field 'out': a file path for --out (this is a device, FIFO or "
-                                           "socket"),
+    ("out-is-a-fifo", _case_out_is_a_fifo, "pipe: field 'out': a file or folder path for --out (this is a device, "
+                                           "FIFO or socket"),
     ("csv-in-fifo", _case_csv_in_fifo, "in.csv: field 'path': a regular CSV file (this is a FIFO (named pipe))"),
     ("recording-fifo", _case_recording_fifo, "r.parquet: field 'path': a regular Parquet file (this is a FIFO"),
     ("manifest-fifo", _case_manifest_fifo, "manifest.json: field 'manifest': the manifest that training writes last, a "
                                            "regular file (this is a FIFO"),
     ("out-not-utf8", _case_out_not_utf8, "field 'out': a file name in UTF-8 (this one holds bytes that are not"),
+    ("mapping-column-99", _case_mapping_column_out_of_range, "m.yaml: field 'mapping.q1': "),
     ("estimates-nan", _case_estimates_nan, "est.parquet: field 'bias_Fx': finite numbers (nan at row 10"),
     ("max-lag-1e9", _case_max_lag_huge, "argument --max-lag: expected a number in (0, 30] s, got '1e9'"),
 ]
@@ -1037,3 +1043,40 @@ def test_a_manifest_warning_with_control_characters_reaches_the_terminal_inert(c
     err = capsys.readouterr().err
     assert "\x1b" not in err and "\x07" not in err and "\r" not in err, repr(err)
     assert "warning: \\x1b[2J\\x1b]0;owned\\x07\\rforceest estimate: ok" in err, err
+
+
+def test_a_refusal_after_a_warning_is_still_one_line(ctx, capsys, monkeypatch):
+    """Warnings are shown once the command's outputs are written: a write that then fails (a full disk) leaves the
+    refusal's one line alone on stderr, and nothing behind."""
+    import errno
+
+    from forceest import io as fio
+
+    _rewrite(ctx / "si_fs.parquet", lambda f, _m: f.__setitem__(S.TAU, f[S.TAU] / 1000.0))  # a named warning
+    assert main(_est(ctx, rec="si_fs.parquet")) == 0 and "warning: " in capsys.readouterr().err
+
+    def full(path, frame, meta=None):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(fio, "write_frame", full)
+    (ctx / "out" / "e.parquet").unlink()
+    assert main(_est(ctx, rec="si_fs.parquet")) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "no space left on its device" in err, err
+
+
+def test_evaluate_writes_its_table_and_its_json_both_or_neither(ctx, capsys, monkeypatch):
+    import errno
+    import pathlib
+
+    real = pathlib.Path.write_text
+
+    def full(self, *a, **k):
+        if self.name.startswith(".r.json."):
+            raise OSError(errno.ENOSPC, "No space left on device", str(self))
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(pathlib.Path, "write_text", full)
+    assert main(["evaluate", "--estimates", str(ctx / "est.parquet"), "--out", str(ctx / "out" / "r.json")]) == 2
+    assert len(capsys.readouterr().err.splitlines()) == 1
+    assert sorted(p.name for p in (ctx / "out").iterdir()) == []  # the CSV was left behind before

@@ -54,10 +54,16 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a bad argument (2, one line): a status, as every other refusal
         return exc.code if isinstance(exc.code, int) else 2
+    from forceest import cliargs
+
+    cliargs.WARNINGS.clear()
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        for line in cliargs.WARNINGS:  # after the outputs: a refusal stays one line
+            print(visible(line), file=sys.stderr)
+        return code
     except (RecordingError, ConfigError, ValueError, OSError) as exc:
-        text = " ".join(str(exc).split()) or type(exc).__name__  # one line, whatever the message held
+        text = visible(str(exc).strip()) or type(exc).__name__  # one line, whatever the message held (\n shown)
         if isinstance(exc, OSError) and exc.errno == errno.ENOSPC and not exc.filename:  # "[Errno 28]" alone
             text = f"{getattr(args, 'out', None) or 'an output'}: no space left on its device ({text})"
         print(visible(f"forceest {args.command}: error: {text}"), file=sys.stderr)

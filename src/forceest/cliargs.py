@@ -9,6 +9,7 @@ numpy and forceest's errors at load time, so ``forceest --help`` stays quick.
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -212,8 +213,8 @@ def check_outputs(outputs, inputs, folders=()) -> None:
             continue
         special = Path(opath).exists() and not (Path(opath).is_file() or Path(opath).is_dir())
         if special:  # a write renames a regular file over it: /dev/full or a FIFO was replaced by a file
-            raise RecordingError(opath, "out", f"a file path for {oflag} (this is a device, FIFO or socket, which "
-                                 "writing would replace with a regular file; nothing was written)")
+            raise RecordingError(opath, "out", f"a file or folder path for {oflag} (this is a device, FIFO or socket, "
+                                 "which writing would replace with a regular file; nothing was written)")
         o = where(opath, follow=False)
         for iflag, ipath, i, whole in ins:
             how = ("is" if o == i else "holds" if o in i.parents else "lies inside" if whole and i in o.parents
@@ -304,14 +305,46 @@ def eval_paths(estimates: str, mode: str, out: str | None = None) -> tuple[Path,
     return csv_path, json_path
 
 
+#: the warnings of the command running: shown on stderr once it has succeeded (on a refusal, its one line alone)
+WARNINGS: list[str] = []
+
+
+def warn(line: str) -> None:
+    """A warning of the command running, shown (inert) after its outputs are written: :func:`forceest.cli.main`."""
+    WARNINGS.append(line)
+
+
 def check_recording(rec, path, command: str, kind: str | None = None) -> None:
     """What a recording's schema allows but no arm records, before a command uses it
-    (:func:`forceest.data.plausible.check`): refused naming the file, field and row, or a named warning on stderr.
+    (:func:`forceest.data.plausible.check`): refused naming the file, field and row, or a named warning.
     ``kind``: what the command takes it for ('freespace' for train; None: the recording's own)."""
-    import sys
-
     from forceest.data import plausible
-    from forceest.errors import visible
 
     for warning in plausible.check(rec, path, kind or ("freespace" if command == "train" else None)):
-        print(visible(f"forceest {command}: warning: {warning}"), file=sys.stderr)
+        warn(f"forceest {command}: warning: {warning}")
+
+
+@contextlib.contextmanager
+def blaming_mapping(mapping_path):
+    """A recording's fault in a field of the mapping (``mapping.q1``) raised naming the --mapping file (the reader
+    knows only the CSV it was reading)."""
+    try:
+        yield
+    except RecordingError as exc:
+        if not (mapping_path and exc.field.startswith("mapping")):
+            raise
+        raise RecordingError(mapping_path, exc.field, f"{exc.expected} (reading {exc.where})") from None
+
+
+def check_mode_arguments(args, mode: str) -> None:
+    """evaluate's --reference and --known-force belong to their mode, and their mode needs them."""
+    if args.reference and mode != "reference":
+        raise ValueError(f"--reference: only with --mode reference (this is --mode {mode})")
+    if args.known_force is not None and mode != "known":
+        raise ValueError(f"--known-force: only with --mode known (this is --mode {mode})")
+    if mode == "reference" and not args.reference:
+        raise ValueError("--mode reference: needs --reference UNLOADED.parquet (estimates of the same trajectory "
+                         "without the load)")
+    if mode == "known" and args.known_force is None:
+        raise ValueError("--mode known: needs --known-force FX,FY,FZ (the constant force of the tip on the "
+                         "load, base frame [N])")

@@ -84,9 +84,10 @@ def cmd_ingest(args) -> int:
         return 0
     out = _check_ingest(args)
     inputs = args.input if len(args.input) > 1 else args.input[0]
-    rec = read_any(inputs, args.format, robot=args.robot, mapping=A.mapping(args.mapping), topics=A.topics(args.topic),
-                   sensor_to_base=A.transform(args.sensor_to_base), header=not args.no_header, rate_hz=args.rate,
-                   delimiter=args.delimiter or ",")
+    with A.blaming_mapping(args.mapping):  # a fault of the mapping names the --mapping file, not the CSV
+        rec = read_any(inputs, args.format, robot=args.robot, mapping=A.mapping(args.mapping),
+                       topics=A.topics(args.topic), sensor_to_base=A.transform(args.sensor_to_base),
+                       header=not args.no_header, rate_hz=args.rate, delimiter=args.delimiter or ",")
     if args.format == "parquet" and rec.robot != args.robot:
         raise ValueError(f"--robot: {args.robot!r} but {args.input[0]} was recorded on {rec.robot!r}")
     if args.kind:
@@ -221,7 +222,6 @@ def _with_torques(frame, meta: dict, rec, ests: dict):
 
 
 def cmd_estimate(args) -> int:
-    import sys
 
     from forceest import io
     from forceest.data import schema as S
@@ -248,27 +248,13 @@ def cmd_estimate(args) -> int:
         frame = _with_torques(frame, meta, rec, ests)
     warnings = estimate_warnings(man, rec, ests) + list(man.get("warnings", []))
     for line in warnings:
-        print(visible(f"warning: {line}"), file=sys.stderr)
+        A.warn(f"warning: {line}")
     meta.update(warnings=warnings, model=str(model), recording=str(args.recording),
                 source=rec.meta.get("source"), kind=rec.meta.get("kind"))
     io.write_frame(out, frame, meta)
     print(visible(f"wrote {out}: {len(frame)} samples, methods {meta['methods']}, frame {meta['frame']}"
                   f"{', τ̂ and residuals per joint' if args.torques else ''}"))
     return 0
-
-
-def _check_mode_arguments(args, mode: str) -> None:
-    """--reference and --known-force belong to their mode, and their mode needs them."""
-    if args.reference and mode != "reference":
-        raise ValueError(f"--reference: only with --mode reference (this is --mode {mode})")
-    if args.known_force is not None and mode != "known":
-        raise ValueError(f"--known-force: only with --mode known (this is --mode {mode})")
-    if mode == "reference" and not args.reference:
-        raise ValueError("--mode reference: needs --reference UNLOADED.parquet (estimates of the same trajectory "
-                         "without the load)")
-    if mode == "known" and args.known_force is None:
-        raise ValueError("--mode known: needs --known-force FX,FY,FZ (the constant force of the tip on the "
-                         "load, base frame [N])")
 
 
 def cmd_evaluate(args) -> int:
@@ -279,19 +265,21 @@ def cmd_evaluate(args) -> int:
         if path:
             A.check_input(path, flag)
     written = A.eval_paths(args.estimates, args.mode or "sensor", args.out)
-    A.check_outputs([("--out", p) for p in written], [("--estimates", args.estimates), ("--reference", args.reference)])
+    A.check_outputs([("--out" if args.out else "the results beside --estimates", p) for p in written],
+                    [("--estimates", args.estimates), ("--reference", args.reference)])
     for path in written:
         io.check_out(path)  # before anything is written: a bad --out leaves nothing behind
     frame, meta = io.read_frame(args.estimates)
     E.check_estimates(frame, meta, args.estimates)
     mode = args.mode or E.default_mode(frame, args.estimates)
-    _check_mode_arguments(args, mode)
+    A.check_mode_arguments(args, mode)
     result, table = E.evaluate(frame, meta, mode, args.estimates, reference=args.reference,
                                max_lag_s=args.max_lag, known_force=args.known_force)
     csv_path, json_path = A.eval_paths(args.estimates, mode, args.out)
     text = json.dumps(result, indent=2, sort_keys=True, default=float)
-    io.write_csv(csv_path, table)
-    io.write_text(json_path, text + "\n")
+    with io.atomic(csv_path) as tcsv, io.atomic(json_path) as tjson:  # both or neither: a full disk leaves no half
+        table.to_csv(tcsv, index=False)
+        Path(tjson).write_text(text + "\n")
     print(text)  # JSON: ensure_ascii already writes every control character as an escape
     print(visible(E.markdown(table), keep="\n"))
     print(visible(f"wrote {csv_path} and {json_path}"))
