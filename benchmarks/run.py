@@ -17,8 +17,9 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
    CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout), with
    the whole ``make repro``'s wall time and cores busy (``results/timings/run.json``, from ``forceest.repro``) and
    a lower bound of its stages' wall on 2, 4 and 8 cores;
-5. the cost of integrity: Parquet write/read with page checksums (verified) against without, and
-   loading a model folder with its manifest's sha256 checks against loading the same files unchecked.
+5. the cost of integrity: Parquet write/read with page checksums (verified) against without,
+   loading a model folder with its manifest's sha256 checks against loading the same files unchecked, and a
+   recording's plausibility checks against the schema's own.
 """
 
 from __future__ import annotations
@@ -308,6 +309,13 @@ def bench_integrity(quick: bool) -> list[tuple]:
         size = sum(p.stat().st_size for p in model.rglob("*") if p.is_file()) / 2**20
         rows.append((f"model load with manifest (sha256 of every file, {size:.1f} MiB)", f"{1e3 * t_chk:.0f} ms",
                      f"{t_chk / t_raw:.2f}× loading the same files unchecked ({1e3 * t_raw:.0f} ms)"))
+    from forceest.data import plausible
+    from forceest.data import schema as S
+
+    t_val, _ = _median_time(lambda: S.validate(rec), reps)
+    t_pl, _ = _median_time(lambda: plausible.check(rec, "bench", "freespace"), reps)
+    rows.append((f"a recording's plausibility (data/plausible.py: velocities, rate, holes), {len(rec.frame):,} rows",
+                 f"{1e3 * t_pl:.0f} ms", f"{t_pl / t_val:.2f}× the schema's own checks ({1e3 * t_val:.0f} ms)"))
     return rows
 
 
