@@ -1383,6 +1383,7 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/bags.py
     - src/forceest/data/csvscan.py
+    - src/forceest/data/plausible.py
     - src/forceest/data/readers.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
