@@ -248,7 +248,7 @@ def cmd_estimate(args) -> int:
         frame = _with_torques(frame, meta, rec, ests)
     warnings = estimate_warnings(man, rec, ests) + list(man.get("warnings", []))
     for line in warnings:
-        A.warn(f"warning: {line}")
+        A.warn(f"forceest estimate: warning: {line}")
     meta.update(warnings=warnings, model=str(model), recording=str(args.recording),
                 source=rec.meta.get("source"), kind=rec.meta.get("kind"))
     io.write_frame(out, frame, meta)
