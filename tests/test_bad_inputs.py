@@ -851,7 +851,8 @@ CASES = [
     ("model-faiss-random", _case_faiss_random, "index.faiss: field 'vector_search/index.faiss': the bytes"),
     ("model-pt-truncated-rehashed", _case_pt_truncated_rehashed, "joint1.pt: field 'joint1.pt': a state_dict"),
     ("model-pt-random-rehashed", _case_pt_random_rehashed, "joint2.pt: field 'joint2.pt': a state_dict"),
-    ("model-faiss-rehashed", _case_faiss_rehashed, "index.faiss: field 'vector_search/index.faiss': a FAISS index"),
+    ("model-faiss-rehashed", _case_faiss_rehashed, "index.faiss: field 'vector_search/index.faiss': a flat or "
+                                                   "IVF-flat FAISS index"),
     ("model-hidden-edited", _case_hidden_rehashed, "joint1.pt: field 'joint1.pt': a state_dict of "
                                                    "JointLSTM(hidden=16"),
     ("model-max_torque-missing", _case_max_torque_missing, "config.json: field 'max_torque': this key"),
@@ -908,8 +909,9 @@ CASES = [
                                                   "number in [-1000, 1000] N"),
     ("npy-claims-1e12-rows", _case_npy_claims_huge, "torques.npy: field 'vector_search/torques.npy': a NumPy "
                                                     "array file whose header matches its size (shape (1000000000000"),
-    ("faiss-claims-2^28-vectors", _case_faiss_claims_huge, "index.faiss: field 'vector_search/index.faiss': a FAISS "
-                                                           "index whose header matches its size (it claims 268435456"),
+    ("faiss-claims-2^28-vectors", _case_faiss_claims_huge, "index.faiss: field 'vector_search/index.faiss': a flat "
+                                                           "or IVF-flat FAISS index whose header matches its size (it "
+                                                           "claims 268435456"),
     ("faiss-codes-2^40", _case_faiss_codes_huge, "index.faiss: field 'vector_search/index.faiss': a flat FAISS index "
                                                  "of"),
     ("model-hidden-12000", _case_hidden_huge, "config.json: field 'hp': the hyper-parameters forceest wrote "

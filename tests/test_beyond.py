@@ -258,7 +258,7 @@ def test_transfer_and_tradeoff_params_are_checked():
         params_from_dict({"transfer": {"finetune_s": []}})
     with pytest.raises(ConfigError, match="tradeoff.k_max"):
         params_from_dict({"tradeoff": {"k_max": 10}})
-    with pytest.raises(ConfigError, match="transfer.finetune_s: expected durations of at least one LSTM window"):
+    with pytest.raises(ConfigError, match="transfer.finetune_s / data.window: expected fine-tuning durations of at least one LSTM window"):
         params_from_dict({"transfer": {"finetune_s": [2.0, 30.0]}})  # 1000 samples at 200 Hz: 5 s
     with pytest.raises(ConfigError, match="transfer.freespace_s"):
         params_from_dict({"transfer": {"freespace_s": 10.0}})

@@ -363,3 +363,42 @@ def test_a_joint_that_never_moves_in_free_space_is_a_named_warning(tmp_path, cap
                  "--params", str(tmp_path / "p.yaml"), "--quiet"]) == 0
     err = capsys.readouterr().err
     assert f"forceest train: warning: {rec}: field 'q2': a joint that moves (it is " in err, err
+
+
+@pytest.mark.parametrize("cells", [8, 64])  # 8 cells of 1000 vectors: every list full; 64 of 20: most empty (sparse)
+def test_an_ivf_index_whose_lists_claim_more_than_the_file_holds_is_refused_before_faiss_reads_it(tmp_path, cells):
+    """The IVF index (``baselines.vs_index: ivf``) is checked to its inverted lists' sizes, in both of the layouts
+    FAISS writes them in, as the flat one is to its header: a list claiming 2^40 vectors is refused in words, and the
+    index as FAISS wrote it passes and reads back."""
+    import faiss
+
+    from forceest.errors import ModelError
+    from forceest.estimators import store
+
+    d, n = 12, 1000 if cells == 8 else 20
+    x = np.random.default_rng(0).random((n, d), dtype=np.float32)
+    index = faiss.IndexIVFFlat(faiss.IndexFlatL2(d), d, cells)
+    index.train(x if cells == 8 else np.random.default_rng(1).random((64 * 39, d), dtype=np.float32))
+    index.add(x)
+    path = tmp_path / "index.faiss"
+    faiss.write_index(index, str(path))
+    store._check_size(path, "vector_search/index.faiss")
+    assert faiss.read_index(str(path)).ntotal == n
+    raw = path.read_bytes()
+    layout = raw.index(b"ilar") + 20  # 'ilar', nlist, code size, then 'full' or 'sprs' and the sizes' vector
+    assert raw[layout:layout + 4] == (b"full" if cells == 8 else b"sprs")
+    first = layout + 12 if cells == 8 else layout + 20  # the first list's size (sparse: after its list number)
+    for value, said in ((2**40, "its inverted lists claim"), (2**62, "sizes")):
+        bad = bytearray(raw)
+        bad[first:first + 8] = value.to_bytes(8, "little")
+        path.write_bytes(bytes(bad))
+        with pytest.raises(ModelError, match="a flat or IVF-flat FAISS index whose header matches its size") as err:
+            store._check_size(path, "vector_search/index.faiss")
+        assert said in str(err.value) or "claim" in str(err.value)
+    for cut in (layout + 2, 10):  # truncated in its lists, in its header
+        path.write_bytes(raw[:cut])
+        with pytest.raises(ModelError, match="claims|ends inside its header" if cut > 10 else "ends inside"):
+            store._check_size(path, "vector_search/index.faiss")
+    path.write_bytes(b"IHNf" + raw[4:])
+    with pytest.raises(ModelError, match="which forceest does not write"):
+        store._check_size(path, "vector_search/index.faiss")

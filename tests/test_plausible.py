@@ -178,7 +178,7 @@ def test_the_simulators_recordings_pass_untouched(base):
 
     for kind in ("freespace", "contact"):
         rec = S.read_parquet(base / f"{kind}.parquet")
-        moves, slope = plausible._velocity_slopes(rec)
+        moves, slope = plausible._velocity_slopes(*plausible._blocks(rec))
         assert np.allclose(slope[moves > plausible.MOVES], 1.0, atol=0.02), slope
         assert plausible.check(rec, kind, kind) == []
         assert plausible.check(P.resample(rec, 200.0), kind, kind) == []

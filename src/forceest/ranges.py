@@ -96,7 +96,8 @@ RULES: dict[str, Range | Choice] = {
                           "up-sampling"),
     "data.val_frac": Range(float, 0, 0.5, True, True, why="a fraction of free space; training keeps the rest"),
     "data.test_frac": Range(float, 0, 0.5, True, True, why="a fraction of free space; training keeps the rest"),
-    "data.window": Range(int, 1, unit="samples", why="an LSTM training window"),
+    "data.window": Range(int, 1, 100_000, unit="samples", why="an LSTM training window (the paper: 1000; 100,000 "
+                         "is 500 s at 200 Hz, and each batch holds batch × window samples of every joint)"),
     "lstm.hidden": Range(int, 1, 2048, why="above 2048 units six joints' nets and Adam's state pass 1.5 GB "
                          "(the paper: 128)"),
     "lstm.head": Range(int, 1, 4096, why="the width of the linear head (the paper: 64)"),

@@ -174,8 +174,9 @@ def validate_studies(p, bad) -> None:
         bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
     window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted
     if min(tp.finetune_s) < window_s:
-        bad("transfer.finetune_s", f"durations of at least one LSTM window (data.window = {p.data.window:,} samples "
-            f"at data.rate_hz = {p.data.rate_hz:g} Hz is {window_s:g} s: is the window what you meant?)", tp.finetune_s)
+        bad("transfer.finetune_s / data.window", f"fine-tuning durations of at least one LSTM window (data.window = "
+            f"{p.data.window:,} samples at data.rate_hz = {p.data.rate_hz:g} Hz is {window_s:g} s; the shortest "
+            f"duration is {min(tp.finetune_s):g} s): a longer duration or a shorter window", tp.finetune_s)
     if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
         bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
             "and below 1e5 s", tp.freespace_s)

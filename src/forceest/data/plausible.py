@@ -47,16 +47,20 @@ def check(rec: S.Recording, path, kind: str | None) -> list[str]:
     'contact' or None (unknown: the recording's own ``meta.kind``)."""
     kind = kind or rec.meta.get("kind")
     _efforts_recorded(rec, path)
-    _no_holes(rec, path)
-    _one_rate(rec, path)
-    _velocities_match(rec, path)
+    step, inside, median = _inside_steps(rec)
+    _no_holes(rec, path, step, inside, median)
+    _one_rate(rec, path, median)
+    dq, iq = _blocks(rec)  # computed once: the slopes, the swap check and the effort scale read them
+    moves, slope = _velocity_slopes(dq, iq)
+    _velocities_of_their_joints(path, dq, iq, moves)
+    _velocities_match(path, moves, slope)
     if kind == "freespace":
         _free_of_contact(rec, path)
     warnings = []
     if kind == "freespace":
         warnings += [f"{path}: field {col!r}: a joint that moves (it is {rec.frame[col].iat[0]:.6g} in every row: "
                      "its estimators learn nothing about it)" for col in S.Q if rec.frame[col].nunique() == 1]
-    warnings += _effort_scale(rec, path)
+    warnings += _effort_scale(rec, path, moves)
     return warnings
 
 
@@ -79,8 +83,7 @@ def _inside_steps(rec: S.Recording) -> tuple[np.ndarray, np.ndarray, float]:
     return step, inside, float(np.median(step[inside])) if inside.any() else float("nan")
 
 
-def _no_holes(rec: S.Recording, path) -> None:
-    step, inside, median = _inside_steps(rec)
+def _no_holes(rec: S.Recording, path, step: np.ndarray, inside: np.ndarray, median: float) -> None:
     holes = np.flatnonzero(inside & (step > max(GAP_STEPS * median, 0.5))) if inside.any() else []
     if len(holes):
         r, ep = int(holes[0]), rec.frame["episode"].to_numpy()
@@ -89,8 +92,7 @@ def _no_holes(rec: S.Recording, path) -> None:
                              "invent the rows between: give the part after it its own episode number)")
 
 
-def _one_rate(rec: S.Recording, path) -> None:
-    step, inside, median = _inside_steps(rec)
+def _one_rate(rec: S.Recording, path, median: float) -> None:
     t = rec.frame["t"].to_numpy()
     for start, rows in _episodes(rec):
         steps = np.diff(t[start:start + rows])
@@ -128,9 +130,8 @@ def _blocks(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(dqs).reshape(-1, 6), np.asarray(iqs).reshape(-1, 6)
 
 
-def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
+def _velocity_slopes(dq: np.ndarray, iq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per joint: the RMS change of q over ~1 s blocks, and the slope of ∫q̇ dt on that change (1 when they agree)."""
-    dq, iq = _blocks(rec)
     if not len(dq):
         return np.zeros(6), np.ones(6)
     power = (dq**2).sum(axis=0)
@@ -138,9 +139,7 @@ def _velocity_slopes(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(power / len(dq)), slope
 
 
-def _velocities_match(rec: S.Recording, path) -> None:
-    moves, slope = _velocity_slopes(rec)
-    _velocities_of_their_joints(rec, path, moves)
+def _velocities_match(path, moves: np.ndarray, slope: np.ndarray) -> None:
     lo, hi = VELOCITY_SLOPE
     for j in range(6):
         if moves[j] > MOVES and not lo <= slope[j] <= hi:
@@ -152,10 +151,9 @@ def _velocities_match(rec: S.Recording, path) -> None:
                                  "unit?)")
 
 
-def _velocities_of_their_joints(rec: S.Recording, path, moves: np.ndarray) -> None:
+def _velocities_of_their_joints(path, dq: np.ndarray, iq: np.ndarray, moves: np.ndarray) -> None:
     """A joint's ∫q̇ that follows another joint's change far better than its own is that joint's velocity (two
     columns swapped; q1 and q2 move together in teleoperation, so the slopes alone passed a swap of qd1 and qd2)."""
-    dq, iq = _blocks(rec)
     if len(dq) < 10:
         return
     with np.errstate(invalid="ignore", divide="ignore"):  # a joint that never moves has no correlation (NaN)
@@ -191,13 +189,12 @@ def _free_of_contact(rec: S.Recording, path) -> None:
                                  "recording given as free space?)")
 
 
-def _effort_scale(rec: S.Recording, path) -> list[str]:
+def _effort_scale(rec: S.Recording, path, moves: np.ndarray) -> list[str]:
     from forceest.robots.params import spec_for
 
     robot = rec.meta.get("robot")
     if robot not in S.ROBOTS:
         return []
-    moves, _ = _velocity_slopes(rec)
     coulomb = np.asarray(spec_for(robot).coulomb[:3])
     rms = np.sqrt((rec.frame[S.TAU[:3]].to_numpy(float) ** 2).mean(axis=0))
     if (moves[:3] > MOVES).all() and (rms < EFFORT_FLOOR * coulomb).all():

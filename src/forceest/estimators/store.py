@@ -186,13 +186,60 @@ def _check_size(path: Path, rel: str) -> None:
             raise ModelError(path, rel, f"a NumPy array file whose header matches its size (shape {shape} of "
                              f"{dtype} needs {need} bytes; the file has {size})")
     elif path.suffix == ".faiss":
-        with open(path, "rb") as f:
-            head = f.read(45)
-        d, ntotal = int.from_bytes(head[4:8], "little", signed=True), int.from_bytes(head[8:16], "little", signed=True)
-        if len(head) < 16 or not 0 < d <= 1024 or not 0 <= ntotal <= size // (4 * d):
-            raise ModelError(path, rel, f"a FAISS index whose header matches its size (it claims {ntotal} vectors of "
-                             f"{d} floats; {size} bytes hold at most {size // (4 * max(d, 1))})")
-        codes = int.from_bytes(head[37:45], "little")  # a flat index: its vector of d·ntotal floats follows
-        if head[:4] == b"IxF2" and (size != 45 + 4 * d * ntotal or codes != d * ntotal):
-            raise ModelError(path, rel, f"a flat FAISS index of {ntotal} × {d} floats ({45 + 4 * d * ntotal} bytes; "
-                             f"the file has {size})")
+        problem = _faiss_layout(path, size)
+        if problem:
+            raise ModelError(path, rel, problem)
+
+
+def _faiss_layout(path: Path, size: int) -> str | None:
+    """What is wrong with a FAISS file's layout against its size, or None: the counts its header and its inverted
+    lists claim are checked before FAISS reads them (an IVF list claiming 2^40 vectors is one allocation)."""
+    import struct
+
+    want = "a flat or IVF-flat FAISS index whose header matches its size"
+    with open(path, "rb") as f:
+        def take(fmt: str):  # little-endian, unpadded, as FAISS writes
+            raw = f.read(struct.calcsize("<" + fmt))
+            if len(raw) < struct.calcsize("<" + fmt):
+                raise EOFError
+            return struct.unpack("<" + fmt, raw)
+
+        try:
+            kind, d, ntotal = f.read(4), *take("iq")
+            f.seek(37)
+            if not 0 < d <= 1024 or not 0 <= ntotal <= size // (4 * d):
+                most = size // (4 * max(d, 1))
+                return f"{want} (it claims {ntotal} vectors of {d} floats; {size} bytes hold at most {most})"
+            if kind == b"IxF2":  # a flat index: its vector of d·ntotal floats follows the header
+                (codes,) = take("Q")
+                if size != 45 + 4 * d * ntotal or codes != d * ntotal:
+                    return (f"a flat FAISS index of {ntotal} × {d} floats ({45 + 4 * d * ntotal} bytes; the file has "
+                            f"{size})")
+                return None
+            if kind != b"IwFl":
+                return f"{want} (it begins with {kind!r}, which forceest does not write)"
+            nlist, _ = take("QQ")
+            if f.read(4) != b"IxF2" or take("iq")[0] != d:
+                return f"{want} (an IVF index whose quantizer is not a flat index of {d} floats)"
+            f.seek(33 - 12, 1)
+            (codes,) = take("Q")
+            if codes > size or codes != d * nlist:
+                return f"{want} (its quantizer claims {codes} floats for {nlist} cells of {d})"
+            f.seek(4 * codes + 1, 1)  # the cells' centroids, then the direct map's type
+            (mapped,) = take("Q")
+            if mapped > size // 8:
+                return f"{want} (its direct map claims {mapped} ids)"
+            f.seek(8 * mapped, 1)
+            if f.read(4) != b"ilar" or take("QQ") != (nlist, 4 * d):
+                return f"{want} (an IVF index without its {nlist} inverted lists of {4 * d}-byte codes)"
+            layout, (n,) = f.read(4), take("Q")
+            if layout not in (b"full", b"sprs") or n > size // 8:
+                return f"{want} (inverted lists of an unknown layout {layout!r} or {n} sizes)"
+            sizes = take(f"{n}Q") if layout == b"full" else take(f"{n}Q")[1::2]  # sparse: (list, size) pairs
+        except EOFError:
+            return f"{want} (the file ends inside its header)"
+        listed, rest = sum(sizes), size - f.tell()
+        if listed != ntotal or listed * (4 * d + 8) != rest:
+            return (f"{want} (its inverted lists claim {listed:,} vectors of {4 * d + 8} bytes, the header {ntotal:,}; "
+                    f"{rest:,} bytes follow)")
+    return None
