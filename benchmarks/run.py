@@ -89,7 +89,7 @@ def bench_training(quick: bool) -> list[tuple]:
     import torch
 
     from forceest.config import Params
-    from forceest.data import schema as S
+    from forceest.data import schema
     from forceest.data.preprocess import max_torque, resample, split, windows
     from forceest.estimators.lstm import LSTMEstimator
     from forceest.sim import simulate
@@ -102,7 +102,7 @@ def bench_training(quick: bool) -> list[tuple]:
                         batch=p.lstm.batch, lr=p.lstm.lr, val_every=p.lstm.val_every, patience=p.lstm.patience,
                         plateau_patience=p.lstm.plateau_patience, window=p.data.window, progress=False)
     X, Y = windows(parts.train, p.data.window)
-    x_all = parts.train.array(S.Q + S.QD)
+    x_all = parts.train.array(schema.Q + schema.QD)
     est.max_torque_ = max_torque(parts.train)
     rows = []
     for j in range(6):
@@ -216,7 +216,7 @@ def bench_precision(quick: bool) -> list[tuple]:
     except ValueError as exc:
         return [("LSTM training bf16 autocast", "not run", str(exc))]
     from forceest.config import Params
-    from forceest.data import schema as S
+    from forceest.data import schema
     from forceest.data.preprocess import max_torque, resample, split, windows
     from forceest.estimators.lstm import JointLSTM, LSTMEstimator
     from forceest.sim import simulate
@@ -226,7 +226,7 @@ def bench_precision(quick: bool) -> list[tuple]:
     rec = resample(simulate("si", "freespace", 120.0 if quick else 300.0, 0), p.data.rate_hz)
     parts = split(rec, (0.8, 0.1, 0.1), p.data.window)
     X, Y = windows(parts.train, p.data.window)
-    x_all = parts.train.array(S.Q + S.QD)
+    x_all = parts.train.array(schema.Q + schema.QD)
     epochs = 4 if quick else 20
     rows, joint = [], 1  # joint 2 (index 1): the Si's largest gravity load
     for batch in (8, len(X)):
@@ -276,7 +276,7 @@ def bench_integrity(quick: bool) -> list[tuple]:
 
     from forceest import io
     from forceest.config import params_from_dict
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
     from forceest.estimation import fit_estimators, load_estimators
     from forceest.sim import simulate
 
@@ -296,8 +296,8 @@ def bench_integrity(quick: bool) -> list[tuple]:
                  ("Parquet read, checksums verified", f"{1e3 * r_chk:.0f} ms",
                   f"{r_chk / r_plain:.2f}× unverified ({1e3 * r_plain:.0f} ms)")]
         params = params_from_dict({"data": {"window": 1000}, "lstm": {"epochs": 1}})
-        fs = P.resample(rec, 200.0)
-        parts = P.split(fs, (0.8, 0.1, 0.1), 1000)
+        fs = preprocess.resample(rec, 200.0)
+        parts = preprocess.split(fs, (0.8, 0.1, 0.1), 1000)
         model = Path(d) / "model"
         fit_estimators(params, parts.train, parts.val, model, progress=False)
         from forceest.estimators import ESTIMATORS, EXTRA_ESTIMATORS
@@ -309,10 +309,9 @@ def bench_integrity(quick: bool) -> list[tuple]:
         size = sum(p.stat().st_size for p in model.rglob("*") if p.is_file()) / 2**20
         rows.append((f"model load with manifest (sha256 of every file, {size:.1f} MiB)", f"{1e3 * t_chk:.0f} ms",
                      f"{t_chk / t_raw:.2f}× loading the same files unchecked ({1e3 * t_raw:.0f} ms)"))
-    from forceest.data import plausible
-    from forceest.data import schema as S
+    from forceest.data import plausible, schema
 
-    t_val, _ = _median_time(lambda: S.validate(rec), reps)
+    t_val, _ = _median_time(lambda: schema.validate(rec), reps)
     t_pl, _ = _median_time(lambda: plausible.check(rec, "bench", "freespace"), reps)
     rows.append((f"a recording's plausibility (data/plausible.py: velocities, rate, holes), {len(rec.frame):,} rows",
                  f"{1e3 * t_pl:.0f} ms", f"{t_pl / t_val:.2f}× the schema's own checks ({1e3 * t_val:.0f} ms)"))

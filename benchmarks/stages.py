@@ -91,19 +91,19 @@ def bench_data_stage(quick: bool) -> list[tuple]:
 
 
 def bench_calibration_check(quick: bool) -> list[tuple]:
-    from forceest import world as W
-    from forceest.analysis import calibration as C
+    from forceest import world
+    from forceest.analysis import calibration
     from forceest.calibrate import loop_params, remeasure
     from forceest.config import load_params
 
     params = load_params("params.yaml")
-    record = W.calibration_record()
+    record = world.calibration_record()
     seeds = params.sim.calibration_seeds
-    budget = C.Budget(**record["budget"])
-    serial, m0 = _median(lambda: [C.measure(loop_params(params), params.world, s, budget) for s in seeds], 1)
+    budget = calibration.Budget(**record["budget"])
+    serial, m0 = _median(lambda: [calibration.measure(loop_params(params), params.world, s, budget) for s in seeds], 1)
     parallel, table = _median(lambda: remeasure(params, record, seeds), 1)
     ours = table.set_index("target")["ours"]
-    same = all(ours[k] == r["ours"] for k, r in C.residuals(m0).items())
+    same = all(ours[k] == r["ours"] for k, r in calibration.residuals(m0).items())
     return [(f"calibration check, every target on seeds {list(seeds)} in turn (before)", f"{serial:.1f} s",
              "first implementation (the re-measure only)"),
             ("calibration check, a process per seed (re-measure and its table)", f"{parallel:.1f} s",

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from forceest.data import schema as S
+from forceest.data import schema
 
 
 def synthetic(n: int = 4000, rate: float = 200.0, seed: int = 0, robot: str = "si", episodes: int = 1,
-              fn=None) -> S.Recording:
+              fn=None) -> schema.Recording:
     """Random smooth joint motion; τ = fn(q, qd) (default: a known nonlinear function)."""
     rng = np.random.default_rng(seed)
     t = np.arange(n) / rate
@@ -28,10 +28,10 @@ def synthetic(n: int = 4000, rate: float = 200.0, seed: int = 0, robot: str = "s
             return tau
     tau = fn(q, qd)
     data = {"t": t, "episode": np.repeat(np.arange(episodes), int(np.ceil(n / episodes)))[:n]}
-    for group, arr in ((S.Q, q), (S.QD, qd), (S.TAU, tau)):
+    for group, arr in ((schema.Q, q), (schema.QD, qd), (schema.TAU, tau)):
         data.update({c: arr[:, i] for i, c in enumerate(group)})
     meta = {"robot": robot, "source": "sim", "rate_hz": rate, "kind": "synthetic"}
-    return S.validate(S.Recording(pd.DataFrame(data), meta))
+    return schema.validate(schema.Recording(pd.DataFrame(data), meta))
 
 
 def lab_csv(path, robot: str = "classic", seed: int = 0, seconds: float = 30.0, rate: float = 200.0,
@@ -41,12 +41,13 @@ def lab_csv(path, robot: str = "classic", seed: int = 0, seconds: float = 30.0, 
     free space; ``payload`` (the force of the tip on a load, base frame [N]) adds Jᵀ·[F, 0] to the measured
     efforts along the same trajectory; ``drop`` removes the first samples (a run started later); ``psm``: another
     arm of the kind (a unit with other masses and friction) instead of the calibrated one."""
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
     from forceest.robots import PSM
     from forceest.sim import SimConfig, simulate
 
-    rec = P.resample(simulate(psm or robot, "freespace", seconds, seed, config=SimConfig(episode_s=seconds)), rate)
-    q, qd, tau = rec.array(S.Q), rec.array(S.QD), rec.array(S.TAU)
+    recorded = simulate(psm or robot, "freespace", seconds, seed, config=SimConfig(episode_s=seconds))
+    rec = preprocess.resample(recorded, rate)
+    q, qd, tau = rec.array(schema.Q), rec.array(schema.QD), rec.array(schema.TAU)
     if payload is not None:
         psm = PSM.from_name(robot)
         wrench = np.r_[np.asarray(payload, dtype=float), 0.0, 0.0, 0.0]

@@ -7,8 +7,7 @@ import pandas as pd
 import pytest
 
 from forceest.filters import sma
-from forceest.report import anatomy as A
-from forceest.report import readings as R
+from forceest.report import anatomy, readings
 
 
 def test_the_bands_add_up_to_the_mean_square_and_put_each_tone_in_its_band():
@@ -17,7 +16,7 @@ def test_the_bands_add_up_to_the_mean_square_and_put_each_tone_in_its_band():
     episodes = np.repeat([0, 1], n // 2)
     err = np.column_stack([0.5 + 0.0 * t, np.sin(2 * np.pi * 0.25 * t), np.sin(2 * np.pi * 2.0 * t),
                            np.sin(2 * np.pi * 10.0 * t)])
-    parts = A.band_power(err, episodes, rate)
+    parts = anatomy.band_power(err, episodes, rate)
     total = sum(parts.values())
     assert total == pytest.approx(np.mean(err ** 2, axis=0), rel=1e-12)  # Parseval, per column
     share = {p: v / total for p, v in parts.items()}
@@ -42,7 +41,7 @@ def _frame(n=3000, rate=200.0, seed=0):
 
 def test_the_sma_split_is_smoothing_plus_lag_plus_their_cross_term():
     f, k = _frame()
-    df = A.sma_split({"classic": f}, k)
+    df = anatomy.sma_split({"classic": f}, k)
     eps = f["episode"].to_numpy()
     truth = f[["truth_Fx", "truth_Fy", "truth_Fz"]].to_numpy()
     err = f[["bias_Fx", "bias_Fy", "bias_Fz"]].to_numpy() - truth
@@ -57,20 +56,20 @@ def test_the_sma_split_is_smoothing_plus_lag_plus_their_cross_term():
 
 def test_the_band_table_and_its_readings():
     f, _ = _frame()
-    df = A.bands({"classic": f}, {"classic": 200.0})
+    df = anatomy.bands({"classic": f}, {"classic": 200.0})
     xyz = df[df["axis"] == "xyz"].iloc[0]
     per_axis = df[df["axis"].isin(["Fx", "Fy", "Fz"])]
     assert xyz["rmse"] ** 2 == pytest.approx(np.mean(per_axis["rmse"] ** 2))
-    assert sum(xyz[f"share_{p}"] for p in A.PARTS) == pytest.approx(1.0)
-    got = R.anatomy(df.assign(source="sim"))
+    assert sum(xyz[f"share_{p}"] for p in anatomy.PARTS) == pytest.approx(1.0)
+    got = readings.anatomy(df.assign(source="sim"))
     dominant = got[got["reading"] == "anatomy_dominant"].iloc[0]
-    shares = {p: xyz[f"share_{p}"] for p in A.PARTS}
+    shares = {p: xyz[f"share_{p}"] for p in anatomy.PARTS}
     assert dominant["result"] == max(shares, key=shares.get)
     assert dominant["value"] == pytest.approx(max(shares.values()))
 
 
 def test_each_joint_column_is_the_force_of_a_unit_torque_error_and_they_sum_to_the_whole():
-    from forceest.data import schema as S
+    from forceest.data import schema
     from forceest.forces import jacobians, wrench_from_residual
     from forceest.robots import PSM
 
@@ -79,10 +78,10 @@ def test_each_joint_column_is_the_force_of_a_unit_torque_error_and_they_sum_to_t
     n = 50
     q = np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n), rng.uniform(0.08, 0.2, n),
                          rng.uniform(-1, 1, (n, 3))])
-    frame = pd.DataFrame({"t": np.arange(n) / 200.0, "episode": 0, **{c: q[:, i] for i, c in enumerate(S.Q)},
-                          **{c: 0.0 for c in S.QD}, **{c: 0.0 for c in S.TAU}})
-    rec = S.Recording(frame, {"robot": "si", "rate_hz": 200.0, "source": "sim"})
-    maps = A.joint_maps(rec, 1e-4, 1e3)
+    frame = pd.DataFrame({"t": np.arange(n) / 200.0, "episode": 0, **{c: q[:, i] for i, c in enumerate(schema.Q)},
+                          **{c: 0.0 for c in schema.QD}, **{c: 0.0 for c in schema.TAU}})
+    rec = schema.Recording(frame, {"robot": "si", "rate_hz": 200.0, "source": "sim"})
+    maps = anatomy.joint_maps(rec, 1e-4, 1e3)
     err = rng.normal(0, 1, (n, 6))
     whole = wrench_from_residual(err, jacobians(rec, psm), 1e-4, 1e3)[:, :3]
     assert (maps * err[:, None, :]).sum(axis=2) == pytest.approx(whole, rel=1e-9, abs=1e-9)

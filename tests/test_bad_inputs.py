@@ -15,7 +15,7 @@ import yaml
 
 from forceest import io
 from forceest.cli import main
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.estimators.store import MANIFEST
 
 TINY = {"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1, "threads": 1}}
@@ -106,9 +106,9 @@ def _ingest(work, src, fmt="parquet", *extra):
 
 
 def _csv(work) -> Path:
-    f = S.read_parquet(work / "si_fs.parquet").frame.iloc[:400]
+    f = schema.read_parquet(work / "si_fs.parquet").frame.iloc[:400]
     path = work / "lab.csv"
-    f[["t", *S.Q, *S.QD, *S.TAU]].to_csv(path, index=False)
+    f[["t", *schema.Q, *schema.QD, *schema.TAU]].to_csv(path, index=False)
     return path
 
 
@@ -244,9 +244,9 @@ def _case_params_seed_huge(w):
 # issue 40, family 7: a message names the file it is about
 
 def _case_train_slower_than_params(w):
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
 
-    S.write_parquet(P.resample(S.read_parquet(w / "si_fs.parquet"), 100.0), w / "slow.parquet")
+    schema.write_parquet(preprocess.resample(schema.read_parquet(w / "si_fs.parquet"), 100.0), w / "slow.parquet")
     return _train(w, fs="slow.parquet")
 
 
@@ -328,7 +328,8 @@ def _case_estimates_nan(w):
 
 
 def _case_mapping_column_out_of_range(w):
-    (w / "m.yaml").write_text(yaml.safe_dump({"t": "t", **{c: c for c in (*S.Q, *S.QD, *S.TAU)}, "q1": 99}))
+    columns = {c: c for c in (*schema.Q, *schema.QD, *schema.TAU)}
+    (w / "m.yaml").write_text(yaml.safe_dump({"t": "t", **columns, "q1": 99}))
     return _ingest(w, _csv(w), "csv", "--mapping", str(w / "m.yaml"))
 
 
@@ -460,8 +461,8 @@ def _case_csv_text(w):
 def _bag(w) -> Path:
     from forceest.data.readers import write_rosbag
 
-    rec = S.read_parquet(w / "si_ct.parquet")
-    rec = S.Recording(rec.frame.iloc[:50].reset_index(drop=True), rec.meta)
+    rec = schema.read_parquet(w / "si_ct.parquet")
+    rec = schema.Recording(rec.frame.iloc[:50].reset_index(drop=True), rec.meta)
     return write_rosbag(rec, w / "b_bag")
 
 
@@ -671,10 +672,10 @@ def _case_model_is_file(w):
 
 
 def _case_low_rate(w):
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
 
-    rec = P.resample(S.read_parquet(w / "si_ct.parquet"), 100.0)
-    S.write_parquet(rec, w / "slow.parquet")
+    rec = preprocess.resample(schema.read_parquet(w / "si_ct.parquet"), 100.0)
+    schema.write_parquet(rec, w / "slow.parquet")
     return _est(w, "model_si", "slow.parquet")
 
 
@@ -696,7 +697,7 @@ def _case_in_symlink_loop(w):
 
 
 def _lab_frame(w, rows=400):
-    return S.read_parquet(w / "si_fs.parquet").frame.iloc[:rows][["t", *S.Q, *S.QD, *S.TAU]].copy()
+    return schema.read_parquet(w / "si_fs.parquet").frame.iloc[:rows][["t", *schema.Q, *schema.QD, *schema.TAU]].copy()
 
 
 def _case_csv_t_in_ms(w):
@@ -1011,10 +1012,10 @@ def test_float16_columns_are_widened_to_float64(ctx):
     import pyarrow.parquet as pq
 
     assert str(pq.read_schema(ctx / "si_fs.parquet").field("qd2").type) == "halffloat"
-    rec = S.read_parquet(ctx / "si_fs.parquet")
+    rec = schema.read_parquet(ctx / "si_fs.parquet")
     assert rec.frame["qd2"].dtype == np.float64
     assert main(_ingest(ctx, ctx / "si_fs.parquet")) == 0
-    assert S.read_parquet(ctx / "out" / "i.parquet").frame["qd2"].dtype == np.float64
+    assert schema.read_parquet(ctx / "out" / "i.parquet").frame["qd2"].dtype == np.float64
 
 
 def test_evaluate_in_a_read_only_folder_names_it_and_writes_to_out(ctx, capsys, monkeypatch):
@@ -1054,7 +1055,7 @@ def test_a_refusal_after_a_warning_is_still_one_line(ctx, capsys, monkeypatch):
 
     from forceest import io as fio
 
-    _rewrite(ctx / "si_fs.parquet", lambda f, _m: f.__setitem__(S.TAU, f[S.TAU] / 1000.0))  # a named warning
+    _rewrite(ctx / "si_fs.parquet", lambda f, _m: f.__setitem__(schema.TAU, f[schema.TAU] / 1000.0))  # a named warning
     assert main(_est(ctx, rec="si_fs.parquet")) == 0 and "warning: " in capsys.readouterr().err
 
     def full(path, frame, meta=None):

@@ -9,11 +9,9 @@ import pandas as pd
 import pinocchio as pin
 import pytest
 
-from forceest.analysis import tradeoff as T
-from forceest.analysis import transfer as TR
+from forceest.analysis import tradeoff, transfer
 from forceest.config import ConfigError, params_from_dict
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.errors import ModelError
 from forceest.estimators.model_based import Hybrid, ModelBased, causal_acceleration, parameter_names, true_parameters
 from forceest.robots import PSM
@@ -23,7 +21,7 @@ from forceest.sim import SimConfig, simulate
 @pytest.fixture(scope="module")
 def si_freespace():
     rec = simulate("si", "freespace", 24.0, seed=3, config=SimConfig(episode_s=12.0))
-    return P.resample(rec, 200.0)
+    return preprocess.resample(rec, 200.0)
 
 
 def _bare_world():
@@ -43,17 +41,17 @@ def _bare_world():
 @pytest.fixture(scope="module")
 def si_freespace_bare():
     rec = simulate("si", "freespace", 24.0, seed=3, options=_bare_world(), config=SimConfig(episode_s=12.0))
-    return P.resample(rec, 200.0)
+    return preprocess.resample(rec, 200.0)
 
 
 def test_the_regressor_with_the_true_parameters_is_rnea_plus_friction(si_freespace):
     est = ModelBased(coulomb_velocity=0.02)
     est.robot_ = "si"
     robot = PSM.from_name("si")
-    rec = P.split(si_freespace, (0.8, 0.1, 0.1), 200).test
+    rec = preprocess.split(si_freespace, (0.8, 0.1, 0.1), 200).test
     W = est.regressor(rec)
     theta = true_parameters(robot)
-    q, qd = rec.array(S.Q), rec.array(S.QD)
+    q, qd = rec.array(schema.Q), rec.array(schema.QD)
     qdd = causal_acceleration(rec, est.accel_cutoff_hz)
     s = robot.spec
     for i in range(0, len(q), 97):
@@ -67,8 +65,8 @@ def test_the_causal_acceleration_ignores_the_future(si_freespace):
     rec = si_freespace
     a = causal_acceleration(rec, 20.0)
     changed = rec.frame.copy()
-    changed.loc[500:, S.QD] += 1.0
-    b = causal_acceleration(S.Recording(changed, dict(rec.meta)), 20.0)
+    changed.loc[500:, schema.QD] += 1.0
+    b = causal_acceleration(schema.Recording(changed, dict(rec.meta)), 20.0)
     np.testing.assert_array_equal(a[:500], b[:500])
     assert not np.allclose(a[500:510], b[500:510])
     first = np.flatnonzero(np.r_[True, np.diff(rec.frame["episode"].to_numpy()) != 0])
@@ -82,8 +80,8 @@ def test_identification_beats_the_bias_and_recovers_the_wrist_friction(si_freesp
     from forceest.estimation import held_out_torque_rmse as torque_rmse
     from forceest.estimators.baselines import BiasCompensation
 
-    world = ModelBased().fit(P.split(si_freespace, (0.8, 0.1, 0.1), 200).train)
-    parts = P.split(si_freespace_bare, (0.8, 0.1, 0.1), 200)
+    world = ModelBased().fit(preprocess.split(si_freespace, (0.8, 0.1, 0.1), 200).train)
+    parts = preprocess.split(si_freespace_bare, (0.8, 0.1, 0.1), 200)
     est = ModelBased().fit(parts.train)
     assert 0 < est.rank_ < 84 and ((est.identifiable_ >= 0) & (est.identifiable_ <= 1 + 1e-9)).all()
     model_err = np.array(torque_rmse(est, parts.test))
@@ -98,7 +96,7 @@ def test_identification_beats_the_bias_and_recovers_the_wrist_friction(si_freesp
 
 
 def test_model_based_and_hybrid_round_trip_and_refuse_a_damaged_config(tmp_path, si_freespace):
-    parts = P.split(si_freespace, (0.8, 0.1, 0.1), 200)
+    parts = preprocess.split(si_freespace, (0.8, 0.1, 0.1), 200)
     lstm = dict(hidden=8, head=4, epochs=1, batch=4, window=200, progress=False)
     for est in (ModelBased(), Hybrid(lstm=lstm)):
         est.fit(parts.train, parts.val)
@@ -118,7 +116,7 @@ def test_model_based_and_hybrid_round_trip_and_refuse_a_damaged_config(tmp_path,
 def test_fine_tuning_starts_from_the_old_weights_and_leaves_them(si_freespace):
     from forceest.estimators import LSTMEstimator
 
-    parts = P.split(si_freespace, (0.8, 0.1, 0.1), 200)
+    parts = preprocess.split(si_freespace, (0.8, 0.1, 0.1), 200)
     est = LSTMEstimator(hidden=8, head=4, epochs=2, batch=4, window=200, progress=False, lr=1e-3).fit(parts.train)
     before = est.predict_torque(parts.test)
     tuned = est.fine_tune(parts.val, None, 1)
@@ -141,24 +139,24 @@ def _smooth_signal(n=6000, seed=0):
 @pytest.mark.parametrize("k", [11, 31, 61])
 def test_the_measured_latency_of_an_sma_is_its_group_delay(k):
     x = _smooth_signal()
-    y, gd = T.apply("sma", {"k": k}, x, np.zeros(len(x), int), 200.0)
+    y, gd = tradeoff.apply("sma", {"k": k}, x, np.zeros(len(x), int), 200.0)
     assert gd == (k - 1) / 2
-    assert abs(T.latency(y, x) - gd) < 0.5
+    assert abs(tradeoff.latency(y, x) - gd) < 0.5
 
 
 def test_linear_filters_have_unit_dc_gain_and_the_expected_delay():
-    b, a = T.ema_coeffs(14.5)
-    assert abs(T.group_delay(b, a) - 14.5) < 1e-6 and abs(b.sum() / a.sum() - 1) < 1e-12
+    b, a = tradeoff.ema_coeffs(14.5)
+    assert abs(tradeoff.group_delay(b, a) - 14.5) < 1e-6 and abs(b.sum() / a.sum() - 1) < 1e-12
     for ratio in (1e-8, 1e-4, 1e-2):
-        b, a = T.kalman_coeffs(ratio)
+        b, a = tradeoff.kalman_coeffs(ratio)
         assert abs(b.sum() / a.sum() - 1) < 1e-9
-        assert abs(T.group_delay(b, a)) < 1e-6  # the trend model follows a ramp without lag
+        assert abs(tradeoff.group_delay(b, a)) < 1e-6  # the trend model follows a ramp without lag
 
 
 def test_one_euro_without_speed_term_is_an_ema_and_respects_episodes():
     x = _smooth_signal(2000)
     ep = np.repeat([0, 1], 1000)
-    y = T.one_euro(x, ep, 200.0, [2.0], [0.0])[0]
+    y = tradeoff.one_euro(x, ep, 200.0, [2.0], [0.0])[0]
     alpha = 1.0 / (1.0 + 1.0 / (2 * np.pi * 2.0 / 200.0))
     ref = np.empty_like(x)
     for seg in (slice(0, 1000), slice(1000, 2000)):
@@ -179,7 +177,7 @@ def test_pareto_and_dominance_over_sma30_are_computed_not_assumed():
     for m, noise in (("lstm", 2.0), ("bias", 3.0), ("measured_only", 30.0), ("vector_search", 5.0)):
         est = truth + noise * rng.standard_normal(truth.shape)
         frame = frame.assign(**{f"{m}_{a}": est[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
-    df = T.study({"si": (frame, {"rate_hz": 200.0})}, 40, ("measured_only", "bias", "vector_search"))
+    df = tradeoff.study({"si": (frame, {"rate_hz": 200.0})}, 40, ("measured_only", "bias", "vector_search"))
     assert set(df["method"]) == {"lstm", "bias"}  # the NN and the best baseline
     for _, g in df.groupby("method"):
         ref = g[g["setting"] == "k=30"].iloc[0]
@@ -204,21 +202,21 @@ def test_pareto_and_dominance_over_sma30_are_computed_not_assumed():
 # --- unit-to-unit transfer ---------------------------------------------------------------------------
 
 def test_unit_b_differs_by_exactly_the_spread_and_is_seeded():
-    psm, factors = TR.unit("si", 0.1, 0)
-    again = TR.unit("si", 0.1, 0)[1]
+    psm, factors = transfer.unit("si", 0.1, 0)
+    again = transfer.unit("si", 0.1, 0)[1]
     pd.testing.assert_frame_equal(factors, again)
     np.testing.assert_allclose(np.abs(factors["factor"] - 1.0), 0.1)
     assert (factors["factor"] > 1).any() and (factors["factor"] < 1).any()
     np.testing.assert_allclose(factors["unit_b"], factors["unit_a"] * factors["factor"])
     a = PSM.from_name("si")
     assert not np.allclose(psm.gravity(a.home), a.gravity(a.home))  # the masses reach the dynamics
-    assert not TR.unit("si", 0.1, 1)[1]["factor"].equals(factors["factor"])
+    assert not transfer.unit("si", 0.1, 1)[1]["factor"].equals(factors["factor"])
 
 
 def test_fine_tuning_on_a_long_recording_uses_the_budget_of_windows(monkeypatch, si_freespace):
     from forceest.estimators import LSTMEstimator
 
-    parts = P.split(si_freespace, (0.8, 0.1, 0.1), 200)
+    parts = preprocess.split(si_freespace, (0.8, 0.1, 0.1), 200)
     est = LSTMEstimator(hidden=8, head=4, epochs=1, batch=1, window=200, progress=False).fit(parts.val)
     seen = []
     real = LSTMEstimator._fit_joints  # what the six joints' workers are given
@@ -237,17 +235,17 @@ def test_transfer_study_runs_matched_transfer_and_fine_tuning_on_the_same_trajec
     from forceest.config import load_params
 
     params = load_params("params/smoke.yaml")
-    study = TR.Study(params, "si")
+    study = transfer.Study(params, "si")
     fs_a, ct_a = study.record(PSM.from_name("si"))
-    fs_b, ct_b = study.record(TR.unit("si", 0.1, 0)[0])
-    np.testing.assert_array_equal(fs_a.array(S.QSP), fs_b.array(S.QSP))  # one operator, two arms
-    np.testing.assert_array_equal(ct_a.array(S.QSP), ct_b.array(S.QSP))
-    assert not np.allclose(fs_a.array(S.TAU), fs_b.array(S.TAU))
-    df, factors = TR.run(params, "si")
+    fs_b, ct_b = study.record(transfer.unit("si", 0.1, 0)[0])
+    np.testing.assert_array_equal(fs_a.array(schema.QSP), fs_b.array(schema.QSP))  # one operator, two arms
+    np.testing.assert_array_equal(ct_a.array(schema.QSP), ct_b.array(schema.QSP))
+    assert not np.allclose(fs_a.array(schema.TAU), fs_b.array(schema.TAU))
+    df, factors = transfer.run(params, "si")
     assert set(df["scenario"]) == {"matched", "transfer", "fine-tuned"} and len(factors) == 18
     np.testing.assert_allclose(df.loc[df["scenario"] == "matched", "ratio_to_matched"], 1.0)
     tuned = df[df["scenario"] == "fine-tuned"]
-    assert len(tuned) == 2 * len(params.transfer.finetune_s) * len(TR.METHODS)
+    assert len(tuned) == 2 * len(params.transfer.finetune_s) * len(transfer.METHODS)
     assert df[["rmse_ave", "rmse_sma_ave", "ratio_to_matched"]].notna().all().all()
 
 
@@ -258,7 +256,8 @@ def test_transfer_and_tradeoff_params_are_checked():
         params_from_dict({"transfer": {"finetune_s": []}})
     with pytest.raises(ConfigError, match="tradeoff.k_max"):
         params_from_dict({"tradeoff": {"k_max": 10}})
-    with pytest.raises(ConfigError, match="transfer.finetune_s / data.window: expected fine-tuning durations of at least one LSTM window"):
+    with pytest.raises(ConfigError, match="transfer.finetune_s / data.window: expected fine-tuning durations of at "
+                                          "least one LSTM window"):
         params_from_dict({"transfer": {"finetune_s": [2.0, 30.0]}})  # 1000 samples at 200 Hz: 5 s
     with pytest.raises(ConfigError, match="transfer.freespace_s"):
         params_from_dict({"transfer": {"freespace_s": 10.0}})

@@ -10,19 +10,19 @@ from pathlib import Path
 
 import pytest
 
-from forceest import calibrate as K
-from forceest.analysis import calibration as C
+from forceest import calibrate
+from forceest.analysis import calibration
 from forceest.config import Params, load_params
 
 REPO = Path(__file__).resolve().parents[1]
-TINY = C.Budget(trials=2, freespace_s=4.0, contact_s=2.0, repeat_s=2.0)  # one trial per worker, at once
+TINY = calibration.Budget(trials=2, freespace_s=4.0, contact_s=2.0, repeat_s=2.0)  # one trial per worker, at once
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     d = tmp_path_factory.mktemp("calibration")
     shutil.copy(REPO / "params.yaml", d / "params.yaml")
-    record = K.run(str(d / "params.yaml"), str(d / "journal.log"), 2, TINY, result=d / "calibration.json")
+    record = calibrate.run(str(d / "params.yaml"), str(d / "journal.log"), 2, TINY, result=d / "calibration.json")
     return d, record
 
 
@@ -39,14 +39,15 @@ def test_two_workers_share_the_budget_through_one_journal(tiny_run):
     starts = sorted(t.datetime_start for t in done[:2])
     assert starts[1] < min(t.datetime_complete for t in done[:2])  # the first two ran at the same time
     assert record["objective_after"] == min(v for _, v in record["trace"])
-    assert record["trace"][0][0] == 0 and record["before"] == C.current(load_params(REPO / "params.yaml").world)
+    assert record["trace"][0][0] == 0
+    assert record["before"] == calibration.current(load_params(REPO / "params.yaml").world)
 
 
 def test_the_record_is_written_into_params_yaml_and_checks_clean(tiny_run):
     d, record = tiny_run
     p = load_params(d / "params.yaml")
-    assert C.current(p.world) == pytest.approx(record["after"], rel=1e-5)
-    assert K.verify(p, record) == []
+    assert calibration.current(p.world) == pytest.approx(record["after"], rel=1e-5)
+    assert calibrate.verify(p, record) == []
 
 
 def test_the_check_stops_when_an_input_of_the_calibration_changed(tiny_run):
@@ -54,10 +55,10 @@ def test_the_check_stops_when_an_input_of_the_calibration_changed(tiny_run):
     p = load_params(d / "params.yaml")
     moved = dataclasses.replace(p, world=dataclasses.replace(
         p.world, teleop=dataclasses.replace(p.world.teleop, rest_fraction=0.5)))
-    problems = K.verify(moved, record)
+    problems = calibrate.verify(moved, record)
     assert problems and "teleop.rest_fraction" in problems[0] and "make calibrate" in problems[0]
     stale = dict(record, inputs_hash="0" * 16)
-    assert "inputs changed" in K.verify(p, stale)[0]
+    assert "inputs changed" in calibrate.verify(p, stale)[0]
 
 
 def test_the_default_variant_must_run_the_calibrated_values(tiny_run):
@@ -66,31 +67,31 @@ def test_the_default_variant_must_run_the_calibrated_values(tiny_run):
     key = "friction.drift_std"
     other = dataclasses.replace(p, world=dataclasses.replace(
         p.world, friction=dataclasses.replace(p.world.friction, drift_std=record["after"][key] / 2)))
-    assert any(f"world.{key}" in x for x in K.verify(other, record))
-    assert not [x for x in K.verify(dataclasses.replace(other, variant="smoke"), record) if "world." in x]
+    assert any(f"world.{key}" in x for x in calibrate.verify(other, record))
+    assert not [x for x in calibrate.verify(dataclasses.replace(other, variant="smoke"), record) if "world." in x]
 
 
 def test_no_record_says_how_to_make_one():
-    assert "make calibrate" in K.verify(Params(), None)[0]
+    assert "make calibrate" in calibrate.verify(Params(), None)[0]
 
 
 def test_unit_cube_round_trip_and_bounds():
-    values = C.current(Params().world)
-    back = K._to_values(K._to_unit(values))
+    values = calibration.current(Params().world)
+    back = calibrate._to_values(calibrate._to_unit(values))
     assert back == pytest.approx(values, rel=1e-9)
-    for key, (lo, hi, _) in C.SPACE.items():
-        assert K._to_values({k: 0.0 for k in C.SPACE})[key] == pytest.approx(lo)
-        assert K._to_values({k: 1.0 for k in C.SPACE})[key] == pytest.approx(hi)
+    for key, (lo, hi, _) in calibration.SPACE.items():
+        assert calibrate._to_values({k: 0.0 for k in calibration.SPACE})[key] == pytest.approx(lo)
+        assert calibrate._to_values({k: 1.0 for k in calibration.SPACE})[key] == pytest.approx(hi)
 
 
 def test_the_committed_record_matches_this_checkout():
     """The calibration the repository ships is the one its code and params.yaml would check against."""
-    from forceest import world as W
+    from forceest import world
 
-    record = W.calibration_record()
+    record = world.calibration_record()
     assert record is not None, "src/forceest/calibration.json missing: run `make calibrate`"
-    assert K.verify(load_params(REPO / "params.yaml"), record) == []
+    assert calibrate.verify(load_params(REPO / "params.yaml"), record) == []
     for variant in ("smoke", "curve", "paper", "lab"):  # every committed variant runs the calibrated world
         p = load_params(REPO / "params" / f"{variant}.yaml")
-        assert K.verify(dataclasses.replace(p, variant="default"), record) == [], variant
-    assert json.loads(W.CALIBRATION_FILE.read_text())["after"] == record["after"]
+        assert calibrate.verify(dataclasses.replace(p, variant="default"), record) == [], variant
+    assert json.loads(world.CALIBRATION_FILE.read_text())["after"] == record["after"]

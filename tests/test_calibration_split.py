@@ -48,9 +48,9 @@ def test_the_objective_module_names_no_out_of_sample_number():
     import ast
     from pathlib import Path
 
-    import forceest.analysis.calibration as C
+    from forceest.analysis import calibration
 
-    for path in (Path(C.__file__), Path(C.__file__).parents[1] / "calibrate.py"):
+    for path in (Path(calibration.__file__), Path(calibration.__file__).parents[1] / "calibrate.py"):
         tree = ast.parse(path.read_text())
         used = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
                 and isinstance(n.value, ast.Name) and n.value.id == "paper"}
@@ -70,21 +70,21 @@ class _Poison:
 def test_the_objective_runs_with_every_out_of_sample_number_poisoned(monkeypatch):
     """Dynamically: with the paper's tables, claims' tolerances and SMA gains replaced by objects that fail on any
     read, the objective and the residuals still compute — and they do not move when those numbers change."""
-    from forceest.analysis import calibration as C
+    from forceest.analysis import calibration
 
-    before = C.objective([_fake_measurement(1.1), _fake_measurement(0.95)])
+    before = calibration.objective([_fake_measurement(1.1), _fake_measurement(0.95)])
     for name in ("TABLE1", "TABLE2", "SMA_REDUCTION_PCT", "TOLERANCE", "TRANSIENT", "HOMING", "SMA_IN_TABLE2"):
         monkeypatch.setattr(paper, name, _Poison())
-    after = C.objective([_fake_measurement(1.1), _fake_measurement(0.95)])
+    after = calibration.objective([_fake_measurement(1.1), _fake_measurement(0.95)])
     assert after == before
-    res = C.residuals([_fake_measurement(1.0)] * 2)
+    res = calibration.residuals([_fake_measurement(1.0)] * 2)
     assert set(res) == set(paper.CALIBRATION_TARGETS) and all(r["reached"] for r in res.values())
 
 
 def test_a_missed_target_costs_more_than_a_reached_one():
-    from forceest.analysis import calibration as C
+    from forceest.analysis import calibration
 
-    ok = C.objective([_fake_measurement(1.05)] * 3)
+    ok = calibration.objective([_fake_measurement(1.05)] * 3)
     off = dict(_fake_measurement(1.05), repeatability_classic=0.59 * 3)
-    assert C.objective([off] * 3) > ok + 1.0
-    assert C.residuals([off] * 3)["repeatability_classic"]["reached"] is False
+    assert calibration.objective([off] * 3) > ok + 1.0
+    assert calibration.residuals([off] * 3)["repeatability_classic"]["reached"] is False

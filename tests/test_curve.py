@@ -10,10 +10,10 @@ import pytest
 import torch
 
 from forceest.config import ConfigError, Params, validate
-from forceest.data import preprocess as P
+from forceest.data import preprocess
 from forceest.estimators import LSTMEstimator
-from forceest.report import curve as lc
-from forceest.report import readings as R
+from forceest.report import curve as report_curve
+from forceest.report import readings
 from helpers import synthetic
 
 SMALL = dict(hidden=8, head=4, window=100, val_every=2, patience=50, plateau_patience=1, batch=2, threads=1,
@@ -21,7 +21,7 @@ SMALL = dict(hidden=8, head=4, window=100, val_every=2, patience=50, plateau_pat
 
 
 def _parts():
-    return P.split(synthetic(n=2400, seed=3, episodes=2), (0.8, 0.1, 0.1), 100)
+    return preprocess.split(synthetic(n=2400, seed=3, episodes=2), (0.8, 0.1, 0.1), 100)
 
 
 def test_a_budget_read_from_one_fit_is_the_fit_with_that_budget():
@@ -58,7 +58,7 @@ def test_the_cpu_projection_states_a_positive_time_from_a_measured_step():
 
 def test_the_saturating_law_recovers_known_parameters():
     x = np.array([0.5, 1, 2, 5, 10, 20.0])
-    a, b, c = lc.fit_law(x, 0.4 + 2.0 * x ** -0.7)
+    a, b, c = report_curve.fit_law(x, 0.4 + 2.0 * x ** -0.7)
     assert (a, b, c) == pytest.approx((0.4, 2.0, 0.7), rel=1e-5)
 
 
@@ -77,43 +77,44 @@ def _points(noise: float = 0.02, sizes=(0.5, 1.0, 2.0, 5.0), epoch_minutes: floa
                     rows.append({"robot": robot, "replicate": "0", "minutes": m, "method": "lstm", "epochs": e,
                                  "rmse": a + b * m ** -c + 1.0 / e})
     raw = pd.DataFrame(rows).assign(axis="Ave")
-    return lc.points(raw, None, main_epochs=60, epoch_minutes=epoch_minutes)
+    return report_curve.points(raw, None, main_epochs=60, epoch_minutes=epoch_minutes)
 
 
 def test_the_law_is_extrapolated_exactly_from_exact_points_and_its_interval_grows_with_the_noise():
     truths = {"classic": 0.3 + 0.5 * 50.0 ** -0.8, "si": 1.0 + 4.0 * 50.0 ** -0.5}
-    exact = lc.laws(_points(noise=0.0), 50.0, 1000, seed=0)
+    exact = report_curve.laws(_points(noise=0.0), 50.0, 1000, seed=0)
     data = exact[exact["axis"] == "minutes"].set_index("robot")
     for robot, truth in truths.items():
         assert data.loc[robot, "value"] == pytest.approx(truth, rel=1e-4), robot
         assert data.loc[robot, "ci_low"] == pytest.approx(truth, rel=1e-3) == data.loc[robot, "ci_high"]
         assert data.loc[robot, "sizes"] == 4 and data.loc[robot, "points"] == 12 and not data.loc[robot, "c_at_bound"]
-    assert set(exact["axis"]) == {"minutes", "epochs"} and list(exact.columns) == list(lc.LAW_COLUMNS)
+    assert set(exact["axis"]) == {"minutes", "epochs"} and list(exact.columns) == list(report_curve.LAW_COLUMNS)
 
     def width(noise):
-        f = lc.laws(_points(noise=noise, reps=8), 50.0, 1000, seed=0)
+        f = report_curve.laws(_points(noise=noise, reps=8), 50.0, 1000, seed=0)
         f = f[f["axis"] == "minutes"].set_index("robot")
         return f["ci_high"] - f["ci_low"]
 
     assert (width(0.05) > width(0.01)).all()
     pts = _points(reps=8)  # same points, same seed: the same bytes
-    pd.testing.assert_frame_equal(lc.laws(pts, 50.0, 1000, seed=0), lc.laws(pts, 50.0, 1000, seed=0))
+    pd.testing.assert_frame_equal(report_curve.laws(pts, 50.0, 1000, seed=0),
+                                  report_curve.laws(pts, 50.0, 1000, seed=0))
 
 
 def test_no_law_from_fewer_than_three_sizes_and_no_reading_then():
-    fits = lc.laws(_points(sizes=(0.5, 1.0), epoch_minutes=9.0), 50.0, 1000, seed=0)
-    assert fits.empty and list(fits.columns) == list(lc.LAW_COLUMNS)
-    assert R.curve_extrapolation(fits).empty
+    fits = report_curve.laws(_points(sizes=(0.5, 1.0), epoch_minutes=9.0), 50.0, 1000, seed=0)
+    assert fits.empty and list(fits.columns) == list(report_curve.LAW_COLUMNS)
+    assert readings.curve_extrapolation(fits).empty
 
 
 def test_the_extrapolation_reading_places_the_paper_against_the_interval():
     base = {"method": "lstm", "axis": "minutes", "value": 1.0, "ci_low": 0.8, "ci_high": 1.2, "x_at": 50.0,
             "largest_measured": 2.0}
     fits = pd.DataFrame([{**base, "robot": "si", "paper": 0.5}, {**base, "robot": "classic", "paper": 1.1}])
-    out = R.curve_extrapolation(fits).set_index("key")
-    assert out.loc[R.key(robot="si", axis="minutes"), "result"] == "below the interval"
-    assert out.loc[R.key(robot="si", axis="minutes"), "value"] == pytest.approx((2.0 - 1.0) / (2.0 - 0.5))
-    assert out.loc[R.key(robot="classic", axis="minutes"), "result"] == "inside the interval"
+    out = readings.curve_extrapolation(fits).set_index("key")
+    assert out.loc[readings.key(robot="si", axis="minutes"), "result"] == "below the interval"
+    assert out.loc[readings.key(robot="si", axis="minutes"), "value"] == pytest.approx((2.0 - 1.0) / (2.0 - 0.5))
+    assert out.loc[readings.key(robot="classic", axis="minutes"), "result"] == "inside the interval"
 
 
 def test_main_points_take_the_table2_protocol_cells():
@@ -123,7 +124,7 @@ def test_main_points_take_the_table2_protocol_cells():
         {"row": "Ave Si", "robot": "si", "method": "hybrid", "filtered": False, "rmse": 1.5},
         {"row": "Fx Si", "robot": "si", "method": "hybrid", "filtered": False, "rmse": 9.0},
         {"row": "Ave Si", "robot": "si", "method": "oracle", "filtered": False, "rmse": 0.1}])
-    main = lc.main_points(ext, 5.0, 60, 5).set_index("method")
+    main = report_curve.main_points(ext, 5.0, 60, 5).set_index("method")
     assert main.loc["lstm", "rmse"] == 2.0  # the Si NN after the SMA, as Table II
     assert main.loc["hybrid", "rmse"] == 1.5 and main.loc["hybrid", "epochs"] == 5
     assert "oracle" not in main.index and set(main["replicate"]) == {"main"}

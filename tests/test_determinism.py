@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 from forceest import compute
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.sim import simulate
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,7 +25,7 @@ FIT = textwrap.dedent("""
     import sys
     from pathlib import Path
     from forceest.config import params_from_dict
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
     from forceest.data.schema import read_parquet
     from forceest.estimation import fit_estimators
     src, out, threads = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3])
@@ -55,7 +54,8 @@ def _busy(n: int, seconds: float) -> list[subprocess.Popen]:
 def recordings(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("recordings")
     for robot in ("classic", "si"):
-        S.write_parquet(P.resample(simulate(robot, "freespace", 20.0, seed=5), 200.0), folder / f"{robot}.parquet")
+        rec = preprocess.resample(simulate(robot, "freespace", 20.0, seed=5), 200.0)
+        schema.write_parquet(rec, folder / f"{robot}.parquet")
     return folder
 
 
@@ -88,8 +88,8 @@ def test_vector_search_neighbours_do_not_depend_on_faiss_threads(recordings):
 
     from forceest.estimators import VectorSearch
 
-    rec = S.read_parquet(recordings / "classic.parquet")
-    parts = P.split(rec, (0.8, 0.1, 0.1), 100)
+    rec = schema.read_parquet(recordings / "classic.parquet")
+    parts = preprocess.split(rec, (0.8, 0.1, 0.1), 100)
     est = VectorSearch().fit(parts.train)
     queries = np.vstack([est._features(parts.test), est._features(parts.val)])
     saved = faiss.omp_get_max_threads()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from forceest.compute import has_avx512_core
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.errors import NotFittedError
 from forceest.estimators import (
     ESTIMATORS,
@@ -38,9 +38,9 @@ def test_bias_returns_a_planted_offset():
     still = np.zeros(len(f), bool)
     still[1000:1400] = still[3000:3300] = True
     for j in range(6):
-        f.loc[still, S.QD[j]] = 0.0
+        f.loc[still, schema.QD[j]] = 0.0
         noise = np.random.default_rng(j).normal(0, 0.01, still.sum())
-        f.loc[still, S.TAU[j]] = offset[j] + noise
+        f.loc[still, schema.TAU[j]] = offset[j] + noise
     est = BiasCompensation(velocity_threshold=1e-6).fit(rec)
     np.testing.assert_allclose(est.bias_, offset, atol=3e-3)
     assert est.n_still_ == still.sum()
@@ -52,14 +52,14 @@ def test_vector_search_returns_the_exact_torque_of_a_training_point(index):
     rec = synthetic(3000, seed=2)
     est = VectorSearch(index=index, nlist=16, nprobe=16).fit(rec)
     pred = est.predict_torque(rec)
-    np.testing.assert_allclose(pred, rec.array(S.TAU), atol=1e-5)  # float32 table
+    np.testing.assert_allclose(pred, rec.array(schema.TAU), atol=1e-5)  # float32 table
 
 
 def test_vector_search_matches_numpy_brute_force_on_new_points():
     train, test = synthetic(2000, seed=3), synthetic(300, seed=4)
     est = VectorSearch().fit(train)
-    feats_train = ((train.array(S.Q + S.QD) - est.mean_) / est.std_)
-    feats_test = ((test.array(S.Q + S.QD) - est.mean_) / est.std_)
+    feats_train = ((train.array(schema.Q + schema.QD) - est.mean_) / est.std_)
+    feats_test = ((test.array(schema.Q + schema.QD) - est.mean_) / est.std_)
     d = ((feats_test[:, None, :] - feats_train[None]) ** 2).sum(-1)
     _, ids = est.search(feats_test.astype(np.float32))
     picked = d[np.arange(len(d)), ids[:, 0]]
@@ -78,7 +78,7 @@ def test_lstm_fits_a_known_function_quickly():
     est = LSTMEstimator(hidden=16, head=16, epochs=40, batch=4, lr=1e-2, val_every=5, patience=4, window=200,
                         progress=False, device="cpu").fit(parts.train, parts.val)
     pred = est.predict_torque(parts.test)
-    truth = parts.test.array(S.TAU)
+    truth = parts.test.array(schema.TAU)
     for j in range(6):
         rmse = np.sqrt(np.mean((pred[50:, j] - truth[50:, j]) ** 2))  # after the state warms up
         assert rmse < 0.25 * truth[:, j].std(), (j, rmse)  # R² > 0.94 on held-out data
@@ -110,8 +110,8 @@ def test_lstm_prediction_is_causal():
     rec = synthetic(600, seed=12)
     base = est.predict_torque(rec)
     f = rec.frame.copy()
-    f.loc[400:, S.Q] += 1.0  # change the future only
-    changed = est.predict_torque(S.Recording(f, rec.meta))
+    f.loc[400:, schema.Q] += 1.0  # change the future only
+    changed = est.predict_torque(schema.Recording(f, rec.meta))
     np.testing.assert_array_equal(base[:400], changed[:400])
     assert not np.allclose(base[400:], changed[400:])
 
@@ -156,7 +156,7 @@ def test_ivf_with_few_probes_never_returns_a_missing_neighbour():
     over every cell, which for an IVF-flat index is exact — the same k neighbours as the flat index."""
     train, test = synthetic(3000, seed=20), synthetic(400, seed=21)
     ivf = VectorSearch(index="ivf", nlist=64, nprobe=1, k=60).fit(train)
-    feats = test.array(S.Q + S.QD).astype(np.float32)  # raw features: the unscaled search's own
+    feats = test.array(schema.Q + schema.QD).astype(np.float32)  # raw features: the unscaled search's own
     raw = ivf.index_.search(feats, 60)[1]
     assert (raw < 0).any(), "the case under test: some queries find fewer than k in one cell"
     _, ids = ivf.search(feats)
@@ -235,9 +235,9 @@ CONTRACT = {
 @pytest.fixture(scope="module")
 def free_space(freespace_si):
     """A small simulated free-space recording (with the simulator's truth, for the oracle), split."""
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
 
-    return P.split(P.resample(freespace_si, 200.0), (0.8, 0.1, 0.1), 100)
+    return preprocess.split(preprocess.resample(freespace_si, 200.0), (0.8, 0.1, 0.1), 100)
 
 
 @pytest.fixture(scope="module")

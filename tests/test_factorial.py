@@ -12,17 +12,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from forceest.analysis import factorial as F
+from forceest.analysis import factorial
 from forceest.config import ConfigError, Params, load_params
-from forceest.report import factorial as R
+from forceest.report import factorial as report_factorial
 
 
 def test_the_design_is_a_resolution_vi_half_fraction_whose_first_corner_is_the_main_run():
-    d = F.design()
+    d = factorial.design()
     assert d.shape == (32, 6) and len({tuple(r) for r in d}) == 32
     assert (d[0] == -1).all()  # every factor at the main run's level
     assert (d.prod(axis=1) == 1).all()  # I = ABCDEF: every word of the defining relation has length 6
-    x = R.model_matrix(d)[:, 1:]  # six mains and fifteen two-factor columns: mutually orthogonal, none aliased
+    # six mains and fifteen two-factor columns: mutually orthogonal, none aliased
+    x = report_factorial.model_matrix(d)[:, 1:]
     assert np.allclose(x.T @ x, 32 * np.eye(21))
     for i, j, k in itertools.combinations(range(6), 3):  # a three-factor column is aliased with its complement
         rest = [m for m in range(6) if m not in (i, j, k)]
@@ -31,16 +32,16 @@ def test_the_design_is_a_resolution_vi_half_fraction_whose_first_corner_is_the_m
 
 def test_a_corner_sets_its_levels_and_the_base_corner_changes_nothing():
     p = Params()
-    base = F.levels(p, F.design()[0])
-    assert F.corner_params(p, base) is p and F.corner_arm(p, "si", base) is None
-    lv = F.levels(p, np.ones(6, dtype=int))
+    base = factorial.levels(p, factorial.design()[0])
+    assert factorial.corner_params(p, base) is p and factorial.corner_arm(p, "si", base) is None
+    lv = factorial.levels(p, np.ones(6, dtype=int))
     assert lv == {"friction": 2.0, "effort_noise": 2.0, "rests": False, "contact_speed": 0.25, "mass_scale": 1.2,
                   "epochs_x": 0.25}
-    q = F.corner_params(p, lv)
+    q = factorial.corner_params(p, lv)
     assert q.lstm.epochs == p.lstm.epochs // 4 and not q.world.teleop.rest and not q.world.teleop.contact_hold
     from forceest.robots import PSM
 
-    ref, arm = PSM.from_name("classic", p.world).spec, F.corner_arm(p, "classic", lv).spec
+    ref, arm = PSM.from_name("classic", p.world).spec, factorial.corner_arm(p, "classic", lv).spec
     assert np.allclose(arm.coulomb[:3], 2 * np.asarray(ref.coulomb[:3])) and arm.coulomb[3:] == ref.coulomb[3:]
     assert np.allclose(arm.sense_noise, 2 * np.asarray(ref.sense_noise))
     assert [b.mass for b in arm.bodies] == pytest.approx([1.2 * b.mass for b in ref.bodies])
@@ -51,9 +52,9 @@ def _synthetic(replicates: int, seed: int = 3, shift: float = 0.1):
     """log RMSE = 0.5 + 0.4·friction − 0.2·rests·epochs_x + a shift per replicate (SD ``shift``, the seed's) + noise
     (SD 0.02), effects 2·b; returns the codes, y and each run's replicate."""
     rng = np.random.default_rng(seed)
-    d = np.vstack([F.design()] * replicates)
+    d = np.vstack([factorial.design()] * replicates)
     block = np.repeat(np.arange(replicates), 32)
-    i = {f: k for k, f in enumerate(F.FACTORS)}
+    i = {f: k for k, f in enumerate(factorial.FACTORS)}
     y = (0.5 + 0.4 * d[:, i["friction"]] - 0.2 * d[:, i["rests"]] * d[:, i["epochs_x"]]
          + rng.normal(0, shift, replicates)[block] + rng.normal(0, 0.02, len(d)))
     return d, y, block
@@ -62,7 +63,7 @@ def _synthetic(replicates: int, seed: int = 3, shift: float = 0.1):
 @pytest.mark.parametrize("replicates", [1, 2, 3])
 def test_the_effects_recover_a_known_model_and_its_interaction_with_intervals(replicates):
     d, y, block = _synthetic(replicates)
-    e = R.effects(d, y, block).set_index("term")
+    e = report_factorial.effects(d, y, block).set_index("term")
     assert e["dof"].iloc[0] == 32 * replicates - 22 - (replicates - 1)  # one shift per replicate after the first
     assert e.loc["friction", "low"] <= 0.8 <= e.loc["friction", "high"]
     assert e.loc["rests:epochs_x", "low"] <= -0.4 <= e.loc["rests:epochs_x", "high"]
@@ -72,7 +73,7 @@ def test_the_effects_recover_a_known_model_and_its_interaction_with_intervals(re
 
 def test_without_the_replicate_shift_the_seed_would_widen_every_interval():
     d, y, block = _synthetic(3)
-    with_block, without = R.effects(d, y, block), R.effects(d, y)
+    with_block, without = report_factorial.effects(d, y, block), report_factorial.effects(d, y)
     assert np.allclose(with_block["effect"], without["effect"])  # every replicate holds the whole fraction
     assert (without["high"] - without["low"]).min() > 2 * (with_block["high"] - with_block["low"]).max()
 
@@ -84,7 +85,7 @@ def test_the_intervals_cover_the_true_effects_95_times_in_100(replicates):
     truth = {"friction": 0.8, "rests:epochs_x": -0.4}
     covered, any_false = [], []
     for seed in range(300):
-        e = R.effects(*_synthetic(replicates, seed))
+        e = report_factorial.effects(*_synthetic(replicates, seed))
         true = e["term"].map(truth).fillna(0.0)
         covered.append(((e["low"] <= true) & (true <= e["high"])).to_numpy())
         any_false.append(bool(e[true == 0]["moves"].any()))
@@ -93,14 +94,14 @@ def test_the_intervals_cover_the_true_effects_95_times_in_100(replicates):
 
 
 def test_holm_adjusts_step_down():
-    assert R.holm(np.array([0.01, 0.04, 0.03, 0.5])).tolist() == pytest.approx([0.04, 0.09, 0.09, 0.5])
+    assert report_factorial.holm(np.array([0.01, 0.04, 0.03, 0.5])).tolist() == pytest.approx([0.04, 0.09, 0.09, 0.5])
 
 
 def test_a_response_the_factors_determine_exactly_gets_no_false_movement():
-    e = R.effects(F.design(), np.full(32, 2.5))
+    e = report_factorial.effects(factorial.design(), np.full(32, 2.5))
     assert not e["moves"].any() and (e["se"] == 0).all()
-    d = F.design()
-    e = R.effects(d, 1.0 + 0.3 * d[:, 0]).set_index("term")  # exact, no noise: only friction moves it
+    d = factorial.design()
+    e = report_factorial.effects(d, 1.0 + 0.3 * d[:, 0]).set_index("term")  # exact, no noise: only friction moves it
     assert e["moves"].sum() == 1 and e.loc["friction", "effect"] == pytest.approx(0.6)
 
 
@@ -108,12 +109,12 @@ def test_a_non_finite_response_is_refused():
     y = np.zeros(32)
     y[5] = np.nan
     with pytest.raises(ValueError, match="1 of 32 responses are not finite"):
-        R.effects(F.design(), y)
+        report_factorial.effects(factorial.design(), y)
 
 
 def test_too_few_runs_for_the_model_are_refused():
     with pytest.raises(ValueError, match="cannot fit 22 terms"):
-        R.effects(F.design()[:20], np.zeros(20))
+        report_factorial.effects(factorial.design()[:20], np.zeros(20))
 
 
 def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
@@ -125,7 +126,7 @@ def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
     def fake(params, robot, corner, replicate, timings=None):
         rm = float(np.exp(y[replicate * 32 + corner])) * (2.0 if robot == "si" else 1.0)
         head = {"corner": corner, "replicate": replicate, "seed": 1000 * replicate,
-                **dict(zip(F.FACTORS, F.design()[corner].tolist(), strict=True))}
+                **dict(zip(factorial.FACTORS, factorial.design()[corner].tolist(), strict=True))}
         rows = [{"quantity": "range", "column": "truth", "axis": a, "value": 50.0} for a in ("Fx", "Fy", "Fz")]
         for m, scale in (("measured_only", 3.0), ("bias", 2.0), ("vector_search", 1.5), ("lstm", 1.0)):
             for col in (m, f"{m}_sma"):
@@ -135,22 +136,22 @@ def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
                 rows.append({"quantity": "max_abs", "column": col, "axis": "Fx", "value": 4 * scale * rm})
         return [{**head, **r} for r in rows]
 
-    monkeypatch.setattr(F, "run_corner", fake)
+    monkeypatch.setattr(factorial, "run_corner", fake)
     for robot in ("classic", "si"):
-        assert len(F.write(p, robot, tmp_path)) == 64 * 35  # 35 rows per corner (4 methods), 64 corners
+        assert len(factorial.write(p, robot, tmp_path)) == 64 * 35  # 35 rows per corner (4 methods), 64 corners
     (tmp_path / "results" / "tables").mkdir(parents=True, exist_ok=True)
-    cells = R.table2_cells({r: F.read(tmp_path, r)[0] for r in ("classic", "si")})
+    cells = report_factorial.table2_cells({r: factorial.read(tmp_path, r)[0] for r in ("classic", "si")})
     main = cells[(cells["corner"] == 0) & (cells["replicate"] == 0)].pivot(index="robot", columns="method",
                                                                              values="rmse")
     main.index = ["Ave Cls" if r == "classic" else "Ave Si" for r in main.index]
     main.rename_axis("row").reset_index().to_csv(tmp_path / "results" / "tables" / "table2_benchmark.csv", index=False)
-    t = R.tables(["classic", "si"], tmp_path)
+    t = report_factorial.tables(["classic", "si"], tmp_path)
     eff = t["factorial_effects"].set_index(["response", "term"])
     for resp in ("classic lstm", "si bias"):  # log RMSE: the same effects whatever the cell's scale
         assert eff.loc[(resp, "friction"), "ratio_low"] <= np.exp(0.8) <= eff.loc[(resp, "friction"), "ratio_high"]
     assert eff.loc[("2a", "friction"), "moves"] == False  # noqa: E712 (a ratio of two cells moving together)
     claims = t["factorial_claims"]
-    assert len(claims) == 64 * len(R.RULES) and claims.query("claim == '1a_classic'")["holds"].all()
+    assert len(claims) == 64 * len(report_factorial.RULES) and claims.query("claim == '1a_classic'")["holds"].all()
     con = t["factorial_conclusion"].set_index("response")
     assert con.loc["classic lstm", "largest"].startswith("`friction` ×2.2")
     assert con.loc["1a_si", "holds_runs"] == 64 and con.loc["1a_si", "base_runs"] == 2
@@ -166,8 +167,9 @@ def test_a_base_corner_that_is_not_the_main_run_is_refused():
     t2 = pd.DataFrame({"robot": ["si"], "corner": [0], "replicate": [0], "method": ["lstm"], "rmse": [6.5]})
     table2 = pd.DataFrame({"row": ["Ave Si"], "lstm": [6.4]})
     with pytest.raises(ValueError, match="corner 0 of replicate 0 is not the main run: si lstm 6.5 N"):
-        R.base_check(t2, table2)
-    assert R.base_check(t2, pd.DataFrame({"row": ["Ave Si"], "lstm": [6.5]}))["difference"].tolist() == [0.0]
+        report_factorial.base_check(t2, table2)
+    same = report_factorial.base_check(t2, pd.DataFrame({"row": ["Ave Si"], "lstm": [6.5]}))
+    assert same["difference"].tolist() == [0.0]
 
 
 def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch):
@@ -185,7 +187,7 @@ def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch
     monkeypatch.setattr(sim, "simulate", fake_simulate)
     p = dataclasses.replace(Params(), lstm=dataclasses.replace(Params().lstm, threads=1))  # in this process
     with pytest.raises(RuntimeError, match="stop"):
-        F.run_corner(p, "si", 31, 1)
+        factorial.run_corner(p, "si", 31, 1)
     arm, kind, teleop, speed = seen[0]  # the contact set first (the longest recording: see replicates._simulated)
     assert kind == "contact" and speed == 0.25 and not teleop.rest and not teleop.contact_hold
     from forceest.robots import PSM
@@ -196,7 +198,7 @@ def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch
     seen.clear()
     monkeypatch.setattr(replicates, "KINDS", ("freespace",) * 4)  # free space only: its stroke rate is the main's
     with pytest.raises(RuntimeError, match="stop"):
-        F.run_corner(p, "si", 31, 1)
+        factorial.run_corner(p, "si", 31, 1)
     assert seen[0][1] == "freespace" and seen[0][3] == 1.0 and not seen[0][2].rest
 
     budgets = []
@@ -207,7 +209,7 @@ def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch
 
     monkeypatch.setattr(replicates, "run_seed", fake_run_seed)
     with pytest.raises(RuntimeError, match="stop"):
-        F.run_corner(p, "si", 31, 1)
+        factorial.run_corner(p, "si", 31, 1)
     assert budgets == [(15, 1000, 0.25, False)]
 
 
@@ -224,10 +226,10 @@ def test_the_units_of_a_study_share_the_cores_and_give_the_numbers_of_one_at_a_t
 
 def test_no_replicate_writes_the_design_with_no_row_and_the_report_has_empty_tables(tmp_path):
     for robot in ("classic", "si"):
-        assert len(F.write(Params(), robot, tmp_path)) == 0
+        assert len(factorial.write(Params(), robot, tmp_path)) == 0
     (tmp_path / "results" / "tables").mkdir(parents=True)
     pd.DataFrame({"row": ["Ave Cls"], "lstm": [0.0]}).to_csv(tmp_path / "results" / "tables" / "table2_benchmark.csv")
-    t = R.tables(["classic", "si"], tmp_path)
+    t = report_factorial.tables(["classic", "si"], tmp_path)
     assert all(len(df) == 0 for df in t.values()) and "ratio" in t["factorial_effects"].columns
 
 
@@ -278,7 +280,7 @@ def _counting_corner(calls: list, stop_at: int | None = None):
         if len(calls) == stop_at:
             raise RuntimeError("stopped")
         return [{"corner": corner, "replicate": replicate, "seed": 1000 * replicate,
-                 **dict(zip(F.FACTORS, F.design()[corner].tolist(), strict=True)), "quantity": "rmse",
+                 **dict(zip(factorial.FACTORS, factorial.design()[corner].tolist(), strict=True)), "quantity": "rmse",
                  "column": "lstm", "axis": "Fx", "value": 0.1 + corner / 7 + replicate / 3 + params.filter.k}]
     return fake
 
@@ -294,22 +296,22 @@ def test_a_stopped_factorial_resumes_at_its_first_missing_corner_with_the_same_b
     again; none of this run's is left afterwards."""
     p = _small()
     whole = []
-    monkeypatch.setattr(F, "run_corner", _counting_corner(whole))
-    F.write(p, "si", tmp_path / "whole")
+    monkeypatch.setattr(factorial, "run_corner", _counting_corner(whole))
+    factorial.write(p, "si", tmp_path / "whole")
     assert len(whole) == 64 and not (tmp_path / "whole" / ".cache").exists()
     calls = []
-    monkeypatch.setattr(F, "run_corner", _counting_corner(calls, stop_at=40))
+    monkeypatch.setattr(factorial, "run_corner", _counting_corner(calls, stop_at=40))
     with pytest.raises(RuntimeError, match="stopped"):
-        F.write(p, "si", tmp_path / "resumed")
-    kept = tmp_path / "resumed" / F.CHECKPOINTS / "si"
+        factorial.write(p, "si", tmp_path / "resumed")
+    kept = tmp_path / "resumed" / factorial.CHECKPOINTS / "si"
     assert len(list(kept.glob("*.json"))) == 39 and not (tmp_path / "resumed" / "results" / "factorial").exists()
     other = dataclasses.replace(p, filter=dataclasses.replace(p.filter, k=p.filter.k + 1))
-    stale = kept / f"{F.checkpoint_key(other, 'si', 0, 0)}.json"
+    stale = kept / f"{factorial.checkpoint_key(other, 'si', 0, 0)}.json"
     stale.write_text('{"rows": [], "seconds": 1.0}')  # another filter.k's corner 0: not this run's
-    (kept / f"{F.checkpoint_key(p, 'si', 5, 0)}.json").write_text('{"rows": [')  # damaged: corner 5 runs again
+    (kept / f"{factorial.checkpoint_key(p, 'si', 5, 0)}.json").write_text('{"rows": [')  # damaged: corner 5 runs again
     calls.clear()
-    monkeypatch.setattr(F, "run_corner", _counting_corner(calls))
-    F.write(p, "si", tmp_path / "resumed")
+    monkeypatch.setattr(factorial, "run_corner", _counting_corner(calls))
+    factorial.write(p, "si", tmp_path / "resumed")
     assert calls == [(0, 5), *whole[39:]] and list(kept.glob("*")) == [stale]
     for name in ("cells.csv", "design.json"):
         assert ((tmp_path / "resumed" / "results" / "factorial" / "si" / name).read_bytes()
@@ -320,29 +322,29 @@ def test_the_checkpoints_stay_until_the_outputs_are_written(tmp_path, monkeypatc
     """Every corner done, then the outputs' write fails: all 64 checkpoints stay, and the next run computes none."""
     p = _small()
     calls = []
-    monkeypatch.setattr(F, "run_corner", _counting_corner(calls))
-    real = F.io.write_csv
+    monkeypatch.setattr(factorial, "run_corner", _counting_corner(calls))
+    real = factorial.io.write_csv
 
     def full_disk(path, frame):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(F.io, "write_csv", full_disk)
+    monkeypatch.setattr(factorial.io, "write_csv", full_disk)
     with pytest.raises(OSError, match="No space"):
-        F.write(p, "classic", tmp_path)
-    assert len(calls) == 64 and len(list((tmp_path / F.CHECKPOINTS / "classic").glob("*.json"))) == 64
-    monkeypatch.setattr(F.io, "write_csv", real)
-    F.write(p, "classic", tmp_path)
+        factorial.write(p, "classic", tmp_path)
+    assert len(calls) == 64 and len(list((tmp_path / factorial.CHECKPOINTS / "classic").glob("*.json"))) == 64
+    monkeypatch.setattr(factorial.io, "write_csv", real)
+    factorial.write(p, "classic", tmp_path)
     assert len(calls) == 64 and not (tmp_path / ".cache").exists()
 
 
 def test_a_checkpoint_that_cannot_be_written_is_a_warning(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(F, "run_corner", _counting_corner([]))
+    monkeypatch.setattr(factorial, "run_corner", _counting_corner([]))
 
     def full_disk(path, text):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(F.io, "write_text", full_disk)
-    rows, _ = F._corner_job(_small(), "si", 3, 1, tmp_path / "k.json")
+    monkeypatch.setattr(factorial.io, "write_text", full_disk)
+    rows, _ = factorial._corner_job(_small(), "si", 3, 1, tmp_path / "k.json")
     assert rows[0]["corner"] == 3 and "corner 3 not kept" in capsys.readouterr().out
 
 
@@ -358,19 +360,19 @@ def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monk
     from forceest.estimators import lstm
 
     p = Params()
-    key = F.checkpoint_key(p, "classic", 3, 1)
-    assert key == F.checkpoint_key(p, "classic", 3, 1) and len(key) == 64
-    assert len({key, F.checkpoint_key(p, "si", 3, 1), F.checkpoint_key(p, "classic", 4, 1),
-                F.checkpoint_key(p, "classic", 3, 0),
-                F.checkpoint_key(dataclasses.replace(p, seed=1), "classic", 3, 1)}) == 5
+    key = factorial.checkpoint_key(p, "classic", 3, 1)
+    assert key == factorial.checkpoint_key(p, "classic", 3, 1) and len(key) == 64
+    assert len({key, factorial.checkpoint_key(p, "si", 3, 1), factorial.checkpoint_key(p, "classic", 4, 1),
+                factorial.checkpoint_key(p, "classic", 3, 0),
+                factorial.checkpoint_key(dataclasses.replace(p, seed=1), "classic", 3, 1)}) == 5
     pinned = os.environ.get("OPENBLAS_CORETYPE")
     monkeypatch.setenv("OPENBLAS_CORETYPE", "Sandybridge")
-    assert F.checkpoint_key(p, "classic", 3, 1) != key
+    assert factorial.checkpoint_key(p, "classic", 3, 1) != key
     if pinned is None:
         monkeypatch.delenv("OPENBLAS_CORETYPE")
     else:
         monkeypatch.setenv("OPENBLAS_CORETYPE", pinned)
-    assert F.checkpoint_key(p, "classic", 3, 1) == key
+    assert factorial.checkpoint_key(p, "classic", 3, 1) == key
     changes = [  # each alone moves the key, and undone restores it
         (compute, "cpu_flags", lambda: frozenset({"avx2", "avx512f"})),
         (importlib.metadata, "version", lambda m: "0.0"),
@@ -385,5 +387,5 @@ def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monk
             if owner is lstm:
                 m.setattr(torch.cuda, "get_device_name", lambda i=0: "a GPU")
                 m.setattr(torch.backends.cudnn, "version", lambda: 90000)
-            assert F.checkpoint_key(p, "classic", 3, 1) != key, name
-        assert F.checkpoint_key(p, "classic", 3, 1) == key, name
+            assert factorial.checkpoint_key(p, "classic", 3, 1) != key, name
+        assert factorial.checkpoint_key(p, "classic", 3, 1) == key, name

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.filters import StreamingSMA, sma, sma_delay
 from forceest.forces import to_sensor_frame, wrench_from_residual
-from forceest.metrics import bootstrap_rmse_ci, force_range, pct_of_range, rmse
+from forceest.metrics import block_starts, bootstrap_mean_square, force_range, pct_of_range, rmse
 from helpers import synthetic
 
 
@@ -74,20 +73,21 @@ def test_metrics_shape_and_values():
     rng = np.random.default_rng(2)
     t = rng.normal(size=(2000, 3))
     e = t + rng.normal(0, 1.0, size=(2000, 3))
-    lo, hi = bootstrap_rmse_ci(e, t, block=50)
+    boots = np.sqrt(bootstrap_mean_square((e - t) ** 2, block_starts(len(t), 50, 200, 0), 50))  # the claims' bootstrap
+    lo, hi = np.quantile(boots, [0.025, 0.975], axis=0)
     r = rmse(e, t)
     assert np.all(lo < r) and np.all(r < hi) and np.all(hi - lo < 0.2)
 
 
 def test_resample_is_causal_and_keeps_streams_aligned():
     rec = synthetic(3000, rate=1000.0, seed=3)
-    out = P.resample(rec, 200.0)
+    out = preprocess.resample(rec, 200.0)
     assert out.rate_hz == 200.0 and len(out.frame) == 600
     f = rec.frame.copy()
-    f.loc[2000:, S.TAU] += 0.2  # a step well inside every drive's range
-    changed = P.resample(S.Recording(f, rec.meta), 200.0)
+    f.loc[2000:, schema.TAU] += 0.2  # a step well inside every drive's range
+    changed = preprocess.resample(schema.Recording(f, rec.meta), 200.0)
     before = out.frame["t"] < f["t"].iloc[2000] - 1e-9
-    np.testing.assert_allclose(changed.frame.loc[before, S.TAU], out.frame.loc[before, S.TAU])
+    np.testing.assert_allclose(changed.frame.loc[before, schema.TAU], out.frame.loc[before, schema.TAU])
     # a 2 Hz tone passes with the filter's small causal delay, equal on every column
     lag = np.argmax(np.correlate(out.frame["q1"] - out.frame["q1"].mean(),
                                  np.interp(out.frame["t"], rec.frame["t"], rec.frame["q1"])
@@ -96,23 +96,23 @@ def test_resample_is_causal_and_keeps_streams_aligned():
 
 
 def test_resample_refuses_upsampling():
-    with pytest.raises(S.RecordingError, match="rate_hz"):
-        P.resample(synthetic(100, rate=200.0), 1000.0)
+    with pytest.raises(schema.RecordingError, match="rate_hz"):
+        preprocess.resample(synthetic(100, rate=200.0), 1000.0)
 
 
 def test_split_is_contiguous_and_window_aligned():
     rec = synthetic(12000, seed=4, episodes=4)
-    parts = P.split(rec, (0.8, 0.1, 0.1), window=1000)
+    parts = preprocess.split(rec, (0.8, 0.1, 0.1), window=1000)
     t_tr, t_va, t_te = (p.frame["t"] for p in (parts.train, parts.val, parts.test))
     assert t_tr.max() < t_va.min() and t_va.max() < t_te.min()
     assert len(t_tr) + len(t_va) + len(t_te) == 12000
     start_in_episode = rec.frame.groupby("episode").cumcount().to_numpy()
     for cut in (len(t_tr), len(t_tr) + len(t_va)):
         assert start_in_episode[cut] % 1000 == 0
-    X, Y = P.windows(parts.train, 1000)
+    X, Y = preprocess.windows(parts.train, 1000)
     assert X.shape[1:] == (1000, 12) and Y.shape[1:] == (1000, 6)
 
 
 def test_split_needs_enough_data():
-    with pytest.raises(S.RecordingError, match="window"):
-        P.split(synthetic(1000), window=1000)
+    with pytest.raises(schema.RecordingError, match="window"):
+        preprocess.split(synthetic(1000), window=1000)

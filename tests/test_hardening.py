@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from forceest import io
-from forceest.data import schema as S
+from forceest.data import schema
 from helpers import synthetic
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "forceest"
@@ -71,7 +71,7 @@ def test_parquet_pages_carry_checksums_and_a_flipped_byte_is_refused(tmp_path):
     data = bytearray(path.read_bytes())
     data[len(data) // 2] ^= 0xFF
     path.write_bytes(bytes(data))
-    with pytest.raises(S.RecordingError, match="a page checksum does not match"):
+    with pytest.raises(schema.RecordingError, match="a page checksum does not match"):
         io.read_frame(path)
 
 
@@ -119,13 +119,13 @@ def test_the_manifest_is_written_by_the_fitting_code_and_lists_every_file(tmp_pa
     rmse = man["summary"]["measured_only"]["test_torque_rmse"]  # the held-out split is read, per joint
     assert len(rmse) == 6 and rmse[0] > 0
     ests, _ = load_model(tmp_path / "m", robot="si", rate_hz=200.0)
-    with pytest.raises(S.RecordingError, match="rate_hz"):
+    with pytest.raises(schema.RecordingError, match="rate_hz"):
         load_model(tmp_path / "m", robot="si", rate_hz=100.0)
 
 
 # --- the ROS reader: one clock for every stream ---------------------------------------------------------
 
-def _bag_with_jitter(path: Path, rec: S.Recording, jitter_ns: int, wrench_delay: int = 0) -> None:
+def _bag_with_jitter(path: Path, rec: schema.Recording, jitter_ns: int, wrench_delay: int = 0) -> None:
     """A bag written here (not with forceest's writer): header stamps differ from the receive stamps by
     ±jitter; the Jacobian (Float64MultiArray) has no header and is received with its joint sample."""
     from rosbags.rosbag2 import Writer
@@ -147,12 +147,12 @@ def _bag_with_jitter(path: Path, rec: S.Recording, jitter_ns: int, wrench_delay:
             stamp = T["builtin_interfaces/msg/Time"](sec=hdr // 10**9, nanosec=hdr % 10**9)
             header = T["std_msgs/msg/Header"](stamp=stamp, frame_id="")
             js = T["sensor_msgs/msg/JointState"](header=header, name=[f"j{j}" for j in range(6)],
-                                                 position=np.array([r[c] for c in S.Q]),
-                                                 velocity=np.array([r[c] for c in S.QD]),
-                                                 effort=np.array([r[c] for c in S.TAU]))
+                                                 position=np.array([r[c] for c in schema.Q]),
+                                                 velocity=np.array([r[c] for c in schema.QD]),
+                                                 effort=np.array([r[c] for c in schema.TAU]))
             w.write(cj, recv, store.serialize_cdr(js, js.__msgtype__))
             layout = T["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
-            jm = T["std_msgs/msg/Float64MultiArray"](layout=layout, data=np.array([r[c] for c in S.JAC]))
+            jm = T["std_msgs/msg/Float64MultiArray"](layout=layout, data=np.array([r[c] for c in schema.JAC]))
             w.write(cJ, recv, store.serialize_cdr(jm, jm.__msgtype__))
             if i >= wrench_delay:
                 V = T["geometry_msgs/msg/Vector3"]
@@ -171,8 +171,8 @@ def test_rosbag_streams_share_one_clock_despite_header_jitter(tmp_path):
     back = read_rosbag(tmp_path / "b", "si")
     assert back.meta["clock"] == "bag"  # the Jacobian has no header: every stream on the receive stamps
     # each row's Jacobian is the one received with that joint sample (not the previous message)
-    np.testing.assert_array_equal(back.array(S.JAC), rec.frame[S.JAC].to_numpy()[20:])
-    np.testing.assert_array_equal(back.array(S.Q), rec.frame[S.Q].to_numpy()[20:])
+    np.testing.assert_array_equal(back.array(schema.JAC), rec.frame[schema.JAC].to_numpy()[20:])
+    np.testing.assert_array_equal(back.array(schema.Q), rec.frame[schema.Q].to_numpy()[20:])
     assert back.meta["trimmed_start_s"] == pytest.approx(20 / rec.rate_hz, abs=1e-9)
     assert back.meta["first_joint_stamp_ns"] == 1_750_000_000_000_000_000
 
@@ -185,7 +185,7 @@ def test_rosbag_with_headers_on_every_stream_uses_them(tmp_path):
     _bag_with_jitter(tmp_path / "b", rec, jitter_ns=200)
     back = read_rosbag(tmp_path / "b", "si", topics={"jacobian": None})
     assert back.meta["clock"] == "header"
-    np.testing.assert_array_equal(back.array(S.Q), rec.frame[S.Q].to_numpy())
+    np.testing.assert_array_equal(back.array(schema.Q), rec.frame[schema.Q].to_numpy())
 
 
 # --- the runner without loopback ------------------------------------------------------------------------

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from forceest import io
-from forceest.data import schema as S
+from forceest.data import schema
 from helpers import LAB_MAPPING, lab_csv
 
 LOAD = (0.8, -0.5, 2.0)  # force of the tip on the payload, base frame [N]
@@ -74,14 +74,14 @@ def lab(tmp_path_factory) -> Path:
 
 
 def test_several_header_less_files_become_episodes_of_one_recording(lab):
-    rec = S.read_parquet(lab / "train.parquet")
+    rec = schema.read_parquet(lab / "train.parquet")
     a = np.loadtxt(lab / "run_a.csv", delimiter=",")
     c = np.loadtxt(lab / "run_c.csv", delimiter=",")
     assert rec.rate_hz == 200.0 and rec.meta["source"] == "real"
     assert rec.frame.groupby("episode").size().tolist() == [len(a), len(c)]
-    np.testing.assert_array_equal(rec.array(S.Q), np.vstack([a, c])[:, 0:6])  # the jaw (col 6) is skipped
-    np.testing.assert_array_equal(rec.array(S.QD), np.vstack([a, c])[:, 7:13])
-    np.testing.assert_array_equal(rec.array(S.TAU), np.vstack([a, c])[:, 14:20])
+    np.testing.assert_array_equal(rec.array(schema.Q), np.vstack([a, c])[:, 0:6])  # the jaw (col 6) is skipped
+    np.testing.assert_array_equal(rec.array(schema.QD), np.vstack([a, c])[:, 7:13])
+    np.testing.assert_array_equal(rec.array(schema.TAU), np.vstack([a, c])[:, 14:20])
     assert np.all(np.diff(rec.frame["t"]) > 0) and rec.frame["t"].iloc[len(a)] == pytest.approx(len(a) / 200)
 
 
@@ -96,7 +96,7 @@ def test_train_on_two_files_keeps_the_held_out_torque_rmse(lab):
     assert yaml.safe_load((lab / "tiny.yaml").read_text())["lstm"]["epochs"] == 3
     cfg = json.loads((lab / "model" / "lstm" / "config.json").read_text())
     assert cfg["hp"]["epochs"] == 2
-    assert [lg["joint"] for lg in cfg["logs"]] == list(S.JOINTS)
+    assert [lg["joint"] for lg in cfg["logs"]] == list(schema.JOINTS)
     for lg in cfg["logs"]:  # no early stop before the second epoch: the best of epoch 1 is always kept
         assert lg["epochs_run"] == 2 and [e for e, _ in lg["train_curve"]] == [1, 2], lg
 
@@ -108,18 +108,18 @@ def test_estimate_torques_writes_tau_hat_and_the_residual(lab):
     assert meta["torques"] and meta["frame"] == "base"
     # independently of the command: the efforts as the lab's file holds them, and τ̂ of the model loaded here
     tau = np.loadtxt(lab / "run_b.csv", delimiter=",")[:, 14:20]
-    rec = S.read_parquet(lab / "b.parquet")  # at the model's 200 Hz: estimate used it as it is
+    rec = schema.read_parquet(lab / "b.parquet")  # at the model's 200 Hz: estimate used it as it is
     ests = load_estimators(lab / "model", robot="classic", rate_hz=rec.rate_hz)
     assert len(frame) == len(tau) == len(rec.frame)
     for m in ("measured_only", "bias", "vector_search", "lstm"):
-        hat = frame[[f"{m}_tau_hat{j}" for j in S.JOINTS]].to_numpy()
-        res = frame[[f"{m}_tau_res{j}" for j in S.JOINTS]].to_numpy()
+        hat = frame[[f"{m}_tau_hat{j}" for j in schema.JOINTS]].to_numpy()
+        res = frame[[f"{m}_tau_res{j}" for j in schema.JOINTS]].to_numpy()
         expected = ests[m].predict_torque(rec)
         np.testing.assert_allclose(hat, expected, rtol=1e-5, atol=1e-6, err_msg=m)
         np.testing.assert_allclose(res, tau - expected, rtol=1e-5, atol=1e-6, err_msg=m)
     # measured only predicts τ̂ = 0: its residual is the measured effort itself, column for column
-    assert (frame[[f"measured_only_tau_hat{j}" for j in S.JOINTS]].to_numpy() == 0).all()
-    np.testing.assert_array_equal(frame[[f"measured_only_tau_res{j}" for j in S.JOINTS]].to_numpy(), tau)
+    assert (frame[[f"measured_only_tau_hat{j}" for j in schema.JOINTS]].to_numpy() == 0).all()
+    np.testing.assert_array_equal(frame[[f"measured_only_tau_res{j}" for j in schema.JOINTS]].to_numpy(), tau)
 
 
 def test_evaluate_torque_mode_on_a_held_out_free_space_run(lab):
@@ -128,7 +128,7 @@ def test_evaluate_torque_mode_on_a_held_out_free_space_run(lab):
     assert (lab / "est_b.eval_torque.csv").is_file() and "| lstm |" in r.stdout
     tau = np.loadtxt(lab / "run_b.csv", delimiter=",")[:, 14:20]
     rms = np.sqrt(np.mean(tau ** 2, axis=0))  # measured only predicts τ̂ = 0: its RMSE is the RMS of τ
-    np.testing.assert_allclose([res["measured_only"][f"joint{j}"] for j in S.JOINTS], rms, rtol=1e-9)
+    np.testing.assert_allclose([res["measured_only"][f"joint{j}"] for j in schema.JOINTS], rms, rtol=1e-9)
 
 
 def test_evaluate_reference_mode_aligns_the_runs_and_recovers_the_load(lab):
@@ -184,7 +184,7 @@ def test_bad_combinations_exit_2_with_one_line(lab, tmp_path, argv, named):
 def test_mapping_template_lists_every_canonical_name_with_its_unit(tmp_path):
     r = inproc("ingest", "--mapping-template")
     template = yaml.safe_load(r.stdout)
-    assert set(template) >= {"t", *S.Q, *S.QD, *S.TAU, *S.WRENCH, *S.JAC}
+    assert set(template) >= {"t", *schema.Q, *schema.QD, *schema.TAU, *schema.WRENCH, *schema.JAC}
     assert "# [N·m]" in r.stdout and "q3: null    # [m]" in r.stdout
     filled = dict(LAB_MAPPING)
     (tmp_path / "m.yaml").write_text(r.stdout)  # an unfilled template is refused by its first required name
@@ -211,8 +211,8 @@ def test_delimiter_and_a_header_with_a_time_column(tmp_path):
     (tmp_path / "m.yaml").write_text(yaml.safe_dump(mapping))
     inproc("ingest", "--format", "csv", "--robot", "classic", "--delimiter", "tab", "--mapping", tmp_path / "m.yaml",
         "--in", tmp_path / "y.tsv", "--out", tmp_path / "y.parquet")
-    rec = S.read_parquet(tmp_path / "y.parquet")
-    np.testing.assert_array_equal(rec.array(S.TAU), table[:, 14:20])
+    rec = schema.read_parquet(tmp_path / "y.parquet")
+    np.testing.assert_array_equal(rec.array(schema.TAU), table[:, 14:20])
     assert rec.rate_hz == 200.0
 
 

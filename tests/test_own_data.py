@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from forceest.data import schema as S
+from forceest.data import schema
 from helpers import synthetic
 
 
@@ -24,21 +24,21 @@ def test_pipeline_ingests_a_list_of_freespace_files_as_episodes(tmp_path):
     from forceest.pipeline import ingest_robot, raw_path
 
     a, b = synthetic(800, seed=1, episodes=2), synthetic(600, seed=2)
-    S.write_parquet(a, tmp_path / "a.parquet")
-    S.write_parquet(b, tmp_path / "b.parquet")
+    schema.write_parquet(a, tmp_path / "a.parquet")
+    schema.write_parquet(b, tmp_path / "b.parquet")
     c = synthetic(500, seed=3)
     f = c.frame
-    for col, v in zip(S.WRENCH, (1.0, 2.0, 3.0, 0.0, 0.0, 0.0), strict=True):
+    for col, v in zip(schema.WRENCH, (1.0, 2.0, 3.0, 0.0, 0.0, 0.0), strict=True):
         f[col] = v
-    S.write_parquet(c, tmp_path / "c.parquet")
+    schema.write_parquet(c, tmp_path / "c.parquet")
     params = params_from_dict({"robots": ["si"], "sim": {"transient_s": 0.1, "pid_step_s": 0.1},
                                "data": {"source": "files",
                                         "freespace": {"si": [str(tmp_path / "a.parquet"), str(tmp_path / "b.parquet")]},
                                         "contact": {"si": str(tmp_path / "c.parquet")}}})
     ingest_robot(params, "si", tmp_path)
-    rec = S.read_parquet(raw_path(tmp_path, "si", "freespace"))
+    rec = schema.read_parquet(raw_path(tmp_path, "si", "freespace"))
     assert rec.frame.groupby("episode").size().tolist() == [400, 400, 600]
-    np.testing.assert_array_equal(rec.array(S.Q), np.vstack([a.array(S.Q), b.array(S.Q)]))
+    np.testing.assert_array_equal(rec.array(schema.Q), np.vstack([a.array(schema.Q), b.array(schema.Q)]))
     assert [x["rows"] for x in rec.meta["files"]] == [800, 600]
 
 
@@ -57,7 +57,7 @@ def test_estimate_warns_on_extrapolation_and_far_queries():
 
     train = synthetic(3000, seed=4)
     vs = VectorSearch().fit(train)
-    q = train.array(S.Q)
+    q = train.array(schema.Q)
     man = {"train_range": {"q_min": q.min(0).tolist(), "q_max": q.max(0).tolist()},
            "vs_test_distance": {"vector_search": {"median": 0.01, "p99": 0.02}}}
     assert estimate_warnings(man, train, {"vector_search": vs}) == []  # the training data itself: no warning

@@ -7,13 +7,13 @@ import pandas as pd
 import pytest
 
 from forceest.config import params_from_dict
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.estimators import BiasCompensation, Oracle, ScaledVectorSearch, VectorSearch
-from forceest.report import claims as C
+from forceest.report import claims
 from helpers import synthetic
 
 
-def _with_still_segments(noise: float, segments=((1000, 1400), (3000, 3300))) -> tuple[S.Recording, np.ndarray]:
+def _with_still_segments(noise: float, segments=((1000, 1400), (3000, 3300))) -> tuple[schema.Recording, np.ndarray]:
     rec = synthetic(4000, seed=1)
     f = rec.frame
     rng = np.random.default_rng(7)
@@ -22,11 +22,11 @@ def _with_still_segments(noise: float, segments=((1000, 1400), (3000, 3300))) ->
     for a, b in segments:
         still[a:b] = True
         for j in range(6):
-            f.loc[a:b - 1, S.Q[j]] = f.loc[a, S.Q[j]]  # the arm rests at one pose per segment
+            f.loc[a:b - 1, schema.Q[j]] = f.loc[a, schema.Q[j]]  # the arm rests at one pose per segment
     for j in range(6):
-        f.loc[still, S.QD[j]] = 0.0
-        f.loc[still, S.TAU[j]] = offset[j]
-        f[S.QD[j]] += rng.normal(0.0, noise, len(f))  # encoder-derived velocity noise everywhere
+        f.loc[still, schema.QD[j]] = 0.0
+        f.loc[still, schema.TAU[j]] = offset[j]
+        f[schema.QD[j]] += rng.normal(0.0, noise, len(f))  # encoder-derived velocity noise everywhere
     return rec, offset
 
 
@@ -61,7 +61,7 @@ def test_vector_search_is_raw_by_default_and_scaled_is_a_separate_method():
     test.frame["q3"] *= 100.0
     raw, scaled = VectorSearch().fit(train), ScaledVectorSearch().fit(train)
     assert np.all(raw.mean_ == 0) and np.all(raw.std_ == 1) and not raw.scaled
-    x_tr, x_te = train.array(S.Q + S.QD), test.array(S.Q + S.QD)
+    x_tr, x_te = train.array(schema.Q + schema.QD), test.array(schema.Q + schema.QD)
     d = ((x_te[:, None, :] - x_tr[None]) ** 2).sum(-1)
     _, ids = raw.search(x_te.astype(np.float32))
     assert (ids[:, 0] == d.argmin(axis=1)).mean() > 0.98  # the nearest neighbour in raw units
@@ -105,7 +105,7 @@ def test_contact_without_sensor_to_base_is_compared_in_base_axes():
     ("below", 1 / 3, 0.2, None, True), ("below", 1 / 3, 0.4, None, False),
 ])
 def test_tolerance_kinds(kind, value, ours, target, ok):
-    assert C._check(kind, value, ours, target) is ok
+    assert claims._check(kind, value, ours, target) is ok
 
 
 def test_claims_follow_the_table_and_flag_a_fragile_verdict():
@@ -122,10 +122,10 @@ def test_claims_follow_the_table_and_flag_a_fragile_verdict():
             cols.update({f"{m}_{a}": truth[:, i] + noise[:, i] for i, a in enumerate(("Fx", "Fy", "Fz"))})
         return pd.DataFrame(cols)
 
-    wide = {c.id: c for c in C.rmse_claims({"classic": frame(0.3)})}
+    wide = {c.id: c for c in claims.rmse_claims({"classic": frame(0.3)})}
     assert wide["1a_classic"].verdict == "holds" and wide["1a_classic"].robust == "yes"
     assert wide["1b_classic"].verdict == "holds"
-    tie = {c.id: c for c in C.rmse_claims({"classic": frame(1.0)})}
+    tie = {c.id: c for c in claims.rmse_claims({"classic": frame(1.0)})}
     assert tie["1a_classic"].robust == "no"  # a 0-difference cannot be a significant win
     assert tie["1a_classic"].ci_low < 0 < tie["1a_classic"].ci_high
 
@@ -165,9 +165,9 @@ def test_claim7_variants_change_one_factor_at_a_time():
 
 
 def test_a_ci_spanning_the_band_is_not_robust():
-    c = C._claim("2a", "2a", "t", C.OUT_OF_SAMPLE, "2–3×", 1.9, "1.9×", reps=np.linspace(1.0, 4.0, 500))
+    c = claims._claim("2a", "2a", "t", claims.OUT_OF_SAMPLE, "2–3×", 1.9, "1.9×", reps=np.linspace(1.0, 4.0, 500))
     assert c.verdict == "does not hold" and c.robust == "no"
-    c = C._claim("2a", "2a", "t", C.OUT_OF_SAMPLE, "2–3×", 2.5, "2.5×", reps=np.linspace(2.2, 2.8, 500))
+    c = claims._claim("2a", "2a", "t", claims.OUT_OF_SAMPLE, "2–3×", 2.5, "2.5×", reps=np.linspace(2.2, 2.8, 500))
     assert c.verdict == "holds" and c.robust == "yes"
 
 
@@ -177,13 +177,14 @@ def test_the_papers_own_numbers_pass_the_claim_checks():
     from forceest.report.sensitivity import paper_ave, reading
 
     cls, si = paper_ave("classic"), paper_ave("si")
-    assert C._check(*paper.TOLERANCE["2a"][:2], si["lstm"] / cls["lstm"], None)
-    assert C._check(*paper.TOLERANCE["2b_cls"][:2], 3.07, None) and C._check(*paper.TOLERANCE["2b_si"][:2], 5.21, None)
+    assert claims._check(*paper.TOLERANCE["2a"][:2], si["lstm"] / cls["lstm"], None)
+    assert claims._check(*paper.TOLERANCE["2b_cls"][:2], 3.07, None)
+    assert claims._check(*paper.TOLERANCE["2b_si"][:2], 5.21, None)
     for m in ("bias", "vector_search"):
-        assert C._check(*paper.TOLERANCE["3a"][:2], si[m] / si["lstm"], None)
+        assert claims._check(*paper.TOLERANCE["3a"][:2], si[m] / si["lstm"], None)
     pre, post = np.array(paper.TABLE1["pre-filtered"]), np.array(paper.TABLE1["post-filtered"])
     for red, target in zip(100 * (pre - post) / pre, paper.SMA_REDUCTION_PCT, strict=True):
-        assert C._check(*paper.TOLERANCE["4"][:2], red, target)
+        assert claims._check(*paper.TOLERANCE["4"][:2], red, target)
     rows = [{"factor": "f", "level": 1.0, "robot": r, "method": m, "axis": "Ave", "rmse": v}
             for r in ("classic", "si") for m, v in paper_ave(r).items()]
     assert reading(pd.DataFrame(rows))["ordering"].item()
@@ -202,7 +203,7 @@ def test_the_sweep_shares_the_base_fit_in_one_unit_and_gives_the_rows_of_one_lev
     each level is run once, in the unit its fit says, and the rows are the serial loop's, in its order."""
     import dataclasses
 
-    from forceest.analysis import sensitivity as SE
+    from forceest.analysis import sensitivity
     from forceest.config import Params
 
     base = Params()
@@ -214,9 +215,9 @@ def test_the_sweep_shares_the_base_fit_in_one_unit_and_gives_the_rows_of_one_lev
         return {fl: ([{"method": "lstm", "axis": "Ave", "rmse": fl[1], "contact_speed_rad_s": 0.1}], 0.0)
                 for fl in levels}
 
-    monkeypatch.setattr(SE, "_levels", fake_levels)
-    rows = SE.run(p, "si")
-    serial = [(f, float(lv)) for f, (_, robots, _) in SE.FACTORS.items() if "si" in robots
+    monkeypatch.setattr(sensitivity, "_levels", fake_levels)
+    rows = sensitivity.run(p, "si")
+    serial = [(f, float(lv)) for f, (_, robots, _) in sensitivity.FACTORS.items() if "si" in robots
               for lv in getattr(p.sensitivity, f)]
     assert list(zip(rows["factor"], rows["level"], strict=True)) == serial
     assert sorted(fl for u in units for fl in u) == sorted(serial)  # each level once
@@ -224,7 +225,7 @@ def test_the_sweep_shares_the_base_fit_in_one_unit_and_gives_the_rows_of_one_lev
     sp = p.sensitivity
     assert ("contact_speed", 4.0) in shared and ("ft_calibration_deg", 2.0) in shared
     assert ("freespace_min", sp.freespace_s / 60.0) in shared and ("epochs_x", 1.0) in shared
-    assert all(len(u) == 1 and not SE._uses_base_fit(sp, *u[0]) for u in units[1:])
+    assert all(len(u) == 1 and not sensitivity._uses_base_fit(sp, *u[0]) for u in units[1:])
     assert units[1] == [("epochs_x", 4.0)]  # the largest own fit starts first
 
 

@@ -653,7 +653,7 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
     from forceest.analysis import replicates
     from forceest.config import load_params
     from forceest.estimation import filter_frame
-    from forceest.report import claims as C
+    from forceest.report import claims as report_claims
 
     params = load_params(smoke_repo / "params.yaml")
     frame, meta, summary = replicates.run_seed(params, "classic", params.seed)
@@ -667,7 +667,7 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
     frames = {r: replicates.read(smoke_repo, r)[0] for r in params.robots}
     assert all(list(f) == [1000] for f in frames.values())
     filtered = {r: filter_frame(*f[1000], params.filter.k)[0] for r, f in frames.items()}
-    rep = {c.id: c for c in C.rmse_claims(filtered, 1000)}
+    rep = {c.id: c for c in report_claims.rmse_claims(filtered, 1000)}
     table = pd.read_csv(smoke_repo / "results" / "claims.csv").set_index("id")
     for cid in ("1a_classic", "1b_si", "2a", "3b", "4_Fx"):
         row = table.loc[cid]
@@ -696,23 +696,24 @@ def test_the_factorial_base_corner_is_the_main_run_and_its_claims_are_rmse_claim
     cells, and the claims computed from its cells are those rmse_claims computes from the main run's contact sets.
     The smoke run has no factorial replicate: its stage wrote the design with no row, the report empty tables."""
     from forceest import io
-    from forceest.analysis import factorial as F
+    from forceest.analysis import factorial
     from forceest.config import load_params
-    from forceest.report import claims as C
-    from forceest.report import factorial as R
+    from forceest.report import claims as report_claims
+    from forceest.report import factorial as report_factorial
 
     params = load_params(smoke_repo / "params.yaml")
-    cells = {r: pd.DataFrame(F.run_corner(params, r, 0, 0)) for r in params.robots}
-    base = R.base_check(R.table2_cells(cells), pd.read_csv(smoke_repo / "results" / "tables" / "table2_benchmark.csv"))
+    cells = {r: pd.DataFrame(factorial.run_corner(params, r, 0, 0)) for r in params.robots}
+    table2 = pd.read_csv(smoke_repo / "results" / "tables" / "table2_benchmark.csv")
+    base = report_factorial.base_check(report_factorial.table2_cells(cells), table2)
     assert len(base) == 8 and (base["difference"].abs() <= 1e-12).all(), base
     frames = {r: io.read_frame(smoke_repo / "results" / "filtered" / f"{r}.parquet")[0] for r in params.robots}
-    ours = {c.id: c.ours for c in C.rmse_claims(frames, params.seed)}
-    values = R.claim_values(cells)
-    assert set(values) == set(R.RULES) and set(values) <= set(ours)
+    ours = {c.id: c.ours for c in report_claims.rmse_claims(frames, params.seed)}
+    values = report_factorial.claim_values(cells)
+    assert set(values) == set(report_factorial.RULES) and set(values) <= set(ours)
     for cid, v in values.items():
         assert v == pytest.approx(ours[cid], rel=1e-12, abs=1e-12), cid
     for r in params.robots:
-        written, about = F.read(smoke_repo, r)
+        written, about = factorial.read(smoke_repo, r)
         assert len(written) == 0 and about["replicates"] == 0 and about["generator"].startswith("F = ABCDE")
     assert pd.read_csv(smoke_repo / "results" / "tables" / "factorial_effects.csv").empty
 

@@ -16,8 +16,7 @@ import yaml
 
 from forceest.cli import main
 from forceest.config import params_from_dict
-from forceest.data import plausible
-from forceest.data import schema as S
+from forceest.data import plausible, schema
 from forceest.data.ingest import read_entry
 from forceest.errors import RecordingError
 
@@ -53,12 +52,12 @@ def _rewrite(path: Path, edit) -> None:
 
 
 def _qd_zero(f):
-    f[S.QD] = 0.0
+    f[schema.QD] = 0.0
     return f
 
 
 def _qd_flipped(f):
-    f[S.QD] = -f[S.QD]
+    f[schema.QD] = -f[schema.QD]
     return f
 
 
@@ -74,7 +73,7 @@ def _qd_swapped_coupled(f):  # q2 moving with q1 (as in teleoperation), then qd1
 
 
 def _positions_reversed(f):  # q played backwards, q̇ forwards
-    f[S.Q] = f[S.Q].to_numpy()[::-1]
+    f[schema.Q] = f[schema.Q].to_numpy()[::-1]
     return f
 
 
@@ -84,7 +83,7 @@ def _two_rates(f):  # 1 kHz for its first half, then every tenth sample (100 Hz)
 
 
 def _mn_m(f):  # efforts in mN·m read as N·m ÷ 1000
-    f[S.TAU] = f[S.TAU] / 1000.0
+    f[schema.TAU] = f[schema.TAU] / 1000.0
     return f
 
 
@@ -135,7 +134,7 @@ def test_what_no_arm_records_is_refused_on_every_route(work, capsys, route, edit
 def test_a_contact_recording_given_as_free_space_is_refused(work, capsys, route):
     """By its simulated tip force, and, without it, by its F/T sensor (4.5 N RMS about its median here, above
     3 N)."""
-    for drop, field in (((), "gt_Fx"), (S.GT_F, "Fx")):
+    for drop, field in (((), "gt_Fx"), (schema.GT_F, "Fx")):
         _rewrite(work / "contact.parquet", lambda f, drop=drop: f.drop(columns=list(drop)))
         if route == "pipeline":
             with pytest.raises(RecordingError, match=f"field '{field}': a free-space recording"):
@@ -147,7 +146,7 @@ def test_a_contact_recording_given_as_free_space_is_refused(work, capsys, route)
         if route == "train":  # train reads the file's own kind first
             field = "meta.kind"
         assert f"contact.parquet: field '{field}': a free-space recording" in err, err
-    rec = S.read_parquet(work / "contact.parquet")  # as contact, the same file is what it is
+    rec = schema.read_parquet(work / "contact.parquet")  # as contact, the same file is what it is
     assert plausible.check(rec, "contact.parquet", "contact") == []
 
 
@@ -174,11 +173,11 @@ def test_a_joint_that_never_moves_in_free_space_is_a_named_warning(work, capsys)
 def test_the_simulators_recordings_pass_untouched(base):
     """Every check passes the recordings it is meant to pass: the Si's free space and contact, at 1 kHz and
     resampled (the Classic's: tests/test_lab_files.py's fixtures, through ingest)."""
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
 
     for kind in ("freespace", "contact"):
-        rec = S.read_parquet(base / f"{kind}.parquet")
+        rec = schema.read_parquet(base / f"{kind}.parquet")
         moves, slope = plausible._velocity_slopes(*plausible._blocks(rec))
         assert np.allclose(slope[moves > plausible.MOVES], 1.0, atol=0.02), slope
         assert plausible.check(rec, kind, kind) == []
-        assert plausible.check(P.resample(rec, 200.0), kind, kind) == []
+        assert plausible.check(preprocess.resample(rec, 200.0), kind, kind) == []

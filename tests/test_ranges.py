@@ -159,8 +159,7 @@ def test_a_size_the_curve_stage_cannot_split_is_refused_by_the_checker():
     import pandas as pd
 
     from forceest.config import validate
-    from forceest.data import preprocess as P
-    from forceest.data import schema as S
+    from forceest.data import preprocess, schema
     from forceest.study_params import curve_size_splits
 
     p = Params()
@@ -177,11 +176,11 @@ def test_a_size_the_curve_stage_cannot_split_is_refused_by_the_checker():
         p.data.source, p.sim.episode_s = source, episode_s  # the curve simulates its free space for a lab's run too
         per = int(round(episode_s * 200))
         for n in range(250, 4000, 23):  # the checker's verdict is the split's own, size by size
-            rows = S.Recording(pd.DataFrame({"episode": np.arange(n) // per}), {})
+            rows = schema.Recording(pd.DataFrame({"episode": np.arange(n) // per}), {})
             try:
-                parts = P.split(rows, p.data.split_fractions, p.data.window)
+                parts = preprocess.split(rows, p.data.split_fractions, p.data.window)
                 splits = bool(len(parts.val.frame) and len(parts.test.frame))
-            except S.RecordingError:
+            except schema.RecordingError:
                 splits = False
             assert curve_size_splits(p, n / 200 / 60) == splits, (source, episode_s, n)
 

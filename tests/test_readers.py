@@ -9,8 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from forceest.data import readers as R
-from forceest.data import schema as S
+from forceest.data import readers, schema
 
 
 @pytest.fixture(scope="module")
@@ -20,33 +19,33 @@ def contact():
     return simulate("si", "contact", 0.25, seed=2)
 
 
-def _same(a: S.Recording, b: S.Recording, groups=("Q", "QD", "TAU")):
+def _same(a: schema.Recording, b: schema.Recording, groups=("Q", "QD", "TAU")):
     for g in groups:
-        cols = getattr(S, g)
+        cols = getattr(schema, g)
         np.testing.assert_allclose(a.array(cols), b.array(cols), atol=1e-9, err_msg=g)
     np.testing.assert_allclose(a.frame["t"], b.frame["t"], atol=1e-9)
 
 
 def test_parquet_round_trip(tmp_path, contact):
-    path = S.write_parquet(contact, tmp_path / "c.parquet")
-    back = S.read_parquet(path)
+    path = schema.write_parquet(contact, tmp_path / "c.parquet")
+    back = schema.read_parquet(path)
     pd.testing.assert_frame_equal(back.frame, contact.frame)
     assert back.meta["params_hash"] == contact.meta["params_hash"]
     assert np.allclose(back.sensor_to_base, contact.sensor_to_base)
 
 
-def _write_authors(folder, rec: S.Recording, header=False):
+def _write_authors(folder, rec: schema.Recording, header=False):
     f = rec.frame
     folder.mkdir()
-    f[["t", *S.Q, *S.QD, *S.TAU]].to_csv(folder / "joints.csv", index=False, header=header)
-    f[["t", *S.JAC]].to_csv(folder / "jacobian.csv", index=False, header=header)
-    f[["t", *S.WRENCH]].to_csv(folder / "sensor.csv", index=False, header=header)
+    f[["t", *schema.Q, *schema.QD, *schema.TAU]].to_csv(folder / "joints.csv", index=False, header=header)
+    f[["t", *schema.JAC]].to_csv(folder / "jacobian.csv", index=False, header=header)
+    f[["t", *schema.WRENCH]].to_csv(folder / "sensor.csv", index=False, header=header)
 
 
 @pytest.mark.parametrize("header", [False, True])
 def test_authors_csv_round_trip(tmp_path, contact, header):
     _write_authors(tmp_path / "bag", contact, header)
-    back = R.read_authors_csv(tmp_path / "bag", "si", sensor_to_base=contact.sensor_to_base)
+    back = readers.read_authors_csv(tmp_path / "bag", "si", sensor_to_base=contact.sensor_to_base)
     _same(back, contact, ("Q", "QD", "TAU", "WRENCH", "JAC"))
     assert back.meta["source"] == "real" and back.rate_hz == 1000.0
 
@@ -59,7 +58,7 @@ def test_generic_csv_with_a_mapping(tmp_path, contact):
     mine.to_csv(tmp_path / "mine.csv", index=False)
     mapping = {"t": "time_s", **{f"q{j}": f"pos_{j}" for j in range(1, 7)},
                **{f"qd{j}": f"vel_{j}" for j in range(1, 7)}, **{f"tau{j}": f"eff_{j}" for j in range(1, 7)}}
-    back = R.read_generic_csv(tmp_path / "mine.csv", "si", mapping)
+    back = readers.read_generic_csv(tmp_path / "mine.csv", "si", mapping)
     _same(back, contact)
     assert not back.has("wrench")
 
@@ -67,22 +66,22 @@ def test_generic_csv_with_a_mapping(tmp_path, contact):
 @pytest.mark.parametrize("version", [1, 2])
 def test_rosbag_round_trip_with_rosbags_writer(tmp_path, contact, version):
     path = tmp_path / ("c.bag" if version == 1 else "c_bag")
-    R.write_rosbag(contact, path, version=version)
-    back = R.read_rosbag(path, "si")
+    readers.write_rosbag(contact, path, version=version)
+    back = readers.read_rosbag(path, "si")
     _same(back, contact, ("Q", "QD", "TAU", "WRENCH", "JAC"))
     renamed = tmp_path / ("r.bag" if version == 1 else "r_bag")
-    R.write_rosbag(contact, renamed, version=version, topics={"joints": "/PSM2/measured_js"})
-    back2 = R.read_rosbag(renamed, "si", topics={"joints": "/PSM2/measured_js"})
+    readers.write_rosbag(contact, renamed, version=version, topics={"joints": "/PSM2/measured_js"})
+    back2 = readers.read_rosbag(renamed, "si", topics={"joints": "/PSM2/measured_js"})
     _same(back2, contact)
 
 
 def test_unknown_topic_is_named(tmp_path, contact):
     path = tmp_path / "c_bag"
-    R.write_rosbag(contact, path)
-    with pytest.raises(S.RecordingError, match=r"topics\.joints.*'/PSM3/measured_js'"):
-        R.read_rosbag(path, "si", topics={"joints": "/PSM3/measured_js"})
-    with pytest.raises(S.RecordingError, match=r"topics\.wrench"):
-        R.read_rosbag(path, "si", topics={"wrench": "/atinetft/wrench"})
+    readers.write_rosbag(contact, path)
+    with pytest.raises(schema.RecordingError, match=r"topics\.joints.*'/PSM3/measured_js'"):
+        readers.read_rosbag(path, "si", topics={"joints": "/PSM3/measured_js"})
+    with pytest.raises(schema.RecordingError, match=r"topics\.wrench"):
+        readers.read_rosbag(path, "si", topics={"wrench": "/atinetft/wrench"})
 
 
 def _ingest(*args) -> subprocess.CompletedProcess:
@@ -138,7 +137,7 @@ def test_bad_authors_csv_names_file_and_field_and_writes_nothing(tmp_path, conta
 def test_wrong_rate_is_named(tmp_path, contact):
     from forceest.data.schema import RecordingError, validate
 
-    rec = S.Recording(contact.frame.copy(), dict(contact.meta, rate_hz=200.0))
+    rec = schema.Recording(contact.frame.copy(), dict(contact.meta, rate_hz=200.0))
     with pytest.raises(RecordingError, match=r"'t'.*1/rate_hz"):
         validate(rec, tmp_path / "x.parquet")
 
@@ -152,11 +151,11 @@ def test_missing_required_column_in_parquet_is_named(tmp_path, contact):
     table = pa.Table.from_pandas(contact.frame.drop(columns=["qd3"]), preserve_index=False)
     table = table.replace_schema_metadata({b"forceest": json.dumps(contact.meta).encode()})
     pq.write_table(table, tmp_path / "bad.parquet")
-    with pytest.raises(S.RecordingError, match=r"bad\.parquet: field 'qd3'"):
-        S.read_parquet(tmp_path / "bad.parquet")
+    with pytest.raises(schema.RecordingError, match=r"bad\.parquet: field 'qd3'"):
+        schema.read_parquet(tmp_path / "bad.parquet")
     (tmp_path / "empty.parquet").write_bytes(b"")
-    with pytest.raises(S.RecordingError, match="empty"):
-        S.read_parquet(tmp_path / "empty.parquet")
+    with pytest.raises(schema.RecordingError, match="empty"):
+        schema.read_parquet(tmp_path / "empty.parquet")
 
 
 def test_generic_csv_missing_mapped_column_is_named(tmp_path):
@@ -169,14 +168,14 @@ def test_generic_csv_missing_mapped_column_is_named(tmp_path):
 
 def test_ingest_cli_round_trip(tmp_path, contact):
     bag = tmp_path / "c_bag"
-    R.write_rosbag(contact, bag)
+    readers.write_rosbag(contact, bag)
     s2b = tmp_path / "s2b.json"
     s2b.write_text(__import__("json").dumps(contact.sensor_to_base.tolist()))
     out = tmp_path / "c.parquet"
     r = _ingest("--format", "rosbag", "--robot", "si", "--in", str(bag), "--out", str(out), "--kind", "contact",
                 "--sensor-to-base", str(s2b))
     assert r.returncode == 0, r.stderr
-    back = S.read_parquet(out)
+    back = schema.read_parquet(out)
     assert back.meta["kind"] == "contact" and np.allclose(back.sensor_to_base, contact.sensor_to_base)
 
 
@@ -195,12 +194,12 @@ def test_a_loggers_comment_lines_and_a_delimiter_ending_every_row_are_read_as_me
     text = mine.to_csv(index=False)
     head, *rows = text.splitlines()
     (tmp_path / "a.csv").write_text("# logger v2\n# arm PSM1\n" + head + "\n" + "\n".join(r + "," for r in rows))
-    _same(R.read_generic_csv(tmp_path / "a.csv", "si", mapping), contact)
+    _same(readers.read_generic_csv(tmp_path / "a.csv", "si", mapping), contact)
     import gzip
 
     with gzip.open(tmp_path / "b.csv.gz", "wt") as fh:  # the same, compressed: the look ahead reads through gzip
         fh.write("# logger v2\n" + text)
-    _same(R.read_generic_csv(tmp_path / "b.csv.gz", "si", mapping), contact)
+    _same(readers.read_generic_csv(tmp_path / "b.csv.gz", "si", mapping), contact)
 
 
 @pytest.mark.parametrize("case, field, said", [
@@ -224,8 +223,8 @@ def test_a_csv_pandas_would_misread_is_refused_naming_the_line(tmp_path, contact
         rows[2] = rows[2].rsplit(",", 1)[0]
     (tmp_path / "x.csv").write_text("\n".join([head, *rows]) + "\n")
     start = time.perf_counter()
-    with pytest.raises(S.RecordingError) as err:
-        R.read_generic_csv(tmp_path / "x.csv", "si", mapping, delimiter=";" if case == "decimal commas" else ",")
+    with pytest.raises(schema.RecordingError) as err:
+        readers.read_generic_csv(tmp_path / "x.csv", "si", mapping, delimiter=";" if case == "decimal commas" else ",")
     assert time.perf_counter() - start < 5, "the refusal comes before the work, not after it"
     assert err.value.field == field and said in str(err.value), str(err.value)
 
@@ -236,13 +235,13 @@ def test_a_time_column_in_another_unit_is_named_with_the_rate_it_would_give(tmp_
     mine, mapping = _mine(contact)
     mine["time_s"] = mine["time_s"] * factor
     mine.to_csv(tmp_path / "t.csv", index=False)
-    with pytest.raises(S.RecordingError, match=rf"if t is in {unit}, that is 1000 Hz"):
-        R.read_generic_csv(tmp_path / "t.csv", "si", mapping)
+    with pytest.raises(schema.RecordingError, match=rf"if t is in {unit}, that is 1000 Hz"):
+        readers.read_generic_csv(tmp_path / "t.csv", "si", mapping)
 
 
 def test_a_look_alike_mapping_key_is_shown_with_its_escapes(tmp_path, contact):
     mine, mapping = _mine(contact)
     mine.to_csv(tmp_path / "m.csv", index=False)
     mapping["t\u0430u1"] = mapping.pop("tau1")  # a Cyrillic а in place of the Latin a
-    with pytest.raises(S.RecordingError, match=r"written 't\\u0430u1', with letters outside ASCII"):
-        R.read_generic_csv(tmp_path / "m.csv", "si", mapping)
+    with pytest.raises(schema.RecordingError, match=r"written 't\\u0430u1', with letters outside ASCII"):
+        readers.read_generic_csv(tmp_path / "m.csv", "si", mapping)

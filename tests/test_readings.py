@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from forceest.report import readings as R
+from forceest.report import readings
 
 # --- small hand-made tables, as the report stage writes them to results/tables ----------------------
 
@@ -98,7 +98,7 @@ def table1() -> pd.DataFrame:
 def tables() -> dict[str, pd.DataFrame]:
     filters = filters_table()
     return {"model_based_at_rest": at_rest_table(), "table2_extended": extended_table(), "filters": filters,
-            "filters_reading": R.filters_reading(filters), "unit_transfer": transfer_table(),
+            "filters_reading": readings.filters_reading(filters), "unit_transfer": transfer_table(),
             "sensitivity_reading": sensitivity_table(), "table1_filter": table1(), "curve_fit": curve_fit_table(),
             "reference_run": stand_in_table(), "known_load": stand_in_table(0.5), "stand_ins": stand_ins_table(),
             "anatomy": anatomy_table(), "joints": joints_table()}
@@ -149,13 +149,13 @@ def _by_key(df: pd.DataFrame, reading: str) -> pd.DataFrame:
 # --- the readings ---------------------------------------------------------------------------------
 
 def test_key_writes_integral_numbers_without_decimals_and_other_floats_exactly():
-    assert R.key(robot="si", joint=np.int64(2)) == "robot=si; joint=2"
-    assert R.key(factor="noise", level=1.0) == R.key(factor="noise", level=1) == "factor=noise; level=1"
-    assert R.key(level=np.float64(0.1) + 0.2) == "level=0.30000000000000004"  # no rounding: no collision
+    assert readings.key(robot="si", joint=np.int64(2)) == "robot=si; joint=2"
+    assert readings.key(factor="noise", level=1.0) == readings.key(factor="noise", level=1) == "factor=noise; level=1"
+    assert readings.key(level=np.float64(0.1) + 0.2) == "level=0.30000000000000004"  # no rounding: no collision
 
 
 def test_at_rest_ratio_is_none_where_the_joint_never_moves_or_has_no_error_moving():
-    out = _by_key(R.at_rest(at_rest_table()), "at_rest_over_moving")
+    out = _by_key(readings.at_rest(at_rest_table()), "at_rest_over_moving")
     assert out.loc["robot=si; set=contact; joint=1", "value"] == pytest.approx(3.0)
     assert np.isnan(out.loc["robot=si; set=contact; joint=2", "value"])  # 0.2 / 0: no ratio
     assert np.isnan(out.loc["robot=si; set=contact; joint=3", "value"])  # moving NaN
@@ -164,7 +164,7 @@ def test_at_rest_ratio_is_none_where_the_joint_never_moves_or_has_no_error_movin
 
 
 def test_model_based_ratios_use_the_unfiltered_ave_row_of_robots_with_all_three_methods():
-    out = R.model_based(extended_table())
+    out = readings.model_based(extended_table())
     assert set(out["key"]) == {"robot=si"}  # the Classic has no hybrid
     got = out.set_index("reading")["value"]
     assert got["model_based_over_nn"] == pytest.approx(1.5)  # 3.0 / 2.0, not the filtered or the Fx row
@@ -172,14 +172,14 @@ def test_model_based_ratios_use_the_unfiltered_ave_row_of_robots_with_all_three_
 
 
 def test_filters_reading_picks_the_most_accurate_dominating_filter():
-    read = R.filters_reading(filters_table()).set_index("method")
+    read = readings.filters_reading(filters_table()).set_index("method")
     assert read.loc["lstm", "dominant"] == "ema d=10" and read.loc["lstm", "dominant_rmse"] == 1.5
     assert read.loc["lstm", "families_dominating"] == "ema, one_euro"
     assert read.loc["lstm", "lowest_rmse"] == "kalman q/r=1e-05"  # more accurate, but slower: not dominant
     assert read.loc["lstm", "unfiltered_rmse"] == 5.0 and read.loc["lstm", "sma30_rmse"] == 2.0
     assert read.loc["bias", "families_dominating"] == "ema"
     none = filters_table().assign(dominates_sma30=False)
-    read = R.filters_reading(none)
+    read = readings.filters_reading(none)
     assert read["dominant"].isna().all() and (read["families_dominating"] == "none").all()
 
 
@@ -187,25 +187,25 @@ def test_filters_reading_has_the_columns_and_order_of_its_table():
     cols = ["robot", "method", "role", "sma30_rmse", "sma30_latency_ms", "sma30_group_delay_ms", "unfiltered_rmse",
             "dominant", "dominant_rmse", "dominant_latency_ms", "dominant_group_delay_ms", "families_dominating",
             "lowest_rmse", "lowest_rmse_value", "lowest_rmse_latency_ms"]
-    read = R.filters_reading(filters_table())
+    read = readings.filters_reading(filters_table())
     assert list(read.columns) == cols and list(read["method"]) == ["lstm", "bias"]
 
 
 def test_filter_gains_against_the_k30_sma():
-    reading = R.filters_reading(filters_table())
-    out = R.filter_gains(reading)
+    reading = readings.filters_reading(filters_table())
+    out = readings.filter_gains(reading)
     v = out.set_index(["reading", "key"])["value"]
     lstm, bias = "robot=si; method=lstm", "robot=si; method=bias"
     assert v["dominant_below_sma30_pct", lstm] == pytest.approx(25.0)  # 1.5 against 2.0
     assert v["lowest_below_sma30_pct", lstm] == pytest.approx(50.0)  # the Kalman's 1.0
     assert v["lowest_latency_over_sma30_ms", lstm] == pytest.approx(27.5)  # 100 − 72.5
     assert v["lowest_latency_over_sma30_ms", bias] == pytest.approx(-2.5)  # the EMA: 70 − 72.5
-    no_dominant = R.filter_gains(R.filters_reading(filters_table().assign(dominates_sma30=False)))
+    no_dominant = readings.filter_gains(readings.filters_reading(filters_table().assign(dominates_sma30=False)))
     assert "dominant_below_sma30_pct" not in set(no_dominant["reading"])
 
 
 def test_a_family_dominates_everywhere_only_if_it_does_in_every_robot_and_method():
-    out = _by_key(R.filter_families(filters_table()), "family_dominates_sma30_everywhere")
+    out = _by_key(readings.filter_families(filters_table()), "family_dominates_sma30_everywhere")
     assert list(out.index) == ["family=ema", "family=kalman", "family=one_euro", "family=sma"]  # alphabetical
     assert out["result"].to_dict() == {"family=ema": "yes", "family=kalman": "no", "family=one_euro": "no",
                                        "family=sma": "no"}
@@ -213,11 +213,11 @@ def test_a_family_dominates_everywhere_only_if_it_does_in_every_robot_and_method
     other = filters_table()
     other = pd.concat([other, other.assign(robot="classic")], ignore_index=True)
     other.loc[(other["robot"] == "classic") & (other["family"] == "ema"), "dominates_sma30"] = False
-    assert (R.filter_families(other)["result"] == "no").all()
+    assert (readings.filter_families(other)["result"] == "no").all()
 
 
 def test_within_5pct_of_matched_names_the_sizes():
-    out = _by_key(R.finetuned_within(transfer_table()), "finetuned_within_5pct")
+    out = _by_key(readings.finetuned_within(transfer_table()), "finetuned_within_5pct")
     res = out["result"]
     assert res["train_unit=A; test_unit=B; method=lstm"] == "within 5 % at 30 s only"  # 1.02, 1.10
     assert res["train_unit=A; test_unit=B; method=hybrid"] == "not within 5 % at any size"  # 1.2, 1.3
@@ -230,31 +230,31 @@ def test_within_5pct_boundary_is_inclusive():
     df = transfer_table()
     tuned = (df["scenario"] == "fine-tuned") & (df["method"] == "lstm") & (df["test_unit"] == "B")
     df.loc[tuned, "ratio_to_matched"] = [1.0500001, 1.05]
-    res = _by_key(R.finetuned_within(df), "finetuned_within_5pct")["result"]
+    res = _by_key(readings.finetuned_within(df), "finetuned_within_5pct")["result"]
     assert res["train_unit=A; test_unit=B; method=lstm"] == "within 5 % at 120 s only"
 
 
 def test_bias_refit_equals_matched_to_all_digits_only():
-    out = _by_key(R.bias_refit(transfer_table()), "bias_refit_equals_matched")
+    out = _by_key(readings.bias_refit(transfer_table()), "bias_refit_equals_matched")
     assert out["result"].to_dict() == {"unit=A": "no", "unit=B": "yes"}  # B→A's 30 s is 1.1×, A→B's 1.0×
     df = transfer_table()
     df.loc[(df["scenario"] == "fine-tuned") & (df["method"] == "bias"), "rmse_ave"] *= 1 + 1e-9
-    assert (R.bias_refit(df)["result"] == "no").all()
-    assert R.bias_refit(df[df["scenario"] != "fine-tuned"]).empty  # nothing re-fitted: no reading
+    assert (readings.bias_refit(df)["result"] == "no").all()
+    assert readings.bias_refit(df[df["scenario"] != "fine-tuned"]).empty  # nothing re-fitted: no reading
 
 
 def test_within_a_factor_2_of_the_paper_on_both_robots():
-    out = R.within_factor(sensitivity_table())
+    out = readings.within_factor(sensitivity_table())
     assert list(out["result"]) == ["no", "yes", "no", "no"]  # 0.4; 2.0 and 1.9 (inclusive); 2.1; NaN
     assert list(out["key"])[1] == "factor=noise; level=1"
-    assert R.within_factor(sensitivity_table().drop(columns="ratio_to_paper_si")).empty
+    assert readings.within_factor(sensitivity_table().drop(columns="ratio_to_paper_si")).empty
 
 
 def test_readings_has_one_row_per_reading_with_its_rule_and_survives_the_csv(tmp_path):
-    out = R.readings(tables())
-    assert list(out.columns) == list(R.COLUMNS)
+    out = readings.readings(tables())
+    assert list(out.columns) == list(readings.COLUMNS)
     assert not out.duplicated(["reading", "key"]).any() and out["rule"].str.len().gt(0).all()
-    assert set(out["reads"]) <= set(R.INPUTS)
+    assert set(out["reads"]) <= set(readings.INPUTS)
     assert len(out) == 3 + 2 + 6 + 4 + 4 + 2 + 4 + 2 + 2 + 2 + 1 + 3 + 1
     by = {(r, k): (v, res)
           for r, k, v, res in zip(out["reading"], out["key"], out["value"], out["result"], strict=True)}
@@ -270,16 +270,16 @@ def test_readings_has_one_row_per_reading_with_its_rule_and_survives_the_csv(tmp
 
 
 def test_the_best_method_against_a_stand_in_and_its_share_of_measured_only():
-    out = _by_key(R.stand_in_best(stand_in_table(), "reference_run"), "reference_run_best")
+    out = _by_key(readings.stand_in_best(stand_in_table(), "reference_run"), "reference_run_best")
     assert out.loc["robot=classic", "result"] == "model_based + SMA"
     assert out.loc["robot=classic", "value"] == pytest.approx(0.2)  # 0.4 N over measured only's unfiltered 2 N
-    assert len(R.stand_in_best(stand_in_table().iloc[:0], "known_load")) == 0  # no stand-in: no reading
-    agree = _by_key(R.stand_ins_agree(stand_ins_table()), "stand_ins_agree")
+    assert len(readings.stand_in_best(stand_in_table().iloc[:0], "known_load")) == 0  # no stand-in: no reading
+    agree = _by_key(readings.stand_ins_agree(stand_ins_table()), "stand_ins_agree")
     assert agree.loc["robot=classic", "value"] == pytest.approx(0.01)
 
 
 def test_table1_filter_effect_names_the_sign_of_the_reduction_on_each_robot():
-    out = _by_key(R.filter_effect(table1()), "table1_filter_effect")
+    out = _by_key(readings.filter_effect(table1()), "table1_filter_effect")
     assert out.loc["robot=classic", "result"] == "raises the error on every axis"
     assert out.loc["robot=classic", "value"] == -230.0  # the worst axis
     assert out.loc["robot=si", "result"] == "lowers the error on 2 of 3 axes"
@@ -352,7 +352,8 @@ def context(tmp_path):
     tab.mkdir(parents=True)
     for name, df in tables().items():
         df.to_csv(tab / f"{name}.csv", index=False)
-    R.readings({n: pd.read_csv(tab / f"{n}.csv") for n in R.INPUTS}).to_csv(tab / "readings.csv", index=False)
+    read = readings.readings({n: pd.read_csv(tab / f"{n}.csv") for n in readings.INPUTS})
+    read.to_csv(tab / "readings.csv", index=False)
     c = Context.__new__(Context)  # the results above only, not a whole build's
     c.root, c.params, c._tables = tmp_path, Params(), {}
     c.t2x_long, c.sens, c.readings = c._tab("table2_extended"), c._tab("sensitivity_reading"), Readings(
@@ -397,7 +398,7 @@ def test_the_book_prints_the_sensitivity_readings(context):
 def test_the_book_reads_a_missing_reading_as_none():
     from forceest.book.results import Readings
 
-    rd = Readings(R.readings(tables()))
+    rd = Readings(readings.readings(tables()))
     assert math.isnan(rd.value("model_based_over_nn", robot="classic"))
     assert rd.result("finetuned_within_5pct", train_unit="A", test_unit="A", method="lstm") is None
     assert rd.keys("family_dominates_sma30_everywhere", "yes") == [{"family": "ema"}]

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from forceest.analysis.transient import homing_response, transient_response
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.robots import PSM
 from forceest.sim import ClosedLoop, SimOptions, simulate
 from forceest.world import DriveParams, WorldParams
@@ -85,10 +85,10 @@ def test_p_d_loop_without_integral_cannot_reach_home():
 
 def test_freespace_has_no_external_force(freespace_si):
     f = freespace_si.frame
-    assert np.all(f[S.GT_F].to_numpy() == 0.0)
-    assert np.all(f[S.GT_TAU_EXT].to_numpy() == 0.0)
+    assert np.all(f[schema.GT_F].to_numpy() == 0.0)
+    assert np.all(f[schema.GT_TAU_EXT].to_numpy() == 0.0)
     # the measured effort is the free-space torque plus sensing noise only
-    resid = f[S.TAU].to_numpy() - f[S.GT_TAU_FREE].to_numpy()
+    resid = f[schema.TAU].to_numpy() - f[schema.GT_TAU_FREE].to_numpy()
     assert np.abs(resid[:, 0]).std() < 0.2
     assert not freespace_si.has("wrench")
 
@@ -98,13 +98,13 @@ def test_freespace_is_seeded_and_deterministic():
     b = simulate("classic", "freespace", 3.0, seed=11).frame
     c = simulate("classic", "freespace", 3.0, seed=12).frame
     pd.testing.assert_frame_equal(a, b)
-    assert not np.allclose(a[S.Q].to_numpy(), c[S.Q].to_numpy())
+    assert not np.allclose(a[schema.Q].to_numpy(), c[schema.Q].to_numpy())
 
 
 def test_freespace_moves_at_operator_speeds_inside_limits(freespace_si, si):
-    q = freespace_si.array(S.Q)
-    qd = freespace_si.array(S.QD)
-    assert si.within_limits(freespace_si.array(S.QSP)).all()
+    q = freespace_si.array(schema.Q)
+    qd = freespace_si.array(schema.QD)
+    assert si.within_limits(freespace_si.array(schema.QSP)).all()
     assert 0.2 < np.abs(qd[:, :2]).max() < 3.0  # rad/s, a human hand on the MTM
     assert q[:, 0].max() - q[:, 0].min() > 0.3  # covers the workspace, not a point
 
@@ -113,7 +113,7 @@ def test_contact_sensor_reads_the_tip_force(contact_si):
     rec = contact_si
     f = rec.frame
     pose = np.asarray(rec.meta["sensor_to_base_true"])
-    f_base = f[S.GT_F].to_numpy()
+    f_base = f[schema.GT_F].to_numpy()
     f_sensor = f[["Fx", "Fy", "Fz"]].to_numpy()
     err = f_sensor - f_base @ pose[:3, :3]
     assert np.abs(err).std(axis=0).max() < 0.05  # ATI noise and resolution only
@@ -127,19 +127,19 @@ def test_contact_sensor_reads_the_tip_force(contact_si):
 def test_contact_ground_truth_is_consistent(contact_si, si):
     f = contact_si.frame.iloc[::500]
     for _, row in f.iterrows():
-        q = row[S.Q].to_numpy(dtype=float)
+        q = row[schema.Q].to_numpy(dtype=float)
         J = si.tip_jacobian(q)[:3]
-        tau = J.T @ row[S.GT_F].to_numpy(dtype=float)
-        np.testing.assert_allclose(row[S.GT_TAU_EXT].to_numpy(dtype=float), tau, atol=0.05)
+        tau = J.T @ row[schema.GT_F].to_numpy(dtype=float)
+        np.testing.assert_allclose(row[schema.GT_TAU_EXT].to_numpy(dtype=float), tau, atol=0.05)
     rec_j = contact_si.jacobians()[0]
-    np.testing.assert_allclose(rec_j, si.spatial_jacobian(contact_si.array(S.Q)[0]), atol=1e-12)
+    np.testing.assert_allclose(rec_j, si.spatial_jacobian(contact_si.array(schema.Q)[0]), atol=1e-12)
 
 
 def test_si_effort_is_noisier_than_classic_in_free_space():
     stats = {}
     for name in ("classic", "si"):
         f = simulate(name, "freespace", 4.0, seed=1).frame
-        resid = f[S.TAU].to_numpy() - f[S.GT_TAU_FREE].to_numpy()
+        resid = f[schema.TAU].to_numpy() - f[schema.GT_TAU_FREE].to_numpy()
         stats[name] = resid[:, 0].std()
     # the inferred sensing noises are 0.12 % / 0.05 % of full scale (× one calibrated scale for both arms), the
     # Si's full scale is five times the Classic's, and the Si adds its PWM ripple
@@ -151,11 +151,11 @@ def test_ablation_switches_change_the_physics():
     no_ripple = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(pwm_ripple=False))
     gff = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
     # the ripple is in the reading only: the same arm motion, an effort reading off by the sampled triangle wave
-    np.testing.assert_array_equal(no_ripple.array(S.Q), base.array(S.Q))
-    ripple = base.array(S.TAU)[:, 0] - no_ripple.array(S.TAU)[:, 0]
+    np.testing.assert_array_equal(no_ripple.array(schema.Q), base.array(schema.Q))
+    ripple = base.array(schema.TAU)[:, 0] - no_ripple.array(schema.TAU)[:, 0]
     amp = PSM.from_name("si").spec.ripple_amplitude[0]
     assert 0.7 * amp / np.sqrt(3) < ripple.std() < 1.3 * amp / np.sqrt(3)
-    err = lambda r: np.abs(r.array(S.QSP) - r.array(S.Q))[:, 1].mean()  # noqa: E731
+    err = lambda r: np.abs(r.array(schema.QSP) - r.array(schema.Q))[:, 1].mean()  # noqa: E731
     pd_only = PSM(dataclasses.replace(PSM.from_name("si").spec, ki=(0.0,) * 6))
     base_pd = simulate(pd_only, "freespace", 2.0, seed=2)
     gff_pd = simulate(pd_only, "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))

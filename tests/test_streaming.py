@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.estimators import LSTMEstimator
 from forceest.forces import tip_forces
 from forceest.streaming import ForceEstimator
@@ -18,7 +18,7 @@ def test_streaming_equals_batch_to_1e_5(si):
     rec = synthetic(400, seed=1)
     batch = tip_forces(rec, est.predict_torque(rec), robot=si)
     online = ForceEstimator(est, robot=si)
-    q, qd, tau = rec.array(S.Q), rec.array(S.QD), rec.array(S.TAU)
+    q, qd, tau = rec.array(schema.Q), rec.array(schema.QD), rec.array(schema.TAU)
     stream = np.array([online.step(q[i], qd[i], tau[i]) for i in range(len(q))])
     np.testing.assert_allclose(stream, batch, atol=1e-5)
     online.reset()

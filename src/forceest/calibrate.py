@@ -26,18 +26,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import world as W
-from forceest.analysis import calibration as C
+from forceest import world
+from forceest.analysis import calibration
 from forceest.config import Params, load_params
 from forceest.errors import OneLineParser, visible
 from forceest.io import atomic_dir, write_csv, write_text
 
-RESULT = W.CALIBRATION_FILE
+RESULT = world.CALIBRATION_FILE
 
 
 def _to_values(u: dict[str, float]) -> dict[str, float]:
     out = {}
-    for key, (lo, hi, log) in C.SPACE.items():
+    for key, (lo, hi, log) in calibration.SPACE.items():
         x = float(np.clip(u[key], 0.0, 1.0))
         out[key] = float(np.exp(np.log(lo) + x * (np.log(hi) - np.log(lo)))) if log else lo + x * (hi - lo)
     return out
@@ -45,7 +45,7 @@ def _to_values(u: dict[str, float]) -> dict[str, float]:
 
 def _to_unit(values: dict[str, float]) -> dict[str, float]:
     out = {}
-    for key, (lo, hi, log) in C.SPACE.items():
+    for key, (lo, hi, log) in calibration.SPACE.items():
         v = values[key]
         out[key] = float((np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if log else (v - lo) / (hi - lo))
     return out
@@ -61,13 +61,13 @@ def _storage(url: str):
     return JournalStorage(JournalFileBackend(url))
 
 
-def _evaluate(params: Params, budget: C.Budget, u: dict[str, float]) -> tuple[float, list[dict]]:
-    world = C.apply(params.world, _to_values(u))
-    measured = [C.measure(params, world, s, budget) for s in C.SEEDS]
-    return C.objective(measured), measured
+def _evaluate(params: Params, budget: calibration.Budget, u: dict[str, float]) -> tuple[float, list[dict]]:
+    trial_world = calibration.apply(params.world, _to_values(u))
+    measured = [calibration.measure(params, trial_world, s, budget) for s in calibration.SEEDS]
+    return calibration.objective(measured), measured
 
 
-def _worker(params_path: str, storage: str, study: str, budget: C.Budget, index: int) -> int:
+def _worker(params_path: str, storage: str, study: str, budget: calibration.Budget, index: int) -> int:
     import optuna
     from optuna.samplers import CmaEsSampler
     from optuna.study import MaxTrialsCallback
@@ -77,12 +77,12 @@ def _worker(params_path: str, storage: str, study: str, budget: C.Budget, index:
     pin_process(dict(THREAD_PINS))  # one thread per worker: the workers are the parallelism
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     params = loop_params(load_params(params_path))
-    x0 = _to_unit(C.current(params.world))
+    x0 = _to_unit(calibration.current(params.world))
     sampler = CmaEsSampler(x0=x0, sigma0=0.2, seed=budget.sampler_seed + index)
     st = optuna.load_study(study_name=study, storage=_storage(storage), sampler=sampler)
 
     def fn(trial) -> float:
-        u = {k: trial.suggest_float(k, 0.0, 1.0) for k in C.SPACE}
+        u = {k: trial.suggest_float(k, 0.0, 1.0) for k in calibration.SPACE}
         value, measured = _evaluate(params, budget, u)
         trial.set_user_attr("measured", measured)
         return value
@@ -91,15 +91,15 @@ def _worker(params_path: str, storage: str, study: str, budget: C.Budget, index:
     return index
 
 
-def run(params_path: str, storage: str, workers: int, budget: C.Budget, result: Path = RESULT) -> dict:
+def run(params_path: str, storage: str, workers: int, budget: calibration.Budget, result: Path = RESULT) -> dict:
     """Search, then write the record (``result``) and the calibrated values into ``params_path``."""
     import cmaes
     import optuna
 
     params = loop_params(load_params(params_path))
-    name = f"world-{C.inputs_hash(params, budget)}"
+    name = f"world-{calibration.inputs_hash(params, budget)}"
     st = optuna.create_study(study_name=name, storage=_storage(storage), direction="minimize", load_if_exists=True)
-    before = C.current(params.world)
+    before = calibration.current(params.world)
     if not st.trials:
         st.enqueue_trial(_to_unit(before))  # trial 0: the world as it stands
     ctx = get_context("spawn")
@@ -110,16 +110,16 @@ def run(params_path: str, storage: str, workers: int, budget: C.Budget, result: 
     best = min(done, key=lambda t: t.value)
     after = {k: float(f"{v:.8g}") for k, v in _to_values(best.params).items()}  # as params.yaml will hold them
     record = {
-        "inputs_hash": C.inputs_hash(params, budget), "study": name, "optimiser": "optuna CmaEsSampler",
+        "inputs_hash": calibration.inputs_hash(params, budget), "study": name, "optimiser": "optuna CmaEsSampler",
         "versions": {"optuna": optuna.__version__, "cmaes": cmaes.__version__},
-        "budget": dataclasses.asdict(budget), "seeds": list(C.SEEDS),
-        "space": {k: list(v) for k, v in C.SPACE.items()},
+        "budget": dataclasses.asdict(budget), "seeds": list(calibration.SEEDS),
+        "space": {k: list(v) for k, v in calibration.SPACE.items()},
         "before": before, "after": after, "best_trial": best.number,
         "objective_before": done[0].value, "objective_after": best.value,
         "trace": [[t.number, t.value] for t in done],
-        "targets_before": C.residuals(done[0].user_attrs["measured"]),
-        "targets_after": C.residuals(best.user_attrs["measured"]),
-        "world_fixed": C.fixed_world(params.world),
+        "targets_before": calibration.residuals(done[0].user_attrs["measured"]),
+        "targets_after": calibration.residuals(best.user_attrs["measured"]),
+        "world_fixed": calibration.fixed_world(params.world),
     }
     write_text(result, json.dumps(record, indent=1, sort_keys=True) + "\n")
     write_params(params_path, after)
@@ -163,13 +163,13 @@ def verify(params: Params, record: dict | None) -> list[str]:
     if record is None:
         return [f"{RESULT}: no calibration recorded; run `make calibrate`"]
     problems = []
-    budget = C.Budget(**record["budget"])
-    if record["inputs_hash"] != C.inputs_hash(loop_params(params), budget):
-        changed = [k for k, v in C.fixed_world(params.world).items() if record["world_fixed"].get(k) != v]
+    budget = calibration.Budget(**record["budget"])
+    if record["inputs_hash"] != calibration.inputs_hash(loop_params(params), budget):
+        changed = [k for k, v in calibration.fixed_world(params.world).items() if record["world_fixed"].get(k) != v]
         what = f" (world parameters changed: {', '.join(changed)})" if changed else \
             " (targets, space, seeds, budget or the measured code changed)"
         problems.append(f"{RESULT}: the calibration's inputs changed since it ran{what}; re-run `make calibrate`")
-    ours = C.current(params.world)
+    ours = calibration.current(params.world)
     off = [k for k, v in record["after"].items() if not np.isclose(ours[k], v, rtol=1e-5, atol=1e-9)]
     if off and params.variant == "default":
         problems.append(f"params.yaml: world.{off[0]}: expected the calibrated {record['after'][off[0]]:.6g} "
@@ -184,11 +184,11 @@ def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
     from forceest import paper
     from forceest.compute import process_map
 
-    budget, seeds = C.Budget(**record["budget"]), list(seeds)
+    budget, seeds = calibration.Budget(**record["budget"]), list(seeds)
     n = len(seeds)  # a seed per process: each seed's numbers are its own, the same in any process
-    measured = process_map(C.measure, [loop_params(params)] * n, [params.world] * n, seeds, [budget] * n,
+    measured = process_map(calibration.measure, [loop_params(params)] * n, [params.world] * n, seeds, [budget] * n,
                            workers=params.lstm.threads)
-    res = C.residuals(measured)
+    res = calibration.residuals(measured)
     rows = []
     for name, r in res.items():
         t = paper.calibration_target(name)
@@ -204,7 +204,7 @@ def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
 def parameter_table(record: dict) -> pd.DataFrame:
     rows = []
     for key, (lo, hi, log) in record["space"].items():
-        src = W.RANGES.get(key, (0, 0, "calibrated"))[2] if not key.startswith("contact") else "calibrated"
+        src = world.RANGES.get(key, (0, 0, "calibrated"))[2] if not key.startswith("contact") else "calibrated"
         rows.append({"parameter": f"world.{key}", "low": lo, "high": hi, "log_scale": bool(log),
                      "before": record["before"][key], "after": record["after"][key],
                      "source": f"{src}: Optuna CMA-ES, {len(record['trace'])} trials on seeds "
@@ -219,7 +219,7 @@ def check(params_path: str, out: Path) -> int:
     from forceest.report.figures import fig_calibration
 
     params = load_params(params_path)
-    record = W.calibration_record()
+    record = world.calibration_record()
     problems = verify(params, record)
     if problems:
         raise CalibrationError("; ".join(problems))
@@ -241,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--storage", default="params/calibration.journal",
                    help="Optuna journal file (one machine) or database URL (several)")
     r.add_argument("--workers", type=int, default=2)
-    r.add_argument("--trials", type=int, default=C.Budget.trials)
+    r.add_argument("--trials", type=int, default=calibration.Budget.trials)
     c = sub.add_parser("check", help="verify the committed calibration, re-measure its targets on fresh seeds")
     c.add_argument("--params", default="params.yaml")
     c.add_argument("--out", default="results/calibration")
@@ -249,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "run":
             Path(args.storage).parent.mkdir(parents=True, exist_ok=True)
-            rec = run(args.params, args.storage, args.workers, C.Budget(trials=args.trials))
+            rec = run(args.params, args.storage, args.workers, calibration.Budget(trials=args.trials))
             for variant in sorted(Path(args.params).resolve().parent.glob("params/*.yaml")):
                 write_params(str(variant), rec["after"])  # every committed variant runs the calibrated world
             print(f"objective {rec['objective_before']:.3f} -> {rec['objective_after']:.3f}; wrote {RESULT}")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forceest import cliargs as A
+from forceest import cliargs
 from forceest.errors import RecordingError, visible
 from forceest.evaluation import estimate_warnings
 
@@ -25,7 +25,7 @@ def cmd_simulate(args) -> int:
     robot = PSM.from_name(args.robot)
     config = SimConfig()
     options = SimOptions(gravity_feedforward=args.gravity_feedforward, pwm_ripple=not args.no_pwm_ripple)
-    A.check_duration(args.duration, options.servo_rate, A.MIN_DURATION[args.kind])
+    cliargs.check_duration(args.duration, options.servo_rate, cliargs.MIN_DURATION[args.kind])
     if args.contact_q is not None:
         if not robot.within_limits(np.array(args.contact_q)):
             raise ValueError(f"--contact-q: {args.contact_q} is outside the {args.robot} "
@@ -69,9 +69,9 @@ def _check_ingest(args) -> Path:
         raise ValueError("--sensor-to-base: not for --format parquet (a forceest Parquet carries its own "
                          "meta.sensor_to_base); only for csv, authors-csv and rosbag")
     for i in args.input:
-        A.check_input(i, "--in")
-    A.check_input(args.out, "--out")
-    A.check_outputs([("--out", args.out)], [*(("--in", i) for i in args.input), ("--mapping", args.mapping)])
+        cliargs.check_input(i, "--in")
+    cliargs.check_input(args.out, "--out")
+    cliargs.check_outputs([("--out", args.out)], [*(("--in", i) for i in args.input), ("--mapping", args.mapping)])
     return io.check_out(args.out)
 
 
@@ -84,15 +84,15 @@ def cmd_ingest(args) -> int:
         return 0
     out = _check_ingest(args)
     inputs = args.input if len(args.input) > 1 else args.input[0]
-    with A.blaming_mapping(args.mapping):  # a fault of the mapping names the --mapping file, not the CSV
-        rec = read_any(inputs, args.format, robot=args.robot, mapping=A.mapping(args.mapping),
-                       topics=A.topics(args.topic), sensor_to_base=A.transform(args.sensor_to_base),
+    with cliargs.blaming_mapping(args.mapping):  # a fault of the mapping names the --mapping file, not the CSV
+        rec = read_any(inputs, args.format, robot=args.robot, mapping=cliargs.mapping(args.mapping),
+                       topics=cliargs.topics(args.topic), sensor_to_base=cliargs.transform(args.sensor_to_base),
                        header=not args.no_header, rate_hz=args.rate, delimiter=args.delimiter or ",")
     if args.format == "parquet" and rec.robot != args.robot:
         raise ValueError(f"--robot: {args.robot!r} but {args.input[0]} was recorded on {rec.robot!r}")
     if args.kind:
         rec.meta["kind"] = args.kind
-    A.check_recording(rec, ", ".join(map(str, args.input)), "ingest")
+    cliargs.check_recording(rec, ", ".join(map(str, args.input)), "ingest")
     write_parquet(rec, out)
     n_ep = rec.frame["episode"].nunique()
     print(visible(f"wrote {out}: {len(rec.frame)} rows at {rec.rate_hz:g} Hz, {n_ep} episode{'s' * (n_ep > 1)} "
@@ -132,7 +132,7 @@ def _read_freespace(paths: list[str], robot: str, rate: float) -> list:
     """The --freespace recordings, each once, of ``robot``, at ``rate`` or faster, none a contact recording."""
     from forceest.data.schema import read_parquet
 
-    A.distinct_files(paths, "--freespace")
+    cliargs.distinct_files(paths, "--freespace")
     recs = []
     for path in paths:
         rec = read_parquet(path)
@@ -144,31 +144,31 @@ def _read_freespace(paths: list[str], robot: str, rate: float) -> list:
         if rec.meta.get("kind") == "contact":
             raise RecordingError(path, "meta.kind", "a free-space recording (this one is a contact recording: "
                                  "the contact force would be learnt as free-space torque)")
-        A.check_recording(rec, path, "train")
+        cliargs.check_recording(rec, path, "train")
         recs.append(rec)
     return recs
 
 
 def cmd_train(args) -> int:
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
     from forceest.data.readers import concat_episodes
     from forceest.estimation import fit_estimators
 
-    params = A.params(args.params)
+    params = cliargs.params(args.params)
     params.lstm = params.lstm if args.epochs is None else dataclasses.replace(params.lstm, epochs=args.epochs)
     out = Path(args.out)
-    A.check_outputs([("--out", out)], [*(("--freespace", f) for f in args.freespace), ("--params", args.params)])
+    cliargs.check_outputs([("--out", out)], [*(("--freespace", f) for f in args.freespace), ("--params", args.params)])
     _check_model_out(out, args.force)
     from forceest import io
 
     io.check_space(out, 50e6)  # a default model folder is ~10 MB (the vector-search table and six networks)
     recs = _read_freespace(args.freespace, args.robot, params.data.rate_hz)
-    rec = P.resample(concat_episodes(recs, list(args.freespace)), params.data.rate_hz)
+    rec = preprocess.resample(concat_episodes(recs, list(args.freespace)), params.data.rate_hz)
     if len(rec.frame) < 3 * params.data.window:
         raise RecordingError(", ".join(map(str, args.freespace)), "t", f"at least 3 × data.window = "
                              f"{3 * params.data.window} samples at {params.data.rate_hz:g} Hz to split train/val/test "
                              f"(got {len(rec.frame)}); record longer or lower data.window in --params")
-    parts = P.split(rec, params.data.split_fractions, params.data.window)
+    parts = preprocess.split(rec, params.data.split_fractions, params.data.window)
     summary = fit_estimators(params, parts.train, parts.val, out, parts.test, progress=not args.quiet,
                              replace=bool(args.force))
     summary.pop("fit_seconds")
@@ -183,15 +183,15 @@ def cmd_train(args) -> int:
 
 def _recording_for(path: str, rate: float, k: int, flag: str):
     """The --recording on the model's clock (≥ its rate, resampled to it); the SMA's k (--k or filter.k) within it."""
-    from forceest.data import preprocess as P
+    from forceest.data import preprocess
     from forceest.data.schema import read_parquet
 
     rec = read_parquet(path)
-    A.check_recording(rec, path, "estimate")
+    cliargs.check_recording(rec, path, "estimate")
     if rec.rate_hz < rate - 1e-9:
         raise ValueError(f"--recording: field 'rate_hz': expected ≥ {rate:g} Hz (the model's rate), "
                          f"got {rec.rate_hz:g} Hz")
-    rec = P.resample(rec, rate)
+    rec = preprocess.resample(rec, rate)
     longest = int(rec.frame.groupby("episode").size().max())
     if k > longest:
         raise ValueError(f"{flag}: expected at most the longest episode, {longest} samples at {rate:g} Hz "
@@ -203,10 +203,10 @@ def _with_torques(frame, meta: dict, rec, ests: dict):
     """The frame with tau1..6, and {method}_tau_hat{j} (τ̂) and {method}_tau_res{j} (τ − τ̂) of every method."""
     import pandas as pd
 
-    from forceest.data import schema as S
+    from forceest.data import schema
 
-    tau = rec.array(S.TAU)
-    cols = {c: tau[:, j] for j, c in enumerate(S.TAU)}
+    tau = rec.array(schema.TAU)
+    cols = {c: tau[:, j] for j, c in enumerate(schema.TAU)}
     for name in meta["methods"]:
         est = ests.get(name)
         if est is None:  # the oracle added for simulated recordings
@@ -224,16 +224,16 @@ def _with_torques(frame, meta: dict, rec, ests: dict):
 def cmd_estimate(args) -> int:
 
     from forceest import io
-    from forceest.data import schema as S
+    from forceest.data import schema
     from forceest.estimation import estimate_forces, filter_frame, load_estimators
     from forceest.estimators.store import read_manifest
 
-    params = A.params(args.params)
+    params = cliargs.params(args.params)
     for flag, path in (("--model", args.model), ("--recording", args.recording), ("--out", args.out)):
-        A.check_input(path, flag)
-    methods = A.method_list(args.methods)
+        cliargs.check_input(path, flag)
+    methods = cliargs.method_list(args.methods)
     ins = [("--recording", args.recording), ("--params", args.params)]
-    A.check_outputs([("--out", args.out)], ins, folders=[("--model", args.model)])
+    cliargs.check_outputs([("--out", args.out)], ins, folders=[("--model", args.model)])
     out, model = io.check_out(args.out), Path(args.model)
     man = read_manifest(model)
     rate = float(man["rate_hz"])
@@ -242,13 +242,13 @@ def cmd_estimate(args) -> int:
     ests = load_estimators(model, robot=rec.robot, rate_hz=rec.rate_hz, methods=methods)
     frame, meta = estimate_forces(params, rec, ests)
     frame, meta = filter_frame(frame, meta, k)
-    for c in S.Q:  # the trajectory: what `evaluate --mode reference` aligns two runs on
+    for c in schema.Q:  # the trajectory: what `evaluate --mode reference` aligns two runs on
         frame[c] = rec.frame[c].to_numpy()
     if args.torques:
         frame = _with_torques(frame, meta, rec, ests)
     warnings = estimate_warnings(man, rec, ests) + list(man.get("warnings", []))
     for line in warnings:
-        A.warn(f"forceest estimate: warning: {line}")
+        cliargs.warn(f"forceest estimate: warning: {line}")
     meta.update(warnings=warnings, model=str(model), recording=str(args.recording),
                 source=rec.meta.get("source"), kind=rec.meta.get("kind"))
     io.write_frame(out, frame, meta)
@@ -258,30 +258,29 @@ def cmd_estimate(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from forceest import evaluation as E
-    from forceest import io
+    from forceest import evaluation, io
 
     for flag, path in (("--estimates", args.estimates), ("--reference", args.reference), ("--out", args.out)):
         if path:
-            A.check_input(path, flag)
-    written = A.eval_paths(args.estimates, args.mode or "sensor", args.out)
-    A.check_outputs([("--out" if args.out else "the results beside --estimates", p) for p in written],
-                    [("--estimates", args.estimates), ("--reference", args.reference)])
+            cliargs.check_input(path, flag)
+    written = cliargs.eval_paths(args.estimates, args.mode or "sensor", args.out)
+    cliargs.check_outputs([("--out" if args.out else "the results beside --estimates", p) for p in written],
+                          [("--estimates", args.estimates), ("--reference", args.reference)])
     for path in written:
         io.check_out(path)  # before anything is written: a bad --out leaves nothing behind
     frame, meta = io.read_frame(args.estimates)
-    E.check_estimates(frame, meta, args.estimates)
-    mode = args.mode or E.default_mode(frame, args.estimates)
-    A.check_mode_arguments(args, mode)
-    result, table = E.evaluate(frame, meta, mode, args.estimates, reference=args.reference,
-                               max_lag_s=args.max_lag, known_force=args.known_force)
-    csv_path, json_path = A.eval_paths(args.estimates, mode, args.out)
+    evaluation.check_estimates(frame, meta, args.estimates)
+    mode = args.mode or evaluation.default_mode(frame, args.estimates)
+    cliargs.check_mode_arguments(args, mode)
+    result, table = evaluation.evaluate(frame, meta, mode, args.estimates, reference=args.reference,
+                                        max_lag_s=args.max_lag, known_force=args.known_force)
+    csv_path, json_path = cliargs.eval_paths(args.estimates, mode, args.out)
     text = json.dumps(result, indent=2, sort_keys=True, default=float)
     with io.atomic(csv_path) as tcsv, io.atomic(json_path) as tjson:  # both or neither: a full disk leaves no half
         table.to_csv(tcsv, index=False)
         Path(tjson).write_text(text + "\n")
     print(text)  # JSON: ensure_ascii already writes every control character as an escape
-    print(visible(E.markdown(table), keep="\n"))
+    print(visible(evaluation.markdown(table), keep="\n"))
     print(visible(f"wrote {csv_path} and {json_path}"))
     return 0
 
@@ -295,10 +294,10 @@ def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="record a simulated dataset or experiment (Parquet)")
     p.add_argument("--robot", required=True, choices=ROBOTS, help="which arm")
     p.add_argument("--kind", required=True, choices=KINDS, help="a free-space or contact dataset, or an experiment")
-    p.add_argument("--duration", required=True, type=A.seconds, help="seconds")
-    p.add_argument("--seed", type=A.seed, default=0, help="random seed, a whole number ≥ 0")
+    p.add_argument("--duration", required=True, type=cliargs.seconds, help="seconds")
+    p.add_argument("--seed", type=cliargs.seed, default=0, help="random seed, a whole number ≥ 0")
     p.add_argument("--out", required=True, help="output .parquet file")
-    p.add_argument("--contact-q", type=A.six_numbers, default=None,
+    p.add_argument("--contact-q", type=cliargs.six_numbers, default=None,
                    help="configuration where the shaft is mounted (contact kind)")
     p.add_argument("--gravity-feedforward", action="store_true", help="ablation switch")
     p.add_argument("--no-pwm-ripple", action="store_true", help="ablation switch")
@@ -326,9 +325,9 @@ def _add_ingest(sub) -> None:
                    "and its unit, and exit")
     p.add_argument("--no-header", action="store_true", help="csv: the file has no header row; the mapping's "
                    "values are 0-based column indices")
-    p.add_argument("--rate", type=A.rate, default=None, help="csv: sampling rate [Hz] (required without a time "
+    p.add_argument("--rate", type=cliargs.rate, default=None, help="csv: sampling rate [Hz] (required without a time "
                    "column)")
-    p.add_argument("--delimiter", type=A.delimiter, default=None, help="csv: field separator (default ','; "
+    p.add_argument("--delimiter", type=cliargs.delimiter, default=None, help="csv: field separator (default ','; "
                    "tab, space, semicolon)")
     p.add_argument("--topic", action="append", help="KEY=/topic (joints, jacobian, wrench) for rosbag")
     p.add_argument("--sensor-to-base", default=None, help="4×4 transform file (CSV or JSON)")
@@ -344,7 +343,7 @@ def _add_train(sub) -> None:
                    help="canonical free-space .parquet file(s); each one or more episodes")
     p.add_argument("--out", required=True, help="model folder")
     p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
-    p.add_argument("--epochs", type=A.epochs, default=None, help="LSTM epochs (default lstm.epochs)")
+    p.add_argument("--epochs", type=cliargs.epochs, default=None, help="LSTM epochs (default lstm.epochs)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out folder")
     p.add_argument("--quiet", action="store_true", help="no progress lines while fitting")
     p.set_defaults(func=cmd_train)
@@ -356,7 +355,7 @@ def _add_estimate(sub) -> None:
     p.add_argument("--recording", required=True, help="canonical .parquet recording (ingest's output)")
     p.add_argument("--out", required=True, help="output .parquet")
     p.add_argument("--params", default=None, help="params.yaml (defaults when omitted)")
-    p.add_argument("--k", type=A.window_k, default=None, help="SMA window (default filter.k)")
+    p.add_argument("--k", type=cliargs.window_k, default=None, help="SMA window (default filter.k)")
     p.add_argument("--methods", default=None, help="comma-separated subset of the model's methods "
                    "(default: all; a model without the paper's four is refused unless a subset is named)")
     p.add_argument("--torques", action="store_true", help="also write τ̂ of every method per joint and the "
@@ -374,9 +373,9 @@ def _add_evaluate(sub) -> None:
                    "sensor), torque (τ̂ vs measured τ on free space; needs estimate --torques), reference "
                    "(minus an unloaded run of the same trajectory), known (a constant load)")
     p.add_argument("--reference", default=None, help="reference mode: estimates of the unloaded run")
-    p.add_argument("--max-lag", type=A.max_lag, default=2.0, help="reference mode: largest time shift searched "
+    p.add_argument("--max-lag", type=cliargs.max_lag, default=2.0, help="reference mode: largest time shift searched "
                    "when aligning the two runs [s], at most 30")
-    p.add_argument("--known-force", type=A.force3, default=None, help="known mode: FX,FY,FZ [N], base frame")
+    p.add_argument("--known-force", type=cliargs.force3, default=None, help="known mode: FX,FY,FZ [N], base frame")
     p.add_argument("--out", default=None, help="FILE.json: write the JSON here and the table beside it as "
                    "FILE.csv (default: beside the estimates, {stem}.eval_{mode}.json and .csv)")
     p.set_defaults(func=cmd_evaluate)

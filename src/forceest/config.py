@@ -12,6 +12,7 @@ from typing import Any, get_type_hints
 from forceest import world as _world
 from forceest.errors import OneLineParser, visible
 from forceest.io import short
+from forceest.names import FILES, SIM, DataSource
 from forceest.ranges import MAX_INT, RULES
 from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
     CurveParams,
@@ -52,7 +53,7 @@ class SimParams:
 class DataParams:
     """Where the recordings come from and how they are prepared."""
 
-    source: str = "sim"  #: "sim" (simulate) or "files" (ingest the recordings listed below)
+    source: DataSource = SIM  #: "sim" (simulate) or "files" (ingest the recordings listed below)
     freespace: dict = field(default_factory=dict)  #: robot → recording path, {path, format, …}, or a list (episodes)
     contact: dict = field(default_factory=dict)  #: robot → recording path (source: files); the F/T sensor optional
     reference: dict = field(default_factory=dict)  #: robot → the contact run's trajectory, unloaded (files, no sensor)
@@ -244,7 +245,7 @@ def _validate_run(p: Params, bad) -> None:
             if not is_robot_name(robot):
                 bad(f"data.{kind}", f"a mapping robot → recording with robots from {ROBOTS} (or units of them)",
                     robot)
-            if kind in ("reference", "known_force") and p.data.source != "files":
+            if kind in ("reference", "known_force") and p.data.source != FILES:
                 bad(f"data.{kind}.{robot}", "data.source: files (a simulated contact set has its F/T sensor)",
                     p.data.source)
     for robot, f in p.data.known_force.items():

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from forceest import io
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.errors import RecordingError
 from forceest.forces import to_sensor_frame
 from forceest.metrics import force_range, rmse
@@ -32,13 +32,13 @@ MIN_ALIGNMENT_CORR = 0.9
 
 # --- what `forceest estimate` warns about ------------------------------------------------------------
 
-def estimate_warnings(man: dict, rec: S.Recording, ests: dict) -> list[str]:
+def estimate_warnings(man: dict, rec: schema.Recording, ests: dict) -> list[str]:
     """What makes these estimates less trustworthy than the held-out numbers of the model."""
     out = []
     rng = man.get("train_range")
     if rng:
         lo, hi = np.asarray(rng["q_min"]), np.asarray(rng["q_max"])
-        q = rec.array(S.Q)
+        q = rec.array(schema.Q)
         pad = 0.02 * np.maximum(hi - lo, 1e-9)
         outside = (q < lo - pad) | (q > hi + pad)
         for j in np.flatnonzero(outside.any(axis=0)):
@@ -150,13 +150,13 @@ def evaluate_torque(frame: pd.DataFrame, meta: dict, where) -> tuple[list[dict],
     if has_sensor(frame) or meta.get("kind") == "contact":
         raise ValueError(f"--mode torque: {where} is a contact recording; torque RMSE is defined on "
                          "free space (no contact force in the measured τ)")
-    tau = frame[S.TAU].to_numpy()
+    tau = frame[schema.TAU].to_numpy()
     rows = []
     for m in meta["methods"]:
-        e = rmse(frame[[f"{m}_tau_hat{j}" for j in S.JOINTS]].to_numpy(), tau)
-        rows.append({"method": m, **{f"joint{j}": float(x) for j, x in zip(S.JOINTS, e, strict=True)},
+        e = rmse(frame[[f"{m}_tau_hat{j}" for j in schema.JOINTS]].to_numpy(), tau)
+        rows.append({"method": m, **{f"joint{j}": float(x) for j, x in zip(schema.JOINTS, e, strict=True)},
                      "ave_rot": float(np.mean(e[[0, 1, 3, 4, 5]]))})
-    return rows, {"std_tau": dict(zip(S.TAU, tau.std(axis=0).tolist(), strict=True))}
+    return rows, {"std_tau": dict(zip(schema.TAU, tau.std(axis=0).tolist(), strict=True))}
 
 
 def align_lag(q_a: np.ndarray, q_b: np.ndarray, max_lag: int) -> tuple[int, float]:
@@ -210,13 +210,13 @@ def evaluate_reference(frame: pd.DataFrame, meta: dict, where, reference, max_la
     """Against the loaded minus the unloaded run's measured-only force, over the overlap of the two aligned runs."""
     other = read_reference(reference, meta, where)
     for f_, name in ((frame, where), (other, reference)):
-        if not all(c in f_.columns for c in S.Q):
+        if not all(c in f_.columns for c in schema.Q):
             raise RecordingError(name, "q1", "q1..q6 (estimates written by this forceest's `estimate`)")
         if "measured_only_Fx" not in f_.columns:
             raise RecordingError(name, "measured_only_Fx", "the measured_only forces, which --mode reference "
                                  f"subtracts (methods present: {_present(f_)}; "
                                  "estimate with measured_only in --methods)")
-    q_a, q_b = frame[S.Q].to_numpy(), other[S.Q].to_numpy()
+    q_a, q_b = frame[schema.Q].to_numpy(), other[schema.Q].to_numpy()
     a0, b0, n, lag, corr = align_runs(q_a, q_b, int(round(max_lag_s * meta["rate_hz"])), where, reference)
     ref = force(frame, "measured_only")[a0:a0 + n] - force(other, "measured_only")[b0:b0 + n]
     rows = force_rows(frame, meta, ref, slice(a0, a0 + n))
@@ -261,7 +261,7 @@ def evaluate(frame: pd.DataFrame, meta: dict, mode: str, where, *, reference=Non
 STAND_INS = ("reference", "known")
 
 
-def stand_in_columns(frame: pd.DataFrame, meta: dict, rec: S.Recording, reference: tuple | None = None,
+def stand_in_columns(frame: pd.DataFrame, meta: dict, rec: schema.Recording, reference: tuple | None = None,
                      max_lag_s: float = 2.0) -> tuple[pd.DataFrame, dict]:
     """Add to the contact run's estimates ``frame`` what a run without a sensor is scored against.
 
@@ -277,12 +277,12 @@ def stand_in_columns(frame: pd.DataFrame, meta: dict, rec: S.Recording, referenc
                                  f"the contact run's sensor transform ({s2b[0]}), got {s2b[1]}")
         where, other = (", ".join(o) if isinstance(o, list) else str(o) for o in
                         (rec.meta.get("origin", "contact"), ref_rec.meta.get("origin", "reference")))
-        a0, b0, n, lag, corr = align_runs(rec.array(S.Q), ref_rec.array(S.Q),
+        a0, b0, n, lag, corr = align_runs(rec.array(schema.Q), ref_rec.array(schema.Q),
                                           int(round(max_lag_s * meta["rate_hz"])), where, other)
         target = np.full((len(frame), 3), np.nan)
         target[a0:a0 + n] = force(frame, "measured_only")[a0:a0 + n] - force(ref_frame, "measured_only")[b0:b0 + n]
         out[[f"reference_{a}" for a in AXES]] = target
-        q_err = float(np.sqrt(np.mean((rec.array(S.Q)[a0:a0 + n] - ref_rec.array(S.Q)[b0:b0 + n]) ** 2)))
+        q_err = float(np.sqrt(np.mean((rec.array(schema.Q)[a0:a0 + n] - ref_rec.array(schema.Q)[b0:b0 + n]) ** 2)))
         meta["reference"] = {"files": other, "lag_samples": lag, "lag_s": lag / meta["rate_hz"],
                              "alignment_corr": corr, "q_rms_difference": q_err, "samples": n}
     known = rec.meta.get("known_force")

@@ -24,19 +24,6 @@ def pct_of_range(err: np.ndarray, rng: np.ndarray) -> np.ndarray:
     return 100.0 * np.asarray(err) / np.asarray(rng)
 
 
-def bootstrap_rmse_ci(estimate: np.ndarray, truth: np.ndarray, block: int = 200, n_boot: int = 200,
-                      seed: int = 0, level: float = 0.95) -> np.ndarray:
-    """Moving-block bootstrap CI of the per-axis RMSE: (2, 3) lower/upper [N].
-
-    Blocks of ``block`` samples keep the autocorrelation of the error (1 s at 200 Hz); see
-    :func:`block_starts` and :func:`bootstrap_mean_square`, which the claim checks share.
-    """
-    d2 = (np.asarray(estimate, dtype=float) - np.asarray(truth, dtype=float)) ** 2
-    boots = np.sqrt(bootstrap_mean_square(d2, block_starts(len(d2), block, n_boot, seed), block))
-    a = (1 - level) / 2
-    return np.quantile(boots, [a, 1 - a], axis=0)
-
-
 def block_starts(n: int, block: int = 200, n_boot: int = 500, seed: int = 0) -> np.ndarray:
     """Start indices (n_boot, ceil(n/block)) of a circular moving-block bootstrap of ``n`` samples.
 

@@ -1,4 +1,4 @@
-"""Names said once: force axes, robots, method sets, the data-source label and the seed streams.
+"""Names said once: force axes, robots, method sets, data sources and their labels, and the seed streams.
 
 A bottom-layer module (it imports nothing of forceest): every other module takes these from here
 instead of writing ``("Fx", "Fy", "Fz")``, a method list or a seed formula of its own.
@@ -7,11 +7,13 @@ instead of writing ``("Fx", "Fy", "Fz")``, a method list or a seed formula of it
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Literal, get_args
 
 #: tip-force axes, in the order of every (n, 3) force array [N]
 AXES = ("Fx", "Fy", "Fz")
 #: the two arms of the paper
-ROBOTS = ("classic", "si")
+Robot = Literal["classic", "si"]
+ROBOTS: tuple[str, ...] = get_args(Robot)
 #: a unit: one arm of a kind among several of that kind in one run (a lab's files), named ``{kind}_{label}``
 UNIT_LABEL_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789"
 
@@ -36,12 +38,16 @@ def is_robot_name(robot) -> bool:
 
 
 #: the paper's three baselines, in its column order
-BASELINES = ("measured_only", "bias", "vector_search")
+Baseline = Literal["measured_only", "bias", "vector_search"]
+BASELINES: tuple[str, ...] = get_args(Baseline)
 #: the paper's four methods (Table II's columns)
 PAPER_METHODS = (*BASELINES, "lstm")
 #: every column of the extended Table II: the paper's four, then ours (a variant, identified dynamics, the
 #: hybrid) and the simulator's noise floor (sim recordings only)
 EXTENDED_METHODS = (*PAPER_METHODS, "vector_search_scaled", "model_based", "hybrid", "oracle")
+#: any method a model folder, an estimates file or a table names (the extended Table II's columns)
+Method = Literal["measured_only", "bias", "vector_search", "lstm", "vector_search_scaled", "model_based", "hybrid",
+                 "oracle"]
 #: the methods of the unit-to-unit study: the paper's four and the two that identify dynamics
 TRANSFER_METHODS = (*PAPER_METHODS, "model_based", "hybrid")
 
@@ -51,10 +57,20 @@ TRANSFER_METHODS = (*PAPER_METHODS, "model_based", "hybrid")
 VOLATILE = "[forceest, not kept] "
 
 
-def source_label(sources: Iterable[str | None]) -> str:
+#: where params.yaml's recordings come from (``data.source``): the simulator, or the lab's files it lists
+DataSource = Literal["sim", "files"]
+#: where one recording came from (its metadata's ``source``), and the label of a set of them (:func:`source_label`)
+Source = Literal["sim", "real"]
+SourceLabel = Literal["sim", "real", "mixed"]
+SIM, FILES, REAL, MIXED = "sim", "files", "real", "mixed"
+DATA_SOURCES: tuple[str, ...] = get_args(DataSource)
+SOURCES: tuple[str, ...] = get_args(Source)
+
+
+def source_label(sources: Iterable[str | None]) -> SourceLabel:
     """``"sim"`` when every recording is simulated, ``"real"`` when none is, ``"mixed"`` otherwise."""
-    kinds = {"sim" if s == "sim" else "real" for s in sources}
-    return "sim" if kinds == {"sim"} else "real" if kinds == {"real"} else "mixed"
+    kinds = {SIM if s == SIM else REAL for s in sources}
+    return SIM if kinds == {SIM} else REAL if kinds == {REAL} else MIXED
 
 
 #: named seed streams: the simulation seed of a recording is ``10 · seed + offset``, so two recordings of

@@ -18,8 +18,8 @@ import pandas as pd
 
 from forceest import io
 from forceest.config import Params
-from forceest.data import schema as S
-from forceest.names import BASELINES, raw_path, source_label, stands_for, stream_seed
+from forceest.data import schema
+from forceest.names import BASELINES, FILES, MIXED, REAL, SIM, raw_path, source_label, stands_for, stream_seed
 from forceest.names import kind as arm_kind
 
 # The core (estimators with torch and FAISS, the filter, the force mapping) is imported inside the functions
@@ -43,14 +43,14 @@ def _record(params: Params, robot: str, kind: str, root: Path) -> Path:
                    options=opts, config=SimConfig(episode_s=params.sim.episode_s))
     path = raw_path(root, robot, kind)
     path.parent.mkdir(parents=True, exist_ok=True)
-    return S.write_parquet(rec, path)
+    return schema.write_parquet(rec, path)
 
 
 def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Path]:
     """Record the four simulated datasets of one robot (a kind: two simulated units of one would be one arm)."""
     if robot != arm_kind(robot):
-        raise S.RecordingError("params.yaml", "robots", f"an arm kind with data.source: sim, got the unit {robot!r} "
-                               "(units of one kind are a lab's recordings: data.source: files)")
+        raise schema.RecordingError("params.yaml", "robots", f"an arm kind with data.source: sim, got the unit "
+                                    f"{robot!r} (units of one kind are a lab's recordings: data.source: files)")
     from forceest.compute import process_map
 
     kinds = sorted(KINDS_FOR_PIPELINE, key=_LONGEST_FIRST.index)  # the longest first: two processes finish together
@@ -67,7 +67,7 @@ def ingest_robot(params: Params, robot: str, root: Path = Path(".")) -> list[Pat
     for kind in ("freespace", "contact"):
         dest = raw_path(root, robot, kind)
         dest.parent.mkdir(parents=True, exist_ok=True)
-        out.append(S.write_parquet(read_entry(params, kind, robot), dest))
+        out.append(schema.write_parquet(read_entry(params, kind, robot), dest))
     out += [_record(params, robot, kind, Path(root)) for kind in ("transient", "pid_step")]  # stay simulated
     return out
 
@@ -78,31 +78,31 @@ def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
     """Resample free-space and contact data; split free space 80/10/10 in contiguous blocks. A lab's contact run
     without an F/T sensor keeps its known load (``data.known_force``) in its metadata and its unloaded reference
     run (``data.reference``) goes beside it as ``reference.parquet``."""
-    from forceest.data import preprocess as P  # scipy.signal: ~1 s that no other stage of this module needs
+    from forceest.data import preprocess  # scipy.signal: ~1 s that no other stage of this module needs
 
     out_dir = Path(root) / "data" / "prepared" / robot
     out_dir.mkdir(parents=True, exist_ok=True)
-    fs = P.resample(S.read_parquet(raw_path(root, robot, "freespace")), params.data.rate_hz)
-    ct = P.resample(S.read_parquet(raw_path(root, robot, "contact")), params.data.rate_hz)
+    fs = preprocess.resample(schema.read_parquet(raw_path(root, robot, "freespace")), params.data.rate_hz)
+    ct = preprocess.resample(schema.read_parquet(raw_path(root, robot, "contact")), params.data.rate_hz)
     written = {"contact": ct}
-    if params.data.source == "files":  # a lab's contact run may have no F/T sensor: what stands in for it
+    if params.data.source == FILES:  # a lab's contact run may have no F/T sensor: what stands in for it
         from forceest.data.ingest import read_entry
 
         if robot in params.data.known_force:
             ct.meta["known_force"] = [float(x) for x in params.data.known_force[robot]]
         ref = read_entry(params, "reference", robot)
         if ref is not None:
-            written["reference"] = P.resample(ref, params.data.rate_hz)
-    parts = P.split(fs, params.data.split_fractions, params.data.window)
+            written["reference"] = preprocess.resample(ref, params.data.rate_hz)
+    parts = preprocess.split(fs, params.data.split_fractions, params.data.window)
     summary = {}
     for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), *written.items()):
-        S.write_parquet(rec, out_dir / f"{name}.parquet")
+        schema.write_parquet(rec, out_dir / f"{name}.parquet")
         summary[name] = {"rows": len(rec.frame), "seconds": len(rec.frame) / rec.rate_hz}
     return summary
 
 
-def load_prepared(root: Path, robot: str, name: str) -> S.Recording:
-    return S.read_parquet(Path(root) / "data" / "prepared" / robot / f"{name}.parquet")
+def load_prepared(root: Path, robot: str, name: str) -> schema.Recording:
+    return schema.read_parquet(Path(root) / "data" / "prepared" / robot / f"{name}.parquet")
 
 
 # --- train ------------------------------------------------------------------------------------
@@ -139,7 +139,7 @@ def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
         from forceest.evaluation import stand_in_columns
 
         ref_path = Path(root) / "data" / "prepared" / robot / "reference.parquet"
-        ref = S.read_parquet(ref_path) if ref_path.exists() else None
+        ref = schema.read_parquet(ref_path) if ref_path.exists() else None
         ref = None if ref is None else (ref, estimate_forces(params, ref, {"measured_only": ests["measured_only"]})[0])
         frame, meta = stand_in_columns(frame, meta, rec, ref)
     return io.write_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet", frame, meta)
@@ -166,8 +166,8 @@ def analysis_stage(params: Params, root: Path = Path(".")) -> dict:
     out: dict = {"transient": {}, "homing": {}}
     tr_recs, hm_recs = {}, {}
     for robot in params.robots:
-        tr_recs[robot] = S.read_parquet(raw_path(root, robot, "transient"))
-        hm_recs[robot] = S.read_parquet(raw_path(root, robot, "pid_step"))
+        tr_recs[robot] = schema.read_parquet(raw_path(root, robot, "transient"))
+        hm_recs[robot] = schema.read_parquet(raw_path(root, robot, "pid_step"))
         # simulated, so every unit of a kind gives its kind's numbers: keyed by the kind
         out["transient"][arm_kind(robot)] = transient_response(tr_recs[robot]).as_dict()
         out["homing"][arm_kind(robot)] = homing_response(hm_recs[robot]).as_dict()
@@ -273,7 +273,7 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     t1, t2, t3 = tables.table1(scored), tables.table2(scored), tables.table3()
     ext = tables.table2_extended(scored, params.seed)
     src = {r: m.get("source") for r, m in metas.items()}
-    tag = {"sim": "simulated", "real": "real", "mixed": "mixed simulated and real"}[source_label(src.values())]
+    tag = {SIM: "simulated", REAL: "real", MIXED: "mixed simulated and real"}[source_label(src.values())]
     tables.write_table(t1, tab / "table1_filter", f"LSTM RMSE [N] before/after SMA k={params.filter.k} ({tag})")
     tables.write_table(t2, tab / "table2_benchmark", f"RMSE [N] per method, range [N], % of range ({tag})")
     tables.write_table(t3, tab / "table3_pid_gains", "PID gains, Classic / Si", floatfmt=".3g")

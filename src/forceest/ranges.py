@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from forceest.names import DATA_SOURCES
+
 #: the largest integer any parameter takes (a C int: torch, FAISS and NumPy's seeds take one)
 MAX_INT = 2**31 - 1
 
@@ -91,7 +93,7 @@ RULES: dict[str, Range | Choice] = {
     "seed": Range(int, 0, MAX_INT, why="one seed for NumPy, torch and FAISS, which take a C int"),
     **{f"sim.{k}": Range(float, 0, 1e5, True, True, "s", _S)
        for k in ("freespace_s", "contact_s", "episode_s", "transient_s", "pid_step_s", "ablation_s")},
-    "data.source": Choice(("sim", "files"), "simulate, or ingest the files data.freespace / data.contact list"),
+    "data.source": Choice(DATA_SOURCES, "simulate, or ingest the files data.freespace / data.contact list"),
     "data.rate_hz": Range(float, 0, 1000, True, False, "Hz", "the servo loop runs at 1 kHz: a rate above it is "
                           "up-sampling"),
     "data.val_frac": Range(float, 0, 0.5, True, True, why="a fraction of free space; training keeps the rest"),

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from forceest.names import ROBOTS, SIM
+
 
 @dataclass
 class SensitivityParams:
@@ -132,7 +134,7 @@ REPLICATE_SEED_STRIDE = 1000
 
 def replicate_seeds(p) -> list[int]:
     """The run seeds of the replicates of params ``p`` ([] for a lab's own recordings)."""
-    if p.data.source != "sim":
+    if p.data.source != SIM:
         return []
     return [p.seed + REPLICATE_SEED_STRIDE * r for r in range(1, p.replicates.count + 1)]
 
@@ -151,8 +153,6 @@ def positive_levels(levels, upper: float = float("inf")) -> bool:
 
 def validate_studies(p, bad) -> None:
     """sensitivity.*, tradeoff.*, transfer.*"""
-    from forceest.names import ROBOTS
-
     sp = p.sensitivity
     if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1 and sp.batch >= 1):
         bad("sensitivity.freespace_s / contact_s / epochs / batch", "positive sizes",

@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.data.preprocess import resample
 from forceest.forces import jacobians, wrench_from_residual
 from forceest.metrics import block_starts, bootstrap_mean_square, interval
@@ -42,15 +42,15 @@ def _variant(name: str, world: WorldParams | None = None) -> tuple[PSM, SimOptio
             "si_all": (classic_gains, SimOptions(gravity_feedforward=True, pwm_ripple=False, world=world))}[name]
 
 
-def force_noise_floor(rec: S.Recording, rate_hz: float = 200.0, cutoff_hz: float = 5.0,
+def force_noise_floor(rec: schema.Recording, rate_hz: float = 200.0, cutoff_hz: float = 5.0,
                       skip_s: float = 1.0) -> dict:
     """High-frequency part of the measured effort (joints 1–3), as a tip force [N RMS].
 
     The first ``skip_s`` seconds (the arm leaving its rest pose) are left out.
     """
     r = resample(rec, rate_hz)
-    r = S.Recording(r.frame[r.frame["t"] >= r.frame["t"].iloc[0] + skip_s].reset_index(drop=True), r.meta)
-    tau = r.array(S.TAU)
+    r = schema.Recording(r.frame[r.frame["t"] >= r.frame["t"].iloc[0] + skip_s].reset_index(drop=True), r.meta)
+    tau = r.array(schema.TAU)
     n = int(round(rate_hz / cutoff_hz)) | 1  # centred moving average of 1/cutoff s (odd length)
     kernel = np.ones(n) / n
     smooth = np.column_stack([np.convolve(tau[:, j], kernel, mode="valid") for j in range(6)])

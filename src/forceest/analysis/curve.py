@@ -31,10 +31,9 @@ import pandas as pd
 from forceest.analysis.transfer import first_seconds
 from forceest.analysis.workers import over_cores
 from forceest.config import Params
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
-from forceest.names import AXES, TRANSFER_METHODS, VOLATILE, stream_seed
+from forceest.names import AXES, SIM, TRANSFER_METHODS, VOLATILE, stream_seed
 from forceest.sim import SimConfig, SimOptions, simulate
 
 #: the paper's four methods and the two that identify dynamics
@@ -45,13 +44,13 @@ SEED_STRIDE = 1000
 COLUMNS = ("robot", "replicate", "minutes", "train_windows", "epochs", "method", "axis", "rmse")
 
 
-def replicate_freespace(params: Params, robot: str, replicate: int) -> S.Recording:
+def replicate_freespace(params: Params, robot: str, replicate: int) -> schema.Recording:
     """Replicate ``replicate``'s free-space recording: ``max(curve.minutes)`` minutes at ``data.rate_hz``."""
     seconds = 60.0 * max(params.curve.minutes)
     cfg = SimConfig(episode_s=min(params.sim.episode_s, seconds))
     rec = simulate(robot, "freespace", seconds, seed=stream_seed(params.seed, "curve_freespace", replicate),
                    options=SimOptions.from_params(params.sim, params.world), config=cfg)
-    return P.resample(rec, params.data.rate_hz)
+    return preprocess.resample(rec, params.data.rate_hz)
 
 
 def budgets(params: Params, minutes: float) -> list[int]:
@@ -64,7 +63,7 @@ def budgets(params: Params, minutes: float) -> list[int]:
     return sorted(out)
 
 
-def _fit_lstm(params: Params, parts: P.Splits, wanted: list[int]) -> dict:
+def _fit_lstm(params: Params, parts: preprocess.Splits, wanted: list[int]) -> dict:
     """The LSTM at every budget of ``wanted`` from as few fits as the prefix rule allows: one, unless
     ``lstm.epochs`` is not a multiple of ``lstm.val_every`` and budgets lie past it (then two)."""
     from forceest.estimators.factory import from_params
@@ -80,7 +79,7 @@ def _fit_lstm(params: Params, parts: P.Splits, wanted: list[int]) -> dict:
     return out
 
 
-def _score(params: Params, robot: str, contact: S.Recording, ests: dict) -> dict[str, list[float]]:
+def _score(params: Params, robot: str, contact: schema.Recording, ests: dict) -> dict[str, list[float]]:
     """Per method: per-axis RMSE and their mean on the contact set, as Table II scores it."""
     frame, meta = filter_frame(*estimate_forces(params, contact, ests), params.filter.k)
     out = {}
@@ -90,15 +89,15 @@ def _score(params: Params, robot: str, contact: S.Recording, ests: dict) -> dict
     return out
 
 
-def one_size(params: Params, robot: str, rec: S.Recording, minutes: float, contact: S.Recording,
+def one_size(params: Params, robot: str, rec: schema.Recording, minutes: float, contact: schema.Recording,
              replicate: int) -> list[dict]:
     """Every method fitted on the first ``minutes`` of ``rec`` and scored on ``contact``: the rows of one point."""
     p = dataclasses.replace(params, seed=params.seed + SEED_STRIDE * replicate)
-    parts = P.split(first_seconds(rec, 60.0 * minutes), p.data.split_fractions, p.data.window)
+    parts = preprocess.split(first_seconds(rec, 60.0 * minutes), p.data.split_fractions, p.data.window)
     if not (len(parts.val.frame) and len(parts.test.frame)):  # the cuts snap to whole windows
         raise ValueError(f"curve.minutes: {minutes:g} min leaves an empty validation or test split once the cuts "
                          f"snap to whole LSTM windows ({p.data.window} samples); expected a larger size")
-    n_windows = len(P.windows(parts.train, p.data.window)[0])
+    n_windows = len(preprocess.windows(parts.train, p.data.window)[0])
     others = fit_in_memory(p, parts, tuple(m for m in METHODS if m != "lstm"))
     rows = []
 
@@ -116,7 +115,7 @@ def one_size(params: Params, robot: str, rec: S.Recording, minutes: float, conta
     return rows
 
 
-def _point(params: Params, robot: str, rec: S.Recording, minutes: float, contact: S.Recording,
+def _point(params: Params, robot: str, rec: schema.Recording, minutes: float, contact: schema.Recording,
            replicate: int) -> tuple[list[dict], float]:
     """One point of the curve in a worker process: :func:`one_size`'s rows and its wall time."""
     t0 = time.perf_counter()
@@ -126,14 +125,15 @@ def _point(params: Params, robot: str, rec: S.Recording, minutes: float, contact
     return rows, seconds
 
 
-def run(params: Params, robot: str, contact: S.Recording, timings: dict | None = None) -> pd.DataFrame:
+def run(params: Params, robot: str, contact: schema.Recording, timings: dict | None = None) -> pd.DataFrame:
     """The learning curve of one robot on its main contact set ``contact`` (see the module docstring; a lab's
     real contact set is replaced by the simulated one of the run's seed: the curve's free space is simulated).
     The wall time of each point goes into ``timings``, never into the output."""
-    if contact.meta.get("source") != "sim":
-        contact = P.resample(simulate(robot, "contact", params.sim.contact_s, seed=stream_seed(params.seed, "contact"),
-                                      options=SimOptions.from_params(params.sim, params.world),
-                                      config=SimConfig(episode_s=params.sim.episode_s)), params.data.rate_hz)
+    if contact.meta.get("source") != SIM:
+        recorded = simulate(robot, "contact", params.sim.contact_s, seed=stream_seed(params.seed, "contact"),
+                            options=SimOptions.from_params(params.sim, params.world),
+                            config=SimConfig(episode_s=params.sim.episode_s))
+        contact = preprocess.resample(recorded, params.data.rate_hz)
     from forceest.compute import process_map
 
     n = params.curve.replicates

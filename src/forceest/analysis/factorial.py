@@ -42,7 +42,7 @@ import pandas as pd
 
 from forceest import io
 from forceest.config import Params
-from forceest.names import AXES, VOLATILE
+from forceest.names import AXES, SIM, VOLATILE
 from forceest.names import kind as arm_kind
 from forceest.study_params import REPLICATE_SEED_STRIDE
 
@@ -241,7 +241,7 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
     the same rows; this run's checkpoints are removed once its outputs are written."""
     import contextlib
 
-    n = params.factorial.replicates if params.data.source == "sim" else 0
+    n = params.factorial.replicates if params.data.source == SIM else 0
     runs = list(itertools.product(range(n), range(len(design()))))  # independent: a corner run per core
     folder = Path(root) / CHECKPOINTS / robot
     keys = [checkpoint_key(params, robot, c, r) for r, c in runs]

@@ -26,8 +26,7 @@ import pandas as pd
 from forceest import io
 from forceest.analysis.workers import over_cores
 from forceest.config import Params, replicate_seeds
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.names import kind as arm_kind
 from forceest.names import stream_seed
 
@@ -36,7 +35,7 @@ KINDS = ("freespace", "contact", "transient", "pid_step")
 
 
 def _simulated(params: Params, robot: str, tmp: Path, arm=None, contact_speed: float = 1.0,
-               kinds: tuple[str, ...] = KINDS) -> dict[str, S.Recording]:
+               kinds: tuple[str, ...] = KINDS) -> dict[str, schema.Recording]:
     """The data stage's recordings under ``params.seed`` (``kinds``: all four), each written and read back as the
     stage does; ``arm`` (a :class:`~forceest.robots.PSM`) and ``contact_speed`` change the arm and the operator's
     stroke rate in contact (the factorial design's corners; None and 1: the data stage's)."""
@@ -46,7 +45,7 @@ def _simulated(params: Params, robot: str, tmp: Path, arm=None, contact_speed: f
     n = len(order)  # over the run's cores (one inside a replicate that has a core of its own: no process then)
     paths = dict(zip(order, process_map(_simulate_kind, [params] * n, [robot] * n, order, [tmp] * n, [arm] * n,
                                         [contact_speed] * n, workers=params.lstm.threads), strict=True))
-    return {k: S.read_parquet(paths[k]) for k in kinds}
+    return {k: schema.read_parquet(paths[k]) for k in kinds}
 
 
 def _simulate_kind(params: Params, robot: str, kind: str, tmp: Path, arm, contact_speed: float) -> Path:
@@ -58,19 +57,19 @@ def _simulate_kind(params: Params, robot: str, kind: str, tmp: Path, arm, contac
     cfg = SimConfig(episode_s=params.sim.episode_s, stroke_speed=contact_speed if kind == "contact" else 1.0)
     rec = simulate(arm_kind(robot) if arm is None else arm, kind, durations[kind], seed=stream_seed(params.seed, kind),
                    options=SimOptions.from_params(params.sim, params.world), config=cfg)
-    return S.write_parquet(rec, tmp / f"{kind}.parquet")
+    return schema.write_parquet(rec, tmp / f"{kind}.parquet")
 
 
-def _prepared(params: Params, raw: dict[str, S.Recording], tmp: Path) -> dict[str, S.Recording]:
+def _prepared(params: Params, raw: dict[str, schema.Recording], tmp: Path) -> dict[str, schema.Recording]:
     """The prepare stage: resampled, free space split in contiguous blocks, each part written and read back."""
-    fs = P.resample(raw["freespace"], params.data.rate_hz)
-    ct = P.resample(raw["contact"], params.data.rate_hz)
-    parts = P.split(fs, params.data.split_fractions, params.data.window)
+    fs = preprocess.resample(raw["freespace"], params.data.rate_hz)
+    ct = preprocess.resample(raw["contact"], params.data.rate_hz)
+    parts = preprocess.split(fs, params.data.split_fractions, params.data.window)
     recs = {"train": parts.train, "val": parts.val, "test": parts.test, "contact": ct}
-    return {n: S.read_parquet(S.write_parquet(r, tmp / f"prepared_{n}.parquet")) for n, r in recs.items()}
+    return {n: schema.read_parquet(schema.write_parquet(r, tmp / f"prepared_{n}.parquet")) for n, r in recs.items()}
 
 
-def _analysis(params: Params, robot: str, raw: dict[str, S.Recording]) -> dict:
+def _analysis(params: Params, robot: str, raw: dict[str, schema.Recording]) -> dict:
     """The analysis stage's numbers of this robot (its kind's): transient and homing; on the Si, the ablation."""
     from forceest.analysis.ablation import run_ablation
     from forceest.analysis.transient import homing_response, transient_response

@@ -18,8 +18,7 @@ import pandas as pd
 
 from forceest.analysis.workers import over_cores
 from forceest.config import Params
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
 from forceest.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
 from forceest.robots import PSM
@@ -64,25 +63,26 @@ class _Run:
         """This robot in the run's world, with the factors of ``kw`` (see :func:`_robot`)."""
         return _robot(self.robot, world=self.params.world, **kw)
 
-    def freespace(self, psm: PSM, seconds: float) -> S.Recording:
+    def freespace(self, psm: PSM, seconds: float) -> schema.Recording:
         cfg = SimConfig(episode_s=min(self.params.sim.episode_s, seconds))
         seed = stream_seed(self.seed, "sensitivity_freespace")
-        return P.resample(simulate(psm, "freespace", seconds, seed=seed, options=self.options, config=cfg),
-                          self.params.data.rate_hz)
+        return preprocess.resample(simulate(psm, "freespace", seconds, seed=seed, options=self.options, config=cfg),
+                                   self.params.data.rate_hz)
 
-    def contact(self, psm: PSM, speed: float = 1.0, calib_deg: float = 0.25) -> S.Recording:
+    def contact(self, psm: PSM, speed: float = 1.0, calib_deg: float = 0.25) -> schema.Recording:
         cfg = SimConfig(stroke_speed=speed, sensor=SensorSpec(calibration_error_deg=calib_deg))
         seed = stream_seed(self.seed, "sensitivity_contact")
-        return P.resample(simulate(psm, "contact", self.sp.contact_s, seed=seed, options=self.options, config=cfg),
-                          self.params.data.rate_hz)
+        recorded = simulate(psm, "contact", self.sp.contact_s, seed=seed, options=self.options, config=cfg)
+        return preprocess.resample(recorded, self.params.data.rate_hz)
 
     # --- fit + score ----------------------------------------------------------------------
-    def fit(self, fs: S.Recording, epochs: int) -> dict:
+    def fit(self, fs: schema.Recording, epochs: int) -> dict:
         lstm = dataclasses.replace(self.params.lstm, epochs=max(1, epochs), batch=self.sp.batch)
         p = dataclasses.replace(self.params, lstm=lstm)
-        return fit_in_memory(p, P.split(fs, p.data.split_fractions, p.data.window), PAPER_METHODS)  # + the oracle
+        parts = preprocess.split(fs, p.data.split_fractions, p.data.window)
+        return fit_in_memory(p, parts, PAPER_METHODS)  # + the oracle
 
-    def base_freespace(self) -> S.Recording:
+    def base_freespace(self) -> schema.Recording:
         if self._base_fs is None:
             self._base_fs = self.freespace(self.arm(), self.sp.freespace_s)
         return self._base_fs
@@ -92,10 +92,10 @@ class _Run:
             self._base_fit = self.fit(self.base_freespace(), self.sp.epochs)
         return self._base_fit
 
-    def score(self, ests: dict, ct: S.Recording) -> list[dict]:
+    def score(self, ests: dict, ct: schema.Recording) -> list[dict]:
         """Forces, SMA and RMSE exactly as the estimate → filter → report stages compute them."""
         frame, meta = filter_frame(*estimate_forces(self.params, ct, ests), self.params.filter.k)
-        speed = float(np.median(np.abs(ct.array(S.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
+        speed = float(np.median(np.abs(ct.array(schema.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
         rows = []
         for m in METHODS:
             err = score(frame, self.robot, m)
@@ -131,7 +131,7 @@ class _Run:
             return self.score(self.fit(self.base_freespace(), int(round(sp.epochs * level))), self.base_contact())
         raise ValueError(f"sensitivity: unknown factor {factor!r}; expected one of {list(FACTORS)}")
 
-    def base_contact(self) -> S.Recording:
+    def base_contact(self) -> schema.Recording:
         if self._base_contact is None:
             self._base_contact = self.contact(self.arm())
         return self._base_contact

@@ -30,8 +30,7 @@ import numpy as np
 import pandas as pd
 
 from forceest.config import Params
-from forceest.data import preprocess as P
-from forceest.data import schema as S
+from forceest.data import preprocess, schema
 from forceest.estimation import estimate_forces, filter_frame, fit_in_memory
 from forceest.estimators.factory import from_params
 from forceest.metrics import column_rmse
@@ -70,9 +69,9 @@ def unit(robot: str, spread: float, seed: int, world=None) -> tuple[PSM, pd.Data
     return PSM(new), pd.DataFrame(rows).sort_values("parameter", kind="stable").reset_index(drop=True)
 
 
-def first_seconds(rec: S.Recording, seconds: float) -> S.Recording:
+def first_seconds(rec: schema.Recording, seconds: float) -> schema.Recording:
     n = int(round(seconds * rec.rate_hz))
-    return S.Recording(rec.frame.iloc[:n].reset_index(drop=True), dict(rec.meta))
+    return schema.Recording(rec.frame.iloc[:n].reset_index(drop=True), dict(rec.meta))
 
 
 class Study:
@@ -85,7 +84,7 @@ class Study:
         mb = dataclasses.replace(params.model_based, hybrid_epochs=min(sp.epochs, params.model_based.hybrid_epochs))
         self.fit_params = dataclasses.replace(params, lstm=lstm, model_based=mb)
 
-    def record(self, psm: PSM) -> tuple[S.Recording, S.Recording]:
+    def record(self, psm: PSM) -> tuple[schema.Recording, schema.Recording]:
         """(free space of the longest fine-tuning size, contact set) of one unit, at the pipeline's rate.
 
         Both units get the same seeds — the same operator trajectories and noise draws — so the two
@@ -96,14 +95,14 @@ class Study:
                       config=SimConfig(episode_s=min(p.sim.episode_s, seconds)))
         ct = simulate(psm, "contact", self.params.sensitivity.contact_s, seed=stream_seed(p.seed, "transfer_contact"),
                       options=self.options)
-        return P.resample(fs, p.data.rate_hz), P.resample(ct, p.data.rate_hz)
+        return preprocess.resample(fs, p.data.rate_hz), preprocess.resample(ct, p.data.rate_hz)
 
-    def fit(self, fs: S.Recording) -> dict:
+    def fit(self, fs: schema.Recording) -> dict:
         p = self.fit_params
-        return fit_in_memory(p, P.split(first_seconds(fs, self.tp.freespace_s), p.data.split_fractions,
-                                        p.data.window), METHODS)
+        return fit_in_memory(p, preprocess.split(first_seconds(fs, self.tp.freespace_s), p.data.split_fractions,
+                                                 p.data.window), METHODS)
 
-    def fine_tune(self, ests: dict, fs: S.Recording, seconds: float) -> dict:
+    def fine_tune(self, ests: dict, fs: schema.Recording, seconds: float) -> dict:
         data = first_seconds(fs, seconds)
         n_windows = max(1, len(data.frame) // self.params.data.window)
         budget = self.tp.finetune_steps  # equal compute for every size: epochs of a short recording, or a subset
@@ -116,7 +115,7 @@ class Study:
         out["hybrid"] = ests["hybrid"].fine_tune(data, None, epochs, budget, model=out["model_based"])
         return {name: out[name] for name in ests}
 
-    def score(self, ests: dict, ct: S.Recording) -> dict[str, tuple[np.ndarray, float]]:
+    def score(self, ests: dict, ct: schema.Recording) -> dict[str, tuple[np.ndarray, float]]:
         frame, _ = filter_frame(*estimate_forces(self.params, ct, ests), self.params.filter.k)
         return {m: (column_rmse(frame, m), float(np.mean(column_rmse(frame, f"{m}_sma")))) for m in ests}
 

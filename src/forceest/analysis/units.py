@@ -22,14 +22,14 @@ import numpy as np
 import pandas as pd
 
 from forceest.config import Params
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.estimation import estimate_forces, load_estimators
 from forceest.evaluation import STAND_INS, has_sensor, stand_in_columns, stand_in_rows
 from forceest.metrics import rmse
 from forceest.names import AXES, kind
 
 COLUMNS = ["kind", "train_unit", "test_unit", "scenario", "method", "measure", "against", "value",
-           *(f"joint{j}" for j in S.JOINTS), *AXES, "ratio_to_matched"]
+           *(f"joint{j}" for j in schema.JOINTS), *AXES, "ratio_to_matched"]
 
 
 def pairs(robots: list[str]) -> list[tuple[str, str]]:
@@ -38,9 +38,9 @@ def pairs(robots: list[str]) -> list[tuple[str, str]]:
     return [(a, b) for a in robots for b in robots if kind(a) == kind(b) and kinds.count(kind(a)) > 1]
 
 
-def _prepared(root: Path, unit: str, name: str) -> S.Recording | None:
+def _prepared(root: Path, unit: str, name: str) -> schema.Recording | None:
     path = Path(root) / "data" / "prepared" / unit / f"{name}.parquet"
-    return S.read_parquet(path) if path.exists() else None
+    return schema.read_parquet(path) if path.exists() else None
 
 
 def _contact_frame(params: Params, root: Path, unit: str, ests: dict) -> tuple[pd.DataFrame, dict, str | None]:
@@ -63,10 +63,10 @@ def one_pair(params: Params, root: Path, a: str, b: str) -> list[dict]:
     base = {"kind": kind(a), "train_unit": a, "test_unit": b, "scenario": "matched" if a == b else "transfer"}
     rows = []
     for method, est in ests.items():
-        err = rmse(est.predict_torque(test), test.array(S.TAU))
+        err = rmse(est.predict_torque(test), test.array(schema.TAU))
         rows.append({**base, "method": method, "measure": "torque", "against": "held-out free space",
                      "value": float(np.mean(err[[0, 1, 3, 4, 5]])),
-                     **{f"joint{j}": float(e) for j, e in zip(S.JOINTS, err, strict=True)}})
+                     **{f"joint{j}": float(e) for j, e in zip(schema.JOINTS, err, strict=True)}})
     frame, meta, against = _contact_frame(params, root, b, ests)
     for r in stand_in_rows(frame, meta, against) if against else []:
         rows.append({**base, "method": r["method"], "measure": "force", "against": against, "value": r["ave"],

@@ -7,6 +7,7 @@ from __future__ import annotations
 import pandas as pd
 
 from forceest.book.fmt import _md, words
+from forceest.names import SIM
 
 
 def _cell(response: str) -> str:
@@ -22,7 +23,7 @@ class FactorialChapter:
         """Whether the design ran, its size and that its base corner is the main run (``factorial_base.csv``)."""
         fp = self.params.factorial
         if not self.factorial_run():
-            why = ("a lab's own recordings have no simulated corners" if self.params.data.source != "sim"
+            why = ("a lab's own recordings have no simulated corners" if self.params.data.source != SIM
                    else "`factorial.replicates: 0` in this build's `params.yaml`")
             return (f"**Not run in this build** ({why}): no effect is shown. Each of the 32 corners is a main run "
                     f"of both arms (new recordings at the corner's levels, every estimator refitted), so one "

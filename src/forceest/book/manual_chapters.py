@@ -51,22 +51,25 @@ class ManualChapters:
     def plausibility_md() -> str:
         """What every route checks in a recording beyond each value's range, with the thresholds it uses
         (:mod:`forceest.data.plausible`)."""
-        from forceest.data import plausible as PL
+        from forceest.data import plausible
 
-        lo, hi = PL.VELOCITY_SLOPE
+        lo, hi = plausible.VELOCITY_SLOPE
         rows = [("a joint effort 0 in every row", "refused", "—"),
-                ("a hole in time inside an episode", "refused", f"a step over {PL.GAP_STEPS} × the median and 0.5 s"),
+                ("a hole in time inside an episode", "refused",
+                 f"a step over {plausible.GAP_STEPS} × the median and 0.5 s"),
                 ("a rate that changes inside an episode", "refused",
-                 f"{PL.RATE_BLOCK}-step medians {PL.RATE_FACTOR:g}× off the recording's for {PL.RATE_SPAN_S:g} s"),
+                 f"{plausible.RATE_BLOCK}-step medians {plausible.RATE_FACTOR:g}× off the recording's for "
+                 f"{plausible.RATE_SPAN_S:g} s"),
                 ("velocities that do not integrate to the positions' change", "refused",
-                 f"∫q̇ over {PL.VELOCITY_BLOCK_S:g} s blocks outside {lo:g} .. {hi:g} × Δq, for a joint moving over "
-                 f"{PL.MOVES:g} rad (m) RMS a block"),
+                 f"∫q̇ over {plausible.VELOCITY_BLOCK_S:g} s blocks outside {lo:g} .. {hi:g} × Δq, for a joint moving "
+                 f"over {plausible.MOVES:g} rad (m) RMS a block"),
                 ("a joint's velocity that follows another joint", "refused",
-                 f"correlation above {PL.SWAP_CORR:g} with another joint's Δq, {PL.SWAP_MARGIN:g} above its own"),
+                 f"correlation above {plausible.SWAP_CORR:g} with another joint's Δq, {plausible.SWAP_MARGIN:g} "
+                 "above its own"),
                 ("contact in a free-space recording", "refused",
-                 f"a simulated tip force, or an F/T axis varying over {PL.FREESPACE_FORCE_RMS:g} N RMS about its "
-                 "median"),
+                 f"a simulated tip force, or an F/T axis varying over {plausible.FREESPACE_FORCE_RMS:g} N RMS about "
+                 "its median"),
                 ("a joint that never moves in free space", "warning", "one value in every row"),
                 ("efforts far below the arm's friction", "warning",
-                 f"RMS under {PL.EFFORT_FLOOR:g} × the Coulomb level in each of joints 1-3 while they move")]
+                 f"RMS under {plausible.EFFORT_FLOOR:g} × the Coulomb level in each of joints 1-3 while they move")]
         return _md(pd.DataFrame(rows, columns=["what", "verdict", "threshold"]))

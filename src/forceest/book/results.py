@@ -14,8 +14,9 @@ import pyarrow.parquet as pq
 
 from forceest.book.fmt import SIM_LABEL
 from forceest.book.graph import StageGraph
-from forceest.data import schema as S
-from forceest.report import readings as R
+from forceest.data import schema
+from forceest.names import REAL, SIM
+from forceest.report import readings
 
 
 class Readings:
@@ -26,11 +27,11 @@ class Readings:
         self._index = {(r, k): i for i, (r, k) in enumerate(zip(df["reading"], df["key"], strict=True))}
 
     def _get(self, reading: str, column: str, parts: dict):
-        i = self._index.get((reading, R.key(**parts)))
+        i = self._index.get((reading, readings.key(**parts)))
         return None if i is None else self.df[column].iloc[i]
 
     def has(self, reading: str, **parts) -> bool:
-        return (reading, R.key(**parts)) in self._index
+        return (reading, readings.key(**parts)) in self._index
 
     def value(self, reading: str, **parts) -> float:
         """The reading's number; NaN where there is none."""
@@ -70,16 +71,16 @@ class Results:
         self.headline = self.metrics["headline"]
         # the one strict reader of the params (aliases, duplicate keys and depth refused), as the params stage read it
         self.graph = StageGraph(res / "pipeline.yaml", yamlio.read_yaml(params_file, what="params"))
-        metas = {(r, k): S.read_meta(self.root / "data" / "raw" / f"{r}_{k}.parquet")
+        metas = {(r, k): schema.read_meta(self.root / "data" / "raw" / f"{r}_{k}.parquet")
                  for r in params.robots for k in ("freespace", "contact")}
         sources = {m.get("source") for m in metas.values()}  # free space and contact: a mix is MIXED
         #: minutes of each recording as recorded (its metadata's duration), per (robot, kind)
         self.minutes = {(r, k): float(m["duration_s"]) / 60 if "duration_s" in m else  # a lab's file: rows / rate
                         pq.read_metadata(self.root / "data" / "raw" / f"{r}_{k}.parquet").num_rows / m["rate_hz"] / 60
                         for (r, k), m in metas.items()}
-        self.simulated = sources == {"sim"}
+        self.simulated = sources == {SIM}
         self.source_label = (SIM_LABEL if self.simulated
-                             else "REAL recordings" if sources == {"real"} else "MIXED simulated and real")
+                             else "REAL recordings" if sources == {REAL} else "MIXED simulated and real")
         #: whether every contact recording carries an F/T sensor (Tables I–II, claims 1–4, Figs 3, 4, 9 need it)
         self.sensor = all("Fx" in pq.read_schema(self.root / "data" / "raw" / f"{r}_contact.parquet").names
                           for r in params.robots)

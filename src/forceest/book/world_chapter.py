@@ -65,23 +65,24 @@ class WorldChapter:
 
     def world_md(self) -> str:
         """The run's world: every switch and number with its physical range and provenance."""
-        from forceest import world as W
+        from forceest import world
         from forceest.config import field_docs
 
         rows = []
         for section in ("teleop", "friction", "drive", "mass"):
             obj = getattr(self.params.world, section)
             for key, _default, doc in field_docs(type(obj)):
-                lo, hi, src = W.RANGES.get(f"{section}.{key}", (None, None, "switch"))
+                lo, hi, src = world.RANGES.get(f"{section}.{key}", (None, None, "switch"))
                 rng = "on / off" if lo is None else f"[{lo:g}, {hi:g}]"
                 rows.append({"key": f"world.{section}.{key}", "value": _short(getattr(obj, key)), "range": rng,
                              "provenance": src, "meaning": doc.replace("(calibrated)", "").strip()})
         for r in ("classic", "si"):
             rows.append({"key": f"world.contact.{r}", "value": _short(getattr(self.params.world.contact, r)),
-                         "range": f"[{W.DEPTH_RANGE[0]:g}, {W.DEPTH_RANGE[1]:g}] m each", "provenance": "calibrated",
+                         "range": f"[{world.DEPTH_RANGE[0]:g}, {world.DEPTH_RANGE[1]:g}] m each",
+                         "provenance": "calibrated",
                          "meaning": "operator stroke depth in contact (sides, top) [m]"})
         for key in ("backlash", "backlash_rad"):
-            lo, hi, src = W.RANGES.get(key, (None, None, "switch"))
+            lo, hi, src = world.RANGES.get(key, (None, None, "switch"))
             rows.append({"key": f"world.{key}", "value": _short(getattr(self.params.world, key)),
                          "range": "on / off" if lo is None else f"[{lo:g}, {hi:g}]", "provenance": src,
                          "meaning": "cable play between the wrist's motor encoders and joints 4–6"})
@@ -90,9 +91,6 @@ class WorldChapter:
     def calibration_md(self) -> str:
         df = self._tab("calibration")
         return _md(df[["parameter", "low", "high", "before", "after", "log_scale"]], floatfmt=".4g")
-
-    def calibration_source(self) -> str:
-        return str(self._tab("calibration")["source"].iloc[0])
 
     def calibration_targets_md(self) -> str:
         """The re-measured targets; the tolerance as the objective uses it (±20 % for positive targets, compared
@@ -152,9 +150,9 @@ class WorldChapter:
     def world_record(self) -> dict:
         """The committed calibration record, read once per book (the chapter asks for it seven times)."""
         if not hasattr(self, "_world_record"):
-            from forceest import world as W
+            from forceest import world
 
-            self._world_record = W.calibration_record() or {}
+            self._world_record = world.calibration_record() or {}
         return self._world_record
 
     def world_switches(self) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forceest.data import schema as S
+from forceest.data import schema
 
 DEFAULT_TOPICS = {
     "joints": "/PSM1/measured_js",  # sensor_msgs/JointState
@@ -33,12 +33,12 @@ def _open(path: Path):
     from rosbags.typesys import Stores, get_typestore
 
     if not path.exists():
-        raise S.RecordingError(path, "path", "an existing ROS 1 .bag file or ROS 2 bag folder")
+        raise schema.RecordingError(path, "path", "an existing ROS 1 .bag file or ROS 2 bag folder")
     try:
         reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
         reader.open()
     except Exception as exc:  # rosbags raises its own types for unreadable bags
-        raise S.RecordingError(path, "path", f"a readable ROS bag ({exc})") from None
+        raise schema.RecordingError(path, "path", f"a readable ROS bag ({exc})") from None
     return reader
 
 
@@ -52,12 +52,12 @@ def _connections(path: Path, reader, topics: dict, asked: set) -> dict:
         if topic in available:
             chosen[key] = available[topic]
         elif key == "joints" or key in asked:  # a default optional topic may be absent
-            raise S.RecordingError(path, f"topics.{key}", f"a topic in the bag: {topic!r} is "
-                                   f"not there (have {sorted(available)})")
+            raise schema.RecordingError(path, f"topics.{key}", f"a topic in the bag: {topic!r} is "
+                                        f"not there (have {sorted(available)})")
     for key, conn in chosen.items():
         if conn.msgtype not in MSGTYPES[key]:
-            raise S.RecordingError(path, f"topics.{key} ({conn.topic})", f"a topic of type "
-                                   f"{' or '.join(MSGTYPES[key])} (it is {conn.msgtype})")
+            raise schema.RecordingError(path, f"topics.{key} ({conn.topic})", f"a topic of type "
+                                        f"{' or '.join(MSGTYPES[key])} (it is {conn.msgtype})")
     return chosen
 
 
@@ -67,13 +67,14 @@ def _value(path: Path, key: str, topic: str, msg) -> np.ndarray:
         vals = [np.asarray(msg.position, float)[:6], np.asarray(msg.velocity, float)[:6],
                 np.asarray(msg.effort, float)[:6]]
         if any(len(v) < 6 for v in vals):
-            raise S.RecordingError(path, f"topics.joints ({topic})",
-                                   "position, velocity and effort of at least 6 joints")
+            raise schema.RecordingError(path, f"topics.joints ({topic})",
+                                        "position, velocity and effort of at least 6 joints")
         return np.concatenate(vals)
     if key == "jacobian":
         value = np.asarray(msg.data, float)
         if value.size != 36:
-            raise S.RecordingError(path, f"topics.jacobian ({topic})", f"36 entries (6×6 row-major), got {value.size}")
+            raise schema.RecordingError(path, f"topics.jacobian ({topic})",
+                                        f"36 entries (6×6 row-major), got {value.size}")
         return value
     w = msg.wrench
     return np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
@@ -110,7 +111,7 @@ def read_streams(path: str | Path, topics: dict[str, str] | None = None) -> tupl
     finally:
         reader.close()
     if not streams["joints"][0]:
-        raise S.RecordingError(path, "topics.joints", f"messages on {topics['joints']!r} (none)")
+        raise schema.RecordingError(path, "topics.joints", f"messages on {topics['joints']!r} (none)")
     # one clock for every stream: header stamps only when every message read carries one
     clock = "header" if all(h is not None for hs in headers.values() for h in hs) else "bag"
     if clock == "header":
@@ -137,7 +138,7 @@ def _writer(path: Path, version: int, store):
     return Writer(path, version=9), store.serialize_cdr
 
 
-def write_rosbag(rec: S.Recording, path: str | Path, version: int = 2,
+def write_rosbag(rec: schema.Recording, path: str | Path, version: int = 2,
                  topics: dict[str, str] | None = None) -> Path:
     """Write a recording as a ROS 1 or ROS 2 bag with the standard message types.
 
@@ -167,17 +168,17 @@ def write_rosbag(rec: S.Recording, path: str | Path, version: int = 2,
         Vec, Wrench, WS = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Wrench"], \
             T["geometry_msgs/msg/WrenchStamped"]
         JS, FMA = T["sensor_msgs/msg/JointState"], T["std_msgs/msg/Float64MultiArray"]
-        names = [f"joint{j}" for j in S.JOINTS]
+        names = [f"joint{j}" for j in schema.JOINTS]
         for row in rec.frame.itertuples(index=False):
             r = row._asdict()
             stamp = t0 + int(round(r["t"] * 1e9))
-            msg = JS(header=header(stamp), name=names, position=np.array([r[c] for c in S.Q]),
-                     velocity=np.array([r[c] for c in S.QD]), effort=np.array([r[c] for c in S.TAU]))
+            msg = JS(header=header(stamp), name=names, position=np.array([r[c] for c in schema.Q]),
+                     velocity=np.array([r[c] for c in schema.QD]), effort=np.array([r[c] for c in schema.TAU]))
             writer.write(cj, stamp, ser(msg, JS.__msgtype__))
             if cJ is not None:
                 layout = Layout(dim=[Dim(label="rows", size=6, stride=36), Dim(label="cols", size=6, stride=6)],
                                 data_offset=0)
-                writer.write(cJ, stamp, ser(FMA(layout=layout, data=np.array([r[c] for c in S.JAC])),
+                writer.write(cJ, stamp, ser(FMA(layout=layout, data=np.array([r[c] for c in schema.JAC])),
                                             FMA.__msgtype__))
             if cw is not None:
                 w = Wrench(force=Vec(x=r["Fx"], y=r["Fy"], z=r["Fz"]), torque=Vec(x=r["Tx"], y=r["Ty"], z=r["Tz"]))

@@ -23,7 +23,7 @@ import lzma
 import re
 from pathlib import Path
 
-from forceest.data import schema as S
+from forceest.data import schema
 
 MAX_LINE = 1 << 16  #: bytes in one line of a recording, at most
 SCAN_LINES = 64  #: lines looked at (the header and the first data rows)
@@ -42,11 +42,11 @@ def _lines(path: Path) -> list[tuple[int, str]]:
                 if not raw:
                     break
                 if len(raw) > MAX_LINE and not raw.endswith(b"\n"):
-                    raise S.RecordingError(path, f"line {n}", f"lines of at most {MAX_LINE} bytes (this one is "
-                                           "longer: a CSV recording's row holds a few hundred numbers)")
+                    raise schema.RecordingError(path, f"line {n}", f"lines of at most {MAX_LINE} bytes (this one is "
+                                                "longer: a CSV recording's row holds a few hundred numbers)")
                 out.append((n, raw.decode("utf-8", errors="replace").rstrip("\r\n")))
     except (OSError, EOFError, lzma.LZMAError) as exc:
-        raise S.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:120]})") from None
+        raise schema.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:120]})") from None
     return out
 
 
@@ -65,8 +65,9 @@ def read_options(path: Path, header: bool, delimiter: str) -> tuple[dict, list[s
         for n, fields in rows[1 if header else 0:]:
             comma = next((f for f in fields if _DECIMAL_COMMA.match(f.strip())), None)
             if comma is not None:
-                raise S.RecordingError(path, f"line {n}", f"numbers with a decimal point (saw {comma!r}, a decimal "
-                                       "comma: convert the file, e.g. with your spreadsheet's export options)")
+                raise schema.RecordingError(path, f"line {n}", f"numbers with a decimal point (saw {comma!r}, a "
+                                            "decimal comma: convert the file, e.g. with your spreadsheet's export "
+                                            "options)")
     width = len(rows[0][1])
     data = rows[1:] if header else rows
     wider = [(n, f) for n, f in data if len(f) > width]
@@ -75,7 +76,7 @@ def read_options(path: Path, header: bool, delimiter: str) -> tuple[dict, list[s
         return options, rows[0][1]
     for n, fields in (wider or [(n, f) for n, f in data if len(f) != width])[:1]:
         what = f"the header's {width} fields" if header else f"the {width} fields of line {rows[0][0]}"
-        raise S.RecordingError(path, f"line {n}", f"as many fields as {what} (this line has {len(fields)}"
-                               + (": a delimiter at the end of some rows?" if not fields[-1].strip() else "")
-                               + ")")
+        raise schema.RecordingError(path, f"line {n}", f"as many fields as {what} (this line has {len(fields)}"
+                                    + (": a delimiter at the end of some rows?" if not fields[-1].strip() else "")
+                                    + ")")
     return options, rows[0][1]

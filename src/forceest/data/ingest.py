@@ -11,8 +11,7 @@ from __future__ import annotations
 import sys
 
 from forceest.config import Params
-from forceest.data import plausible
-from forceest.data import schema as S
+from forceest.data import plausible, schema
 from forceest.errors import visible
 from forceest.names import kind as arm_kind
 
@@ -20,7 +19,7 @@ from forceest.names import kind as arm_kind
 KINDS = ("freespace", "contact", "reference")
 
 
-def read_entry(params: Params, kind: str, robot: str) -> S.Recording | None:
+def read_entry(params: Params, kind: str, robot: str) -> schema.Recording | None:
     """The recording ``data.{kind}.{robot}`` names (None for a reference run that is not listed); a unit's
     (``si_b``) is a recording of its kind (``meta.robot: si``)."""
     from forceest.data.readers import concat_episodes, read_any
@@ -29,18 +28,18 @@ def read_entry(params: Params, kind: str, robot: str) -> S.Recording | None:
     if spec is None:
         if kind == "reference":
             return None
-        raise S.RecordingError("params.yaml", f"data.{kind}.{robot}",
-                               "a recording path or {path, format, …} (or, for free space, a list of "
-                               "them) for data.source: files")
+        raise schema.RecordingError("params.yaml", f"data.{kind}.{robot}",
+                                    "a recording path or {path, format, …} (or, for free space, a list of "
+                                    "them) for data.source: files")
     specs = spec if isinstance(spec, list) else [spec]
     if kind != "freespace" and len(specs) != 1:
-        raise S.RecordingError("params.yaml", f"data.{kind}.{robot}", f"one {kind} recording")
+        raise schema.RecordingError("params.yaml", f"data.{kind}.{robot}", f"one {kind} recording")
     recs, paths = [], []
     for one in specs:
         one = {"path": one} if isinstance(one, str) else dict(one)
         path = one.pop("path", None)
         if path is None:
-            raise S.RecordingError("params.yaml", f"data.{kind}.{robot}.path", "the recording's path")
+            raise schema.RecordingError("params.yaml", f"data.{kind}.{robot}.path", "the recording's path")
         fmt = one.pop("format", "parquet")
         s2b = one.pop("sensor_to_base", None)
         recs.append(read_any(path, fmt, robot=arm_kind(robot), sensor_to_base=s2b, **one))

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.errors import RecordingError
 
 #: a step inside one episode this many times its median (and over 0.5 s) is a hole, not jitter or a dropped message
@@ -42,7 +42,7 @@ EFFORT_FLOOR = 0.02
 FREESPACE_FORCE_RMS = 3.0
 
 
-def check(rec: S.Recording, path, kind: str | None) -> list[str]:
+def check(rec: schema.Recording, path, kind: str | None) -> list[str]:
     """Refuse what no arm records; return the named warnings (the caller shows them). ``kind``: 'freespace',
     'contact' or None (unknown: the recording's own ``meta.kind``)."""
     kind = kind or rec.meta.get("kind")
@@ -59,31 +59,31 @@ def check(rec: S.Recording, path, kind: str | None) -> list[str]:
     warnings = []
     if kind == "freespace":
         warnings += [f"{path}: field {col!r}: a joint that moves (it is {rec.frame[col].iat[0]:.6g} in every row: "
-                     "its estimators learn nothing about it)" for col in S.Q if rec.frame[col].nunique() == 1]
+                     "its estimators learn nothing about it)" for col in schema.Q if rec.frame[col].nunique() == 1]
     warnings += _effort_scale(rec, path, moves)
     return warnings
 
 
-def _efforts_recorded(rec: S.Recording, path) -> None:
-    for col in S.TAU:
+def _efforts_recorded(rec: schema.Recording, path) -> None:
+    for col in schema.TAU:
         if not rec.frame[col].to_numpy().any():
             raise RecordingError(path, col, "a measured joint effort (this column is 0 in every row: was it recorded?)")
 
 
-def _episodes(rec: S.Recording):
+def _episodes(rec: schema.Recording):
     """(first row, rows) of each episode."""
     ep = rec.frame["episode"].to_numpy()
     starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]])
     return zip(starts, np.diff(np.r_[starts, len(ep)]), strict=True)
 
 
-def _inside_steps(rec: S.Recording) -> tuple[np.ndarray, np.ndarray, float]:
+def _inside_steps(rec: schema.Recording) -> tuple[np.ndarray, np.ndarray, float]:
     t, ep = rec.frame["t"].to_numpy(), rec.frame["episode"].to_numpy()
     step, inside = np.diff(t), ep[1:] == ep[:-1]
     return step, inside, float(np.median(step[inside])) if inside.any() else float("nan")
 
 
-def _no_holes(rec: S.Recording, path, step: np.ndarray, inside: np.ndarray, median: float) -> None:
+def _no_holes(rec: schema.Recording, path, step: np.ndarray, inside: np.ndarray, median: float) -> None:
     holes = np.flatnonzero(inside & (step > max(GAP_STEPS * median, 0.5))) if inside.any() else []
     if len(holes):
         r, ep = int(holes[0]), rec.frame["episode"].to_numpy()
@@ -92,7 +92,7 @@ def _no_holes(rec: S.Recording, path, step: np.ndarray, inside: np.ndarray, medi
                              "invent the rows between: give the part after it its own episode number)")
 
 
-def _one_rate(rec: S.Recording, path, median: float) -> None:
+def _one_rate(rec: schema.Recording, path, median: float) -> None:
     t = rec.frame["t"].to_numpy()
     for start, rows in _episodes(rec):
         steps = np.diff(t[start:start + rows])
@@ -112,10 +112,10 @@ def _one_rate(rec: S.Recording, path, median: float) -> None:
                                      "episode)")
 
 
-def _blocks(rec: S.Recording) -> tuple[np.ndarray, np.ndarray]:
+def _blocks(rec: schema.Recording) -> tuple[np.ndarray, np.ndarray]:
     """Over ~1 s blocks of each episode: the change of q, and the integral of q̇ dt (n_blocks, 6) each."""
     f = rec.frame
-    t, q, qd = f["t"].to_numpy(), f[S.Q].to_numpy(float), f[S.QD].to_numpy(float)
+    t, q, qd = f["t"].to_numpy(), f[schema.Q].to_numpy(float), f[schema.QD].to_numpy(float)
     dqs, iqs = [], []
     for start, rows in _episodes(rec):
         ts = t[start:start + rows]
@@ -144,11 +144,11 @@ def _velocities_match(path, moves: np.ndarray, slope: np.ndarray) -> None:
     for j in range(6):
         if moves[j] > MOVES and not lo <= slope[j] <= hi:
             unit = "m" if j == 2 else "rad"
-            raise RecordingError(path, S.QD[j], f"joint velocities whose integral over {VELOCITY_BLOCK_S:g} s blocks "
-                                 f"matches the change of {S.Q[j]} (it is {slope[j]:.2g} × that change, while "
-                                 f"{S.Q[j]} moves {moves[j]:.3g} {unit} RMS a block: velocities in another unit, "
-                                 "another joint's, reversed or not recorded, or the time column or --rate in another "
-                                 "unit?)")
+            raise RecordingError(path, schema.QD[j], f"joint velocities whose integral over {VELOCITY_BLOCK_S:g} s "
+                                 f"blocks matches the change of {schema.Q[j]} (it is {slope[j]:.2g} × that change, "
+                                 f"while {schema.Q[j]} moves {moves[j]:.3g} {unit} RMS a block: velocities in another "
+                                 "unit, another joint's, reversed or not recorded, or the time column or --rate in "
+                                 "another unit?)")
 
 
 def _velocities_of_their_joints(path, dq: np.ndarray, iq: np.ndarray, moves: np.ndarray) -> None:
@@ -163,20 +163,20 @@ def _velocities_of_their_joints(path, dq: np.ndarray, iq: np.ndarray, moves: np.
         k = int(np.argmax(r))  # a constant ∫q̇ (velocities of 0) has no correlation: the slope check names it
         own = abs(corr[j, j]) if np.isfinite(corr[j, j]) else 0.0
         if k != j and r[k] > SWAP_CORR and r[k] - own > SWAP_MARGIN:
-            raise RecordingError(path, S.QD[j], f"the velocity of {S.Q[j]} (over {VELOCITY_BLOCK_S:g} s blocks its "
-                                 f"integral follows the change of {S.Q[k]} (correlation {corr[j, k]:.2f}) far better "
-                                 f"than that of {S.Q[j]} ({corr[j, j]:.2f}): columns swapped or mapped to the wrong "
-                                 "joint?)")
+            raise RecordingError(path, schema.QD[j], f"the velocity of {schema.Q[j]} (over {VELOCITY_BLOCK_S:g} s "
+                                 f"blocks its integral follows the change of {schema.Q[k]} (correlation "
+                                 f"{corr[j, k]:.2f}) far better than that of {schema.Q[j]} ({corr[j, j]:.2f}): columns "
+                                 "swapped or mapped to the wrong joint?)")
 
 
-def _free_of_contact(rec: S.Recording, path) -> None:
+def _free_of_contact(rec: schema.Recording, path) -> None:
     f = rec.frame
-    truth = [c for c in S.GT_F if c in f.columns]
+    truth = [c for c in schema.GT_F if c in f.columns]
     if truth and np.abs(f[truth].to_numpy(float)).max() > 0:
         r = int(np.flatnonzero(np.abs(f[truth].to_numpy(float)).max(axis=1) > 0)[0])
         raise RecordingError(path, truth[0], f"a free-space recording (its simulated tip force is not 0 from row {r}: "
                              "a contact recording given as free space?)")
-    wrench = [c for c in S.WRENCH[:3] if c in f.columns]
+    wrench = [c for c in schema.WRENCH[:3] if c in f.columns]
     if wrench:  # about each episode's median: a sensor never zeroed, or reading its tool's weight, is not contact
         x = np.array(f[wrench].to_numpy(float), dtype=float)  # a copy: the frame may hand out a read-only view
         for start, rows in _episodes(rec):
@@ -189,16 +189,16 @@ def _free_of_contact(rec: S.Recording, path) -> None:
                                  "recording given as free space?)")
 
 
-def _effort_scale(rec: S.Recording, path, moves: np.ndarray) -> list[str]:
+def _effort_scale(rec: schema.Recording, path, moves: np.ndarray) -> list[str]:
     from forceest.robots.params import spec_for
 
     robot = rec.meta.get("robot")
-    if robot not in S.ROBOTS:
+    if robot not in schema.ROBOTS:
         return []
     coulomb = np.asarray(spec_for(robot).coulomb[:3])
-    rms = np.sqrt((rec.frame[S.TAU[:3]].to_numpy(float) ** 2).mean(axis=0))
+    rms = np.sqrt((rec.frame[schema.TAU[:3]].to_numpy(float) ** 2).mean(axis=0))
     if (moves[:3] > MOVES).all() and (rms < EFFORT_FLOOR * coulomb).all():
-        shown = ", ".join(f"{c} {v:.3g}" for c, v in zip(S.TAU[:3], rms, strict=True))
-        return [f"{path}: field {S.TAU[0]!r}: efforts a moving PSM exerts (RMS {shown} N·m | N, below "
+        shown = ", ".join(f"{c} {v:.3g}" for c, v in zip(schema.TAU[:3], rms, strict=True))
+        return [f"{path}: field {schema.TAU[0]!r}: efforts a moving PSM exerts (RMS {shown} N·m | N, below "
                 f"{EFFORT_FLOOR:g} × the {robot}'s Coulomb friction in each joint: in mN·m, or scaled?)"]
     return []

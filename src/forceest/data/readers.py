@@ -22,9 +22,10 @@ import numpy as np
 import pandas as pd
 
 from forceest import io
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.data.bags import DEFAULT_TOPICS, MSGTYPES, read_streams, write_rosbag
 from forceest.data.csvscan import read_options
+from forceest.names import REAL
 from forceest.ranges import RULES
 
 __all__ = ["CANONICAL", "DEFAULT_TOPICS", "FORMATS", "MSGTYPES", "assemble", "canonical_help", "concat_episodes",
@@ -35,53 +36,53 @@ def assemble(t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, robo
              jacobian: tuple[np.ndarray, np.ndarray] | None = None,
              wrench: tuple[np.ndarray, np.ndarray] | None = None,
              sensor_to_base: np.ndarray | None = None, rate_hz: float | None = None,
-             source: str = "real", kind: str = "recording", extra: dict | None = None) -> S.Recording:
+             source: str = REAL, kind: str = "recording", extra: dict | None = None) -> schema.Recording:
     """Synchronise streams on the joint clock and build a validated recording."""
     t = np.asarray(t, dtype=float)
-    S.check_time(t, where)
+    schema.check_time(t, where)
     if len(t) < 2:
-        raise S.RecordingError(where, "t", f"at least 2 rows (got {len(t)}): a sampling rate cannot be derived "
-                               "from fewer, and no estimator can use a single sample")
+        raise schema.RecordingError(where, "t", f"at least 2 rows (got {len(t)}): a sampling rate cannot be derived "
+                                    "from fewer, and no estimator can use a single sample")
     for name, arr in (("q", q), ("qd", qd), ("tau", tau)):
         arr = np.asarray(arr)
         if arr.ndim != 2 or arr.shape != (len(t), 6):
-            raise S.RecordingError(where, name, f"{len(t)} rows × 6 joints (got shape {arr.shape})")
+            raise schema.RecordingError(where, name, f"{len(t)} rows × 6 joints (got shape {arr.shape})")
     keep = np.ones(len(t), bool)
     cols: dict[str, np.ndarray] = {}
     if jacobian is not None:
         tj, J = (np.asarray(x, dtype=float) for x in jacobian)
-        S.check_time(tj, where, "jacobian.t")
+        schema.check_time(tj, where, "jacobian.t")
         if J.ndim != 2 or J.shape[1] != 36:
-            raise S.RecordingError(where, "jacobian", f"36 entries per sample (a 6×6 matrix), "
-                                   f"got {J.shape[1] if J.ndim == 2 else J.shape}")
+            raise schema.RecordingError(where, "jacobian", f"36 entries per sample (a 6×6 matrix), "
+                                        f"got {J.shape[1] if J.ndim == 2 else J.shape}")
         idx = np.searchsorted(tj, t, side="right") - 1
         keep &= idx >= 0
         Jt = J[np.clip(idx, 0, len(tj) - 1)]
-        cols.update({c: Jt[:, i] for i, c in enumerate(S.JAC)})
+        cols.update({c: Jt[:, i] for i, c in enumerate(schema.JAC)})
     if wrench is not None:
         tw, W = (np.asarray(x, dtype=float) for x in wrench)
-        S.check_time(tw, where, "wrench.t")
+        schema.check_time(tw, where, "wrench.t")
         if W.ndim != 2 or W.shape[1] != 6:
-            raise S.RecordingError(where, "wrench", "6 values per sample (Fx Fy Fz Tx Ty Tz)")
+            raise schema.RecordingError(where, "wrench", "6 values per sample (Fx Fy Fz Tx Ty Tz)")
         keep &= (t >= tw[0]) & (t <= tw[-1])
-        cols.update({c: np.interp(t, tw, W[:, i]) for i, c in enumerate(S.WRENCH)})
+        cols.update({c: np.interp(t, tw, W[:, i]) for i, c in enumerate(schema.WRENCH)})
     if not keep.any():
-        raise S.RecordingError(where, "t", "joint samples inside the time span of the other streams "
-                               "(they do not overlap)")
+        raise schema.RecordingError(where, "t", "joint samples inside the time span of the other streams "
+                                    "(they do not overlap)")
     trimmed = float(t[keep][0] - t[0])
     data = {"t": t - t[keep][0], "episode": np.zeros(len(t), dtype=np.int64)}
-    for group, arr in ((S.Q, q), (S.QD, qd), (S.TAU, tau)):
+    for group, arr in ((schema.Q, q), (schema.QD, qd), (schema.TAU, tau)):
         arr = np.asarray(arr, dtype=float)
         data.update({c: arr[:, i] for i, c in enumerate(group)})
     data.update(cols)
     frame = pd.DataFrame(data).loc[keep].reset_index(drop=True)
     if rate_hz is None:
         rate_hz = _rate_from_t(t, where)
-    meta = {"schema": S.SCHEMA, "robot": robot, "source": source, "kind": kind,
+    meta = {"schema": schema.SCHEMA, "robot": robot, "source": source, "kind": kind,
             "rate_hz": float(rate_hz), "seed": None, "params_hash": None,
             "sensor_to_base": None if sensor_to_base is None else np.asarray(sensor_to_base).tolist(),
             "origin": str(where), "trimmed_start_s": trimmed, **(extra or {})}
-    return S.validate(S.Recording(frame, meta), where)
+    return schema.validate(schema.Recording(frame, meta), where)
 
 
 #: the sampling rates a time column may give [Hz]: outside them t is almost surely in another unit (the one range
@@ -101,31 +102,32 @@ def _rate_from_t(t: np.ndarray, where) -> float:
                                                 ("minutes", 1 / 60), ("hours", 1 / 3600)) if lo <= rate_hz * f <= hi]
         hint = (f"if t is in {units[0][0]}, that is {units[0][1]:.4g} Hz: write t in seconds" if units
                 else "no unit of time makes it a recording's rate")
-        raise S.RecordingError(where, "t", f"time in seconds giving a sampling rate of {lo:g} Hz .. {hi / 1000:g} "
-                               f"kHz (the median step {step:g} s gives {rate_hz:.4g} Hz: {hint})")
+        raise schema.RecordingError(where, "t", f"time in seconds giving a sampling rate of {lo:g} Hz .. {hi / 1000:g} "
+                                    f"kHz (the median step {step:g} s gives {rate_hz:.4g} Hz: {hint})")
     return rate_hz
 
 
 def _read_numeric_csv(path: Path, n_cols: int, name: str) -> np.ndarray:
     if not path.is_file():
-        raise S.RecordingError(path, name, io.missing_file(path, "CSV file"))
+        raise schema.RecordingError(path, name, io.missing_file(path, "CSV file"))
     if path.stat().st_size == 0:
-        raise S.RecordingError(path, name, f"{n_cols} numeric columns (the file is empty)")
+        raise schema.RecordingError(path, name, f"{n_cols} numeric columns (the file is empty)")
     try:
         df = pd.read_csv(path, header=None)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise S.RecordingError(path, name, f"a CSV with {n_cols} numeric columns ({exc})") from None
+        raise schema.RecordingError(path, name, f"a CSV with {n_cols} numeric columns ({exc})") from None
     if len(df) and not pd.to_numeric(df.iloc[0], errors="coerce").notna().all():
         df = df.iloc[1:]  # a header row
     if df.shape[1] != n_cols:
-        raise S.RecordingError(path, name, f"{n_cols} columns, got {df.shape[1]}")
+        raise schema.RecordingError(path, name, f"{n_cols} columns, got {df.shape[1]}")
     values = df.apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
     if len(values) == 0:
-        raise S.RecordingError(path, name, f"at least one row of {n_cols} numbers (no data)")
+        raise schema.RecordingError(path, name, f"at least one row of {n_cols} numbers (no data)")
     bad = ~np.isfinite(values)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise S.RecordingError(path, f"{name}[column {c + 1}]", f"finite numbers (NaN or text at data row {r + 1})")
+        raise schema.RecordingError(path, f"{name}[column {c + 1}]",
+                                    f"finite numbers (NaN or text at data row {r + 1})")
     return values
 
 
@@ -137,14 +139,14 @@ def _find(folder: Path, stems: tuple[str, ...]) -> Path | None:
     return None
 
 
-def read_authors_csv(folder: str | Path, robot: str, sensor_to_base: np.ndarray | None = None) -> S.Recording:
+def read_authors_csv(folder: str | Path, robot: str, sensor_to_base: np.ndarray | None = None) -> schema.Recording:
     """Read a folder in the authors' CSV layout (joints 19, jacobian 37, sensor 7 columns)."""
     folder = Path(folder)
     if not folder.is_dir():
-        raise S.RecordingError(folder, "path", "a folder holding joints*.csv (+ jacobian*, sensor*)")
+        raise schema.RecordingError(folder, "path", "a folder holding joints*.csv (+ jacobian*, sensor*)")
     jpath = _find(folder, ("joint",))
     if jpath is None:
-        raise S.RecordingError(folder, "joints", "a file joints*.csv with 19 columns")
+        raise schema.RecordingError(folder, "joints", "a file joints*.csv with 19 columns")
     joints = _read_numeric_csv(jpath, 19, "joints")
     jac = wrench = None
     p = _find(folder, ("jacobian",))
@@ -161,12 +163,12 @@ def read_authors_csv(folder: str | Path, robot: str, sensor_to_base: np.ndarray 
 
 #: the canonical columns a mapping may name: (name, unit, required)
 CANONICAL = ([("t", "s, time since any origin, strictly rising (or --rate HZ without a time column)", False)]
-             + [(f"q{j}", "m" if j == 3 else "rad", True) for j in S.JOINTS]
-             + [(f"qd{j}", "m/s" if j == 3 else "rad/s", True) for j in S.JOINTS]
-             + [(f"tau{j}", "N" if j == 3 else "N·m", True) for j in S.JOINTS]
+             + [(f"q{j}", "m" if j == 3 else "rad", True) for j in schema.JOINTS]
+             + [(f"qd{j}", "m/s" if j == 3 else "rad/s", True) for j in schema.JOINTS]
+             + [(f"tau{j}", "N" if j == 3 else "N·m", True) for j in schema.JOINTS]
              + [(c, "N (F/T sensor, sensor frame)" if c.startswith("F") else "N·m (F/T sensor)", False)
-                for c in S.WRENCH]
-             + [(c, "spatial Jacobian entry, row-major", False) for c in S.JAC])
+                for c in schema.WRENCH]
+             + [(c, "spatial Jacobian entry, row-major", False) for c in schema.JAC])
 
 
 def canonical_help() -> str:
@@ -189,14 +191,14 @@ def mapping_template() -> str:
 
 def _read_table(path: Path, header: bool, delimiter: str) -> pd.DataFrame:
     if not path.is_file():
-        raise S.RecordingError(path, "path", io.missing_file(path, "CSV file"))
+        raise schema.RecordingError(path, "path", io.missing_file(path, "CSV file"))
     if path.stat().st_size == 0:
-        raise S.RecordingError(path, "t", "a CSV with data (the file is empty)")
+        raise schema.RecordingError(path, "t", "a CSV with data (the file is empty)")
     options, first = read_options(path, header, delimiter)  # comment lines, trailing delimiters, wide lines
     try:
         df = pd.read_csv(path, header=0 if header else None, sep=delimiter, engine="c", **options)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError) as exc:
-        raise S.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:160]})") from None
+        raise schema.RecordingError(path, "path", f"a readable CSV ({' '.join(str(exc).split())[:160]})") from None
     if header:
         _check_header(path, df, delimiter, first)
     return df
@@ -208,14 +210,14 @@ def _check_header(path: Path, df: pd.DataFrame, delimiter: str, first: list[str]
     if df.shape[1] == 1:
         for sep in (";", "\t", ","):
             if sep != delimiter and sep in str(df.columns[0]):
-                raise S.RecordingError(path, "header", f"columns separated by {names.get(delimiter, delimiter)!r} "
-                                       f"(the header is one column holding {names[sep]}s: pass --delimiter "
-                                       f"{names[sep]})")
+                raise schema.RecordingError(path, "header", f"columns separated by {names.get(delimiter, delimiter)!r} "
+                                            f"(the header is one column holding {names[sep]}s: pass --delimiter "
+                                            f"{names[sep]})")
     seen: set = set()
     for name in (n.strip() for n in first):
         if name in seen:
-            raise S.RecordingError(path, name, f"each column name once in the header (the column {name!r} "
-                                   f"appears {[n.strip() for n in first].count(name)} times)")
+            raise schema.RecordingError(path, name, f"each column name once in the header (the column {name!r} "
+                                        f"appears {[n.strip() for n in first].count(name)} times)")
         seen.add(name)
 
 
@@ -229,18 +231,18 @@ def _check_mapping(path: Path, mapping: dict, df: pd.DataFrame, header: bool) ->
 
             near = difflib.get_close_matches(str(key), names, n=1)
             odd = "" if str(key).isascii() else f"; it is written {ascii(str(key))}, with letters outside ASCII"
-            raise S.RecordingError(path, f"mapping.{key}", "a canonical name (t, q1..q6, qd1..qd6, tau1..tau6, "
-                                   f"Fx..Tz, J11..J66){f'; did you mean {near[0]!r}?' if near else ''}{odd}")
+            raise schema.RecordingError(path, f"mapping.{key}", "a canonical name (t, q1..q6, qd1..qd6, tau1..tau6, "
+                                        f"Fx..Tz, J11..J66){f'; did you mean {near[0]!r}?' if near else ''}{odd}")
     if not header:
         bad = {k: v for k, v in mapping.items() if isinstance(v, bool) or not isinstance(v, int)}
         if bad:
             k = next(iter(bad))
-            raise S.RecordingError(path, f"mapping.{k}", f"a 0-based column index with --no-header "
-                                   f"(got {bad[k]!r})")
+            raise schema.RecordingError(path, f"mapping.{k}", f"a 0-based column index with --no-header "
+                                        f"(got {bad[k]!r})")
         if header is False and len(df) and df.shape[1] > 0 and \
                 not pd.to_numeric(df.iloc[0], errors="coerce").notna().all():
-            raise S.RecordingError(path, "header", "numbers in the first row with --no-header (it holds text: "
-                                   "is there a header row? drop --no-header and map by name)")
+            raise schema.RecordingError(path, "header", "numbers in the first row with --no-header (it holds text: "
+                                        "is there a header row? drop --no-header and map by name)")
     return mapping
 
 
@@ -267,25 +269,25 @@ class _Columns:
         path, df, src = self.path, self.df, self.source(name)
         if src is None:
             have = list(df.columns)[:12] if self.header else f"{df.shape[1]} columns, 0..{df.shape[1] - 1}"
-            raise S.RecordingError(path, name, f"a column for {name!r} in the mapping (have {have})")
+            raise schema.RecordingError(path, name, f"a column for {name!r} in the mapping (have {have})")
         if isinstance(src, int) and not isinstance(src, bool):
             if not 0 <= src < df.shape[1]:
-                raise S.RecordingError(path, f"mapping.{name}", f"a column index in 0..{df.shape[1] - 1} "
-                                       f"(got {src})")
+                raise schema.RecordingError(path, f"mapping.{name}", f"a column index in 0..{df.shape[1] - 1} "
+                                            f"(got {src})")
             series, label = df.iloc[:, src], f"{name} (column {src})"
         else:
             if src not in df.columns:
-                raise S.RecordingError(path, src, f"a column for {name!r} (have {list(df.columns)[:12]}…)")
+                raise schema.RecordingError(path, src, f"a column for {name!r} (have {list(df.columns)[:12]}…)")
             series, label = df[src], src
         values = pd.to_numeric(series, errors="coerce").to_numpy(dtype=float)
         if not np.isfinite(values).all():
             row = int(np.argmax(~np.isfinite(values)))
-            raise S.RecordingError(path, label, f"finite numbers (NaN or text at data row {row + 1})")
+            raise schema.RecordingError(path, label, f"finite numbers (NaN or text at data row {row + 1})")
         return values
 
 
 def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base: np.ndarray | None = None,
-                     header: bool = True, rate_hz: float | None = None, delimiter: str = ",") -> S.Recording:
+                     header: bool = True, rate_hz: float | None = None, delimiter: str = ",") -> schema.Recording:
     """Read one CSV whose columns are named by ``mapping`` (canonical name → your column).
 
     ``mapping`` must name q1..q6, qd1..qd6, tau1..tau6 and ``t`` (or give ``rate_hz`` when the file has
@@ -300,18 +302,19 @@ def read_generic_csv(path: str | Path, robot: str, mapping: dict, sensor_to_base
         t = cols.get("t")
     elif rate_hz is not None:
         if not RULES["recording.rate_hz"].holds(rate_hz):  # --rate or a lab entry's rate_hz in params.yaml
-            raise S.RecordingError(path, "rate_hz", f"{RULES['recording.rate_hz'].expected()} (got {rate_hz!r:.40})")
+            raise schema.RecordingError(path, "rate_hz",
+                                        f"{RULES['recording.rate_hz'].expected()} (got {rate_hz!r:.40})")
         t = np.arange(len(df)) / float(rate_hz)
     else:
-        raise S.RecordingError(path, "t", "a time column in the mapping, or --rate HZ for a file without one")
-    q, qd, tau = (cols.stack(g) for g in (S.Q, S.QD, S.TAU))
-    wrench = (t, cols.stack(S.WRENCH)) if cols.has(S.WRENCH) else None
-    jac = (t, cols.stack(S.JAC)) if cols.has(S.JAC) else None
+        raise schema.RecordingError(path, "t", "a time column in the mapping, or --rate HZ for a file without one")
+    q, qd, tau = (cols.stack(g) for g in (schema.Q, schema.QD, schema.TAU))
+    wrench = (t, cols.stack(schema.WRENCH)) if cols.has(schema.WRENCH) else None
+    jac = (t, cols.stack(schema.JAC)) if cols.has(schema.JAC) else None
     return assemble(t, q, qd, tau, robot, path, jacobian=jac, wrench=wrench,
                     sensor_to_base=sensor_to_base, rate_hz=rate_hz)
 
 
-def concat_episodes(recs: list[S.Recording], paths: list) -> S.Recording:
+def concat_episodes(recs: list[schema.Recording], paths: list) -> schema.Recording:
     """Several recordings of one arm → one recording whose episodes are theirs, renumbered in order.
 
     Each file keeps its episodes (a window or a split part never spans two files); time runs on,
@@ -324,13 +327,13 @@ def concat_episodes(recs: list[S.Recording], paths: list) -> S.Recording:
     for rec, path in zip(recs, paths, strict=True):
         for key, want, got in (("meta.robot", first.robot, rec.robot), ("meta.rate_hz", first.rate_hz, rec.rate_hz)):
             if want != got:
-                raise S.RecordingError(path, key, f"the same value as {paths[0]} ({want!r}); got {got!r}")
+                raise schema.RecordingError(path, key, f"the same value as {paths[0]} ({want!r}); got {got!r}")
         if set(rec.frame.columns) != set(first.frame.columns):
             extra = sorted(set(rec.frame.columns) ^ set(first.frame.columns))
-            raise S.RecordingError(path, extra[0], f"the same columns as {paths[0]} (differs in {extra[:4]})")
+            raise schema.RecordingError(path, extra[0], f"the same columns as {paths[0]} (differs in {extra[:4]})")
         s2b, s2b0 = rec.sensor_to_base, first.sensor_to_base
         if (s2b is None) != (s2b0 is None) or (s2b is not None and not np.allclose(s2b, s2b0)):
-            raise S.RecordingError(path, "meta.sensor_to_base", f"the same sensor transform as {paths[0]}")
+            raise schema.RecordingError(path, "meta.sensor_to_base", f"the same sensor transform as {paths[0]}")
         f = rec.frame[list(first.frame.columns)].copy()
         f["t"] = f["t"] - f["t"].iloc[0] + t_next
         ids = {e: ep_next + i for i, e in enumerate(pd.unique(f["episode"]))}
@@ -340,11 +343,11 @@ def concat_episodes(recs: list[S.Recording], paths: list) -> S.Recording:
         t_next = float(f["t"].iloc[-1]) + 1.0 / first.rate_hz
         frames.append(f)
     meta = dict(first.meta, origin=[o["file"] for o in origins], files=origins)
-    return S.validate(S.Recording(pd.concat(frames, ignore_index=True), meta), paths[0])
+    return schema.validate(schema.Recording(pd.concat(frames, ignore_index=True), meta), paths[0])
 
 
 def read_rosbag(path: str | Path, robot: str, topics: dict[str, str] | None = None,
-                sensor_to_base: np.ndarray | None = None) -> S.Recording:
+                sensor_to_base: np.ndarray | None = None) -> schema.Recording:
     """Read a ROS 1 or ROS 2 bag: joints (required), Jacobian and wrench (optional topics).
 
     Set a topic to ``None`` to skip it; a named topic that is not in the bag is an error.
@@ -362,21 +365,21 @@ FORMATS = ("parquet", "authors-csv", "csv", "rosbag")
 
 def read_any(path, fmt: str, robot: str | None = None, mapping: dict | None = None,
              topics: dict | None = None, sensor_to_base=None, header: bool = True, rate_hz: float | None = None,
-             delimiter: str = ",") -> S.Recording:
+             delimiter: str = ",") -> schema.Recording:
     """Dispatch on ``fmt`` (one of ``FORMATS``); a list of paths becomes the episodes of one recording."""
     if isinstance(path, (list, tuple)):
         if not path:
-            raise S.RecordingError(None, "path", "at least one recording")
+            raise schema.RecordingError(None, "path", "at least one recording")
         recs = [read_any(p, fmt, robot, mapping, topics, sensor_to_base, header, rate_hz, delimiter) for p in path]
         return concat_episodes(recs, list(path))
     if fmt == "parquet":
-        return S.read_parquet(path)
-    if robot not in S.ROBOTS:
-        raise S.RecordingError(path, "robot", f"one of {S.ROBOTS} for a {fmt} recording (got {robot!r})")
+        return schema.read_parquet(path)
+    if robot not in schema.ROBOTS:
+        raise schema.RecordingError(path, "robot", f"one of {schema.ROBOTS} for a {fmt} recording (got {robot!r})")
     if fmt == "authors-csv":
         return read_authors_csv(path, robot, sensor_to_base)
     if fmt == "csv":
         return read_generic_csv(path, robot, mapping or {}, sensor_to_base, header, rate_hz, delimiter)
     if fmt == "rosbag":
         return read_rosbag(path, robot, topics, sensor_to_base)
-    raise S.RecordingError(path, "format", f"one of {FORMATS} (got {fmt!r})")
+    raise schema.RecordingError(path, "format", f"one of {FORMATS} (got {fmt!r})")

@@ -40,7 +40,7 @@ import pandas as pd
 from forceest import io, jsonio
 from forceest.errors import RecordingError
 from forceest.io import META_KEY
-from forceest.names import ROBOTS
+from forceest.names import ROBOTS, SOURCES
 
 SCHEMA = "forceest.recording/1"
 JOINTS = tuple(range(1, 7))
@@ -57,7 +57,6 @@ GT_F = ["gt_Fx", "gt_Fy", "gt_Fz"]
 REQUIRED = ["t", "episode", *Q, *QD, *TAU]
 OPTIONAL_GROUPS = {"qsp": QSP, "tau_cmd": TAU_CMD, "wrench": WRENCH, "jacobian": JAC,
                    "gt_tau_ext": GT_TAU_EXT, "gt_tau_free": GT_TAU_FREE, "gt_force": GT_F}
-SOURCES = ("sim", "real")
 
 
 @dataclass

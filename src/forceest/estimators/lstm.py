@@ -21,7 +21,7 @@ import torch
 from torch import nn
 
 from forceest import ranges
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.data.preprocess import max_torque as torque_scale
 from forceest.data.preprocess import windows
 from forceest.data.schema import Recording
@@ -174,7 +174,7 @@ class LSTMEstimator(TorqueEstimator):
             ) -> LSTMEstimator:
         X, Y = windows(train, self.window)
         self._clear_fitted()
-        x_all = train.array(S.Q + S.QD)
+        x_all = train.array(schema.Q + schema.QD)
         mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
         self.max_torque_ = (np.asarray(self.max_torque, dtype=float)
                             if self.max_torque is not None else torque_scale(train))
@@ -318,7 +318,7 @@ class LSTMEstimator(TorqueEstimator):
     def _val_rmse(self, net: JointLSTM, j: int, val: Recording) -> float:
         net.eval()
         pred = self._predict_joint(net, val)
-        return float(np.sqrt(np.mean((pred - val.array([S.TAU[j]])[:, 0]) ** 2)))
+        return float(np.sqrt(np.mean((pred - val.array([schema.TAU[j]])[:, 0]) ** 2)))
 
     # --- prediction -----------------------------------------------------------------------
     @staticmethod
@@ -329,7 +329,7 @@ class LSTMEstimator(TorqueEstimator):
         out = np.empty(len(rec.frame))
         pos = 0
         for _, g in rec.frame.groupby("episode", sort=False):
-            x = torch.from_numpy(np.array(g[S.Q + S.QD], dtype=np.float32)).to(dev)[None]
+            x = torch.from_numpy(np.array(g[schema.Q + schema.QD], dtype=np.float32)).to(dev)[None]
             y, _ = net(x)
             out[pos:pos + len(g)] = y[0].cpu().numpy()
             pos += len(g)

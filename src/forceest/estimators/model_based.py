@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from forceest.data import schema as S
+from forceest.data import schema
 from forceest.data.schema import Recording
 from forceest.errors import ModelError
 from forceest.estimators.base import TorqueEstimator, check_float
@@ -54,11 +54,11 @@ def true_parameters(robot) -> np.ndarray:
 
 def causal_acceleration(rec: Recording, cutoff_hz: float) -> np.ndarray:
     """q̈ from q̇: a backward difference, low-passed at ``cutoff_hz`` (first order), per episode, causal."""
-    qd, rate = rec.array(S.QD), rec.rate_hz
+    qd, rate = rec.array(schema.QD), rec.rate_hz
     alpha = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz / rate)
     out = np.zeros_like(qd)
     episodes = rec.frame["episode"].to_numpy()
-    for seg in S.episode_segments(episodes):
+    for seg in schema.episode_segments(episodes):
         if len(seg) < 2:
             continue
         raw = np.diff(qd[seg], axis=0) * rate
@@ -95,7 +95,7 @@ class ModelBased(TorqueEstimator):
         ``rec``'s robot)."""
         model = self._robot(rec.robot).model
         data = model.createData()
-        q, qd, tau = rec.array(S.Q), rec.array(S.QD), rec.array(S.TAU)
+        q, qd, tau = rec.array(schema.Q), rec.array(schema.QD), rec.array(schema.TAU)
         qdd = causal_acceleration(rec, self.accel_cutoff_hz)
         reg, eye = pin.computeJointTorqueRegressor, np.eye(6)
         for a in range(0, len(q), self.BLOCK):
@@ -162,8 +162,8 @@ class ModelBased(TorqueEstimator):
     def _restore(self, cfg: dict, folder: Path) -> None:
         g = lambda key, **kw: self._get(cfg, folder, key, **kw)  # noqa: E731
         robot = g("robot", kind=str)
-        if robot not in S.ROBOTS:
-            raise ModelError(Path(folder) / "config.json", "robot", f"one of {S.ROBOTS}, got {robot!r}")
+        if robot not in schema.ROBOTS:
+            raise ModelError(Path(folder) / "config.json", "robot", f"one of {schema.ROBOTS}, got {robot!r}")
         self.robot_ = robot
         self.theta_ = g("theta", shape=(84,))
         self.identifiable_ = g("identifiable", shape=(84,))
@@ -174,7 +174,7 @@ class ModelBased(TorqueEstimator):
 def with_torque(rec: Recording, tau: np.ndarray) -> Recording:
     """A copy of ``rec`` whose effort columns are ``tau`` (n, 6)."""
     frame = rec.frame.copy()
-    frame[S.TAU] = tau
+    frame[schema.TAU] = tau
     return Recording(frame, dict(rec.meta))
 
 
@@ -196,7 +196,7 @@ class Hybrid(TorqueEstimator):
 
     @staticmethod
     def _residual(model: ModelBased, rec: Recording | None) -> Recording | None:
-        return None if rec is None else with_torque(rec, rec.array(S.TAU) - model.predict_torque(rec))
+        return None if rec is None else with_torque(rec, rec.array(schema.TAU) - model.predict_torque(rec))
 
     def fit(self, train: Recording, val: Recording | None = None) -> Hybrid:
         from forceest.estimators.lstm import LSTMEstimator

@@ -132,12 +132,12 @@ def joint_maps(rec, damping: float, cond_threshold: float) -> np.ndarray:
 
 def joints(params, root, robots: list[str]) -> pd.DataFrame:
     """``joints.csv`` (see the module docstring): re-predicts every method's τ̂ on each simulated contact set."""
-    from forceest.data import schema as S
+    from forceest.data import schema
     from forceest.estimation import load_estimators
 
     rows = []
     for robot in robots:
-        rec = S.read_parquet(root / "data" / "prepared" / robot / "contact.parquet")
+        rec = schema.read_parquet(root / "data" / "prepared" / robot / "contact.parquet")
         if not rec.has("gt_tau_ext"):
             continue
         ests = load_estimators(root / "models" / robot, robot=rec.robot, rate_hz=rec.rate_hz, methods=list(METHODS))
@@ -146,7 +146,7 @@ def joints(params, root, robots: list[str]) -> pd.DataFrame:
             rot = np.asarray(rec.sensor_to_base, dtype=float)[:3, :3]
             maps = np.einsum("nij,ik->nkj", maps, rot)  # F_sensor = F_base · R, per joint column
         for m, est in ests.items():
-            err = rec.array(S.TAU) - est.predict_torque(rec) - rec.array(S.GT_TAU_EXT)
+            err = rec.array(schema.TAU) - est.predict_torque(rec) - rec.array(schema.GT_TAU_EXT)
             parts = maps * err[:, None, :]  # (n, 3, 6): joint j's force error
             ms = np.mean(parts ** 2, axis=(0, 1))
             total = float(np.sqrt(np.mean(parts.sum(axis=2) ** 2)))
@@ -162,7 +162,7 @@ def tables(params, root) -> dict[str, pd.DataFrame]:
     from pathlib import Path
 
     from forceest import io
-    from forceest.data import schema as S
+    from forceest.data import schema
 
     root = Path(root)
     frames, rates, sources, thresholds, train_qd, contact_qd = {}, {}, {}, {}, {}, {}
@@ -174,7 +174,8 @@ def tables(params, root) -> dict[str, pd.DataFrame]:
         bias = json.loads((root / "models" / r / "manifest.json").read_text())["summary"].get("bias", {})
         if "thresholds" in bias:
             thresholds[r] = bias["thresholds"]
-            train_qd[r], contact_qd[r] = (S.read_parquet(root / "data" / "prepared" / r / f"{n}.parquet").array(S.QD)
+            prepared = root / "data" / "prepared" / r
+            train_qd[r], contact_qd[r] = (schema.read_parquet(prepared / f"{n}.parquet").array(schema.QD)
                                           for n in ("train", "contact"))
     anatomy = bands(frames, rates)
     return {"anatomy": anatomy.assign(source=[sources[r] for r in anatomy["robot"]]),
@@ -188,7 +189,7 @@ def fig_anatomy(anatomy: pd.DataFrame, split: pd.DataFrame, stem) -> list:
     import matplotlib.pyplot as plt
 
     from forceest.report.figures import METHOD_LABELS, not_made, save
-    from forceest.report.figures import source_label as words
+    from forceest.report.figures import source_words as words
 
     a = anatomy[anatomy["axis"] == "xyz"]
     if a.empty:

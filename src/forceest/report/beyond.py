@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.names import TRANSFER_METHODS, kind
+from forceest.names import SIM, TRANSFER_METHODS, kind
 
 FAMILY_STYLE = {"sma": ("C0", "o", "SMA (paper's filter)"), "ema": ("C1", "s", "exponential (EMA)"),
                 "one_euro": ("C2", "^", "one-euro"), "kalman": ("C3", "D", "Kalman (force + rate)")}
@@ -20,7 +20,7 @@ def fig_filters(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
     drawn, the paper's SMA k = 30 ringed."""
     import matplotlib.pyplot as plt
 
-    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_label
+    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_words
 
     robots = list(dict.fromkeys(df["robot"]))
     roles = ("NN", "best baseline")
@@ -53,7 +53,7 @@ def fig_filters(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
             ax.tick_params(labelsize=7)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.legend(loc="upper center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, 0.965), frameon=False)
-    fig.suptitle(f"Causal post-filters: accuracy against added latency — {source_label(source)}", fontsize=9,
+    fig.suptitle(f"Causal post-filters: accuracy against added latency — {source_words(source)}", fontsize=9,
                  y=0.995)
     return save(fig, stem, df)
 
@@ -63,7 +63,7 @@ def fig_transfer(df: pd.DataFrame, stem: Path) -> list[Path]:
     the matched estimators (fitted on that unit alone) dashed."""
     import matplotlib.pyplot as plt
 
-    from forceest.report.figures import METHOD_LABELS, save, source_label
+    from forceest.report.figures import METHOD_LABELS, save, source_words
 
     labels = dict(METHOD_LABELS, model_based="model-based", hybrid="hybrid (model + NN)")
     dirs = [("A", "B"), ("B", "A")]
@@ -98,7 +98,7 @@ def fig_transfer(df: pd.DataFrame, stem: Path) -> list[Path]:
     fig.tight_layout(rect=(0, 0, 1, 0.86))
     fig.legend(loc="upper center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, 0.93), frameon=False)
     fig.suptitle(f"Unit-to-unit transfer and fine-tuning (dashed: fitted on the unit itself) — "
-                 f"{source_label('sim')}", fontsize=9, y=0.995)
+                 f"{source_words(SIM)}", fontsize=9, y=0.995)
     return save(fig, stem, pd.DataFrame(rows))
 
 
@@ -111,7 +111,7 @@ def identified_parameters(models: Path, robots: list[str], sources: dict[str, st
     rows = []
     for robot in robots:
         cfg = json.loads((Path(models) / robot / "model_based" / "config.json").read_text())
-        sim_arm = PSM.from_name(kind(robot)) if sources.get(robot) == "sim" else None  # a unit: its kind
+        sim_arm = PSM.from_name(kind(robot)) if sources.get(robot) == SIM else None  # a unit: its kind
         truth = None if sim_arm is None else true_parameters(sim_arm)
         for i, (name, value, ident) in enumerate(zip(cfg["parameters"], cfg["theta"], cfg["identifiable"],
                                                      strict=True)):
@@ -140,7 +140,7 @@ def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
 
     On the held-out free space the error is τ̂ − the measured effort; on the contact set (sim only) it is
     τ̂ − the simulator's true free-space torque, so the contact force itself does not count as error."""
-    from forceest.data import schema as S
+    from forceest.data import schema
     from forceest.estimators.model_based import ModelBased
     from forceest.robots import spec_for
     from forceest.sim import SimOptions
@@ -150,13 +150,13 @@ def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
         est = ModelBased.load(Path(root) / "models" / robot / "model_based")
         spec = spec_for(kind(robot))  # a unit (classic_b): its kind's encoders
         count = np.asarray(spec.encoder_resolution[:3]) * SimOptions().servo_rate  # one count per servo period
-        for name, target in (("free-space test", S.TAU), ("contact", S.GT_TAU_FREE)):
+        for name, target in (("free-space test", schema.TAU), ("contact", schema.GT_TAU_FREE)):
             split = "contact" if name == "contact" else "test"
-            rec = S.read_parquet(Path(root) / "data" / "prepared" / robot / f"{split}.parquet")
+            rec = schema.read_parquet(Path(root) / "data" / "prepared" / robot / f"{split}.parquet")
             if not all(c in rec.frame.columns for c in target):
                 continue
             err = est.predict_torque(rec) - rec.array(target)
-            qd = np.abs(rec.array(S.QD))
+            qd = np.abs(rec.array(schema.QD))
             for j in range(3):
                 still = qd[:, j] < count[j]
                 at_rest, moving = (float(np.sqrt(np.mean(err[m, j] ** 2))) if m.any() else None

@@ -169,7 +169,7 @@ def fig_curve(pts: pd.DataFrame, fits: pd.DataFrame, source: str, stem: Path) ->
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter
 
-    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_label
+    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_words
 
     labels = {**METHOD_LABELS, "model_based": "model-based", "hybrid": "hybrid (model + NN)"}
     plain = FuncFormatter(lambda v, _pos: f"{v:g}")
@@ -215,7 +215,7 @@ def fig_curve(pts: pd.DataFrame, fits: pd.DataFrame, source: str, stem: Path) ->
                 ax.set_title(ROBOT_LABELS[robot], fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.91))
     fig.legend(loc="upper center", ncol=4, fontsize=8, bbox_to_anchor=(0.5, 0.945), frameon=False)
-    fig.suptitle(f"Learning curve — {source_label(source)}\ndots: replicates, ring: the main run, line: the fitted "
+    fig.suptitle(f"Learning curve — {source_words(source)}\ndots: replicates, ring: the main run, line: the fitted "
                  "law to the paper's budget, bar: its 95 % interval, star: the paper's cell (50 min, 1000 epochs)",
                  fontsize=8, y=0.995)
     return save(fig, stem, pts)

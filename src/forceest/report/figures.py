@@ -16,6 +16,7 @@ import pandas as pd  # noqa: E402
 
 from forceest import io  # noqa: E402
 from forceest.metrics import AXES  # noqa: E402
+from forceest.names import MIXED, SIM, source_label  # noqa: E402
 
 plt.rcParams.update({"svg.hashsalt": "forceest", "figure.dpi": 110, "font.size": 9,
                      "axes.grid": True, "grid.alpha": 0.3})
@@ -32,8 +33,8 @@ class _ArmLabels(dict):
 ROBOT_LABELS = _ArmLabels({"classic": "dVRK Classic", "si": "dVRK-Si"})
 
 
-def source_label(source: str | None) -> str:
-    return {"sim": "SIMULATED data (forceest PSM simulator)", "mixed": "MIXED simulated and real data"}.get(
+def source_words(source: str | None) -> str:  # a figure title's words for a source or a source_label
+    return {SIM: "SIMULATED data (forceest PSM simulator)", MIXED: "MIXED simulated and real data"}.get(
         source, "REAL recordings")
 
 
@@ -104,7 +105,7 @@ def fig_setup(robots: dict, contact_q: dict, anchors: dict, source: str, stem: P
     lim = 1.25 * max(float(np.abs(pd.DataFrame(rows)[list("xyz")]).to_numpy().max()), 0.06)
     axes[0, 0].set_xlim(-lim, lim)  # shared by every panel: the arms compare at one scale
     axes[0, 0].set_ylim(-lim, lim)
-    fig.suptitle(f"Set-up: each PSM at its contact pose — {source_label(source)}", fontsize=9)
+    fig.suptitle(f"Set-up: each PSM at its contact pose — {source_words(source)}", fontsize=9)
     fig.tight_layout()
     return save(fig, stem, pd.DataFrame(rows))
 
@@ -138,7 +139,7 @@ def fig_lstm(logs: dict, source: str, stem: Path, hp: dict | None = None) -> lis
     a1.set_xlabel("epoch")
     a1.set_ylabel("validation RMSE / its first value")
     a1.legend(fontsize=8, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle(f"The per-joint LSTM and its training — {source_label(source)}", fontsize=9)
+    fig.suptitle(f"The per-joint LSTM and its training — {source_words(source)}", fontsize=9)
     return save(fig, stem, pd.DataFrame(rows))
 
 
@@ -185,7 +186,7 @@ def fig_filter(frame: pd.DataFrame, meta: dict, stem: Path) -> list[Path]:
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 1].set_xlabel("time [s]")
     fig.suptitle(f"Causal SMA on the {ROBOT_LABELS[meta['robot']]} NN estimate "
-                 f"(+{1e3 * meta['sma_delay_s']:.1f} ms delay) — {source_label(meta.get('source'))}",
+                 f"(+{1e3 * meta['sma_delay_s']:.1f} ms delay) — {source_words(meta.get('source'))}",
                  fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     cols = ["t"] + [f"{p}_{a}" for p in ("truth", "lstm", "lstm_sma") for a in AXES]
@@ -214,8 +215,7 @@ def fig_methods(frames: dict, stem: Path) -> list[Path]:
     fig, axes = plt.subplots(5, len(robots), figsize=(3.7 * len(robots), 9.6), squeeze=False, sharex="col",
                              gridspec_kw={"height_ratios": [1.1, 1, 1, 1, 1.1]})
     data = []
-    sources = {frames[r][1].get("source") for r in robots}
-    source = "sim" if sources == {"sim"} else "real" if sources == {"real"} else "mixed"
+    source = source_label(frames[r][1].get("source") for r in robots)
     for c, robot in enumerate(robots):
         frame, meta = frames[robot]
         w = _window(frame)
@@ -251,7 +251,7 @@ def fig_methods(frames: dict, stem: Path) -> list[Path]:
     handles = axes[0, 0].get_lines()[:3] + axes[1, 0].get_lines()[:len(series)]
     fig.legend(handles, [f"sensor {a}" for a in AXES] + [h.get_label() for h in handles[3:]], loc="upper center",
                ncol=4, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.97))
-    fig.suptitle(f"Force estimates on the contact set (20 s of the most force) — {source_label(source)}", fontsize=9,
+    fig.suptitle(f"Force estimates on the contact set (20 s of the most force) — {source_words(source)}", fontsize=9,
                  y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.925))
     out = pd.concat(data, ignore_index=True)
@@ -286,7 +286,7 @@ def fig_transient(recs: dict, results: dict, stem: Path) -> list[Path]:
         rows += [{"robot": name, "trial": e, "t": round(float(tt), 9), "tau_cmd1": c, "tau1": m}
                  for e, tt, c, m in zip(f["episode"], rel, f["tau_cmd1"], f["tau1"], strict=True)]
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"Torque-step transient at home — {source_label(source)}", fontsize=9)
+    fig.suptitle(f"Torque-step transient at home — {source_words(source)}", fontsize=9)
     fig.tight_layout()  # the right panel's label clear of the left panel
     return save(fig, stem, pd.DataFrame(rows))
 
@@ -313,7 +313,7 @@ def fig_pid_position(recs: dict, results: dict, stem: Path) -> list[Path]:
     axes[1].set_xlabel("time [s]")
     axes[0].legend(fontsize=7)
     axes[1].legend(fontsize=7)
-    fig.suptitle(f"PID homing of joint 1 (command at 0.1 s) — {source_label(source)}", fontsize=9)
+    fig.suptitle(f"PID homing of joint 1 (command at 0.1 s) — {source_words(source)}", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     return save(fig, stem, pd.DataFrame(rows))
 
@@ -379,7 +379,7 @@ def fig_pid_structure(gains: pd.DataFrame, ablation: dict, stem: Path) -> list[P
     a1.set_xlabel("force-noise floor [N RMS] (95 % bootstrap interval)")
     a1.tick_params(axis="y", labelsize=9)
     fig.suptitle("The servo loop both arms share, and what drives the Si's noise — "
-                 f"{source_label('sim')}", fontsize=10)
+                 f"{source_words(SIM)}", fontsize=10)
     fig.tight_layout()
     data = pd.DataFrame([{"variant": n, "label": labels.get(n, n), "force_noise": ablation[n]["force_noise"],
                           "ci_low": ablation[n].get("ci_low"), "ci_high": ablation[n].get("ci_high")}

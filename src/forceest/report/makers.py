@@ -12,9 +12,9 @@ import pandas as pd
 
 from forceest import io
 from forceest.config import Params
-from forceest.data import schema as S
+from forceest.data import schema
+from forceest.names import SIM, raw_path, source_label
 from forceest.names import kind as arm_kind
-from forceest.names import raw_path, source_label
 
 
 def _frames(root: Path, robots: list[str], folder: str = "filtered") -> dict:
@@ -32,9 +32,9 @@ def _fig_setup(params: Params, root: Path, stem: Path) -> list[Path]:
     contact_q, anchors, sources = {}, {}, []
     for r in params.robots:
         path = raw_path(root, r, "contact")
-        meta = S.read_meta(path)
+        meta = schema.read_meta(path)
         sources.append(meta.get("source"))
-        contact_q[r] = io.read_frame(path, columns=S.Q)[0].iloc[0].to_numpy()  # only the pose
+        contact_q[r] = io.read_frame(path, columns=schema.Q)[0].iloc[0].to_numpy()  # only the pose
         if "anchor" in meta:
             anchors[r] = meta["anchor"]
     return figures.fig_setup({r: PSM.from_name(arm_kind(r)) for r in params.robots}, contact_q, anchors,
@@ -45,7 +45,7 @@ def _fig_lstm(params: Params, root: Path, stem: Path) -> list[Path]:
     from forceest.report import figures
 
     configs = {r: json.loads((root / "models" / r / "lstm" / "config.json").read_text()) for r in params.robots}
-    source = source_label(S.read_meta(raw_path(root, r, "freespace")).get("source") for r in params.robots)
+    source = source_label(schema.read_meta(raw_path(root, r, "freespace")).get("source") for r in params.robots)
     return figures.fig_lstm({r: c["logs"] for r, c in configs.items()}, source, stem, configs[params.robots[0]]["hp"])
 
 
@@ -74,7 +74,7 @@ def _fig_step(kind: str, key: str):
     def make(params: Params, root: Path, stem: Path) -> list[Path]:
         from forceest.report import figures
 
-        recs = {arm_kind(r): S.read_parquet(raw_path(root, r, kind)) for r in params.robots}  # simulated: per kind
+        recs = {arm_kind(r): schema.read_parquet(raw_path(root, r, kind)) for r in params.robots}  # simulated: per kind
         maker = figures.fig_transient if kind == "transient" else figures.fig_pid_position
         return maker(recs, _analysis(root)[key], stem)
     return make
@@ -90,7 +90,7 @@ def _fig_sensitivity(params: Params, root: Path, stem: Path) -> list[Path]:
     from forceest.report import sensitivity as sens
     from forceest.report.studies import concat_csv, per_kind
 
-    return sens.fig_sensitivity(concat_csv(root, "sensitivity", per_kind(params.robots)), "sim", stem)
+    return sens.fig_sensitivity(concat_csv(root, "sensitivity", per_kind(params.robots)), SIM, stem)
 
 
 def _fig_filters(params: Params, root: Path, stem: Path) -> list[Path]:
@@ -113,7 +113,7 @@ def _fig_curve(params: Params, root: Path, stem: Path) -> list[Path]:
 
     tab = root / "results" / "tables"
     pts = pd.read_csv(tab / "curve_points.csv", dtype={"replicate": str})
-    return curve.fig_curve(pts, pd.read_csv(tab / "curve_fit.csv"), "sim", stem)
+    return curve.fig_curve(pts, pd.read_csv(tab / "curve_fit.csv"), SIM, stem)
 
 
 def _fig_anatomy(params: Params, root: Path, stem: Path) -> list[Path]:

@@ -83,7 +83,7 @@ def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FixedLocator, NullLocator
 
-    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_label
+    from forceest.report.figures import METHOD_LABELS, ROBOT_LABELS, save, source_words
 
     ave = _ave(df)
     factors = list(dict.fromkeys(ave["factor"]))
@@ -124,6 +124,6 @@ def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
             ax.tick_params(labelsize=7)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     fig.legend(loc="upper center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, 0.975), frameon=False)
-    fig.suptitle(f"Sensitivity of Table II (Ave rows) to one factor at a time — {source_label(source)}; "
+    fig.suptitle(f"Sensitivity of Table II (Ave rows) to one factor at a time — {source_words(source)}; "
                  "dotted: the paper", fontsize=9, y=0.995)
     return save(fig, stem, ave)

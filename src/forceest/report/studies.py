@@ -10,7 +10,7 @@ import pandas as pd
 
 from forceest import io
 from forceest.config import Params
-from forceest.names import source_label, stands_for
+from forceest.names import SIM, source_label, stands_for
 
 
 def concat_csv(root: Path, folder: str, robots: list[str]) -> pd.DataFrame:
@@ -45,10 +45,10 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> No
     io.write_csv(tab / "transfer_units.csv", pd.read_csv(res / "transfer" / "units.csv"))
     io.write_csv(tab / "recorded_units.csv", pd.read_csv(res / "units" / "units.csv"))  # a lab's units, if any
     # the learning curve: its points beside the main run's cells (simulated ones only), the law, its extrapolation
-    from forceest.report import curve as lc
+    from forceest.report import curve as report_curve
 
-    for name, df in lc.tables(params, concat_csv(root, "curve", per_kind(params.robots)), ext,
-                              source_label(src.values()) == "sim").items():
+    for name, df in report_curve.tables(params, concat_csv(root, "curve", per_kind(params.robots)), ext,
+                                        source_label(src.values()) == SIM).items():
         io.write_csv(tab / f"{name}.csv", df)
     ident = beyond.identified_parameters(root / "models", params.robots, src)
     io.write_csv(tab / "identified_parameters.csv", ident)
