@@ -342,6 +342,7 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/sensitivity.py
+      - src/forceest/analysis/sensitivity_design.py
       - src/forceest/analysis/workers.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
@@ -395,6 +396,7 @@ stages:
       - notebooks/10_tradeoff.ipynb
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
+      - src/forceest/analysis/anatomy_design.py
       - src/forceest/analysis/tradeoff.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
@@ -402,9 +404,7 @@ stages:
       - src/forceest/data/__init__.py
       - src/forceest/data/schema.py
       - src/forceest/errors.py
-      - src/forceest/evaluation.py
       - src/forceest/filters.py
-      - src/forceest/forces.py
       - src/forceest/io.py
       - src/forceest/jsonio.py
       - src/forceest/metrics.py
@@ -580,6 +580,54 @@ stages:
     - results/units
     - results/notebooks/13_units.ipynb
 
+  diagnostics:
+    # where each method's error lives (the anatomy) and what the model-based baseline identified: tables the
+    # report stage copies (it computes none of them)
+    cmd: >-
+      python -m forceest.runner --stage diagnostics notebooks/16_diagnostics.ipynb results/notebooks/16_diagnostics.ipynb
+    deps:
+    - results/params.ok
+    - notebooks/16_diagnostics.ipynb
+    - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/anatomy.py
+    - src/forceest/analysis/anatomy_design.py
+    - src/forceest/analysis/identified.py
+    - src/forceest/calibration.json
+    - src/forceest/compute.py
+    - src/forceest/config.py
+    - src/forceest/data/__init__.py
+    - src/forceest/data/preprocess.py
+    - src/forceest/data/schema.py
+    - src/forceest/errors.py
+    - src/forceest/estimation.py
+    - src/forceest/estimators
+    - src/forceest/filters.py
+    - src/forceest/forces.py
+    - src/forceest/io.py
+    - src/forceest/jsonio.py
+    - src/forceest/metrics.py
+    - src/forceest/names.py
+    - src/forceest/paper.py
+    - src/forceest/pipeline.py
+    - src/forceest/ranges.py
+    - src/forceest/robots
+    - src/forceest/runner.py
+    - src/forceest/sim
+    - src/forceest/study_params.py
+    - src/forceest/world.py
+    - src/forceest/yamlio.py
+    - results/filtered
+    - models
+    - data/prepared
+    params:
+    - robots
+    - filter.k
+    - forces
+    outs:
+    - results/diagnostics
+    - results/notebooks/16_diagnostics.ipynb
+
   replicate:
     # the main run of each robot again under every seed of replicates.seeds: the claims rest on all of them
     foreach: ${robots}
@@ -648,6 +696,7 @@ stages:
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/ablation.py
       - src/forceest/analysis/factorial.py
+      - src/forceest/analysis/factorial_design.py
       - src/forceest/analysis/replicates.py
       - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
@@ -699,9 +748,10 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/ablation.py
-    - src/forceest/analysis/factorial.py
+    - src/forceest/analysis/anatomy_design.py
+    - src/forceest/analysis/factorial_design.py
     - src/forceest/analysis/replicates.py
-    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
@@ -725,8 +775,6 @@ stages:
     - src/forceest/pipeline.py
     - src/forceest/ranges.py
     - src/forceest/report/__init__.py
-    - src/forceest/report/anatomy.py
-    - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/factorial.py
@@ -752,8 +800,8 @@ stages:
     - results/replicates
     - results/factorial
     - results/calibration
+    - results/diagnostics
     - models
-    - data/prepared
     params:
     - robots
     - seed
@@ -765,9 +813,6 @@ stages:
     - model_based.hybrid_epochs
     - data.window
     - data.rate_hz
-    - forces.damping
-    - forces.cond_threshold
-    - forces.frame
     outs:
     - results/tables
     - results/paper_comparison.csv
@@ -874,8 +919,6 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/evaluation.py
-    - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/metrics.py
@@ -918,8 +961,6 @@ stages:
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/evaluation.py
-    - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/metrics.py
@@ -1086,24 +1127,16 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
-    - src/forceest/analysis/ablation.py
-    - src/forceest/analysis/factorial.py
-    - src/forceest/analysis/replicates.py
-    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/anatomy_design.py
+    - src/forceest/analysis/factorial_design.py
+    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
-    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
-    - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimation.py
-    - src/forceest/estimators
-    - src/forceest/evaluation.py
-    - src/forceest/filters.py
-    - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/metrics.py
@@ -1113,8 +1146,6 @@ stages:
     - src/forceest/pipeline.py
     - src/forceest/ranges.py
     - src/forceest/report/__init__.py
-    - src/forceest/report/anatomy.py
-    - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
     - src/forceest/report/factorial.py
@@ -1126,7 +1157,6 @@ stages:
     - src/forceest/report/studies.py
     - src/forceest/robots
     - src/forceest/runner.py
-    - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
     - src/forceest/yamlio.py
@@ -1147,24 +1177,16 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
-    - src/forceest/analysis/ablation.py
-    - src/forceest/analysis/factorial.py
-    - src/forceest/analysis/replicates.py
-    - src/forceest/analysis/sensitivity.py
+    - src/forceest/analysis/anatomy_design.py
+    - src/forceest/analysis/factorial_design.py
+    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
-    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
-    - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimation.py
-    - src/forceest/estimators
-    - src/forceest/evaluation.py
-    - src/forceest/filters.py
-    - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/metrics.py
@@ -1174,7 +1196,6 @@ stages:
     - src/forceest/pipeline.py
     - src/forceest/ranges.py
     - src/forceest/report/__init__.py
-    - src/forceest/report/anatomy.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
@@ -1187,7 +1208,6 @@ stages:
     - src/forceest/report/studies.py
     - src/forceest/robots
     - src/forceest/runner.py
-    - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
     - src/forceest/yamlio.py
@@ -1214,14 +1234,8 @@ stages:
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
-    - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimators/__init__.py
-    - src/forceest/estimators/base.py
-    - src/forceest/estimators/baselines.py
-    - src/forceest/estimators/lstm.py
-    - src/forceest/estimators/model_based.py
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/metrics.py
@@ -1236,7 +1250,6 @@ stages:
     - src/forceest/report/registry.py
     - src/forceest/robots
     - src/forceest/runner.py
-    - src/forceest/sim
     - src/forceest/study_params.py
     - src/forceest/world.py
     - src/forceest/yamlio.py
@@ -1299,18 +1312,14 @@ stages:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
     - src/forceest/data/__init__.py
-    - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
     - src/forceest/errors.py
-    - src/forceest/estimation.py
-    - src/forceest/estimators
-    - src/forceest/filters.py
-    - src/forceest/forces.py
     - src/forceest/io.py
     - src/forceest/jsonio.py
     - src/forceest/metrics.py
@@ -1359,6 +1368,8 @@ stages:
     - params/paper.yaml
     - book/_static
     - src/forceest/__init__.py
+    - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/anatomy_design.py
     - src/forceest/book/__init__.py
     - src/forceest/book/anatomy_chapter.py
     - src/forceest/book/beyond_chapter.py

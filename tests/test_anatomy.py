@@ -1,4 +1,4 @@
-"""The error's anatomy (forceest.report.anatomy): bands that add up, the SMA split, each joint's share through J⁻ᵀ."""
+"""The error's anatomy (forceest.analysis.anatomy): bands that add up, the SMA split, each joint's share through J⁻ᵀ."""
 
 from __future__ import annotations
 
@@ -6,8 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from forceest.analysis import anatomy
 from forceest.filters import sma
-from forceest.report import anatomy, readings
+from forceest.report import readings
 
 
 def test_the_bands_add_up_to_the_mean_square_and_put_each_tone_in_its_band():

@@ -36,6 +36,12 @@ def test_the_layer_contracts_hold():
     ("analysis/transient.py", "def _planted():\n    from forceest.report import claims  # noqa\n", "core, studies"),
     # an estimator drawing a plot
     ("estimators/base.py", "def _planted():\n    import matplotlib  # noqa\n", "methods: no simulator, no plots"),
+    # the report predicting again (report.anatomy loaded the estimators until the diagnostics stage took it over)
+    ("report/anatomy.py", "def _planted():\n    from forceest.estimation import load_estimators  # noqa\n",
+     "report, book: format what the stages computed"),
+    # the book reaching into the simulator through a study that runs it
+    ("book/fmt.py", "def _planted():\n    from forceest.analysis import sensitivity  # noqa\n",
+     "report, book: format what the stages computed"),
 ])
 def test_a_planted_upward_import_breaks_a_contract(tmp_path, module, planted, contract):
     shutil.copytree(SRC, tmp_path / "forceest", ignore=shutil.ignore_patterns("__pycache__"))

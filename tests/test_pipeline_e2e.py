@@ -346,6 +346,10 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert {"lstm", "hybrid", "model_based", "bias", "vector_search"} <= set(transfer["method"])
     ident = pd.read_csv(res / "tables" / "identified_parameters.csv")
     assert len(ident) == 2 * 84 and ident["true"].notna().all()
+    from forceest.pipeline import DIAGNOSTICS  # computed by the diagnostics stage, copied (not recomputed) by report
+
+    for name in DIAGNOSTICS:
+        assert (res / "tables" / f"{name}.csv").read_bytes() == (res / "diagnostics" / f"{name}.csv").read_bytes()
     sens = pd.read_csv(res / "tables" / "sensitivity.csv")
     assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min",
             "epochs_x"} == set(sens["factor"])
@@ -471,7 +475,8 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
         # and the learning curve (Table II's protocol: the Si NN and vector search after the SMA), and the
         # factorial design (each corner's RMSE after the SMA)
         assert ran == {"params", "filter@classic", "filter@si", "sensitivity@classic", "sensitivity@si", "transfer",
-                       "curve@classic", "curve@si", "factorial@classic", "factorial@si", "report", "fig3_filter",
+                       "curve@classic", "curve@si", "factorial@classic", "factorial@si", "diagnostics", "report",
+                       "fig3_filter",
                        "fig4_methods", "fig8_sensitivity", "fig10_transfer", "fig11_curve", "fig12_anatomy",
                        "book"}, ran
         assert table2.read_text() != before  # k changed the NN column

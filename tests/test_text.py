@@ -5,6 +5,7 @@ terminal no control character reaches the screen."""
 from __future__ import annotations
 
 import html
+import os
 import re
 import subprocess
 import sys
@@ -69,6 +70,8 @@ def test_visible_shows_control_characters_and_keeps_what_it_is_told_to():
     assert visible("a\u200bb\u202ec") == "a\\u200bb\\u202ec"
     assert visible("one\ntwo\x07", keep="\n") == "one\ntwo\\x07"
     assert "\n" not in visible("one\ntwo")
+    # a file name's byte that is not UTF-8 (os.fsdecode's surrogate escape) is shown as the byte it was
+    assert visible(os.fsdecode(b"out/o\xff.parquet")) == "out/o\\xff.parquet"
 
 
 def test_a_cli_error_naming_a_hostile_path_reaches_the_terminal_inert(tmp_path):

@@ -214,7 +214,7 @@ def check_outputs(outputs, inputs, folders=()) -> None:
         special = Path(opath).exists() and not (Path(opath).is_file() or Path(opath).is_dir())
         if special:  # a write renames a regular file over it: /dev/full or a FIFO was replaced by a file
             raise RecordingError(opath, "out", f"a file or folder path for {oflag} (this is a device, FIFO or socket, "
-                                 "which writing would replace with a regular file; nothing was written)")
+                                 "which writing would replace with the output; nothing was written)")
         o = where(opath, follow=False)
         for iflag, ipath, i, whole in ins:
             how = ("is" if o == i else "holds" if o in i.parents else "lies inside" if whole and i in o.parents

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 from forceest import world as _world
-from forceest.errors import OneLineParser, visible
+from forceest.errors import OneLineParser, RecordingError, visible
 from forceest.io import short
 from forceest.names import FILES, SIM, DataSource
 from forceest.ranges import MAX_INT, RULES
@@ -352,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as exc:  # read here, so that a missing dvc.yaml is not told as an output that failed
             print(visible(f"params: dvc.yaml: cannot read it for --pipeline ({exc.strerror or exc})"), file=sys.stderr)
             return 2
-    for out, text in ((args.stamp, "params.yaml: every key known, typed and in range\n"), (args.pipeline, pipeline)):
+    for flag, out, text in (("--stamp", args.stamp, "params.yaml: every key known, typed and in range\n"),
+                            ("--pipeline", args.pipeline, pipeline)):
         if out is None:
             continue
         try:
@@ -360,8 +361,11 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as exc:  # a read-only folder, a full disk: one line naming the file, no traceback
             print(visible(f"params: {exc.filename or out}: cannot write it ({exc.strerror or exc})"), file=sys.stderr)
             return 2
-        except ValueError as exc:  # io's own refusal (a device, a missing folder), which names the file
-            print(visible(f"params: {exc}"), file=sys.stderr)
+        except RecordingError as exc:  # io's own refusal (a device, a missing folder): the file and the flag
+            print(visible(f"params: {exc.where}: {flag}: {exc.expected}"), file=sys.stderr)
+            return 2
+        except ValueError as exc:  # a path no file can have (a NUL byte)
+            print(visible(f"params: {out}: {flag}: a file path ({exc})"), file=sys.stderr)
             return 2
     return 0
 

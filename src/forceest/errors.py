@@ -42,7 +42,15 @@ def visible(text: object, keep: str = "") -> str:
     s = str(text)
     if not any(_hidden(ch) and ch not in keep for ch in s):
         return s
-    return "".join(ch.encode("unicode_escape").decode("ascii") if _hidden(ch) and ch not in keep else ch for ch in s)
+    return "".join(_escape(ch) if _hidden(ch) and ch not in keep else ch for ch in s)
+
+
+def _escape(ch: str) -> str:
+    """One hidden character's escape; a byte that was not UTF-8 in a file name (Python's surrogate escape, U+DC80 ..
+    U+DCFF) as the byte itself, ``\\xff``, not ``\\udcff``."""
+    if "\udc80" <= ch <= "\udcff":
+        return f"\\x{ord(ch) - 0xDC00:02x}"
+    return ch.encode("unicode_escape").decode("ascii")
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -22,7 +22,7 @@ from forceest import io
 from forceest.data import schema
 from forceest.errors import RecordingError
 from forceest.forces import to_sensor_frame
-from forceest.metrics import force_range, rmse
+from forceest.metrics import force_range, has_sensor, rmse
 from forceest.names import AXES
 
 MODES = ("sensor", "torque", "reference", "known")
@@ -82,11 +82,6 @@ def _present(frame: pd.DataFrame) -> list[str]:
     """The methods whose forces an estimates frame holds (from its columns)."""
     return [c[:-3] for c in frame.columns if c.endswith("_Fx") and not c.startswith(("truth_", "gt_"))
             and not c.endswith("_sma_Fx")]
-
-
-def has_sensor(frame: pd.DataFrame) -> bool:
-    """Whether the estimates carry the F/T sensor's force (truth_Fx..Fz)."""
-    return all(f"truth_{a}" in frame.columns for a in AXES)
 
 
 def with_rotation(meta: dict, rec) -> dict:

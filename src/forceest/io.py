@@ -312,6 +312,15 @@ def read_frame(path, columns: list[str] | None = None) -> tuple[pd.DataFrame, di
     return table.to_pandas(), jsonio.loads(raw, path, "meta")
 
 
+def copy_file(src, dst) -> Path:
+    """``src``'s bytes at ``dst``, written atomically (a table one stage wrote that another stage's folder holds)."""
+    import shutil
+
+    with atomic(dst) as tmp:
+        shutil.copyfile(src, tmp)
+    return Path(dst)
+
+
 def write_csv(path, frame: pd.DataFrame) -> Path:
     with atomic(path) as tmp:
         frame.to_csv(tmp, index=False)

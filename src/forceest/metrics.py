@@ -53,6 +53,11 @@ def interval(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
+def has_sensor(frame) -> bool:
+    """Whether the estimates carry the F/T sensor's force (truth_Fx..Fz)."""
+    return all(f"truth_{a}" in frame.columns for a in AXES)
+
+
 def xyz(frame, prefix: str) -> np.ndarray:
     """The (n, 3) force columns ``{prefix}_F{x,y,z}`` of a forces frame [N]."""
     return frame[[f"{prefix}_{a}" for a in AXES]].to_numpy()

@@ -207,7 +207,7 @@ def _run_by_another_unit(params: Params, robot: str, study: str, out: Path) -> b
 def tradeoff_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     """Every causal filter of the study on one robot's unfiltered estimates → results/tradeoff/{robot}.csv."""
     from forceest.analysis import tradeoff
-    from forceest.evaluation import has_sensor
+    from forceest.metrics import has_sensor
 
     frames = {robot: io.read_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet")}
     frames = {r: f for r, f in frames.items() if has_sensor(f[0])}  # scored against the sensor: none, no rows
@@ -251,6 +251,28 @@ def units_stage(params: Params, root: Path = Path(".")) -> pd.DataFrame:
     return df
 
 
+def diagnostics_stage(params: Params, root: Path = Path(".")) -> dict[str, pd.DataFrame]:
+    """Where each method's error lives (the anatomy) and what the model-based baseline identified →
+    results/diagnostics/*.csv (:data:`DIAGNOSTICS`); the report stage copies them and computes none of them."""
+    from forceest.analysis import anatomy, identified
+
+    root = Path(root)
+    src = {r: io.read_meta(root / "results" / "filtered" / f"{r}.parquet").get("source") for r in params.robots}
+    ident = identified.identified_parameters(root / "models", params.robots, src)
+    out = {**anatomy.tables(params, root), "identified_parameters": ident,
+           "identified_summary": identified.parameter_summary(ident),
+           "model_based_at_rest": identified.rest_split(root, params.robots)}
+    assert tuple(out) == DIAGNOSTICS, tuple(out)
+    for name, df in out.items():
+        io.write_csv(root / "results" / "diagnostics" / f"{name}.csv", df)
+    return out
+
+
+#: the diagnostics stage's tables, in results/diagnostics and (copied by the report stage) results/tables
+DIAGNOSTICS = ("anatomy", "sma_split", "quasi_static", "joints", "identified_parameters", "identified_summary",
+               "model_based_at_rest")
+
+
 # --- report -----------------------------------------------------------------------------------
 
 def report_stage(params: Params, root: Path = Path(".")) -> dict:
@@ -263,7 +285,7 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     for robot in params.robots:
         frames[robot], metas[robot] = io.read_frame(res / "filtered" / f"{robot}.parquet")
     analysis = json.loads((res / "analysis.json").read_text())
-    from forceest.evaluation import has_sensor
+    from forceest.metrics import has_sensor
 
     # Tables I–II and claims 1–4 score against the F/T sensor: without one they are written empty (the book
     # says why) and the reference run and the known load stand in for it
@@ -292,7 +314,7 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     io.write_json(res / "metrics.json", tables.metrics(t1, t2, analysis, claim_list, seeds))
     from forceest.report.studies import write_tables
 
-    write_tables(params, root, ext, src)
+    write_tables(params, root, ext, src, DIAGNOSTICS)
     # the readings the book prints (every ratio, threshold and verdict), from the tables above as written
     from forceest.report import readings
 

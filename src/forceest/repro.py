@@ -55,7 +55,8 @@ from forceest.errors import OneLineParser
 #: CPU-seconds of a stage family (the name before ``@``) in a default run, from the runner's records at 90be53b
 #: and 3007ec8 (CHANGELOG): only an order in which to start stages; a finished run's own records replace them
 WEIGHTS = {"replicate": 500, "curve": 400, "sensitivity": 350, "transfer": 180, "train": 200, "calibration": 100,
-           "data": 80, "units": 40, "analysis": 30, "report": 30, "book": 60, "factorial": 30}
+           "data": 80, "units": 40, "analysis": 30, "report": 30, "book": 60, "factorial": 30,
+           "diagnostics": 30}  # diagnostics: the report's share it took over (its anatomy and identified tables)
 DEFAULT_WEIGHT = 10.0
 
 

@@ -41,30 +41,14 @@ import numpy as np
 import pandas as pd
 
 from forceest import io
+from forceest.analysis.factorial_design import FACTORS, GENERATOR, MEANING, design
+from forceest.analysis.factorial_design import read as read  # the cells a run wrote (re-exported)
 from forceest.config import Params
 from forceest.names import AXES, SIM, VOLATILE
 from forceest.names import kind as arm_kind
 from forceest.study_params import REPLICATE_SEED_STRIDE
 
-FACTORS = ("friction", "effort_noise", "rests", "contact_speed", "mass_scale", "epochs_x")
-LETTERS = "ABCDEF"
-MEANING = {
-    "friction": "Coulomb friction of joints 1–3, × the identified value",
-    "effort_noise": "current-sense (effort) noise, × the calibrated value",
-    "rests": "the operator's holds (free space and contact): on as configured, or off",
-    "contact_speed": "operator stroke rate in contact, × the default",
-    "mass_scale": "every link's mass and inertia, × (the gravity and inertial load)",
-    "epochs_x": "LSTM training budget, × lstm.epochs",
-}
-GENERATOR = "F = ABCDE (I = ABCDEF, resolution VI)"
 CHECKPOINTS = Path(".cache") / "factorial"  # finished corners of a run not yet written (gitignored)
-
-
-def design() -> np.ndarray:
-    """The 32 × 6 coded design (−1: the main run's level, +1: the other), corner 0 all −1: A–E a full 2^5 in
-    standard order (A the fastest), F = ABCDE."""
-    base = np.array([[-1 if (c >> j) & 1 == 0 else 1 for j in range(5)] for c in range(32)], dtype=int)
-    return np.column_stack([base, base.prod(axis=1)])
 
 
 def levels(params: Params, codes) -> dict:
@@ -274,11 +258,3 @@ def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
         with contextlib.suppress(OSError):
             empty.rmdir()
     return table
-
-
-def read(root: Path, robot: str) -> tuple[pd.DataFrame, dict]:
-    """The cells and the design's description written by :func:`write`."""
-    import json
-
-    folder = Path(root) / "results" / "factorial" / robot
-    return pd.read_csv(folder / "cells.csv"), json.loads((folder / "design.json").read_text())

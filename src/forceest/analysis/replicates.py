@@ -8,7 +8,7 @@ estimate stages, each recording written and read back as they are — and, simul
 homing step and (on the Si) the noise ablation that claims 5–7 read. Only the contact set's forces and those
 analysis numbers are kept; the models are dropped.
 
-The report filters each replicate as the filter stage does, scores it exactly as it scores the main run
+:func:`read_filtered` filters each replicate as the filter stage does; the report scores it exactly as the main run
 (:func:`forceest.report.claims.rmse_claims`, ``experiment_claims``) and reads every claim over the seeds
 (:func:`forceest.report.seeds.over_seeds`).
 """
@@ -153,3 +153,23 @@ def read(root: Path, robot: str) -> tuple[dict[int, tuple[pd.DataFrame, dict]], 
     frames = {int(s): io.read_frame(folder / f"seed{s}.parquet") for s in index["replicates"]}
     summaries = {int(s): json.loads((folder / f"seed{s}.json").read_text()) for s in index["replicates"]}
     return frames, summaries
+
+
+def read_filtered(root: Path, robots: list[str], k: int) -> tuple[dict[int, dict], dict[int, dict]]:
+    """Every replicate in ``results/replicates``: seed → {robot: its contact forces after the SMA of ``k`` samples,
+    as the filter stage's}, seed → the analysis numbers of claims 5–7 (transient and homing per kind, the Si
+    ablation), merged over the robots."""
+    from forceest.estimation import filter_frame
+
+    frames: dict[int, dict] = {}
+    analyses: dict[int, dict] = {}
+    for robot in robots:
+        fr, summaries = read(root, robot)
+        for seed, (frame, meta) in fr.items():
+            frames.setdefault(seed, {})[robot] = filter_frame(frame, meta, k)[0]
+            merged = analyses.setdefault(seed, {"transient": {}, "homing": {}})
+            part = summaries[seed]["analysis"]
+            for key in ("transient", "homing"):
+                merged[key].update(part[key])
+            merged.update({k: part[k] for k in ("ablation", "ablation_effects") if k in part})
+    return frames, analyses

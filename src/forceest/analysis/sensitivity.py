@@ -16,6 +16,7 @@ import time
 import numpy as np
 import pandas as pd
 
+from forceest.analysis.sensitivity_design import FACTORS, METHODS
 from forceest.analysis.workers import over_cores
 from forceest.config import Params
 from forceest.data import preprocess, schema
@@ -24,18 +25,6 @@ from forceest.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
 from forceest.robots import PSM
 from forceest.sim import SimConfig, SimOptions, simulate
 from forceest.sim.experiments import SensorSpec
-
-#: factor → (what it scales, the robots it applies to, its base level)
-FACTORS = {
-    "si_friction": ("Coulomb friction of the Si joints 1–3, × the identified value", ("si",), 1.0),
-    "sense_noise": ("current-sense noise, × the inferred value", ("classic", "si"), 1.0),
-    "contact_speed": ("operator stroke rate in contact, × the default (0.25 ≈ quasi-static)", ("classic", "si"), 1.0),
-    "ft_calibration_deg": ("error of the sensor-to-base calibration [deg]", ("classic", "si"), 0.25),
-    "freespace_min": ("free-space training data [min], same number of gradient steps (at least one epoch)",
-                      ("classic", "si"), None),
-    "epochs_x": ("LSTM training budget, × the sweep's epochs", ("classic", "si"), 1.0),
-}
-METHODS = (*PAPER_METHODS, "oracle")
 
 
 def _robot(name: str, friction: float = 1.0, noise: float = 1.0, world=None) -> PSM:

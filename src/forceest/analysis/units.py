@@ -24,8 +24,8 @@ import pandas as pd
 from forceest.config import Params
 from forceest.data import schema
 from forceest.estimation import estimate_forces, load_estimators
-from forceest.evaluation import STAND_INS, has_sensor, stand_in_columns, stand_in_rows
-from forceest.metrics import rmse
+from forceest.evaluation import STAND_INS, stand_in_columns, stand_in_rows
+from forceest.metrics import has_sensor, rmse
 from forceest.names import AXES, kind
 
 COLUMNS = ["kind", "train_unit", "test_unit", "scenario", "method", "measure", "against", "value",

@@ -1,5 +1,5 @@
 """The book's reading of the error's anatomy (``anatomy.csv``, ``sma_split.csv``, ``quasi_static.csv`` of
-:mod:`forceest.report.anatomy`, and its readings): every number from those tables. A mixin of
+:mod:`forceest.analysis.anatomy`, and its readings): every number from those tables. A mixin of
 :class:`forceest.book.Context`."""
 
 from __future__ import annotations

@@ -6,6 +6,8 @@ from __future__ import annotations
 from forceest.book.fmt import _md, arm_label, filter_words, label, ratio
 
 _REPORT = ("report", "notebooks/07_report")
+#: the tables the diagnostics stage computes (the report stage copies them into tables/, which the book carries)
+_DIAGNOSTICS = ("diagnostics", "notebooks/16_diagnostics")
 
 
 def _ratios(tuned, method: str) -> str:
@@ -34,7 +36,8 @@ class BeyondChapter:
                                  "Per-joint parameters of the model-based baseline: the simulator's true value and "
                                  "the one identified from free space (rotor inertia [kg·m²; kg], Coulomb [N·m; N], "
                                  "viscous [N·m·s/rad; N·s/m], constant offset [N·m; N]; joint 3 is the insertion)",
-                                 *_REPORT, ["tables/identified_parameters.csv", "tables/identified_summary.csv"], ".4g")
+                                 *_DIAGNOSTICS, ["tables/identified_parameters.csv", "tables/identified_summary.csv"],
+                                 ".4g")
 
     def identified_summary_md(self) -> str:
         return _md(self._tab("identified_summary").rename(columns={
@@ -46,7 +49,7 @@ class BeyondChapter:
                                  "Torque RMSE of the model-based baseline on joints 1–3 [N·m; joint 3 N], the samples "
                                  "where that joint is at rest (|q̇| below one encoder count per servo period: "
                                  "0.01 rad/s; 0.001 m/s for the insertion) against those where it moves, and the "
-                                 "share at rest", *_REPORT, ["tables/model_based_at_rest.csv"], ".3g")
+                                 "share at rest", *_DIAGNOSTICS, ["tables/model_based_at_rest.csv"], ".3g")
 
     def at_rest_text(self) -> str:
         """The at-rest split, joint by joint: how often at rest, how much larger the error is there (the

@@ -25,7 +25,7 @@ import pandas as pd
 from scipy import stats
 
 from forceest import paper
-from forceest.analysis.factorial import FACTORS
+from forceest.analysis.factorial_design import FACTORS
 from forceest.names import AXES, BASELINES
 from forceest.paper import protocol_column
 from forceest.report.claims import holds
@@ -241,7 +241,7 @@ def tables(robots: list[str], root) -> dict[str, pd.DataFrame]:
     """The report's factorial tables (empty, with their columns, when the design was not run)."""
     from pathlib import Path
 
-    from forceest.analysis.factorial import read
+    from forceest.analysis.factorial_design import read
 
     root = Path(root)
     cells = {r: read(root, r)[0] for r in robots}

@@ -50,7 +50,7 @@ def _fig_lstm(params: Params, root: Path, stem: Path) -> list[Path]:
 
 
 def _fig_filter(params: Params, root: Path, stem: Path) -> list[Path]:
-    from forceest.evaluation import has_sensor
+    from forceest.metrics import has_sensor
     from forceest.report import figures
 
     main = "si" if "si" in params.robots else params.robots[0]
@@ -61,7 +61,7 @@ def _fig_filter(params: Params, root: Path, stem: Path) -> list[Path]:
 
 
 def _fig_methods(params: Params, root: Path, stem: Path) -> list[Path]:
-    from forceest.evaluation import has_sensor
+    from forceest.metrics import has_sensor
     from forceest.report import figures
 
     frames = _frames(root, params.robots)

@@ -318,7 +318,8 @@ def curve_extrapolation(fits: pd.DataFrame) -> pd.DataFrame:
 def anatomy(df: pd.DataFrame) -> pd.DataFrame:
     """Per robot and method of ``anatomy`` (x, y, z together): the part holding most of the error's mean square
     (``anatomy_dominant``); per robot, the baseline with the smallest error (``anatomy_best_baseline``)."""
-    parts = ("offset", "slow", "stroke", "fast")  # report.anatomy.PARTS: not imported, it loads the estimators
+    from forceest.analysis.anatomy_design import PARTS as parts  # the bands the diagnostics stage split into
+
     rows = []
     df = df[df["axis"] == "xyz"]
     for r in df.itertuples():

@@ -45,27 +45,6 @@ from forceest.report.claims import (
 from forceest.report.tables import within_band
 
 
-def read_replicates(root: Path, robots: list[str], k: int) -> tuple[dict[int, dict], dict[int, dict]]:
-    """Every replicate in ``results/replicates``: seed → {robot: its contact forces after the SMA of ``k`` samples,
-    as the filter stage's}, seed → the analysis numbers of claims 5–7 (transient and homing per kind, the Si
-    ablation), merged over the robots."""
-    from forceest.analysis.replicates import read
-    from forceest.estimation import filter_frame
-
-    frames: dict[int, dict] = {}
-    analyses: dict[int, dict] = {}
-    for robot in robots:
-        fr, summaries = read(root, robot)
-        for seed, (frame, meta) in fr.items():
-            frames.setdefault(seed, {})[robot] = filter_frame(frame, meta, k)[0]
-            merged = analyses.setdefault(seed, {"transient": {}, "homing": {}})
-            part = summaries[seed]["analysis"]
-            for key in ("transient", "homing"):
-                merged[key].update(part[key])
-            merged.update({k: part[k] for k in ("ablation", "ablation_effects") if k in part})
-    return frames, analyses
-
-
 def seed_claims(frames: dict[int, dict], analyses: dict[int, dict], scored: bool) -> dict[int, list[Claim]]:
     """The claims of every replicate (claims 1–4 only when ``scored``: an F/T sensor)."""
     return {s: (rmse_claims(frames[s], s) if scored else []) + experiment_claims(analyses[s]) for s in sorted(frames)}
@@ -155,7 +134,9 @@ def write_claims(params, root: Path, scored: dict, analysis: dict) -> list[Claim
     from forceest import io
 
     root = Path(root)
-    frames, analyses = read_replicates(root, params.robots, params.filter.k)
+    from forceest.analysis.replicates import read_filtered
+
+    frames, analyses = read_filtered(root, params.robots, params.filter.k)
     main = rmse_claims(scored, params.seed) + experiment_claims(analysis)
     out = over_seeds(main, seed_claims(frames, analyses, bool(scored)), params.seed)
     io.write_csv(root / "results" / "claims.csv", claims_frame(out))

@@ -24,7 +24,7 @@ def _ave(df: pd.DataFrame) -> pd.DataFrame:
 
 def _base_rows(ave: pd.DataFrame, robot: str) -> pd.Series | None:
     """The robot's base-level row (the level shared by every factor: take the first factor's base)."""
-    from forceest.analysis.sensitivity import FACTORS
+    from forceest.analysis.sensitivity_design import FACTORS
 
     for factor, (_, robots, base) in FACTORS.items():
         if robot in robots and base is not None:

@@ -24,9 +24,9 @@ def per_kind(robots: list[str]) -> list[str]:
     return list(dict.fromkeys(stands_for(robots, r) for r in reversed(robots)))[::-1]
 
 
-def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> None:
+def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict, diagnostics: tuple[str, ...]) -> None:
     """The report's tables of the studies: the sensitivity sweep, the filter study, unit-to-unit transfer, the
-    learning curve, the model-based baseline's parameters and the calibration stage's tables."""
+    learning curve, the diagnostics stage's tables (``diagnostics``: their names) and the calibration stage's."""
     res, tab = root / "results", root / "results" / "tables"
     # the sensitivity sweep: one table and its computed reading (Fig. 8 is its own stage)
     from forceest.report import sensitivity as sens
@@ -36,7 +36,7 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> No
                                                   "contact_speed_rad_s", "meaning"]])
     io.write_csv(tab / "sensitivity_reading.csv", sens.reading(sweep))
     # beyond the paper: the filter study, unit-to-unit transfer, the model-based baseline's parameters
-    from forceest.report import beyond, readings
+    from forceest.report import readings
 
     filters = pd.concat([pd.read_csv(res / "tradeoff" / f"{r}.csv") for r in params.robots], ignore_index=True)
     io.write_csv(tab / "filters.csv", filters)
@@ -50,14 +50,8 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict) -> No
     for name, df in report_curve.tables(params, concat_csv(root, "curve", per_kind(params.robots)), ext,
                                         source_label(src.values()) == SIM).items():
         io.write_csv(tab / f"{name}.csv", df)
-    ident = beyond.identified_parameters(root / "models", params.robots, src)
-    io.write_csv(tab / "identified_parameters.csv", ident)
-    io.write_csv(tab / "identified_summary.csv", beyond.parameter_summary(ident))
-    io.write_csv(tab / "model_based_at_rest.csv", beyond.rest_split(root, params.robots))
-    from forceest.report import anatomy  # where each method's error lives, and what the SMA does to it
-
-    for name, df in anatomy.tables(params, root).items():
-        io.write_csv(tab / f"{name}.csv", df)
+    for name in diagnostics:  # the diagnostics stage's: the error's anatomy, the identified parameters
+        io.copy_file(res / "diagnostics" / f"{name}.csv", tab / f"{name}.csv")
     from forceest.report import factorial  # the factorial design's cells, effects, claims and conclusion
 
     for name, df in factorial.tables(params.robots, root).items():
