@@ -556,6 +556,14 @@ def _case_window(w):
     return _train(w, "--params", _params(w, data__window=0))
 
 
+def _case_window_leaves_a_split_empty(w):  # 3 windows fit 2,400 rows, but a tenth of them holds none
+    return _train(w, "--params", _params(w, data__window=400))
+
+
+def _case_window_leaves_one_test_row(w):
+    return _train(w, "--params", _params(w, data__window=600))
+
+
 def _case_damping(w):
     return _est(w, "model_si", "si_ct.parquet", "--params", _params(w, forces__damping=-1.0))
 
@@ -840,7 +848,10 @@ CASES = [
     ("vs_k-above-table", _case_vs_k_table, "baselines.vs_k: expected at most the table size"),
     ("threads-0", _case_threads, "lstm.threads: expected an integer in 1 .. 512, got 0"),
     ("lr-negative", _case_lr, "lstm.lr: expected a number in (0, 1)"),
-    ("window-0", _case_window, "data.window: expected an integer in 1 .. 2,147,483,647 (samples)"),
+    ("window-0", _case_window, "data.window: expected an integer in 1 .. 100,000 (samples)"),
+    ("window-leaves-a-split-empty", _case_window_leaves_a_split_empty, "field 'data.window': a window that leaves "
+                                                                       "the validation split at least one window"),
+    ("window-leaves-one-test-row", _case_window_leaves_one_test_row, "field 'data.window': a window that leaves the"),
     ("damping-negative", _case_damping, "forces.damping"),
     ("params-unknown-key", _case_unknown_key, "lstm.hiden: unknown key (did you mean 'hidden'?)"),
     ("params-invalid-yaml", _case_params_yaml, "bad.yaml: not valid YAML"),

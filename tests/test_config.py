@@ -244,7 +244,7 @@ def test_config_check_that_cannot_write_its_stamp_says_so_in_one_line(tmp_path, 
     os.mkfifo(tmp_path / "pipe")
     assert config.main(["check", "params.yaml", "--stamp", str(tmp_path / "pipe")]) == 2
     err = capsys.readouterr().err
-    assert "pipe: field 'out': a file path (this is a device, FIFO or socket" in err and len(err.splitlines()) == 1
+    assert "pipe: --stamp: a file path (this is a device, FIFO or socket" in err and len(err.splitlines()) == 1
     assert (tmp_path / "pipe").is_fifo()
 
     def full(path, text):
@@ -266,3 +266,21 @@ def test_config_checks_bad_arguments_are_one_inert_line(capsys):
             config.main(argv)
         err = capsys.readouterr().err
         assert exc.value.code == 2 and len(err.splitlines()) == 1 and words in err and "\x1b" not in err, err
+
+
+def test_config_check_refuses_to_write_over_its_own_inputs(tmp_path, capsys, monkeypatch):
+    """``--stamp params.yaml`` replaced the params file with the stamp's one line (and ``--pipeline dvc.yaml`` the
+    pipeline): an output that is an input is refused before anything is written."""
+    from forceest import config
+
+    params = tmp_path / "p.yaml"
+    params.write_text("seed: 3\n")
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    monkeypatch.chdir(tmp_path)
+    for flag, target, what in (("--stamp", params, "the params file it checks"),
+                               ("--pipeline", tmp_path / "dvc.yaml", "dvc.yaml"),
+                               ("--stamp", Path("dvc.yaml"), "dvc.yaml")):
+        assert config.main(["check", str(params), flag, str(target)]) == 2
+        err = capsys.readouterr().err
+        assert f"{flag}: a file apart from the inputs (this is {what}" in err and len(err.splitlines()) == 1
+    assert params.read_text() == "seed: 3\n" and (tmp_path / "dvc.yaml").read_text() == "stages: {}\n"

@@ -32,7 +32,7 @@ FIT = textwrap.dedent("""
     params = params_from_dict({"data": {"window": 100}, "model_based": {"hybrid_epochs": 1},
                                "lstm": {"hidden": 16, "head": 8, "epochs": 2, "threads": threads}})
     for robot in ("classic", "si"):
-        parts = P.split(read_parquet(src / f"{robot}.parquet"), params.data.split_fractions, 100)
+        parts = preprocess.split(read_parquet(src / f"{robot}.parquet"), params.data.split_fractions, 100)
         fit_estimators(params, parts.train, parts.val, out / robot, parts.test, progress=False)
 """)
 

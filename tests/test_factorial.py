@@ -274,7 +274,7 @@ def test_a_study_worker_with_an_lstm_pool_of_its_own_exits(tmp_path):
 
 
 def _counting_corner(calls: list, stop_at: int | None = None):
-    """A stand-in for :func:`F.run_corner` (no simulation) that records its calls and fails at call ``stop_at``."""
+    """A stand-in for :func:`factorial.run_corner` (no simulation) that records its calls and fails at ``stop_at``."""
     def fake(params, robot, corner, replicate, timings=None):
         calls.append((replicate, corner))
         if len(calls) == stop_at:

@@ -395,6 +395,23 @@ def test_an_ivf_index_whose_lists_claim_more_than_the_file_holds_is_refused_befo
         with pytest.raises(ModelError, match="a flat or IVF-flat FAISS index whose header matches its size") as err:
             store._check_size(path, "vector_search/index.faiss")
         assert said in str(err.value) or "claim" in str(err.value)
+    sizes_at = layout + 12  # the sizes' vector: its length, then nlist sizes (full) or (cell, size) pairs (sparse)
+    count = int.from_bytes(raw[layout + 4:sizes_at], "little")
+    sizes = np.frombuffer(raw[sizes_at:sizes_at + 8 * count], dtype="<u8")
+    first = int(sizes[0] if cells == 8 else sizes[1])  # the first list's vectors: their codes (48 bytes), their ids
+    ids_at = sizes_at + 8 * count + 48 * first
+    for value in (2**40, -7):  # an id past the table (an IndexError in the search), a negative one (a wrong row)
+        bad = bytearray(raw)
+        bad[ids_at:ids_at + 8] = value.to_bytes(8, "little", signed=True)
+        path.write_bytes(bytes(bad))
+        with pytest.raises(ModelError, match=f"ids must be the table's rows 0 .. {n - 1}, each once"):
+            store._check_size(path, "vector_search/index.faiss")
+    if cells == 64:  # the sparse layout naming one cell twice, its sizes still adding up
+        bad = bytearray(raw)
+        bad[sizes_at + 16:sizes_at + 24] = raw[sizes_at:sizes_at + 8]
+        path.write_bytes(bytes(bad))
+        with pytest.raises(ModelError, match="name cells out of order, twice"):
+            store._check_size(path, "vector_search/index.faiss")
     for cut in (layout + 2, 10):  # truncated in its lists, in its header
         path.write_bytes(raw[:cut])
         with pytest.raises(ModelError, match="claims|ends inside its header" if cut > 10 else "ends inside"):

@@ -170,7 +170,7 @@ def test_a_size_the_curve_stage_cannot_split_is_refused_by_the_checker():
         if ok:
             validate(p, "p.yaml")
         else:
-            with pytest.raises(ConfigError, match="curve.minutes: expected a non-empty list of sizes"):
+            with pytest.raises(ConfigError, match="curve.minutes / data.window: expected sizes each large enough"):
                 validate(p, "p.yaml")
     for source, episode_s in (("files", 60.0), ("sim", 60.0), ("files", 7.3), ("sim", 7.3)):
         p.data.source, p.sim.episode_s = source, episode_s  # the curve simulates its free space for a lab's run too
@@ -228,3 +228,15 @@ def test_a_float_in_exponent_form_is_a_number(tmp_path):
     (tmp_path / "p.yaml").write_text("lstm: {lr: 1e-3}\nforces: {damping: -0}\nvariant: 1e3x\n")
     p = load_params(tmp_path / "p.yaml")
     assert p.lstm.lr == 0.001 and p.variant == "1e3x"
+
+
+@pytest.mark.parametrize("window", [2000, 5000, 7000])
+def test_a_window_too_long_for_a_study_names_data_window(window):
+    """A long ``data.window`` (within its own range) that a study's sizes cannot hold is refused naming the window
+    beside the study's key, not only a key the user never wrote (the catalogue's B27d/e: ``transfer.freespace_s``,
+    ``curve.minutes``)."""
+    from forceest.config import params_from_dict
+
+    with pytest.raises(ConfigError, match=r"^[^:]*: [a-z_.]+ / data\.window: expected") as err:
+        params_from_dict({"data": {"window": window}})
+    assert f"data.window = {window:,} samples" in str(err.value)

@@ -169,6 +169,9 @@ def cmd_train(args) -> int:
                              f"{3 * params.data.window} samples at {params.data.rate_hz:g} Hz to split train/val/test "
                              f"(got {len(rec.frame)}); record longer or lower data.window in --params")
     parts = preprocess.split(rec, params.data.split_fractions, params.data.window)
+    from forceest.data.plausible import check_splits
+
+    check_splits(parts, params.data.window, ", ".join(map(str, args.freespace)))
     summary = fit_estimators(params, parts.train, parts.val, out, parts.test, progress=not args.quiet,
                              replace=bool(args.force))
     summary.pop("fit_seconds")

@@ -302,12 +302,18 @@ def field_docs(cls) -> list[tuple[str, str, str]]:
     import inspect
 
     src = inspect.getsource(cls).splitlines()
-    docs = {}
+    docs, above = {}, []
     for line in src:
         s = line.strip()
-        if "#:" in s and ":" in s.split("#:")[0]:
+        if s.startswith("#:"):  # a doc above its field, over one or more lines
+            above.append(s[2:].strip())
+        elif "#:" in s and ":" in s.split("#:")[0]:
             name = s.split(":")[0].strip()
-            docs[name] = s.split("#:", 1)[1].strip()
+            docs[name] = " ".join([*above, s.split("#:", 1)[1].strip()])
+            above = []
+        elif above and ":" in s:
+            docs[s.split(":")[0].strip()] = " ".join(above)
+            above = []
     return [(f.name, repr(f.default) if f.default is not dataclasses.MISSING else "…",
              docs.get(f.name, "")) for f in dataclasses.fields(cls)]
 
@@ -345,6 +351,13 @@ def main(argv: list[str] | None = None) -> int:
         print(visible(f"params: {args.path}: {compute.BF16_REFUSED}"), file=sys.stderr)
         return 2
 
+    inputs = {Path(args.path).resolve(): "the params file it checks", Path("dvc.yaml").resolve(): "dvc.yaml"}
+    for flag, out in (("--stamp", args.stamp), ("--pipeline", args.pipeline)):
+        if out is not None and Path(out).resolve() in inputs:  # the stamp once replaced params.yaml itself
+            print(visible(f"params: {out}: {flag}: a file apart from the inputs (this is "
+                          f"{inputs[Path(out).resolve()]}, which writing would replace; nothing was written)"),
+                  file=sys.stderr)
+            return 2
     pipeline = None
     if args.pipeline is not None:
         try:

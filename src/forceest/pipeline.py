@@ -94,6 +94,9 @@ def prepare_robot(params: Params, robot: str, root: Path = Path(".")) -> dict:
         if ref is not None:
             written["reference"] = preprocess.resample(ref, params.data.rate_hz)
     parts = preprocess.split(fs, params.data.split_fractions, params.data.window)
+    from forceest.data.plausible import check_splits
+
+    check_splits(parts, params.data.window, raw_path(root, robot, "freespace"))
     summary = {}
     for name, rec in (("train", parts.train), ("val", parts.val), ("test", parts.test), *written.items()):
         schema.write_parquet(rec, out_dir / f"{name}.parquet")

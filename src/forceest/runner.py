@@ -128,8 +128,10 @@ def clean(nb: dict, output: str, stage: str, parameters: dict) -> dict:
                 if mime in data:
                     value = "".join(data[mime]) if isinstance(data[mime], list) else data[mime]
                     data[mime] = _scrub(value, replacements)
+    injected = any("injected-parameters" in c.get("metadata", {}).get("tags", []) for c in nb["cells"])
     note = (f"*Stage `{stage}`: `{pm.get('input_path', '')}` as executed by `dvc repro` through papermill; "
-            "its values are in the cell after the defaults (tagged `injected-parameters`).*")
+            + ("its values are in the cell after the defaults (tagged `injected-parameters`).*" if injected else
+               "its command passes no values: the defaults below, and the params file they name, are what ran.*"))
     for cell in nb["cells"]:  # the notebook's own title, made unique per stage (one page per robot)
         src = "".join(cell["source"]) if isinstance(cell["source"], list) else cell["source"]
         if cell["cell_type"] == "markdown" and src.startswith("# "):

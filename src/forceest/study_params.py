@@ -177,9 +177,12 @@ def validate_studies(p, bad) -> None:
         bad("transfer.finetune_s / data.window", f"fine-tuning durations of at least one LSTM window (data.window = "
             f"{p.data.window:,} samples at data.rate_hz = {p.data.rate_hz:g} Hz is {window_s:g} s; the shortest "
             f"duration is {min(tp.finetune_s):g} s): a longer duration or a shorter window", tp.finetune_s)
-    if tp.freespace_s < 3 * window_s or tp.freespace_s > 1e5:
-        bad("transfer.freespace_s", f"at least 3 LSTM windows ({3 * window_s:g} s) to split into train / val / test, "
-            "and below 1e5 s", tp.freespace_s)
+    if tp.freespace_s > 1e5:
+        bad("transfer.freespace_s", "a duration below 1e5 s", tp.freespace_s)
+    if tp.freespace_s < 3 * window_s:
+        bad("transfer.freespace_s / data.window", f"a transfer free space of at least 3 LSTM windows to split into "
+            f"train / val / test (data.window = {p.data.window:,} samples at data.rate_hz = {p.data.rate_hz:g} Hz is "
+            f"{window_s:g} s, so {3 * window_s:g} s): a longer duration or a shorter window", tp.freespace_s)
 
 
 def curve_size_splits(p, minutes: float) -> bool:
@@ -206,10 +209,13 @@ def validate_curve(p, bad) -> None:
     """curve.*"""
     cp, lp = p.curve, p.lstm
     window_s = p.data.window / p.data.rate_hz
-    if not positive_levels(cp.minutes, 1e4) or not all(map(lambda m: curve_size_splits(p, m), cp.minutes)):
-        bad("curve.minutes", f"a non-empty list of sizes below 1e4 min, each large enough that its validation and "
-            f"test fractions ({p.data.val_frac:g}, {p.data.test_frac:g}) hold whole LSTM windows ({window_s:g} s) "
-            "once the cuts snap to them", cp.minutes)
+    if not positive_levels(cp.minutes, 1e4):
+        bad("curve.minutes", "a non-empty list of sizes in (0, 1e4) min", cp.minutes)
+    if not all(map(lambda m: curve_size_splits(p, m), cp.minutes)):
+        bad("curve.minutes / data.window", f"sizes each large enough that its validation and test fractions "
+            f"({p.data.val_frac:g}, {p.data.test_frac:g}) hold whole LSTM windows once the cuts snap to them "
+            f"(data.window = {p.data.window:,} samples is {window_s:g} s): larger sizes or a shorter window",
+            cp.minutes)
     if not 1 <= cp.replicates <= 100:
         bad("curve.replicates", "a count in [1, 100]", cp.replicates)
     if (not cp.epochs or not all(isinstance(e, int) and not isinstance(e, bool) and e >= 1 for e in cp.epochs)

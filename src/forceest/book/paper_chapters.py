@@ -9,26 +9,17 @@ import pandas as pd
 
 from forceest import paper
 from forceest.book.fmt import _md, _short, label, num, words
-from forceest.config import (
-    BaselineParams,
-    CurveParams,
-    DataParams,
-    FilterParams,
-    ForceParams,
-    LSTMParams,
-    ModelBasedParams,
-    SensitivityParams,
-    SimParams,
-    TradeoffParams,
-    TransferParams,
-    field_docs,
-)
+from forceest.config import Params, field_docs
 
-#: the parameter sections of ``params.yaml``, in the order the methods chapter lists them
-PARAM_SECTIONS = (("sim", SimParams), ("data", DataParams), ("lstm", LSTMParams), ("baselines", BaselineParams),
-                  ("forces", ForceParams), ("filter", FilterParams), ("sensitivity", SensitivityParams),
-                  ("model_based", ModelBasedParams), ("tradeoff", TradeoffParams), ("transfer", TransferParams),
-                  ("curve", CurveParams))
+
+def param_sections() -> list[tuple[str, type]]:
+    """The sections of ``params.yaml`` in the order :class:`~forceest.config.Params` declares them ("": its
+    top-level keys; ``world``: the world chapter's own table)."""
+    import typing
+
+    hints = typing.get_type_hints(Params)
+    return [("", Params)] + [(f.name, hints[f.name]) for f in dataclasses.fields(Params)
+                             if dataclasses.is_dataclass(hints[f.name]) and f.name != "world"]
 
 
 #: the robot parameters printed as their own tables (one row per joint or body), not as one cell
@@ -383,9 +374,14 @@ class PaperChapters:
     def config_docs(self) -> str:
         from forceest.ranges import RULES
 
-        rows = [{"key": f"{prefix}.{key}", "value": _short(getattr(getattr(self.params, prefix), key)), "meaning": doc,
-                 "allowed": RULES[f"{prefix}.{key}"].expected() if f"{prefix}.{key}" in RULES else ""}
-                for prefix, cls in PARAM_SECTIONS for key, _default, doc in field_docs(cls)]
+        def value(prefix: str, key: str):
+            return getattr(getattr(self.params, prefix) if prefix else self.params, key)
+
+        rows = [{"key": name, "value": _short(value(prefix, key)), "meaning": doc,
+                 "allowed": RULES[name].expected() if name in RULES else ""}
+                for prefix, cls in param_sections() for key, _default, doc in field_docs(cls)
+                for name in [f"{prefix}.{key}".lstrip(".")]
+                if not dataclasses.is_dataclass(value(prefix, key))]  # a section: its own rows
         return _md(pd.DataFrame(rows))
 
     @staticmethod

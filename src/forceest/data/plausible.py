@@ -202,3 +202,15 @@ def _effort_scale(rec: schema.Recording, path, moves: np.ndarray) -> list[str]:
         return [f"{path}: field {schema.TAU[0]!r}: efforts a moving PSM exerts (RMS {shown} N·m | N, below "
                 f"{EFFORT_FLOOR:g} × the {robot}'s Coulomb friction in each joint: in mN·m, or scaled?)"]
     return []
+
+
+def check_splits(parts, window: int, where) -> None:
+    """Train, validation and test each hold at least one LSTM window: a window of most of the recording left the
+    validation split empty (the LSTMs saved untrained, "best validation RMSE: inf") or the test split one row (the
+    held-out table from one sample), both without a word."""
+    for name, rec in (("training", parts.train), ("validation", parts.val), ("test", parts.test)):
+        if len(rec.frame) < window:
+            raise RecordingError(where, "data.window", f"a window that leaves the {name} split at least one window "
+                                 f"(data.window = {window:,} samples; the {name} split has {len(rec.frame):,} of the "
+                                 f"recording's {sum(len(p.frame) for p in (parts.train, parts.val, parts.test)):,}): "
+                                 "record longer or lower data.window")

@@ -235,11 +235,33 @@ def _faiss_layout(path: Path, size: int) -> str | None:
             layout, (n,) = f.read(4), take("Q")
             if layout not in (b"full", b"sprs") or n > size // 8:
                 return f"{want} (inverted lists of an unknown layout {layout!r} or {n} sizes)"
-            sizes = take(f"{n}Q") if layout == b"full" else take(f"{n}Q")[1::2]  # sparse: (list, size) pairs
+            sizes = take(f"{n}Q")
+            if layout == b"sprs":  # (list, size) pairs of the lists that hold vectors, in the lists' order
+                cells, sizes = sizes[::2], sizes[1::2]
+                if list(cells) != sorted(set(cells)) or (cells and cells[-1] >= nlist) or 0 in sizes:
+                    return f"{want} (its sparse inverted lists name cells out of order, twice or past {nlist})"
         except EOFError:
             return f"{want} (the file ends inside its header)"
         listed, rest = sum(sizes), size - f.tell()
         if listed != ntotal or listed * (4 * d + 8) != rest:
             return (f"{want} (its inverted lists claim {listed:,} vectors of {4 * d + 8} bytes, the header {ntotal:,}; "
                     f"{rest:,} bytes follow)")
+        return _ivf_ids(f, sizes, 4 * d, ntotal, want)
+
+
+def _ivf_ids(f, sizes, code_size: int, ntotal: int, want: str) -> str | None:
+    """The ids of an IVF index's lists (each list: its codes, then its ids) must be the table's rows 0 .. ntotal − 1,
+    each once: an id past the table was an IndexError deep in the search, a negative one a silently wrong row."""
+    import numpy as np
+
+    ids = []
+    for n in sizes:
+        if n:
+            f.seek(n * code_size, 1)
+            ids.append(np.frombuffer(f.read(8 * n), dtype="<i8"))
+    ids = np.sort(np.concatenate(ids)) if ids else np.zeros(0, dtype="<i8")
+    if not np.array_equal(ids, np.arange(ntotal)):
+        bad = ids[ids != np.arange(len(ids))][:1]
+        return (f"{want} (its lists' ids must be the table's rows 0 .. {ntotal - 1}, each once; "
+                f"{int(bad[0]) if len(bad) else 'one'} is not)")
     return None
