@@ -198,7 +198,19 @@ def bench_vector_search(quick: bool) -> list[tuple]:
     exact = flat.search(queries, 1)[1][:, 0]
     recall = float((ivf.search(queries, 1)[1][:, 0] == exact).mean())
     agree = float((numpy_brute() == exact).mean())
-    return [(f"vector search, NumPy brute force ({n // 1000}k × 12, {m // 1000}k queries, 1 thread)",
+    import tempfile
+    from pathlib import Path
+
+    from forceest.estimators import store
+
+    with tempfile.TemporaryDirectory() as d:  # a model folder's IVF index: its layout checked before FAISS reads it
+        path = Path(d) / "index.faiss"
+        faiss.write_index(ivf, str(path))
+        t_read, _ = _median_time(lambda: faiss.read_index(str(path)), reps)
+        t_check, _ = _median_time(lambda: store._check_size(path, "vector_search/index.faiss"), reps)
+    checked = [(f"IVF index's layout check (sizes, cells, every id) before loading, {n // 1000}k vectors",
+                f"{1e3 * t_check:.0f} ms", f"{t_check / t_read:.2f}× FAISS reading it ({1e3 * t_read:.0f} ms)")]
+    return checked + [(f"vector search, NumPy brute force ({n // 1000}k × 12, {m // 1000}k queries, 1 thread)",
              f"{m / t_np:,.0f} queries/s", "baseline"),
             ("vector search, FAISS IndexFlatL2 (exact)", f"{m / t_flat:,.0f} queries/s",
              f"{t_np / t_flat:.1f}× NumPy; same neighbour {100 * agree:.2f} %"),
