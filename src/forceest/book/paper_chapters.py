@@ -10,6 +10,7 @@ import pandas as pd
 from forceest import paper
 from forceest.book.fmt import _md, _short, label, num, words
 from forceest.config import Params, field_docs
+from forceest.text import md_text
 
 
 def param_sections() -> list[tuple[str, type]]:
@@ -377,7 +378,7 @@ class PaperChapters:
         def value(prefix: str, key: str):
             return getattr(getattr(self.params, prefix) if prefix else self.params, key)
 
-        rows = [{"key": name, "value": _short(value(prefix, key)), "meaning": doc,
+        rows = [{"key": name, "value": _short(value(prefix, key), md_text), "meaning": doc,  # variant, files: inert
                  "allowed": RULES[name].expected() if name in RULES else ""}
                 for prefix, cls in param_sections() for key, _default, doc in field_docs(cls)
                 for name in [f"{prefix}.{key}".lstrip(".")]
