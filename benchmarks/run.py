@@ -17,6 +17,9 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
    CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout), with
    the whole ``make repro``'s wall time and cores busy (``results/timings/run.json``, from ``forceest.repro``) and
    a lower bound of its stages' wall on 2, 4 and 8 cores;
+11. what a pool of worker processes costs before its first result (``--only workers``, benchmarks/workers.py):
+   spawned against forked from the pinned forkserver, and a study's unit with its fit in a pool of its own against
+   in its own process;
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without,
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked, and a
    recording's plausibility checks against the schema's own.
@@ -39,6 +42,7 @@ import numpy as np  # noqa: E402
 from fixed import bench_fixed_cost, bench_run  # noqa: E402
 from stages import bench_stages  # noqa: E402
 from startup import bench_startup  # noqa: E402
+from workers import bench_workers  # noqa: E402
 
 
 def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
@@ -424,15 +428,15 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
     ap.add_argument("--only", default=None,
-                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup", "fixed",
-                             "run"])
+                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup",
+                             "workers", "fixed", "run"])
     ap.add_argument("--root", default=None, help="the checkout whose finished run `fixed` and `run` read (default: "
                     "this one)")
     args = ap.parse_args()
     root = {} if args.root is None else {"root": args.root}
     parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
              "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity,
-             "stages": bench_stages, "startup": bench_startup,
+             "stages": bench_stages, "startup": bench_startup, "workers": bench_workers,
              "fixed": lambda q: bench_fixed_cost(q, **root), "run": lambda q: bench_run(q, **root)}
     rows = []
     for key, fn in parts.items():

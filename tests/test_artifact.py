@@ -111,6 +111,33 @@ def test_the_kernel_started_ahead_runs_the_notebook_counts_its_cpu_and_never_out
             os.kill(pid, 0)
 
 
+def test_a_stage_record_counts_its_worker_processes_cpu(tmp_path, monkeypatch):
+    """Workers forked from the stage's forkserver are the server's children, and Jupyter ends a kernel without
+    Python's exit handlers: the runner's last cell closes them and waits (forceest.compute.release), so the two
+    workers' 2 × 1.5 CPU-s are in the record (before, about 1.5 CPU-s of the kernel alone were), and no server
+    outlives the stage."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "burner.py").write_text("import time\n\ndef burn(s):\n    t = time.process_time() + s\n"
+                                        "    while time.process_time() < t:\n        pass\n    return s\n")
+    code = (f"import sys\nsys.path.insert(0, {str(tmp_path)!r})\nfrom burner import burn\n"
+            "from forceest.compute import process_map\nprint(process_map(burn, [1.5, 1.5], workers=2))")
+    runner.run(_write_nb(tmp_path / "in.ipynb", code), tmp_path / "out.ipynb", {"x": 1}, "demo", timings=tmp_path / "t")
+    assert json.loads((tmp_path / "t" / "out.json").read_text())["cpu_seconds"] >= 3.0
+
+
+def test_the_workers_of_a_study_are_forked_pinned_and_train_in_their_own_process():
+    """process_map's workers start from the pinned forkserver: one thread and the kernel caps before torch loaded,
+    so a unit's LSTM fit on one core runs in the unit's process (no pool of its own) on the workers' code path."""
+    import os
+
+    from forceest import compute
+
+    keys = sorted(compute.pinned_env())
+    assert compute.process_map(os.getenv, keys, workers=2) == [compute.pinned_env()[k] for k in keys]
+    assert compute.process_map(compute.in_pinned_process, [1, 2], ["fp32", "fp32"], workers=2) == [True, False]
+    assert compute.process_map(compute.in_pinned_process, [1, 1], ["fp32", "bf16"], workers=2) == [True, False]
+
+
 def test_a_kernel_that_dies_mid_cell_fails_the_stage_at_once(tmp_path):
     """An out-of-memory kill or a segfault of the kernel: the stage fails within seconds (papermill's
     DeadKernelError), not a wait for a reply that never comes (the kernel started ahead once left it waiting)."""

@@ -1,5 +1,6 @@
 """Same params and seed → the same bytes: a model trained twice in separate processes, once with both cores
-busy, once with another thread count and another CPU code path as far as it can be emulated here (the ATen,
+busy, once with another thread count (OpenMP's default on a three-core machine: OpenBLAS's least squares followed it
+until forceest pinned it to one thread) and another CPU code path as far as it can be emulated here (the ATen,
 oneDNN and MKL instruction caps of an AVX2-only machine), holds identical files; FAISS's thread count does not
 move a vector-search neighbour."""
 
@@ -34,6 +35,7 @@ FIT = textwrap.dedent("""
     for robot in ("classic", "si"):
         parts = preprocess.split(read_parquet(src / f"{robot}.parquet"), params.data.split_fractions, 100)
         fit_estimators(params, parts.train, parts.val, out / robot, parts.test, progress=False)
+    (out / "pools.txt").write_text(str(len(sys.modules["forceest.estimators.lstm"]._POOLS)))
 """)
 
 
@@ -73,7 +75,7 @@ def test_training_gives_the_same_bytes_idle_loaded_and_on_another_code_path(reco
             p.kill()
     other = _fit(recordings, tmp_path / "other",
                  env={"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41",
-                      "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OMP_NUM_THREADS": "2"})
+                      "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OMP_NUM_THREADS": "3"})
     for name, run in (("with both cores busy", loaded), ("on another code path", other)):
         differ = sorted(k for k in idle if run.get(k) != idle[k])
         assert set(run) == set(idle) and differ == [], f"{name}: {differ}"
@@ -81,6 +83,11 @@ def test_training_gives_the_same_bytes_idle_loaded_and_on_another_code_path(reco
     one = _fit(recordings, tmp_path / "one", threads=1)
     weights = [k for k in idle if k.endswith((".pt", ".npy", ".faiss"))]
     assert len(weights) > 20 and [k for k in weights if one[k] != idle[k]] == []
+    # a process started pinned (a study's unit, forked from the pinned server) trains its joints itself, not in a
+    # worker of its own, and gets the workers' weights
+    here = _fit(recordings, tmp_path / "here", threads=1, env=compute.pinned_env())
+    assert (one["pools.txt"], here["pools.txt"]) == (b"1", b"0")
+    assert [k for k in weights if here[k] != idle[k]] == []
 
 
 def test_vector_search_neighbours_do_not_depend_on_faiss_threads(recordings):

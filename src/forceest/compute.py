@@ -22,6 +22,7 @@ loaded numpy first (a notebook opened by hand that imports pandas first) keeps n
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 #: the variables a process reads at start (torch, MKL, oneDNN read them once, when loaded): the kernels …
@@ -31,6 +32,11 @@ THREAD_PINS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 #: numpy's dispatch targets above X86_V3 (AVX-512) off, OpenBLAS's Haswell (AVX2) kernels, FAISS's AVX2 level
 LIBRARY_PINS = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell",
                 "FAISS_SIMD_LEVEL": "AVX2"}
+#: OpenBLAS's threads (numpy's and scipy's): one, on every CPU. By default it starts one per core (or
+#: ``OMP_NUM_THREADS``), and its least squares split their sums by the thread count: the model-based baseline's
+#: identified parameters (``numpy.linalg.lstsq``) were other bytes with one thread than with two (measured on the
+#: same machine), so a machine with other cores than the one that wrote ``dvc.lock`` would not have reproduced it
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1"}
 #: a variable of the user's that rules a pin out
 CONFLICTS = {"NPY_DISABLE_CPU_FEATURES": "NPY_ENABLE_CPU_FEATURES"}
 #: what oneDNN's bf16 LSTM needs of a CPU
@@ -58,9 +64,11 @@ def has_avx512_core() -> bool:
 
 
 def pin_libraries() -> None:
-    """Set ``LIBRARY_PINS`` where they are unset, on a CPU with AVX2 (``import forceest`` calls this). A library
-    reads its variable once, when it loads: a process that loaded numpy before forceest keeps numpy's own choice,
-    but every process it starts gets the pins."""
+    """Set ``LIBRARY_PINS`` where they are unset, on a CPU with AVX2, and ``BLAS_THREADS`` on any (``import
+    forceest`` calls this). A library reads its variable once, when it loads: a process that loaded numpy before
+    forceest keeps numpy's own choice, but every process it starts gets the pins."""
+    for key, value in BLAS_THREADS.items():
+        os.environ.setdefault(key, value)
     if has_avx2():
         for key, value in LIBRARY_PINS.items():
             if not os.environ.get(CONFLICTS.get(key, "")):  # numpy refuses both of its variables at once
@@ -116,20 +124,88 @@ def _exit_with(parent) -> None:
     os._exit(1)
 
 
+#: what a worker needs loaded, imported once by the process every worker is forked from (see :func:`executor`)
+PRELOAD = ("forceest.estimators.lstm", "forceest.sim", "pandas")
+#: whether this process's torch, if any, loads pinned (:func:`pinned_env`): a worker forked from the pinned
+#: server, or a process started in that environment; there an LSTM fit on one core needs no worker of its own
+PINNED = "torch" not in sys.modules and all(os.environ.get(k) == v for k, v in pinned_env().items())
+
+
+def executor(workers: int, env: dict[str, str] | None = None):
+    """A ProcessPoolExecutor of ``workers`` processes in the pinned environment (:func:`pinned_env`) forked from
+    this process's forkserver, which starts once, in that environment, and imports :data:`PRELOAD` once: a worker
+    costs a fork, not a new interpreter's imports (~4 s of torch, scipy.signal and the package each before). For
+    another ``env`` (bf16's), spawned workers started in it, as before."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    if env is not None and env != pinned_env():
+        return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=pin_process,
+                                   initargs=(env,))
+    return ProcessPoolExecutor(workers, mp_context=_forkserver(), initializer=pin_process, initargs=({},))
+
+
+def _forkserver():
+    """multiprocessing's forkserver context, its server started here in the pinned environment (the variables set
+    for its start only) and stopped, and waited for, at this process's exit (its workers' CPU time is then this
+    process's children's, as a spawned worker's was)."""
+    import multiprocessing
+    import multiprocessing.forkserver as fs
+    import multiprocessing.util
+
+    ctx = multiprocessing.get_context("forkserver")
+    if fs._forkserver._forkserver_pid is None:  # noqa: SLF001 - the stdlib's server: started once per process
+        ctx.set_forkserver_preload(list(PRELOAD))
+        saved = {k: os.environ.get(k) for k in pinned_env()}
+        os.environ.update(pinned_env())
+        try:
+            fs.ensure_running()
+        finally:
+            for k, v in saved.items():
+                os.environ.pop(k) if v is None else os.environ.__setitem__(k, v)
+        multiprocessing.util.Finalize(None, release, exitpriority=50)  # after the pools' own finalizers
+    return ctx
+
+
+#: what closes this process's kept worker pools (the LSTM's), run by :func:`release`
+_CLOSERS: list = []
+
+
+def on_release(close) -> None:
+    """Have :func:`release` call ``close`` (once) before it stops the forkserver."""
+    if close not in _CLOSERS:
+        _CLOSERS.append(close)
+
+
+def release() -> None:
+    """Close the kept pools and stop the forkserver, waiting for each, so that every worker's CPU time is this
+    process's children's. At a script's exit by itself; a stage's kernel, which Jupyter ends without Python's exit
+    handlers, calls it in the runner's last cell (:func:`forceest.runner.modules_cell`)."""
+    import multiprocessing.forkserver as fs
+
+    while _CLOSERS:
+        _CLOSERS.pop()()
+    if fs._forkserver._forkserver_pid is not None:  # noqa: SLF001 - the stdlib's server, stopped as its tests do
+        fs._forkserver._stop()  # noqa: SLF001
+
+
+def in_pinned_process(workers: int, precision: str = "fp32") -> bool:
+    """Whether a CPU fit or prediction on one worker runs in this process: one already pinned (a study's unit,
+    forked from the pinned server) runs the same code on the same single pinned thread a worker would."""
+    return workers == 1 and precision == "fp32" and PINNED
+
+
 def process_map(fn, *iterables, workers: int | None = None) -> list:
-    """``list(map(fn, *iterables))`` over up to ``workers`` spawned processes (default: one per CPU), results in
-    order; in this process when one job or one CPU leaves nothing to share. For the simulator's and the
-    calibration's numpy work, which seeds its own random numbers per job: the same numbers in any process, the
-    stage's second core busy instead of idle. ``fn`` must be a module-level function (a worker imports it)."""
+    """``list(map(fn, *iterables))`` over up to ``workers`` worker processes (default: one per CPU; forked, in the
+    pinned environment: :func:`executor`), results in order; in this process when one job or one CPU leaves
+    nothing to share. For the simulator's and the calibration's numpy work, which seeds its own random numbers per
+    job: the same numbers in any process, the stage's second core busy instead of idle. ``fn`` must be a
+    module-level function (a worker imports it)."""
     jobs = list(zip(*iterables, strict=True))
     n = min(len(jobs), workers or os.cpu_count() or 1)
     if n <= 1:
         return [fn(*job) for job in jobs]
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=pin_process,
-                             initargs=({},)) as pool:
+    with executor(n) as pool:
         return list(pool.map(fn, *zip(*jobs, strict=True)))
 
 

@@ -87,10 +87,13 @@ def _drop_volatile(outputs: list) -> list:
 
 
 def modules_cell(path: Path) -> dict:
-    """A last cell that writes the sorted forceest modules loaded by the stage to ``path`` (then dropped)."""
+    """A last cell that writes the sorted forceest modules loaded by the stage to ``path`` and closes the stage's
+    worker processes, waiting for them (:func:`forceest.compute.release`: Jupyter ends a kernel without Python's
+    exit handlers, and a worker's CPU time counts in the stage's record only once it is waited for); then dropped."""
     code = ("import json as _json, sys as _sys\n"
             f"open({str(path)!r}, 'w').write(_json.dumps(sorted(m for m in _sys.modules "
-            "if m == 'forceest' or m.startswith('forceest.'))))")
+            "if m == 'forceest' or m.startswith('forceest.'))))\n"
+            "if 'forceest.compute' in _sys.modules:\n    _sys.modules['forceest.compute'].release()")
     return {"cell_type": "code", "metadata": {"tags": [MODULES_TAG]}, "id": MODULES_TAG, "execution_count": None,
             "outputs": [], "source": code}
 

@@ -21,6 +21,7 @@ import torch
 from torch import nn
 
 from forceest import ranges
+from forceest.compute import in_pinned_process, on_release
 from forceest.data import schema
 from forceest.data.preprocess import max_torque as torque_scale
 from forceest.data.preprocess import windows
@@ -70,20 +71,19 @@ _POOLS: dict[tuple[int, str], object] = {}
 
 
 def _pool(workers: int, precision: str = "fp32"):
-    """A pool of ``workers`` spawned processes (kept for the next fit), each started in the pinned environment:
-    one thread, and for fp32 the AVX2 kernels (oneDNN has no bf16 LSTM below AVX-512: bf16 keeps this CPU's)."""
+    """A pool of ``workers`` processes (kept for the next fit) in the pinned environment: one thread, and for fp32
+    the AVX2 kernels, forked from the pinned server (:func:`forceest.compute.executor`); bf16's spawned in this
+    CPU's own kernels (oneDNN has no bf16 LSTM below AVX-512)."""
     import multiprocessing.util
-    from concurrent.futures import ProcessPoolExecutor
 
-    from forceest.compute import bf16_env, pin_process, pinned_env
+    from forceest.compute import bf16_env, executor, pinned_env
 
     key = (workers, precision)
     if not _POOLS:  # closed before multiprocessing joins its children at exit (and before the pools' queues close):
         multiprocessing.util.Finalize(None, _close_pools, exitpriority=100)  # else a worker's idle pool hangs it
-    if key not in _POOLS:  # the initializer pins a worker before it imports torch (to unpickle a job)
-        env = pinned_env() if precision == "fp32" else bf16_env()
-        _POOLS[key] = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                          initializer=pin_process, initargs=(env,))
+    on_release(_close_pools)
+    if key not in _POOLS:
+        _POOLS[key] = executor(workers, pinned_env() if precision == "fp32" else bf16_env())
     return _POOLS[key]
 
 
@@ -244,7 +244,7 @@ class LSTMEstimator(TorqueEstimator):
         whatever the load, the thread count or the processor (see the module's note). With ``budgets``, each
         joint's best state at each budget goes to ``snapshots_`` (:meth:`fit_budgets`)."""
         jobs = [(j, X, Y[:, :, j], val, mean, std, None if inits is None else inits[j], budgets) for j in range(6)]
-        if device(self.device).type == "cuda":
+        if device(self.device).type == "cuda" or in_pinned_process(min(self.threads, 6), self.precision):
             out = [self._fit_joint(*job) for job in jobs]
         else:
             worker = copy.copy(self)
@@ -340,7 +340,7 @@ class LSTMEstimator(TorqueEstimator):
         like the training (the same bytes whatever the load, the thread count or the caller's environment),
         in float32 whatever the training's precision (no autocast here: a bf16 model predicts on any CPU)."""
         self.check_fitted()
-        if device(self.device).type == "cuda":
+        if device(self.device).type == "cuda" or in_pinned_process(min(self.threads, 6), "fp32"):
             return np.column_stack([self._predict_joint(net, rec) for net in self.nets_])
         pool = _pool(min(self.threads, 6))
         return np.column_stack(list(pool.map(_predict_joint, self.nets_, [rec] * 6)))
