@@ -147,11 +147,15 @@ def test_a_forceest_process_runs_numpy_openblas_and_faiss_on_their_avx2_kernels(
 
 
 def test_the_library_pins_are_set_where_unset_and_only_on_an_avx2_cpu(monkeypatch):
-    for key in (*compute.LIBRARY_PINS, "NPY_ENABLE_CPU_FEATURES"):
+    for key in (*compute.LIBRARY_PINS, *compute.BLAS_THREADS, "NPY_ENABLE_CPU_FEATURES"):
         monkeypatch.delenv(key, raising=False)
     monkeypatch.setattr(compute, "has_avx2", lambda: False)
     compute.pin_libraries()
-    assert not set(compute.LIBRARY_PINS) & set(os.environ)  # another CPU keeps its own kernels
+    assert not set(compute.LIBRARY_PINS) & set(os.environ)  # another CPU keeps its own kernels …
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1"  # … but not its own thread count
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "4")
+    compute.pin_libraries()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "4"
     monkeypatch.setattr(compute, "has_avx2", lambda: True)
     monkeypatch.setenv("OPENBLAS_CORETYPE", "SkylakeX")  # the user's own setting wins
     compute.pin_libraries()

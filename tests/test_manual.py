@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from forceest import cli, manual
+from forceest.config import load_params
 
 REPO = Path(__file__).resolve().parents[1]
 COMMANDS = ["simulate", "ingest", "train", "estimate", "evaluate"]
@@ -37,3 +38,24 @@ def test_every_help_ends_with_the_book_page_that_explains_it(command, capsys):
     out = capsys.readouterr().out
     last = " ".join(out.strip().splitlines()[-2:])
     assert cli.MANUAL + (f"#forceest-{command}" if command else "") in last.replace("\n", " "), last
+
+
+def test_a_variant_copied_over_params_yaml_is_not_shown_as_the_default(tmp_path):
+    """The way to run a variant is to copy it over params.yaml: the sizes table's row for params.yaml then names
+    the variant it holds (a smoke build's page said "default" beside the smoke sizes)."""
+    import shutil
+
+    from forceest.book.manual_chapters import VARIANTS, ManualChapters
+
+    (tmp_path / "book").mkdir()
+    (tmp_path / "params").mkdir()
+    shutil.copy(REPO / VARIANTS, tmp_path / VARIANTS)
+    for f in ("params/smoke.yaml", "params/seeds.yaml", "params/curve.yaml", "params/factorial.yaml",
+              "params/paper.yaml", "params/lab.yaml"):
+        shutil.copy(REPO / f, tmp_path / f)
+    chapters = type("Chapters", (ManualChapters,), {"root": tmp_path})()
+    for source, label in (("params.yaml", "default"), ("params/smoke.yaml", "default's file, now smoke")):
+        shutil.copy(REPO / source, tmp_path / "params.yaml")
+        rows = chapters.variant_sizes().set_index("params")
+        assert rows.loc["`params.yaml`", "variant"] == label
+        assert rows.loc["`params.yaml`", "epochs"] == load_params(REPO / source).lstm.epochs

@@ -95,6 +95,11 @@ class BeyondChapter:
                          f"{self.readings.value('hybrid_over_model_based', robot=robot):.2f})")
         return "; ".join(parts) + "."
 
+    def hybrid_ratios(self) -> dict[str, float]:
+        """Per arm label, the ``hybrid_over_model_based`` reading (hybrid RMSE / the model's it corrects)."""
+        return {arm_label(r): self.readings.value("hybrid_over_model_based", robot=r) for r in self.params.robots
+                if self.readings.has("hybrid_over_model_based", robot=r)}
+
     # --- the post-filter's trade-off ----------------------------------------------------------------
     def filters_md(self) -> str:
         df = self._tab("filters_reading").assign(dominant=lambda d: d["dominant"].map(filter_words))

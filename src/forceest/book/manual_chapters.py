@@ -10,6 +10,7 @@ import pandas as pd
 from forceest import yamlio
 from forceest.book.fmt import _md
 from forceest.config import load_params
+from forceest.text import md_text
 
 VARIANTS = Path("book") / "variants.yaml"  #: the measured cost of each variant (machine, day, how)
 
@@ -29,7 +30,9 @@ class ManualChapters:
         rows = []
         for name, v in self.variants_record()["variants"].items():
             p = load_params(self.root / v["file"])
-            rows.append({"variant": name, "params": f"`{v['file']}`", "robots": ", ".join(p.robots),
+            # a variant copied over params.yaml (the way to run one) is that variant's row, not the default's
+            shown = name if p.variant == name else f"{name}'s file, now {md_text(p.variant)}"
+            rows.append({"variant": shown, "params": f"`{v['file']}`", "robots": ", ".join(p.robots),
                          "free space [min]": p.sim.freespace_s / 60, "contact [min]": p.sim.contact_s / 60,
                          "epochs": p.lstm.epochs, "run seeds": 1 + p.replicates.count,
                          "curve up to [min]": max(p.curve.minutes),

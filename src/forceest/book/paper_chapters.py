@@ -379,7 +379,8 @@ class PaperChapters:
             return getattr(getattr(self.params, prefix) if prefix else self.params, key)
 
         rows = [{"key": name, "value": _short(value(prefix, key), md_text), "meaning": doc,  # variant, files: inert
-                 "allowed": RULES[name].expected() if name in RULES else ""}
+                 "allowed": RULES[name].expected() if name in RULES else
+                 "true or false" if isinstance(value(prefix, key), bool) else ""}
                 for prefix, cls in param_sections() for key, _default, doc in field_docs(cls)
                 for name in [f"{prefix}.{key}".lstrip(".")]
                 if not dataclasses.is_dataclass(value(prefix, key))]  # a section: its own rows
