@@ -95,3 +95,27 @@ def test_the_committed_record_matches_this_checkout():
         p = load_params(REPO / "params" / f"{variant}.yaml")
         assert calibrate.verify(dataclasses.replace(p, variant="default"), record) == [], variant
     assert json.loads(world.CALIBRATION_FILE.read_text())["after"] == record["after"]
+
+
+@pytest.mark.parametrize("kind", ["log", "signed"])
+def test_the_targets_table_shows_the_statistic_the_reached_test_compares(kind):
+    """The re-measured targets' table shows, for a positive target, the seeds' geometric mean (the reached-test
+    compares the logs' mean with ×/÷ 1.2), so that "ours" inside the band and "reached" agree: the seeds 7.953
+    and 10.896 against 11.2 are the smoke run's table2_bias_si_Fy (plain mean 9.42, inside ×/÷ 1.2; geometric mean
+    9.31, outside, as the test found)."""
+    import numpy as np
+
+    from forceest import paper
+    from forceest.calibrate import seeds_summary
+
+    vals, target = np.array([7.953, 10.896]), 11.2
+    ours, low, high = seeds_summary(vals, kind)
+    assert low < ours < high
+    if kind == "signed":
+        assert ours == pytest.approx(vals.mean())
+        return
+    assert ours == pytest.approx(np.sqrt(vals.prod())) and low > 0
+    tol = np.log1p(paper.REACH)  # calibration.residuals' band for a positive target
+    reached = abs(np.log(vals).mean() - np.log(target)) <= tol
+    assert not reached and reached == (abs(np.log(ours / target)) <= tol)
+    assert abs(np.log(vals.mean() / target)) <= tol  # the plain mean would have read as inside

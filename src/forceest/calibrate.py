@@ -178,9 +178,8 @@ def verify(params: Params, record: dict | None) -> list[str]:
 
 
 def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
-    """Every calibration target re-measured on fresh seeds: mean, 95 % t-interval over seeds, reached."""
-    from scipy import stats
-
+    """Every calibration target re-measured on fresh seeds: ours and its 95 % t-interval over the seeds
+    (:func:`seeds_summary`), reached."""
     from forceest import paper
     from forceest.compute import process_map
 
@@ -192,13 +191,26 @@ def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
     rows = []
     for name, r in res.items():
         t = paper.calibration_target(name)
-        vals = np.array([m[name] for m in measured])
-        half = float(stats.t.ppf(0.975, len(vals) - 1) * vals.std(ddof=1) / np.sqrt(len(vals))) if len(vals) > 1 \
-            else float("nan")
-        rows.append({"target": name, "group": t.group, "paper": t.value, "ours": r["ours"],
-                     "ci_low": r["ours"] - half, "ci_high": r["ours"] + half, "kind": t.kind,
-                     "tolerance": r["tolerance"], "reached": r["reached"], "source": t.source})
+        ours, low, high = seeds_summary(np.array([m[name] for m in measured], dtype=float), t.kind)
+        rows.append({"target": name, "group": t.group, "paper": t.value, "ours": ours, "ci_low": low,
+                     "ci_high": high, "kind": t.kind, "tolerance": r["tolerance"], "reached": r["reached"],
+                     "source": t.source})
     return pd.DataFrame(rows)
+
+
+def seeds_summary(vals: np.ndarray, kind: str) -> tuple[float, float, float]:
+    """(ours, 95 % t interval) over the seeds, on the scale the reached-test compares: for a positive ("log")
+    target the geometric mean and an interval of the logs (``calibration.residuals`` tests the logs' mean against
+    ×/÷ 1.2; the table showed the plain mean, which for table2_bias_si_Fy, 9.425 against the paper's 11.2, read as
+    within ×/÷ 1.2 beside "not reached"), for a signed one the mean and its interval."""
+    from scipy import stats
+
+    x = np.log(np.maximum(vals, 1e-12)) if kind == "log" else vals
+    half = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+    mid = float(x.mean())
+    if kind == "log":
+        return float(np.exp(mid)), float(np.exp(mid - half)), float(np.exp(mid + half))
+    return mid, mid - half, mid + half
 
 
 def parameter_table(record: dict) -> pd.DataFrame:
