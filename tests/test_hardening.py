@@ -296,7 +296,8 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_a_killed_train_leaves_no_worker_behind(tmp_path):
     """issue 40, family 6: after a SIGKILL of `train`, its LSTM pool's workers (and multiprocessing's resource
-    tracker) were alive 60 s later in 8 of 10 kills; each worker now exits when its parent's sentinel closes."""
+    tracker) were alive 60 s later in 8 of 10 kills; each worker now exits when its parent's sentinel closes. The
+    workers are forked by `train`'s forkserver (its children, `train`'s grandchildren): the server goes too."""
     import time
 
     from forceest.cli import main
@@ -309,10 +310,10 @@ def test_a_killed_train_leaves_no_worker_behind(tmp_path):
                              "--out", str(tmp_path / "m"), "--params", str(tmp_path / "p.yaml"), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline, kids = time.monotonic() + 120, {}
-    while time.monotonic() < deadline and sum(1 for p in kids.values() if p == proc.pid) < 3:
+    while time.monotonic() < deadline and sum(1 for p in kids.values() if p != proc.pid) < 2:
         time.sleep(0.5)
-        kids = _children(proc.pid)  # two workers and the resource tracker
-    assert proc.poll() is None and len(kids) >= 3, kids
+        kids = _children(proc.pid)  # the forkserver, the resource tracker and the server's two workers
+    assert proc.poll() is None and len(kids) >= 4, kids
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     deadline = time.monotonic() + 30
