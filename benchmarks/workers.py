@@ -20,7 +20,9 @@ import json
 import statistics
 import subprocess
 import sys
+import tempfile
 import textwrap
+from pathlib import Path
 
 SCRIPT = textwrap.dedent("""
     import json, resource, sys, time
@@ -78,8 +80,6 @@ UNITS = textwrap.dedent("""
 
 
 def _case(case: str, folder) -> dict:
-    from pathlib import Path
-
     mod = Path(folder) / "unit_jobs.py"
     mod.write_text(UNITS)
     code = f"import sys\nsys.path.insert(0, {str(folder)!r})\nfrom unit_jobs import _unit_before, _unit_now\n" + SCRIPT
@@ -92,8 +92,6 @@ def _case(case: str, folder) -> dict:
 
 
 def bench_workers(quick: bool) -> list[tuple]:
-    import tempfile
-
     repeats = 1 if quick else 3
     with tempfile.TemporaryDirectory() as folder:
         runs = {c: [_case(c, folder) for _ in range(repeats)] for c in ("spawned", "forked", "unit_before",
