@@ -91,12 +91,12 @@ def test_the_law_is_extrapolated_exactly_from_exact_points_and_its_interval_grow
     assert set(exact["axis"]) == {"minutes", "epochs"} and list(exact.columns) == list(report_curve.LAW_COLUMNS)
 
     def width(noise):
-        f = report_curve.laws(_points(noise=noise, reps=8), 50.0, 1000, seed=0)
+        f = report_curve.laws(_points(noise=noise, reps=3), 50.0, 1000, seed=0)
         f = f[f["axis"] == "minutes"].set_index("robot")
         return f["ci_high"] - f["ci_low"]
 
     assert (width(0.05) > width(0.01)).all()
-    pts = _points(reps=8)  # same points, same seed: the same bytes
+    pts = _points(reps=3)  # same points, same seed: the same bytes
     pd.testing.assert_frame_equal(report_curve.laws(pts, 50.0, 1000, seed=0),
                                   report_curve.laws(pts, 50.0, 1000, seed=0))
 

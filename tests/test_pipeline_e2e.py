@@ -458,10 +458,12 @@ def test_a_figure_is_remade_alone_by_its_reproduce_command(smoke_repo):
     assert _stages_listed(_run(["dvc", "status"], smoke_repo)) <= {"params"}
 
 
-def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
+def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo, tmp_path):
     params = smoke_repo / "params.yaml"
     table2 = smoke_repo / "results" / "tables" / "table2_benchmark.csv"
     before, lock = table2.read_text(), (smoke_repo / "dvc.lock").read_bytes()
+    html, kept = smoke_repo / "book" / "_build" / "html", tmp_path / "html"
+    shutil.copytree(html, kept, symlinks=True)  # the k = 30 book's HTML, which DVC does not keep (not an output)
     text = params.read_text()
     params.write_text(re.sub(r"filter: \{k: 30\}", "filter: {k: 10}", text))
     try:  # as `make repro` runs it: the stages DVC lists and what their changed outputs reach, two at once
@@ -481,10 +483,12 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo):
                        "book"}, ran
         assert table2.read_text() != before  # k changed the NN column
     finally:  # back to k = 30 whatever failed (the later tests read this workspace): the k = 30 lock and its
-        # outputs from the cache, not a second run of the same stages (the fixture's two runs show they repeat)
+        # outputs from the cache, and the HTML built from them, not a second run of the same stages (the fixture's
+        # two runs show they repeat)
         (smoke_repo / "dvc.lock").write_bytes(lock)
         _run(["dvc", "checkout", "--force"], smoke_repo)
-        _run(["dvc", "repro", "--force", "--single-item", "book"], smoke_repo)  # its HTML is not an output
+        shutil.rmtree(html)
+        shutil.copytree(kept, html, symlinks=True)
     assert table2.read_text() == before
     assert _stages_listed(_run(["dvc", "status"], smoke_repo)) <= {"params"}  # every output is k = 30's again
 
