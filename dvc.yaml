@@ -1382,6 +1382,7 @@ stages:
     - src/forceest/book/lab_chapter.py
     - src/forceest/book/links.py
     - src/forceest/book/manual_chapters.py
+    - src/forceest/book/methods_chapter.py
     - src/forceest/book/paper_chapters.py
     - src/forceest/book/provenance.py
     - src/forceest/book/results.py

@@ -53,7 +53,11 @@ def test_a_variant_copied_over_params_yaml_is_not_shown_as_the_default(tmp_path)
     for f in ("params/smoke.yaml", "params/seeds.yaml", "params/curve.yaml", "params/factorial.yaml",
               "params/paper.yaml", "params/lab.yaml"):
         shutil.copy(REPO / f, tmp_path / f)
-    chapters = type("Chapters", (ManualChapters,), {"root": tmp_path})()
+    from forceest.book.results import Results
+
+    results = Results.__new__(Results)  # the root only: the sizes table reads the params files, no result
+    results.root = tmp_path
+    chapters = ManualChapters(results)
     for source, label in (("params.yaml", "default"), ("params/smoke.yaml", "default's file, now smoke")):
         shutil.copy(REPO / source, tmp_path / "params.yaml")
         rows = chapters.variant_sizes().set_index("params")

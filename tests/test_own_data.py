@@ -69,9 +69,9 @@ def test_estimate_warns_on_extrapolation_and_far_queries():
 
 
 def test_the_book_lists_the_canonical_names_with_units():
-    from forceest.book import Context
+    from forceest.book.methods_chapter import MethodsChapter
 
-    md = Context.canonical_md()
+    md = MethodsChapter.canonical_md()
     for name, unit in (("tau3", "N"), ("tau1", "N·m"), ("qd3", "m/s"), ("q1", "rad"), ("Fx", "N")):
         assert any(line.split("|")[1].strip() == f"`{name}`" and unit in line for line in md.splitlines()[2:]), name
 

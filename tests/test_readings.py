@@ -343,9 +343,17 @@ def test_one_number_formatter_never_prints_minus_zero_and_marks_a_missing_value(
 
 @pytest.fixture()
 def context(tmp_path):
-    """The book's Context on the hand-made tables, written and read back as the report stage and the book do."""
-    from forceest.book import Context
-    from forceest.book.results import Readings
+    """The book's chapters on the studies beyond the paper and on the paper's sweep, composed from the hand-made
+    tables written and read back as the report stage and the book do (the results these need, not a whole
+    build's)."""
+    from types import SimpleNamespace
+
+    from forceest.book.beyond_chapter import BeyondChapter
+    from forceest.book.boxes import Boxes
+    from forceest.book.lab_chapter import LabChapter
+    from forceest.book.paper_chapters import PaperChapters
+    from forceest.book.results import Readings, Results
+    from forceest.book.world_chapter import WorldChapter
     from forceest.config import Params
 
     tab = tmp_path / "results" / "tables"
@@ -354,23 +362,24 @@ def context(tmp_path):
         df.to_csv(tab / f"{name}.csv", index=False)
     read = readings.readings({n: pd.read_csv(tab / f"{n}.csv") for n in readings.INPUTS})
     read.to_csv(tab / "readings.csv", index=False)
-    c = Context.__new__(Context)  # the results above only, not a whole build's
-    c.root, c.params, c._tables = tmp_path, Params(), {}
-    c.t2x_long, c.sens, c.readings = c._tab("table2_extended"), c._tab("sensitivity_reading"), Readings(
-        c._tab("readings"))
-    return c
+    r = Results.__new__(Results)  # the tables above only
+    r.root, r.params, r._tables = tmp_path, Params(), {}
+    r.t2x_long, r.sens, r.readings = r.tab("table2_extended"), r.tab("sensitivity_reading"), Readings(r.tab("readings"))
+    boxes = Boxes(r)
+    lab, world = LabChapter(r, boxes), WorldChapter(r)
+    return SimpleNamespace(beyond=BeyondChapter(r, boxes), paper=PaperChapters(r, boxes, lab, world))
 
 
 def test_the_book_prints_the_at_rest_and_model_based_readings(context):
-    assert context.at_rest_text() == ("si contact, joints 1 / 2 / 3: at rest 80 % / 50 % / 25 % of the samples, the "
-                                      "error there 3.0× / — / — the moving one, carrying 90 % / 60 % / 10 % of the "
-                                      "squared error.")
-    assert context.model_based_text() == ("si: NN 2.00 N, model-based 3.00 N, hybrid 3.30 N (model-based / NN = "
+    assert context.beyond.at_rest_text() == (
+        "si contact, joints 1 / 2 / 3: at rest 80 % / 50 % / 25 % of the samples, the error there 3.0× / — / — the "
+        "moving one, carrying 90 % / 60 % / 10 % of the squared error.")
+    assert context.beyond.model_based_text() == ("si: NN 2.00 N, model-based 3.00 N, hybrid 3.30 N (model-based / NN = "
                                           "1.50; hybrid / model-based = 1.10).")
 
 
 def test_the_book_prints_the_filter_readings(context):
-    text = context.filters_text()
+    text = context.beyond.filters_text()
     assert "**EMA, d = 10** dominates the k = 30 SMA — 1.5 N at 50 ms measured / 50 ms DC delay" in text
     assert "(25.0 % lower RMSE; families that dominate it: EMA, one-euro)" in text
     assert "Kalman, q/r = 1e-05, 1 N at 100 ms (50 % below the k = 30 SMA, 28 ms more latency than it)" in text
@@ -379,7 +388,7 @@ def test_the_book_prints_the_filter_readings(context):
 
 
 def test_the_book_prints_the_transfer_verdicts(context):
-    text = context.transfer_text()
+    text = context.beyond.transfer_text()
     assert ("A→B, fine-tuned from unit A's weights on 30 s / 120 s of unit B (RMSE / matched): lstm 1.02× / 1.10× "
             "(within 5 % at 30 s only); hybrid 1.20× / 1.30× (not within 5 % at any size).") in text
     assert ("lstm 1.00× / 1.05× (within 5 % of matched at every size); hybrid 1.06× / 1.01× (within 5 % at 120 s "
@@ -388,7 +397,7 @@ def test_the_book_prints_the_transfer_verdicts(context):
 
 
 def test_the_book_prints_the_sensitivity_readings(context):
-    text = context.sensitivity_text()
+    text = context.paper.sensitivity_text()
     assert "Errors within a factor 2 of the paper's on both robots" in text
     assert "cells) at: `noise` = 1." in text
     assert "holds at: `noise` = 0.5, `speed` = 1." in text  # the ordering column of sensitivity_reading

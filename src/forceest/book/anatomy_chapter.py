@@ -1,12 +1,13 @@
 """The book's reading of the error's anatomy (``anatomy.csv``, ``sma_split.csv``, ``quasi_static.csv`` of
-:mod:`forceest.analysis.anatomy`, and its readings): every number from those tables. A mixin of
-:class:`forceest.book.Context`."""
+:mod:`forceest.analysis.anatomy`, and its readings): every number from those tables, which it is given
+(:class:`forceest.book.results.Results`)."""
 
 from __future__ import annotations
 
 import pandas as pd
 
 from forceest.book.fmt import _md, words
+from forceest.book.results import Chapter
 
 PART_WORDS = {"offset": "constant offset", "slow": "slow (< 1 Hz)", "stroke": "stroke band (1–3 Hz)",
               "fast": "fast (> 3 Hz)"}
@@ -21,10 +22,10 @@ def _split(g: pd.DataFrame, m: str, top: str) -> str:
     return f"{head} (then {rest})"
 
 
-class AnatomyChapter:
+class AnatomyChapter(Chapter):
     def anatomy_md(self) -> str:
         """Per robot and method: the error's RMS and the share of each part of its mean square (x, y, z)."""
-        df = self._tab("anatomy")
+        df = self.r.tab("anatomy")
         df = df[df["axis"] == "xyz"]
         if df.empty:
             return "*(no F/T sensor: the error cannot be split)*"
@@ -36,7 +37,7 @@ class AnatomyChapter:
 
     def joints_md(self) -> str:
         """Per robot and method: the force error each joint's torque error gives through J⁻ᵀ (RMS [N], share)."""
-        df = self._tab("joints")
+        df = self.r.tab("joints")
         if df.empty:
             return "*(a recorded contact set: the true external torque that this split needs is not known)*"
         cell = {(r.robot, r.method, int(r.joint)): f"{r.rms:#.3g} ({100 * r.share:.0f} %)" for r in df.itertuples()}
@@ -47,15 +48,15 @@ class AnatomyChapter:
 
     def anatomy_text(self) -> str:
         """What dominates the NN's and the best baseline's error on each robot, and what the SMA does there."""
-        a, sp, qs = self._tab("anatomy"), self._tab("sma_split"), self._tab("quasi_static")
+        a, sp, qs = self.r.tab("anatomy"), self.r.tab("sma_split"), self.r.tab("quasi_static")
         a = a[a["axis"] == "xyz"]
         if a.empty:
             return ""
         lines = []
         for robot in dict.fromkeys(a["robot"]):
             g = a[a["robot"] == robot].set_index("method")
-            base = self.readings.result("anatomy_best_baseline", robot=robot)
-            parts = {m: _split(g, m, self.readings.result("anatomy_dominant", robot=robot, method=m))
+            base = self.r.readings.result("anatomy_best_baseline", robot=robot)
+            parts = {m: _split(g, m, self.r.readings.result("anatomy_dominant", robot=robot, method=m))
                      for m in ("lstm", base)}
             s = sp[(sp["robot"] == robot) & (sp["axis"] == "Ave") & (sp["method"] == "lstm")]
             sma = ""
@@ -71,12 +72,13 @@ class AnatomyChapter:
                      f"{100 * q['contact_share'].iloc[0]:.0f} % of the contact set against "
                      f"{100 * q['train_share'].iloc[0]:.0f} % of the training free space." if len(q) else "")
             joint = ""
-            if self.readings.has("anatomy_joint", robot=robot, method="lstm"):
+            rd = self.r.readings
+            if rd.has("anatomy_joint", robot=robot, method="lstm"):
                 joint = (f" Through J⁻ᵀ the NN's force error comes most from "
-                         f"{self.readings.result('anatomy_joint', robot=robot, method='lstm')} "
-                         f"({100 * self.readings.value('anatomy_joint', robot=robot, method='lstm'):.0f} %), the best "
-                         f"baseline's from {self.readings.result('anatomy_joint', robot=robot, method=base)} "
-                         f"({100 * self.readings.value('anatomy_joint', robot=robot, method=base):.0f} %).")
+                         f"{rd.result('anatomy_joint', robot=robot, method='lstm')} "
+                         f"({100 * rd.value('anatomy_joint', robot=robot, method='lstm'):.0f} %), the best "
+                         f"baseline's from {rd.result('anatomy_joint', robot=robot, method=base)} "
+                         f"({100 * rd.value('anatomy_joint', robot=robot, method=base):.0f} %).")
             lines.append(f"- **{robot}**: the NN's error {parts['lstm']}; the best baseline's, {words(base)} "
                          f"{parts[base]}.{joint}{sma}{still}")
         return "\n".join(lines)

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from forceest.book.fmt import SIM_LABEL, _md, _short
+from forceest.book.results import Chapter
 from forceest.names import AXES
 from forceest.report.registry import figure
 from forceest.text import md_code, md_text
@@ -45,23 +46,23 @@ def beside_paper(name: str, df: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
-class Boxes:
-    """Figures, tables and reproduce boxes (a mixin of :class:`forceest.book.context.Context`)."""
+class Boxes(Chapter):
+    """Figures, tables and reproduce boxes, and the data line every chapter opens with."""
 
     def fig(self, name: str, caption: str) -> str:
         """A numbered figure (the SVG), its paper number once, and its reproduce-this box."""
         f = figure(name)
         paper = "the paper's figure" if f.paper else "ours; the paper has no counterpart"
-        label = SIM_LABEL if f.always_simulated else self.source_label
+        label = SIM_LABEL if f.always_simulated else self.r.source_label
         return (f"```{{figure}} figures/{name}.svg\n:name: {name}\n:width: 100%\n:alt: {name}\n\n"
                 f"**Fig. {fig_number(name)}** ({paper}). **{label} data.** {caption}\n```\n\n"
                 + self.reproduce(name, [f"figures/{name}.{ext}" for ext in ("png", "svg", "csv")],
                                  f"notebooks/09_figure_{name}"))
 
     def table(self, name: str, caption: str, floatfmt: str = ".2f") -> str:
-        df = {"table1_filter": self.t1, "table2_benchmark": self.t2, "table3_pid_gains": self.t3}[name]
+        df = {"table1_filter": self.r.t1, "table2_benchmark": self.r.t2, "table3_pid_gains": self.r.t3}[name]
         df = beside_paper(name, df)
-        data = "inputs of the simulator" if name == "table3_pid_gains" else f"{self.source_label} data"
+        data = "inputs of the simulator" if name == "table3_pid_gains" else f"{self.r.source_label} data"
         return (f":::{{table}} Table {TABLES[name]} (the paper's table). {caption} — {data}\n:name: {name}\n\n"
                 f"{_md(df, floatfmt)}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
@@ -69,8 +70,8 @@ class Boxes:
 
     def ours_table(self, name: str, caption: str, floatfmt: str = ".4f") -> str:
         """A numbered table of ours (no counterpart in the paper) made by the report stage."""
-        df = {"torque_space": self.torque}[name]
-        return (f":::{{table}} (ours; the paper has no counterpart) {caption} — {self.source_label} data\n"
+        df = {"torque_space": self.r.torque}[name]
+        return (f":::{{table}} (ours; the paper has no counterpart) {caption} — {self.r.source_label} data\n"
                 f":name: {name}\n\n{_md(df, floatfmt)}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
                                  "notebooks/07_report", what=name))
@@ -78,14 +79,14 @@ class Boxes:
     def beyond_table(self, df: pd.DataFrame, name: str, caption: str, stage: str, notebook: str,
                      files: list[str], floatfmt: str = ".3g", simulated: bool = False) -> str:
         """A numbered table of a study beyond the paper, with the reproduce box of the stage that made it."""
-        label = SIM_LABEL if simulated else self.source_label
+        label = SIM_LABEL if simulated else self.r.source_label
         return (f":::{{table}} (ours; beyond the paper) {caption} — {label} data\n:name: {name}\n\n"
                 f"{_md(df, floatfmt)}\n:::\n\n" + self.reproduce(stage, files, notebook))
 
     def reproduce(self, stage: str, files: list[str], notebook: str, what: str | None = None) -> str:
         """The box under a figure or table: the command that remakes it alone, its parameters with their
         values (its stage's and every upstream stage's, from dvc.yaml), its inputs, and links."""
-        info = self.graph.upstream(stage)
+        info = self.r.graph.upstream(stage)
         values = "; ".join(f"{md_code(k)} = {_short(v, md_text)}" for k, v in info["params"]) or "none"
         links = " · ".join(f"{{download}}`{Path(f).name} <{f}>`" for f in files)
         made = f"the `{stage}` stage" + (" (with the other tables and the claims)" if what else "")
@@ -98,15 +99,15 @@ class Boxes:
 
     def data_line(self) -> str:
         """The line under every chapter's title: the data's source and, for a lab's files, which files."""
-        if self.simulated:
+        if self.r.simulated:
             return f"**Data of this build: {SIM_LABEL}.**"
         kinds = {"freespace": "free space", "contact": "contact", "reference": "unloaded reference"}
-        names = "; ".join(f"{r} {kinds[k]}: " + ", ".join(md_code(f) for f in self.files[(r, k)])
-                          for r in self.params.robots for k in kinds if self.files.get((r, k)))
-        return (f"**Data of this build: {self.source_label}** ({names}). The transient, homing and ablation "
+        names = "; ".join(f"{r} {kinds[k]}: " + ", ".join(md_code(f) for f in self.r.files[(r, k)])
+                          for r in self.r.params.robots for k in kinds if self.r.files.get((r, k)))
+        return (f"**Data of this build: {self.r.source_label}** ({names}). The transient, homing and ablation "
                 "experiments, the sensitivity sweep, unit transfer and the learning curve stay simulated: each "
                 "says so where it is shown.")
 
     def notebook_list(self) -> str:
         """One line per executed notebook: the stage, linked to its page."""
-        return "\n".join(f"- {{doc}}`{Path(nb).stem}`" for nb in self.graph.notebooks())
+        return "\n".join(f"- {{doc}}`{Path(nb).stem}`" for nb in self.r.graph.notebooks())

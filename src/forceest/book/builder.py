@@ -60,7 +60,7 @@ def render(root: Path, params_file: Path) -> Path:
     (gen / "notebooks").mkdir(parents=True)
     _copy_results(root, gen)
     ctx = Context(root, load_params(params_file), Path(params_file))
-    for nb in ctx.graph.notebooks():
+    for nb in ctx.results.graph.notebooks():
         shutil.copy(root / nb, gen / "notebooks" / Path(nb).name)
     env = Environment(loader=FileSystemLoader(book / "templates"), undefined=StrictUndefined,
                       keep_trailing_newline=True)
@@ -72,7 +72,7 @@ def render(root: Path, params_file: Path) -> Path:
         page = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
         dest.write_text(page)
-    (gen / PROVENANCE).write_text(provenance.page(root, ctx.data_line()))
+    (gen / PROVENANCE).write_text(provenance.page(root, ctx.boxes.data_line()))
     return gen
 
 

@@ -1,6 +1,9 @@
-"""What the chapter templates see as ``c``: the results (read once), the boxes and the chapters' text."""
+"""What the chapter templates see as ``c``: the results (read once) and one object per chapter, each composed from
+those results and the chapters it quotes (``c.paper.claims_md(...)``, ``c.results.headline``)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 from forceest.book.anatomy_chapter import AnatomyChapter
 from forceest.book.beyond_chapter import BeyondChapter
@@ -8,15 +11,29 @@ from forceest.book.boxes import Boxes
 from forceest.book.factorial_chapter import FactorialChapter
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.manual_chapters import ManualChapters
+from forceest.book.methods_chapter import MethodsChapter
 from forceest.book.paper_chapters import PaperChapters
 from forceest.book.results import Results
 from forceest.book.seeds_chapter import SeedsChapter
 from forceest.book.world_chapter import WorldChapter
 
 
-class Context(Results, Boxes, PaperChapters, BeyondChapter, WorldChapter, LabChapter, SeedsChapter, AnatomyChapter,
-              FactorialChapter, ManualChapters):
-    """Everything the chapter templates can use: :class:`Results` loads, the others format.
+class Context:
+    """The results and the chapters the templates format them with.
 
-    No method decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``
+    No chapter decides anything: every ratio, threshold and verdict is a row of ``results/tables/readings.csv``
     (:mod:`forceest.report.readings`) or a column of the table it prints."""
+
+    def __init__(self, root: Path, params, params_file: Path = Path("params.yaml")):
+        self.results = r = Results(root, params, params_file)
+        self.params = r.params
+        self.boxes = Boxes(r)
+        self.world = WorldChapter(r)
+        self.lab = LabChapter(r, self.boxes)
+        self.paper = PaperChapters(r, self.boxes, self.lab, self.world)
+        self.beyond = BeyondChapter(r, self.boxes)
+        self.seeds = SeedsChapter(r)
+        self.anatomy = AnatomyChapter(r)
+        self.factorial = FactorialChapter(r)
+        self.methods = MethodsChapter(r)
+        self.manual = ManualChapters(r)

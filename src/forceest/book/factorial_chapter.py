@@ -1,5 +1,5 @@
 """The book's text on the factorial design (``factorial_*.csv`` of :mod:`forceest.report.factorial`): what it is,
-that its base corner is the main run, what moves Table II and the claims. A mixin of :class:`forceest.book.Context`;
+that its base corner is the main run, what moves Table II and the claims. A chapter of :class:`forceest.book.Context`;
 it formats only: every effect, interval and count is a column of the tables it prints."""
 
 from __future__ import annotations
@@ -7,6 +7,7 @@ from __future__ import annotations
 import pandas as pd
 
 from forceest.book.fmt import _md, words
+from forceest.book.results import Chapter
 from forceest.names import SIM
 
 
@@ -15,15 +16,15 @@ def _cell(response: str) -> str:
     return f"{'Classic' if robot == 'classic' else 'Si'} {words(method)}"
 
 
-class FactorialChapter:
+class FactorialChapter(Chapter):
     def factorial_run(self) -> bool:
-        return not self._tab("factorial_cells").empty
+        return not self.r.tab("factorial_cells").empty
 
     def factorial_text(self) -> str:
         """Whether the design ran, its size and that its base corner is the main run (``factorial_base.csv``)."""
-        fp = self.params.factorial
+        fp = self.r.params.factorial
         if not self.factorial_run():
-            why = ("a lab's own recordings have no simulated corners" if self.params.data.source != SIM
+            why = ("a lab's own recordings have no simulated corners" if self.r.params.data.source != SIM
                    else "`factorial.replicates: 0` in this build's `params.yaml`")
             return (f"**Not run in this build** ({why}): no effect is shown. Each of the 32 corners is a main run "
                     f"of both arms (new recordings at the corner's levels, every estimator refitted), so one "
@@ -33,8 +34,8 @@ class FactorialChapter:
                     f"(the copy replaces the committed `params.yaml`: `git checkout params.yaml` restores it); a run "
                     f"stopped part-way resumes at its first missing corner. This section then shows the effects, "
                     f"their intervals and the conclusion computed from them.")
-        base = self._tab("factorial_base")  # the report refuses a base corner that is not the main run
-        cells = self._tab("factorial_cells")
+        base = self.r.tab("factorial_base")  # the report refuses a base corner that is not the main run
+        cells = self.r.tab("factorial_cells")
         gap = float(base["difference"].abs().max())
         same = "equal to" if gap == 0 else f"within {gap:.2g} N of"
         runs = len(cells[["corner", "replicate"]].drop_duplicates())
@@ -45,7 +46,7 @@ class FactorialChapter:
 
     def factorial_cells_md(self) -> str:
         """Per Table II Ave cell: how many terms move it and the largest, as × the RMSE with 95 % intervals."""
-        con = self._tab("factorial_conclusion")
+        con = self.r.tab("factorial_conclusion")
         con = con[con["kind"] == "table2"]
         if con.empty:
             return ""
@@ -57,7 +58,7 @@ class FactorialChapter:
 
     def factorial_claims_md(self) -> str:
         """Per claim: in how many corner runs it holds, at the main run's corner, and what moves its value most."""
-        con = self._tab("factorial_conclusion")
+        con = self.r.tab("factorial_conclusion")
         con = con[con["kind"] == "claim"]
         if con.empty:
             return ""
@@ -76,7 +77,7 @@ class FactorialChapter:
         and the claims whose verdict a factor's level decides."""
         if not self.factorial_run():
             return ""
-        t = self._tab("factorial_terms")
+        t = self.r.tab("factorial_terms")
         moving = t[t["cells_moved"] > 0].sort_values(["cells_moved", "ratio_max"], ascending=False)
         n = int(t["cells"].max())
 
@@ -89,7 +90,7 @@ class FactorialChapter:
         still = [f"`{r.term}`" for r in t[(t["order"] == 1) & (t["cells_moved"] == 0)].itertuples()]
         flips = [f"`{r.term}`: {r.verdicts_changed}" for r in t.itertuples()
                  if isinstance(r.verdicts_changed, str) and r.verdicts_changed]
-        con = self._tab("factorial_conclusion").dropna(subset=["runs"])
+        con = self.r.tab("factorial_conclusion").dropna(subset=["runs"])
         most = con.loc[(con["holds_runs"] / con["runs"]).idxmax()] if len(con) else None
         lines = [f"Main effects that move Table II (Holm-adjusted p < 0.05; × the RMSE over the cells they move): "
                  f"{', '.join(mains) or 'none'}; moving no cell: {', '.join(still) or 'none'}.",

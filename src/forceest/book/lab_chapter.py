@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import pandas as pd
 
+from forceest.book.boxes import Boxes
 from forceest.book.fmt import _md, words
+from forceest.book.results import Chapter, Results
 from forceest.text import md_code
 
 #: the outputs that score against the F/T sensor, as the book names them
@@ -22,15 +24,19 @@ STAND_IN_CAPTIONS = {
 }
 
 
-class LabChapter:
-    """A mixin of :class:`forceest.book.context.Context` (``self.sensor``, ``self.files``: :class:`Results`)."""
+class LabChapter(Chapter):
+    """A lab's own recordings: their files, the stand-ins for a missing sensor, the units recorded."""
+
+    def __init__(self, r: Results, boxes: Boxes):
+        super().__init__(r)
+        self.boxes = boxes
 
     def contact_files(self) -> str:
-        return "; ".join(md_code(f) for r in self.params.robots for f in self.files.get((r, "contact"), [])) or "—"
+        return "; ".join(md_code(f) for r in self.r.params.robots for f in self.r.files.get((r, "contact"), [])) or "—"
 
     def no_sensor_md(self) -> str:
         """Why the sensor's outputs are absent from this build (an admonition), or nothing when they are made."""
-        if self.sensor:
+        if self.r.sensor:
             return ""
         items = "\n".join(f"- {x}" for x in NEEDS_SENSOR)
         return (f"```{{admonition}} Not made in this build: no F/T sensor\n:class: warning\n"
@@ -41,7 +47,7 @@ class LabChapter:
                 "free space — is in chapter {doc}`results`.\n```\n")
 
     def stand_in_table(self, name: str) -> str:
-        df = self._tab(name)
+        df = self.r.tab(name)
         if not len(df):
             return (f"*{STAND_IN_CAPTIONS[name].split(':')[0]}: not made — "
                     + ("no reference run was given (`data.reference`)*" if name == "reference_run"
@@ -51,8 +57,8 @@ class LabChapter:
         if "filtered" in df.columns:
             df["filtered"] = df["filtered"].map({True: "+ SMA", False: "unfiltered"})
         return (f":::{{table}} (ours; the paper has no counterpart) {STAND_IN_CAPTIONS[name]} — "
-                f"{self.source_label} data\n:name: {name}\n\n{_md(df, '.4g')}\n:::\n\n"
-                + self.reproduce("report", [f"tables/{name}.csv"], "notebooks/07_report", what=name))
+                f"{self.r.source_label} data\n:name: {name}\n\n{_md(df, '.4g')}\n:::\n\n"
+                + self.boxes.reproduce("report", [f"tables/{name}.csv"], "notebooks/07_report", what=name))
 
     def stand_in_text(self, first_only: bool = False) -> str:
         """The best method against each stand-in (the ``reference_run_best`` / ``known_load_best`` readings), and
@@ -62,23 +68,24 @@ class LabChapter:
         for reading, what in (("reference_run_best", "the reference run"), ("known_load_best", "the known load")):
             if first_only and out:
                 break
-            for k in self.readings.keys(reading):
-                v = self.readings.value(reading, **k)
-                out.append(f"{k['robot']}, against {what}: lowest error **{words(self.readings.result(reading, **k))}**"
+            rd = self.r.readings
+            for k in rd.keys(reading):
+                v = rd.value(reading, **k)
+                out.append(f"{k['robot']}, against {what}: lowest error **{words(rd.result(reading, **k))}**"
                            + ("" if v != v else f" ({100 * v:.0f} % of measured only's)") + ".")
         if not first_only:
-            for k in self.readings.keys("stand_ins_agree"):
+            for k in self.r.readings.keys("stand_ins_agree"):
                 out.append(f"On {k['robot']} the reference run's mean force lies within "
-                           f"{self.readings.value('stand_ins_agree', **k):.2g} N of the known load on every axis, so "
+                           f"{self.r.readings.value('stand_ins_agree', **k):.2g} N of the known load on every axis, so "
                            "the two tables below score against nearly the same force and read alike.")
         return " ".join(out) or "Neither a reference run nor a known load was given: only the torque-space check."
 
     def recorded_units_md(self) -> str:
         """The unit-to-unit table of a lab's units of one kind (``recorded_units.csv``), or why there is none."""
-        df = self._tab("recorded_units")
+        df = self.r.tab("recorded_units")
         if not len(df):
             return ("This build has no two units of one kind (`robots:` lists "
-                    f"{', '.join(self.params.robots)}): the table of a lab's units — each unit's estimators used on "
+                    f"{', '.join(self.r.params.robots)}): the table of a lab's units — each unit's estimators used on "
                     "the others, on their held-out free space and their contact runs — is made when `robots:` lists, "
                     "say, `si_a` and `si_b` with their files (page {doc}`own_data`, 'Several arms').\n")
         df["pair"] = df["train_unit"] + " → " + df["test_unit"]
@@ -95,17 +102,18 @@ class LabChapter:
                 "in brackets, each transferred value over the scored unit's own estimators' (A → B over B → B). "
                 "Columns: the unit fitted → the unit scored. A ratio below 1: the other unit's estimators did better "
                 "on this unit than its own (their data differ, not only their arms).\n\n")
-        return text + self.beyond_table(wide, "recorded_units", "unit to unit on the recordings, [N·m] and [N]",
-                                        "units", "notebooks/13_units", ["tables/recorded_units.csv"])
+        return text + self.boxes.beyond_table(
+            wide, "recorded_units", "unit to unit on the recordings, [N·m] and [N]",
+            "units", "notebooks/13_units", ["tables/recorded_units.csv"])
 
     def files_md(self) -> str:
         """The lab's recordings of this build: per robot and set, the minutes read and the files."""
         kinds = {"freespace": "free space", "contact": "contact", "reference": "unloaded reference"}
-        rows = [{"robot": r, "set": name, "minutes": self.minutes.get((r, k)),
-                 "files": ", ".join(md_code(f) for f in self.files[(r, k)])}
-                for r in self.params.robots for k, name in kinds.items() if self.files.get((r, k))]
+        rows = [{"robot": r, "set": name, "minutes": self.r.minutes.get((r, k)),
+                 "files": ", ".join(md_code(f) for f in self.r.files[(r, k)])}
+                for r in self.r.params.robots for k, name in kinds.items() if self.r.files.get((r, k))]
         return _md(pd.DataFrame(rows), ".2f")
 
     def minutes_text(self, kind: str) -> str:
         """The minutes of one set per robot as read from the files: '1.0 min (classic), 0.5 min (classic_b)'."""
-        return ", ".join(f"{self.minutes[(r, kind)]:.1f} min ({r})" for r in self.params.robots)
+        return ", ".join(f"{self.r.minutes[(r, kind)]:.1f} min ({r})" for r in self.r.params.robots)

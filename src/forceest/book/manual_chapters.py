@@ -9,6 +9,7 @@ import pandas as pd
 
 from forceest import yamlio
 from forceest.book.fmt import _md
+from forceest.book.results import Chapter
 from forceest.config import load_params
 from forceest.text import md_text
 
@@ -19,17 +20,17 @@ def _minutes(seconds: float | None) -> str:
     return "not measured" if seconds is None else f"{seconds / 60:.0f} min ({seconds:.0f} s)"
 
 
-class ManualChapters:
-    """The page "Variants and studies" (a mixin of :class:`forceest.book.context.Context`)."""
+class ManualChapters(Chapter):
+    """The page "Variants and studies"."""
 
     def variants_record(self) -> dict:
-        return yamlio.read_yaml(self.root / VARIANTS, what="the variants' measurements")
+        return yamlio.read_yaml(self.r.root / VARIANTS, what="the variants' measurements")
 
     def variant_sizes(self) -> pd.DataFrame:
         """Each variant's sizes, read from its own params file (what it runs, not what a sentence says)."""
         rows = []
         for name, v in self.variants_record()["variants"].items():
-            p = load_params(self.root / v["file"])
+            p = load_params(self.r.root / v["file"])
             # a variant copied over params.yaml (the way to run one) is that variant's row, not the default's
             shown = name if p.variant == name else f"{name}'s file, now {md_text(p.variant)}"
             rows.append({"variant": shown, "params": f"`{v['file']}`", "robots": ", ".join(p.robots),

@@ -1,31 +1,17 @@
-"""The text of the chapters that follow the paper: its tables, the claims, the sensitivity sweep, the
-methods' parameters. Every ratio and verdict printed here is read from the results, none is decided here."""
+"""The text of the chapters that follow the paper: its tables, the claims, the sensitivity sweep and the learning
+curve (the methods' parameters: :mod:`forceest.book.methods_chapter`). Every ratio and verdict printed here is read from
+the results, none is decided here."""
 
 from __future__ import annotations
-
-import dataclasses
 
 import pandas as pd
 
 from forceest import paper
+from forceest.book.boxes import Boxes
 from forceest.book.fmt import _md, _short, label, num, words
-from forceest.config import Params, field_docs
-from forceest.text import md_text
-
-
-def param_sections() -> list[tuple[str, type]]:
-    """The sections of ``params.yaml`` in the order :class:`~forceest.config.Params` declares them ("": its
-    top-level keys; ``world``: the world chapter's own table)."""
-    import typing
-
-    hints = typing.get_type_hints(Params)
-    return [("", Params)] + [(f.name, hints[f.name]) for f in dataclasses.fields(Params)
-                             if dataclasses.is_dataclass(hints[f.name]) and f.name != "world"]
-
-
-#: the robot parameters printed as their own tables (one row per joint or body), not as one cell
-PER_LINK = ("mdh", "bodies", "counter_bodies")
-
+from forceest.book.lab_chapter import LabChapter
+from forceest.book.results import Chapter, Results
+from forceest.book.world_chapter import WorldChapter
 
 #: the sweep's reading's columns as the book heads them
 SENSITIVITY_HEADERS = {"nn_best_classic": "NN best, Classic", "nn_best_si": "NN best, Si",
@@ -49,8 +35,13 @@ def _arm(robot: str) -> str:
     return robot if arm is None else f"{arm} {unit}" if unit else arm
 
 
-class PaperChapters:
-    """The paper's tables, the claims and the sweep (a mixin of :class:`forceest.book.context.Context`)."""
+class PaperChapters(Chapter):
+    """The paper's tables, the claims and the sweep; it quotes the boxes, the lab's stand-ins and the world's
+    split."""
+
+    def __init__(self, r: Results, boxes: Boxes, lab: LabChapter, world: WorldChapter):
+        super().__init__(r)
+        self.boxes, self.lab, self.world = boxes, lab, world
 
     num = staticmethod(num)
 
@@ -60,44 +51,45 @@ class PaperChapters:
         return _md(df)
 
     def comparison_md(self) -> str:
-        df = self.comparison[self.comparison["paper"].notna()].copy()
+        df = self.r.comparison[self.r.comparison["paper"].notna()].copy()
         df["ours"] = df["ours"].astype(float)
         missing = int(df["ours"].isna().sum())
-        if not self.sensor and missing:  # the cells scored against the sensor: not measured in this build
+        if not self.r.sensor and missing:  # the cells scored against the sensor: not measured in this build
             df = df[df["ours"].notna()]
         df["ratio"] = [("—" if pd.isna(v) else f"{v:.2f}") for v in df["ratio"]]  # no ratio to a paper value of 0
         df["item"] = df["item"].map(words)
         note = (f"\n\n{missing} numbers of the paper's Tables I–II and claim 4 are not listed: they are scored against "
-                "the F/T sensor, which this build's contact recordings do not have." if not self.sensor and missing
+                "the F/T sensor, which this build's contact recordings do not have." if not self.r.sensor and missing
                 else "")
         return _md(df[["item", "paper", "ours", "ratio", "role"]], floatfmt=".4g") + note
 
     @staticmethod
-    def _seeds_words(h: dict) -> str:
+    def seeds_words(h: dict) -> str:
         lo, hi = h.get("seeds_min", 1), h.get("seeds_max", 1)
         n = f"{lo}" if lo == hi else f"{lo}–{hi}"
         return "one run seed" if hi <= 1 else f"every one of {n} run seeds"
 
     def headline_text(self) -> str:
-        h = self.headline
+        h = self.r.headline
         return (f"{h['out_of_sample_hold']} of {h['out_of_sample_total']} out-of-sample claims hold "
-                f"({self._seeds_words(h)}); "
+                f"({self.seeds_words(h)}); "
                 f"{h['calibration_reached']} of {h['calibration_total']} calibration claims (5–6) reached")
 
     def headline_md(self) -> str:
         """The intro's first screen: how close this build came, every number from ``metrics.json``'s headline
         (the report stage's counts), the recordings' metadata and the calibration stage's tables."""
-        h, robots = self.headline, self.params.robots
-        mins = {k: " / ".join(f"{self.minutes[(r, k)]:.1f}" for r in robots) for k in ("freespace", "contact")}
+        h, robots = self.r.headline, self.r.params.robots
+        mins = {k: " / ".join(f"{self.r.minutes[(r, k)]:.1f}" for r in robots) for k in ("freespace", "contact")}
         which = " / ".join(_arm(r) for r in robots)
         oos_fail = h["out_of_sample_total"] - h["out_of_sample_hold"] - h.get("out_of_sample_mixed", 0)
         fail_robust = h["out_of_sample_robust"] - h["out_of_sample_hold_robust"]
         lines = [
-            f"- **Data: {self.source_label}**: free space {mins['freespace']} min ({which}; the paper: ~50 min per "
+            f"- **Data: {self.r.source_label}**: free space {mins['freespace']} min ({which}; the paper: ~50 min per "
             f"robot), contact {mins['contact']} min (the paper: 2.5 min).",
             f"- **Claims of the paper, out of sample: {h['out_of_sample_hold']} of {h['out_of_sample_total']} "
-            f"hold**{'' if self.sensor else ' (claim 7 only: the simulated Si ablation; claims 1–4 need the sensor)'} "
-            f"on {self._seeds_words(h)} ({h['out_of_sample_hold_robust']} of them robustly: the seeds agree and the "
+            f"hold**{'' if self.r.sensor else ' (claim 7 only: the simulated Si ablation; claims 1–4 need the sensor)'}"
+            " "
+            f"on {self.seeds_words(h)} ({h['out_of_sample_hold_robust']} of them robustly: the seeds agree and the "
             f"verdict is the same at both ends of the 95 % interval); of the {oos_fail} that do not hold, "
             f"{fail_robust} fail robustly; {h.get('out_of_sample_mixed', 0)} "
             f"{'is' if h.get('out_of_sample_mixed', 0) == 1 else 'are'} mixed (holding in some seeds, not in others: "
@@ -105,30 +97,30 @@ class PaperChapters:
             f"(5–6) were calibration targets, so reaching them is not evidence and they are not counted: "
             f"{h['calibration_reached']} of {h['calibration_total']} reached.",
         ]
-        if self.sensor:  # the numbers a reader looks for first, right under the data line (a phone's first screen)
+        if self.r.sensor:  # the numbers a reader looks for first, right under the data line (a phone's first screen)
             lines.insert(1, self._nn_line())
             lines.append(self._table2_line(h))
         else:
-            lines.append(f"- **No F/T sensor** in the contact recording ({self.contact_files()}): Tables I–II and "
+            lines.append(f"- **No F/T sensor** in the contact recording ({self.lab.contact_files()}): Tables I–II and "
                          "claims 1–4 were not made; in their place (chapter {doc}`results`): "
-                         f"{self.stand_in_text(True)}")
-        if self.simulated:
+                         f"{self.lab.stand_in_text(True)}")
+        if self.r.simulated:
             lines.append(
-                f"- **Calibrated**: {len(self._tab('calibration'))} physical parameters of the simulated world, by "
-                f"CMA-ES on the {self.split_count()} numbers of the paper's pre-registered calibration half "
-                f"({self.calibration_count()} reached on fresh seeds). **Not calibrated, never tuned against**: "
+                f"- **Calibrated**: {len(self.r.tab('calibration'))} physical parameters of the simulated world, by "
+                f"CMA-ES on the {self.world.split_count()} numbers of the paper's pre-registered calibration half "
+                f"({self.world.calibration_count()} reached on fresh seeds). **Not calibrated, never tuned against**: "
                 "the vector-search and NN columns of Table II, Table I, the SMA gains, claims 1–4 and 7.")
         return "\n".join(lines)
 
     def _nn_line(self) -> str:
         """The numbers a reader looks for first: the NN's average error on each arm (the main run's Table II Ave
         rows) beside the paper's, and claim 2a (Si over Classic) with its verdict over the seeds."""
-        t2 = self.t2.set_index("row")
-        arms = [(paper.robot_tag(r), _arm(r)) for r in self.params.robots if f"Ave {paper.robot_tag(r)}" in t2.index]
+        t2 = self.r.t2.set_index("row")
+        arms = [(paper.robot_tag(r), _arm(r)) for r in self.r.params.robots if f"Ave {paper.robot_tag(r)}" in t2.index]
         nn = "; ".join(f"{name} **{t2.loc[f'Ave {tag}', 'lstm']:.2f} N** (the paper: "
                        f"{paper.TABLE2[f'Ave {tag}'][paper.TABLE2_COLUMNS.index('lstm')]:.2f} N)" for tag, name in arms)
         line = f"- **The NN's average RMSE** against the F/T sensor (main run, Table II's Ave rows): {nn}."
-        two = self.claims[self.claims["id"] == "2a"]
+        two = self.r.claims[self.r.claims["id"] == "2a"]
         if len(two):
             c = two.iloc[0]
             line += (f" Si over Classic: {c['ours_text']}, against the paper's {c['paper']} (claim 2a "
@@ -155,7 +147,7 @@ class PaperChapters:
         return line
 
     def claims_md(self, role: str) -> str:
-        df = self.claims[self.claims["role"] == role].copy()
+        df = self.r.claims[self.r.claims["role"] == role].copy()
         df["95 % CI"] = [("—" if pd.isna(lo) else f"[{lo:.3g}, {hi:.3g}]")
                          for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
         df["robust"] = df["robust"].fillna("—")
@@ -174,11 +166,11 @@ class PaperChapters:
         """What Table I's SMA does on each robot (the reading ``table1_filter_effect``), and, where it raises the
         error, why: the filter's latency against the NN error it has to remove."""
         out = []
-        for r in self.params.robots:
-            words = self.readings.result("table1_filter_effect", robot=r)
+        for r in self.r.params.robots:
+            words = self.r.readings.result("table1_filter_effect", robot=r)
             if words is None:
                 continue
-            lag = self._tab("filters_reading")
+            lag = self.r.tab("filters_reading")
             lag = lag[(lag["robot"] == r) & (lag["method"] == "lstm")]["sma30_latency_ms"]
             s = f"on the {r.capitalize()} the SMA {words}"
             if words.startswith("raises") and len(lag):
@@ -191,8 +183,8 @@ class PaperChapters:
     def bias_summary(self) -> str:
         """'13,031 samples at 58 poses on the Classic and 13,272 at 56 on the Si' (from the models' configs)."""
         parts = []
-        for i, r in enumerate(self.params.robots):
-            cfg = self._model_config(r, "bias")
+        for i, r in enumerate(self.r.params.robots):
+            cfg = self.r.model_config(r, "bias")
             warn = f" (warning: {'; '.join(cfg['warnings'])})" if cfg["warnings"] else ""
             what = "samples at " if i == 0 else "at "
             parts.append(f"{cfg['n_still']:,} {what}{cfg['n_poses']} poses on the {_arm(r)}{warn}")
@@ -202,7 +194,7 @@ class PaperChapters:
         """One half of the extended Table II: every method unfiltered, or after the SMA (RMSE [N])."""
         from forceest.names import EXTENDED_METHODS
 
-        df = self.t2x_long[self.t2x_long["filtered"] == filtered]
+        df = self.r.t2x_long[self.r.t2x_long["filtered"] == filtered]
         wide = df.pivot(index="row", columns="method", values="rmse")
         order = [r for r in paper.ROWS if r in wide.index]
         cols = [m for m in EXTENDED_METHODS if m in wide.columns]
@@ -210,14 +202,14 @@ class PaperChapters:
 
     def oracle_ratios(self) -> str:
         """The extended Table II's ratio to the oracle (its own column), on the Ave rows Table II shows."""
-        df = self.t2x_long
+        df = self.r.t2x_long
         df = df[df["row"].str.startswith("Ave") & (df["protocol"] == "paper")]
         return "; ".join(f"{r['row']} {label(r['method'])} {r['ratio_to_oracle']:.0f}×" for _, r in df.iterrows()
                          if pd.notna(r["ratio_to_oracle"]))
 
     def sensitivity_md(self) -> str:
         """The sweep's reading, headers in words, factors in code font, verdicts as yes / no."""
-        df = self.sens.copy()
+        df = self.r.sens.copy()
         df["factor"] = [f"`{f}`" for f in df["factor"]]
         for col in df.columns:
             if df[col].dtype == bool:
@@ -227,7 +219,7 @@ class PaperChapters:
     def sensitivity_text(self) -> str:
         """The sweep's readings (``sensitivity_reading.csv``, ``readings.csv``): which factors reproduce the
         paper's ordering and magnitude."""
-        s = self.sens
+        s = self.r.sens
 
         def levels(mask) -> str:
             return ", ".join(f"`{r.factor}` = {r.level:g}" for r in s[mask].itertuples()) or "none of the levels"
@@ -239,7 +231,7 @@ class PaperChapters:
                 lines.append(f"The NN is *not* the best method on the {_arm(robot)} at: "
                              f"{levels(~s[f'nn_best_{robot}'])}.")
         if {"ratio_to_paper_classic", "ratio_to_paper_si"} <= set(s.columns):
-            both = pd.Series([self.readings.result("within_factor2_of_paper", factor=r.factor, level=r.level) == "yes"
+            both = pd.Series([self.r.readings.result("within_factor2_of_paper", factor=r.factor, level=r.level) == "yes"
                               for r in s.itertuples()], index=s.index, dtype=bool)
             lines.append(f"Errors within a factor 2 of the paper's on both robots (geometric mean over each robot's "
                          f"four Ave-row cells) at: {levels(both)}.")
@@ -256,8 +248,8 @@ class PaperChapters:
     def curve_md(self) -> str:
         """Per robot and method: the Ave RMSE at each size (mean ± SD over the replicates, n), the main run's cell,
         the NN at each budget of the epoch axis (``curve.csv``, as the report stage wrote it)."""
-        df = self._tab("curve")
-        main_epochs = self.params.lstm.epochs
+        df = self.r.tab("curve")
+        main_epochs = self.r.params.lstm.epochs
 
         def cell(r) -> str:
             sd = "" if r.n < 2 or pd.isna(r.sd) else f" ± {r.sd:.2f}"
@@ -270,14 +262,15 @@ class PaperChapters:
         wide = data.pivot_table(index=["robot", "method"], columns="size", values="cell", aggfunc="first", sort=False)
         wide = wide[sorted(wide.columns, key=lambda c: (float(c.split()[0]), c))].reset_index()
         wide["robot"] = wide["robot"].map(_arm)
-        return self.beyond_table(wide.fillna("—"), "curve", f"Ave RMSE [N] on the main contact set against the "
-                                 f"free space fitted on (NN: {main_epochs} epochs, the main run's budget): mean ± SD "
-                                 "over the replicates", "report", "notebooks/07_report",
-                                 ["tables/curve.csv", "tables/curve_points.csv"], simulated=True)
+        return self.boxes.beyond_table(
+            wide.fillna("—"), "curve", f"Ave RMSE [N] on the main contact set against the "
+            f"free space fitted on (NN: {main_epochs} epochs, the main run's budget): mean ± SD "
+            "over the replicates", "report", "notebooks/07_report",
+            ["tables/curve.csv", "tables/curve_points.csv"], simulated=True)
 
     def curve_epochs_md(self) -> str:
-        df = self._tab("curve")
-        cp = self.params.curve
+        df = self.r.tab("curve")
+        cp = self.r.params.curve
         ep = df[(df["method"] == "lstm") & (df["minutes"] == cp.epoch_minutes) & (df["source"] == "curve")].copy()
         ep["NN Ave RMSE [N]"] = [f"{r.mean:.2f}" + ("" if r.n < 2 else f" ± {r.sd:.2f}") + f" (n={r.n})"
                                  for r in ep.itertuples()]
@@ -286,7 +279,7 @@ class PaperChapters:
         return _md(wide.rename(columns={"epochs": "epochs (budget)"}))
 
     def curve_fit_md(self) -> str:
-        df = self._tab("curve_fit")
+        df = self.r.tab("curve_fit")
         if df.empty:
             return "*No law fitted: fewer than three sizes (or budgets) were measured.*"
         out = pd.DataFrame({
@@ -301,22 +294,23 @@ class PaperChapters:
                                                                              df["asymptote_high"], strict=True)],
             "form set by the points": ["no: c at its bound" if b else "yes" for b in df["c_at_bound"]],
             "paper": ["—" if pd.isna(v) else f"{v:.2f}" for v in df["paper"]]})
-        cp = self.params.curve
-        return self.beyond_table(out, "curve_fit", f"The saturating law fitted to each method's points, its value at "
-                                 f"the paper's budget ({cp.paper_minutes:g} min of free space; {cp.paper_epochs} "
-                                 "epochs) with the 95 % interval of the replicate bootstrap, and the paper's Ave cell",
-                                 "report", "notebooks/07_report",
-                                 ["tables/curve_fit.csv"], simulated=True)
+        cp = self.r.params.curve
+        return self.boxes.beyond_table(
+            out, "curve_fit", "The saturating law fitted to each method's points, its value at "
+            f"the paper's budget ({cp.paper_minutes:g} min of free space; {cp.paper_epochs} "
+            "epochs) with the 95 % interval of the replicate bootstrap, and the paper's Ave cell",
+            "report", "notebooks/07_report",
+            ["tables/curve_fit.csv"], simulated=True)
 
     def curve_text(self) -> str:
         """The extrapolation's readings (``curve_extrapolation``), per robot and axis, and what was not run."""
-        cp, lp, lines = self.params.curve, self.params.lstm, []
-        fits = self._tab("curve_fit")
-        for k in self.readings.keys("curve_extrapolation"):
+        cp, lp, lines = self.r.params.curve, self.r.params.lstm, []
+        fits = self.r.tab("curve_fit")
+        for k in self.r.readings.keys("curve_extrapolation"):
             robot, axis = k["robot"], k["axis"]
             f = fits[(fits["robot"] == robot) & (fits["method"] == "lstm") & (fits["axis"] == axis)].iloc[0]
-            verdict = self.readings.result("curve_extrapolation", robot=robot, axis=axis)
-            value = self.readings.value("curve_extrapolation", robot=robot, axis=axis)
+            verdict = self.r.readings.result("curve_extrapolation", robot=robot, axis=axis)
+            value = self.r.readings.value("curve_extrapolation", robot=robot, axis=axis)
             law = f"**{f['value']:.2f} N** [{f['ci_low']:.2f}, {f['ci_high']:.2f}]"
             form = (" The exponent c sits at its bound: these points do not determine the law's form, and the "
                     "number is the form's, not the data's." if f["c_at_bound"] else "")
@@ -341,57 +335,8 @@ class PaperChapters:
                      f"{', '.join(map(str, sorted(cp.epochs)))} epochs at {cp.epoch_minutes:g} min. The main run's "
                      "point (one recording) is in every bootstrap resample: the interval does not include its own "
                      "spread. ")
-        lines[-1] += ("This is the learning-curve variant." if self.params.variant == "curve" else
+        lines[-1] += ("This is the learning-curve variant." if self.r.params.variant == "curve" else
                       f"Not run here: sizes above {max(cp.minutes):g} min (but the main run's) and budgets above "
                       f"{max(cp.epochs)} epochs — `params/curve.yaml` runs 0.75–20 min and budgets to 1000 epochs, and "
                       "the book then shows them.")
         return "\n\n".join(f"- {x}" for x in lines)
-
-    @staticmethod
-    def robot_params() -> str:
-        from forceest.robots import calibrated_spec
-        from forceest.robots.sources import SOURCES
-
-        cl, si = calibrated_spec("classic"), calibrated_spec("si")
-        rows = [{"parameter": f"`{f.name}`", "Classic": _short(getattr(cl, f.name)), "Si": _short(getattr(si, f.name)),
-                 "source": SOURCES.get(f.name, "")} for f in dataclasses.fields(cl)
-                if f.name not in ("params", "name", *PER_LINK)]
-        return _md(pd.DataFrame(rows))
-
-    @staticmethod
-    def per_link_md(field: str) -> str:
-        """A per-joint (or per-body) field of both arms' parameters as a table: one row per entry and arm."""
-        from forceest.robots import calibrated_spec
-
-        rows = []
-        for robot in ("classic", "si"):
-            value = getattr(calibrated_spec(robot), field)
-            items = value.items() if isinstance(value, dict) else enumerate(value, start=1)
-            for i, entry in items:  # a dict is keyed by the joint its counter-mass moves with
-                rows.append({"arm": robot.capitalize(), "joint" if isinstance(value, dict) else "#": i,
-                             **{f.name: _short(getattr(entry, f.name)) for f in dataclasses.fields(entry)}})
-        return _md(pd.DataFrame(rows), floatfmt=".4g")
-
-    def config_docs(self) -> str:
-        from forceest.ranges import RULES
-
-        def value(prefix: str, key: str):
-            return getattr(getattr(self.params, prefix) if prefix else self.params, key)
-
-        rows = [{"key": name, "value": _short(value(prefix, key), md_text), "meaning": doc,  # variant, files: inert
-                 "allowed": RULES[name].expected() if name in RULES else
-                 "true or false" if isinstance(value(prefix, key), bool) else ""}
-                for prefix, cls in param_sections() for key, _default, doc in field_docs(cls)
-                for name in [f"{prefix}.{key}".lstrip(".")]
-                if not dataclasses.is_dataclass(value(prefix, key))]  # a section: its own rows
-        return _md(pd.DataFrame(rows))
-
-    @staticmethod
-    def canonical_md() -> str:
-        """The canonical column names a lab's files are mapped onto, with their units (from the reader)."""
-        from forceest.data.readers import CANONICAL
-
-        rows = [(f"`{n}`", u.replace("--rate HZ", "`--rate HZ`"), "required" if req else "optional")
-                for n, u, req in CANONICAL if not n.startswith("J")]
-        rows.append(("`J11` … `J66`", "spatial Jacobian entry, row-major (else computed from q)", "optional"))
-        return _md(pd.DataFrame(rows, columns=["name", "unit", "needed"]))

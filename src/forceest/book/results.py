@@ -64,10 +64,10 @@ class Results:
         self.analysis = json.loads((res / "analysis.json").read_text())
         self.comparison = pd.read_csv(res / "paper_comparison.csv")
         self.claims = pd.read_csv(res / "claims.csv")
-        self.t1, self.t2, self.t3 = (self._tab(n) for n in ("table1_filter", "table2_benchmark", "table3_pid_gains"))
-        self.t2x, self.t2x_long = self._tab("table2_extended_wide"), self._tab("table2_extended")
-        self.torque, self.sens = self._tab("torque_space"), self._tab("sensitivity_reading")
-        self.readings = Readings(self._tab("readings"))
+        self.t1, self.t2, self.t3 = (self.tab(n) for n in ("table1_filter", "table2_benchmark", "table3_pid_gains"))
+        self.t2x, self.t2x_long = self.tab("table2_extended_wide"), self.tab("table2_extended")
+        self.torque, self.sens = self.tab("torque_space"), self.tab("sensitivity_reading")
+        self.readings = Readings(self.tab("readings"))
         self.headline = self.metrics["headline"]
         # the one strict reader of the params (aliases, duplicate keys and depth refused), as the params stage read it
         self.graph = StageGraph(res / "pipeline.yaml", yamlio.read_yaml(params_file, what="params"))
@@ -87,15 +87,21 @@ class Results:
         #: the files each recording was read from (data.source: files), per (robot, kind)
         self.files = {rk: [str(f) for f in m.get("origin", [])] if isinstance(m.get("origin"), list)
                       else [str(m["origin"])] if m.get("origin") else [] for rk, m in metas.items()}
-        for _, row in self._tab("stand_ins").dropna(subset=["reference_files"]).iterrows():
+        for _, row in self.tab("stand_ins").dropna(subset=["reference_files"]).iterrows():
             self.files[(row["robot"], "reference")] = str(row["reference_files"]).split(", ")
 
-    def _tab(self, name: str) -> pd.DataFrame:
+    def tab(self, name: str) -> pd.DataFrame:
         """``results/tables/{name}.csv``, read once (a copy: the caller may change it)."""
         if name not in self._tables:
             self._tables[name] = pd.read_csv(self.root / "results" / "tables" / f"{name}.csv")
         return self._tables[name].copy()
 
-    def _model_config(self, robot: str, method: str) -> dict:
+    def model_config(self, robot: str, method: str) -> dict:
         return json.loads((self.root / "models" / robot / method / "config.json").read_text())
 
+
+class Chapter:
+    """A chapter's text, formatted from the results it is given (``self.r``): it reads no file itself."""
+
+    def __init__(self, r: Results):
+        self.r = r

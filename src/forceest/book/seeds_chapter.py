@@ -1,6 +1,6 @@
 """The book's text on what the verdicts rest on: Table II's protocol (``paper.SMA_IN_TABLE2``), the run seeds
 (``claims.csv``'s seed columns, ``table2_seeds.csv``) and the authors' unrotated Si measured-only forces
-(``unrotated.csv``). A mixin of :class:`forceest.book.Context`."""
+(``unrotated.csv``), from the results it is given (:class:`forceest.book.results.Results`)."""
 
 from __future__ import annotations
 
@@ -8,16 +8,17 @@ import pandas as pd
 
 from forceest import paper
 from forceest.book.fmt import _md, words
+from forceest.book.results import Chapter
 
 
 def _verb(n: int) -> str:
     return "holds" if n == 1 else "hold"
 
 
-class SeedsChapter:
+class SeedsChapter(Chapter):
     def seeds_text(self) -> str:
         """One paragraph: how many seeds the out-of-sample verdicts rest on, how many every seed agrees on."""
-        h = self.headline
+        h = self.r.headline
         n_lo, n_hi = h.get("seeds_min", 1), h.get("seeds_max", 1)
         if n_hi <= 1:
             return ("Every verdict rests on **one run seed** (this build has no replicates: `replicates.count: 0`, "
@@ -25,7 +26,7 @@ class SeedsChapter:
                     "recording, which a new seed can move by more than the interval admits (`params/seeds.yaml` "
                     "runs five).")
         seeds = f"{n_lo}" if n_lo == n_hi else f"{n_lo}–{n_hi}"
-        oos = self.claims[self.claims["role"] == "out_of_sample"]
+        oos = self.r.claims[self.r.claims["role"] == "out_of_sample"]
         flips = [f"{i} ({k} of {n})" for i, k, n in zip(oos["id"], oos["seeds_hold"], oos["seeds"], strict=True)
                  if 0 < k < n]
         n_all, n_flip, n_none = (h["out_of_sample_all_seeds_hold"], h["out_of_sample_flip"],
@@ -54,7 +55,7 @@ class SeedsChapter:
 
     def seeds_md(self) -> str:
         """Table II's Ave cells on every seed, with the between-seed and within-recording SDs."""
-        df = self._tab("table2_seeds")
+        df = self.r.tab("table2_seeds")
         if df.empty:
             return "*(no F/T sensor: Table II is not made, so neither is its spread over seeds)*"
         df = df[df["row"].str.startswith("Ave")].copy()
@@ -62,14 +63,14 @@ class SeedsChapter:
         df["method"] = df["method"].map(words)
         cols = ["robot", "method", "column", *seed_cols, "mean", "between_sd", "within_sd", "between_over_within"]
         names = {**{c: f"seed {c[4:]}" for c in seed_cols}, "column": "Table II column",
-                 "between_sd": "SD between seeds", "within_sd": f"bootstrap SD (seed {self.params.seed})",
+                 "between_sd": "SD between seeds", "within_sd": f"bootstrap SD (seed {self.r.params.seed})",
                  "between_over_within": "SD between ÷ bootstrap SD"}
         return _md(df[cols].rename(columns=names), floatfmt=".3f")
 
     def table2_seeds_md(self) -> str:
         """Table II cell by cell: the paper's number, the main run's (Table II above), the mean over the run seeds
         with its 95 % interval, the mean's factor to the paper and whether it lies within 1.5× either way."""
-        df = self._tab("table2_seeds")
+        df = self.r.tab("table2_seeds")
         if df.empty:
             return "*(no F/T sensor: Table II is not made, so neither is its spread over seeds)*"
         n = int(df["seeds"].max())
@@ -77,15 +78,15 @@ class SeedsChapter:
                        interval=[f"[{lo:.2f}, {hi:.2f}]" for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)],
                        band=["—" if pd.isna(r) else "yes" if ok else "no"
                              for r, ok in zip(df["ratio_to_paper"], df["within_1_5x"], strict=True)])
-        band = self.headline["table2_band"]
-        names = {"main": f"main run (seed {self.params.seed})", "mean": f"mean of {n} seed{'s' if n > 1 else ''}",
+        band = self.r.headline["table2_band"]
+        names = {"main": f"main run (seed {self.r.params.seed})", "mean": f"mean of {n} seed{'s' if n > 1 else ''}",
                  "interval": "95 % interval", "ratio_to_paper": "mean ÷ paper", "band": f"within {band:g}×"}
         cols = ["row", "method", "paper", "main", "mean", "interval", "ratio_to_paper", "band"]
         return _md(df[cols].rename(columns=names))
 
     def unrotated_text(self) -> str:
         """The authors' unrotated Si measured-only forces against ours, from ``unrotated.csv``."""
-        df = self._tab("unrotated")
+        df = self.r.tab("unrotated")
         if df.empty:
             return ("*(not made in this build: it needs a Si contact set with an F/T sensor and its sensor-to-base "
                     "transform)*")

@@ -7,6 +7,7 @@ from __future__ import annotations
 import pandas as pd
 
 from forceest.book.fmt import SIM_LABEL, _md, _short, words
+from forceest.book.results import Chapter
 
 #: Why a group of calibration targets may stay out of reach, written after the calibration ran (an explanation,
 #: never a change of a target or its tolerance). The chapter prints the entry of every group it reports missed.
@@ -38,8 +39,8 @@ WHY = {
 }
 
 
-class WorldChapter:
-    """A mixin of :class:`forceest.book.context.Context`."""
+class WorldChapter(Chapter):
+    """The simulated world: its parameters, the calibration and the split of the paper's numbers."""
 
     @staticmethod
     def split_md() -> str:
@@ -70,32 +71,32 @@ class WorldChapter:
 
         rows = []
         for section in ("teleop", "friction", "drive", "mass"):
-            obj = getattr(self.params.world, section)
+            obj = getattr(self.r.params.world, section)
             for key, _default, doc in field_docs(type(obj)):
                 lo, hi, src = world.RANGES.get(f"{section}.{key}", (None, None, "switch"))
                 rng = "on / off" if lo is None else f"[{lo:g}, {hi:g}]"
                 rows.append({"key": f"world.{section}.{key}", "value": _short(getattr(obj, key)), "range": rng,
                              "provenance": src, "meaning": doc.replace("(calibrated)", "").strip()})
         for r in ("classic", "si"):
-            rows.append({"key": f"world.contact.{r}", "value": _short(getattr(self.params.world.contact, r)),
+            rows.append({"key": f"world.contact.{r}", "value": _short(getattr(self.r.params.world.contact, r)),
                          "range": f"[{world.DEPTH_RANGE[0]:g}, {world.DEPTH_RANGE[1]:g}] m each",
                          "provenance": "calibrated",
                          "meaning": "operator stroke depth in contact (sides, top) [m]"})
         for key in ("backlash", "backlash_rad"):
             lo, hi, src = world.RANGES.get(key, (None, None, "switch"))
-            rows.append({"key": f"world.{key}", "value": _short(getattr(self.params.world, key)),
+            rows.append({"key": f"world.{key}", "value": _short(getattr(self.r.params.world, key)),
                          "range": "on / off" if lo is None else f"[{lo:g}, {hi:g}]", "provenance": src,
                          "meaning": "cable play between the wrist's motor encoders and joints 4–6"})
         return _md(pd.DataFrame(rows))
 
     def calibration_md(self) -> str:
-        df = self._tab("calibration")
+        df = self.r.tab("calibration")
         return _md(df[["parameter", "low", "high", "before", "after", "log_scale"]], floatfmt=".4g")
 
     def calibration_targets_md(self) -> str:
         """The re-measured targets; the tolerance as the objective uses it (±20 % for positive targets, compared
         as a log ratio; ± an absolute value for signed ones)."""
-        df = self._tab("calibration_targets")
+        df = self.r.tab("calibration_targets")
         df["95 % CI (seeds)"] = [f"[{lo:.4g}, {hi:.4g}]" for lo, hi in zip(df["ci_low"], df["ci_high"], strict=True)]
         df["reached"] = df["reached"].map({True: "yes", False: "**no**"})
         df["within"] = [f"±{t:.3g}" if k == "signed" else "×/÷ 1.2" for k, t in zip(df["kind"], df["tolerance"],
@@ -104,12 +105,12 @@ class WorldChapter:
 
     def calibration_count(self) -> str:
         """'N of M' calibration targets reached on the fresh seeds (the table's ``reached`` column)."""
-        df = self._tab("calibration_targets")
+        df = self.r.tab("calibration_targets")
         return f"{int(df['reached'].sum())} of {len(df)}"
 
     def calibration_missed(self) -> str:
         """The targets not reached, by group, each group with why it may stay out of reach (:data:`WHY`)."""
-        df = self._tab("calibration_targets")
+        df = self.r.tab("calibration_targets")
         missed = df[~df["reached"].astype(bool)]
         if missed.empty:
             return "none."
@@ -122,8 +123,8 @@ class WorldChapter:
     def loop_vs_run_md(self) -> str:
         """The calibration loop's short runs against the main run's full-size ones, for the targets both measure
         (Table II's measured-only, bias and range cells; the bias vectors): side by side, no verdict."""
-        targets = self._tab("calibration_targets").set_index("target")
-        t2 = self._tab("table2_benchmark").set_index("row")
+        targets = self.r.tab("calibration_targets").set_index("target")
+        t2 = self.r.tab("table2_benchmark").set_index("row")
         rows = []
         for name, r in targets.iterrows():
             main = None
@@ -133,8 +134,8 @@ class WorldChapter:
                 main = float(t2.loc[row, col]) if row in t2.index else None
             elif name.startswith("bias_"):
                 _, robot, joint = name.split("_")
-                if robot in self.params.robots:
-                    main = float(self._model_config(robot, "bias")["bias"][int(joint[1:]) - 1])
+                if robot in self.r.params.robots:
+                    main = float(self.r.model_config(robot, "bias")["bias"][int(joint[1:]) - 1])
             if main is not None:
                 rows.append({"target": f"`{name}`", "paper": r["paper"], "loop (fresh seeds)": r["ours"],
                              "main run": main})
@@ -156,7 +157,7 @@ class WorldChapter:
         return self._world_record
 
     def world_switches(self) -> str:
-        w = self.params.world
+        w = self.r.params.world
         flags = {"teleop.rest": w.teleop.rest, "teleop.contact_hold": w.teleop.contact_hold,
                  "friction.lugre": w.friction.lugre, "friction.position": w.friction.position,
                  "friction.drift": w.friction.drift, "drive.noise_in_loop": w.drive.noise_in_loop,
