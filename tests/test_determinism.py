@@ -30,10 +30,10 @@ FIT = textwrap.dedent("""
     from forceest.data.schema import read_parquet
     from forceest.estimation import fit_estimators
     src, out, threads = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3])
-    params = params_from_dict({"data": {"window": 50}, "model_based": {"hybrid_epochs": 1},
+    params = params_from_dict({"data": {"window": 100}, "model_based": {"hybrid_epochs": 1},
                                "lstm": {"hidden": 16, "head": 8, "epochs": 2, "threads": threads}})
     for robot in ("classic", "si"):
-        parts = preprocess.split(read_parquet(src / f"{robot}.parquet"), params.data.split_fractions, 50)
+        parts = preprocess.split(read_parquet(src / f"{robot}.parquet"), params.data.split_fractions, 100)
         fit_estimators(params, parts.train, parts.val, out / robot, parts.test, progress=False)
     (out / "pools.txt").write_text(str(len(sys.modules["forceest.estimators.lstm"]._POOLS)))
 """)
@@ -56,7 +56,7 @@ def _busy(n: int, seconds: float) -> list[subprocess.Popen]:
 def recordings(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("recordings")
     for robot in ("classic", "si"):
-        rec = preprocess.resample(simulate(robot, "freespace", 12.0, seed=5), 200.0)
+        rec = preprocess.resample(simulate(robot, "freespace", 20.0, seed=5), 200.0)
         schema.write_parquet(rec, folder / f"{robot}.parquet")
     return folder
 

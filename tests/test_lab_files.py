@@ -54,7 +54,7 @@ def lab(tmp_path_factory) -> Path:
     lab_csv(d / "run_b.csv", seed=2, seconds=12.0)
     lab_csv(d / "run_b_load.csv", seed=2, seconds=12.0, payload=LOAD, drop=DROP)
     (d / "map.yaml").write_text(yaml.safe_dump(LAB_MAPPING))
-    (d / "tiny.yaml").write_text(yaml.safe_dump({"data": {"window": 50}, "forces": {"frame": "base"},
+    (d / "tiny.yaml").write_text(yaml.safe_dump({"data": {"window": 200}, "forces": {"frame": "base"},
                                                  "lstm": {"hidden": 16, "head": 8, "epochs": 3, "threads": 1}}))
     ingest = ["ingest", "--format", "csv", "--robot", "classic", "--no-header", "--rate", "200",
               "--mapping", d / "map.yaml"]
