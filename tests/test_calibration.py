@@ -1,11 +1,14 @@
-"""The calibration: an Optuna CMA-ES search shared by two local workers through one journal file, its record,
-and the check the default pipeline runs instead of re-running it."""
+"""The calibration: an Optuna CMA-ES search shared by two local workers through one journal file, or by the
+workers of two machines through a database, its record, and the check the default pipeline runs instead of
+re-running it."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -41,6 +44,50 @@ def test_two_workers_share_the_budget_through_one_journal(tiny_run):
     assert record["objective_after"] == min(v for _, v in record["trace"])
     assert record["trace"][0][0] == 0
     assert record["before"] == calibration.current(load_params(REPO / "params.yaml").world)
+
+
+def test_a_second_machine_joins_the_study_and_the_first_alone_writes_the_record(tmp_path):
+    """Issue 43: `calibrate join` (here a second process, as another machine would run it) adds its workers to the
+    study `run` started, through a database URL (SQLite: one machine; PostgreSQL for several); the budget counts
+    both machines' trials, `run`'s machine waits for the other's and alone writes the record."""
+    import optuna
+
+    budget = dataclasses.replace(TINY, trials=3)
+    params = tmp_path / "params.yaml"
+    shutil.copy(REPO / "params.yaml", params)
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    # `calibrate join --machine 1`, at the test's short budget (the command line sets only the trials: its other
+    # lengths are the defaults, which name another study)
+    code = ("import sys; from forceest import calibrate; from forceest.analysis import calibration; "
+            f"n = calibrate.join({str(params)!r}, {url!r}, 1, calibration.{budget!r}, 1, wait_s=300); "
+            "print(f'{n} trial(s) completed here')")
+    joiner = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        record = calibrate.run(str(params), url, 1, budget, result=tmp_path / "calibration.json", wait_s=600)
+        out, err = joiner.communicate(timeout=600)
+    finally:
+        joiner.kill()
+    assert joiner.returncode == 0, err[-2000:]
+    study = optuna.load_study(study_name=record["study"], storage=url)
+    done = [t for t in study.get_trials() if t.value is not None]
+    mine = sum(t.user_attrs["worker"] == calibrate.MACHINE_STRIDE for t in done)
+    assert {t.user_attrs["worker"] for t in done} == {0, calibrate.MACHINE_STRIDE} and mine >= 1
+    assert f"{mine} trial(s) completed here" in out
+    assert [n for n, _ in record["trace"]] == [0, 1, 2]  # the budget's trials, whichever machine ran each
+    assert record["objective_after"] == min(v for _, v in record["trace"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["calibration.json", "params.yaml", "study.db"]
+
+
+def test_joining_a_study_nobody_started_or_as_machine_0_is_one_line(tmp_path, capsys):
+    url = f"sqlite:///{tmp_path / 'empty.db'}"
+    args = ["join", "--params", str(REPO / "params.yaml"), "--storage", url, "--wait", "0"]
+    assert calibrate.main([*args, "--machine", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"forceest calibrate join: error: {url}: no study world-") and "\n" not in err
+    assert "calibrate run` on the same commit and params" in err
+    assert calibrate.main([*args, "--machine", "0"]) == 2
+    assert "--machine: expected a whole number >= 1" in capsys.readouterr().err
 
 
 def test_the_record_is_written_into_params_yaml_and_checks_clean(tiny_run):

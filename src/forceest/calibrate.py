@@ -3,10 +3,16 @@
 ``run`` (``make calibrate``, the one command that re-runs it): Optuna's CMA-ES over
 ``forceest.analysis.calibration.SPACE`` in the unit cube (log-scaled where the space says so), started
 at the current values (the first trial), a fixed budget of trials shared by ``--workers`` processes
-through an Optuna journal file (``--storage``; a database URL works across machines). It writes the
-result to ``src/forceest/calibration.json`` (the world's calibrated defaults are read from it, see
-``forceest.world``) and the calibrated values into ``params.yaml``. Parallel workers make the trial order,
-hence the result, depend on timing: the committed record, not a re-run, is the calibration.
+through an Optuna journal file (``--storage``). It writes the result to ``src/forceest/calibration.json``
+(the world's calibrated defaults are read from it, see ``forceest.world``) and the calibrated values into
+``params.yaml``. Parallel workers make the trial order, hence the result, depend on timing: the committed
+record, not a re-run, is the calibration.
+
+``join`` (other machines): more workers for the study ``run`` started, through storage every machine reaches —
+the journal file on a shared file system, or a database URL (``sqlite:///…`` on one machine, PostgreSQL or
+MySQL with their driver for several). The budget counts every machine's trials; ``run``'s machine waits for the
+trials still running elsewhere and alone writes the record. A joining machine needs the same commit and
+``params.yaml``: the study's name is a hash of the calibration's inputs, the measured code's among them.
 
 ``check`` (the ``calibration`` stage of ``dvc repro``, never a re-run): fails when the record no longer
 matches the calibration's inputs (targets, space, seeds, budget, the world's fixed parameters, the code
@@ -19,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
@@ -61,6 +68,10 @@ def _storage(url: str):
     return JournalStorage(JournalFileBackend(url))
 
 
+#: a joining machine's workers are numbered from ``machine`` × this (the samplers' seeds differ from every other's)
+MACHINE_STRIDE = 1000
+
+
 def _evaluate(params: Params, budget: calibration.Budget, u: dict[str, float]) -> tuple[float, list[dict]]:
     trial_world = calibration.apply(params.world, _to_values(u))
     measured = [calibration.measure(params, trial_world, s, budget) for s in calibration.SEEDS]
@@ -85,14 +96,61 @@ def _worker(params_path: str, storage: str, study: str, budget: calibration.Budg
         u = {k: trial.suggest_float(k, 0.0, 1.0) for k in calibration.SPACE}
         value, measured = _evaluate(params, budget, u)
         trial.set_user_attr("measured", measured)
+        trial.set_user_attr("worker", index)
         return value
 
-    st.optimize(fn, callbacks=[MaxTrialsCallback(budget.trials, states=None)])
+    if len(st.get_trials(deepcopy=False)) < budget.trials:  # a machine joining late starts no trial past the budget
+        st.optimize(fn, callbacks=[MaxTrialsCallback(budget.trials, states=None)])
     return index
 
 
-def run(params_path: str, storage: str, workers: int, budget: calibration.Budget, result: Path = RESULT) -> dict:
-    """Search, then write the record (``result``) and the calibrated values into ``params_path``."""
+def _workers(params_path: str, storage: str, study: str, budget: calibration.Budget, indices) -> None:
+    ctx = get_context("spawn")
+    indices = list(indices)
+    with ProcessPoolExecutor(len(indices), mp_context=ctx) as pool:
+        list(pool.map(_worker, *zip(*[(params_path, storage, study, budget, i) for i in indices], strict=True)))
+
+
+def _settle(st, wait_s: float, poll_s: float = 1.0) -> int:
+    """Wait up to ``wait_s`` for the trials other machines still run (a budget counts them as they start); the
+    number still running then."""
+    from optuna.trial import TrialState
+
+    deadline = time.monotonic() + wait_s
+    while True:
+        running = len(st.get_trials(deepcopy=False, states=(TrialState.RUNNING,)))
+        if not running or time.monotonic() >= deadline:
+            return running
+        time.sleep(poll_s)
+
+
+def join(params_path: str, storage: str, workers: int, budget: calibration.Budget, machine: int,
+         wait_s: float = 0.0) -> int:
+    """``workers`` more workers, numbered from ``machine`` × :data:`MACHINE_STRIDE`, for the study ``run`` started
+    in ``storage`` (waited for up to ``wait_s``); writes nothing. The trials this machine completed."""
+    import optuna
+
+    if machine < 1:
+        raise ValueError(f"--machine: expected a whole number >= 1 (0 is the machine of `run`), got {machine}")
+    params = loop_params(load_params(params_path))
+    name = f"world-{calibration.inputs_hash(params, budget)}"
+    deadline = time.monotonic() + wait_s
+    while name not in {s.study_name for s in optuna.get_all_study_summaries(_storage(storage))}:
+        if time.monotonic() >= deadline:
+            raise ValueError(f"{storage}: no study {name} (these params, this code, --trials {budget.trials}) to "
+                             f"join; start it with `python -m forceest.calibrate run` on the same commit and params")
+        time.sleep(1.0)
+    first = machine * MACHINE_STRIDE
+    _workers(params_path, storage, name, budget, range(first, first + workers))
+    st = optuna.load_study(study_name=name, storage=_storage(storage))
+    return sum(1 for t in st.get_trials(deepcopy=False) if t.value is not None
+               and first <= t.user_attrs.get("worker", -1) < first + MACHINE_STRIDE)
+
+
+def run(params_path: str, storage: str, workers: int, budget: calibration.Budget, result: Path = RESULT,
+        wait_s: float = 3600.0) -> dict:
+    """Search, then write the record (``result``) and the calibrated values into ``params_path``. Trials other
+    machines run for the same study (:func:`join`) are waited for up to ``wait_s`` before the record is written."""
     import cmaes
     import optuna
 
@@ -102,10 +160,11 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
     before = calibration.current(params.world)
     if not st.trials:
         st.enqueue_trial(_to_unit(before))  # trial 0: the world as it stands
-    ctx = get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        list(pool.map(_worker, *zip(*[(params_path, storage, name, budget, i) for i in range(workers)],
-                                    strict=True)))
+    _workers(params_path, storage, name, budget, range(workers))
+    left = _settle(st, wait_s)
+    if left:
+        print(f"forceest calibrate run: {left} trial(s) still running elsewhere after {wait_s:g} s: not in the "
+              f"record", file=sys.stderr)
     done = sorted((t for t in st.get_trials() if t.value is not None), key=lambda t: t.number)[: budget.trials]
     best = min(done, key=lambda t: t.value)
     after = {k: float(f"{v:.8g}") for k, v in _to_values(best.params).items()}  # as params.yaml will hold them
@@ -251,16 +310,29 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="search the calibrated parameters (minutes to an hour)")
     r.add_argument("--params", default="params.yaml")
     r.add_argument("--storage", default="params/calibration.journal",
-                   help="Optuna journal file (one machine) or database URL (several)")
+                   help="Optuna journal file (on a shared file system for several machines) or database URL")
     r.add_argument("--workers", type=int, default=2)
     r.add_argument("--trials", type=int, default=calibration.Budget.trials)
+    j = sub.add_parser("join", help="more workers, on this machine, for the study `run` started elsewhere")
+    j.add_argument("--params", default="params.yaml")
+    j.add_argument("--storage", required=True, help="the storage `run` was given, as this machine reaches it")
+    j.add_argument("--workers", type=int, default=2)
+    j.add_argument("--trials", type=int, default=calibration.Budget.trials, help="the budget `run` was given")
+    j.add_argument("--machine", type=int, required=True, help="this machine's number, 1, 2, … (0 is run's)")
+    j.add_argument("--wait", type=float, default=600.0, help="seconds to wait for `run` to start the study")
     c = sub.add_parser("check", help="verify the committed calibration, re-measure its targets on fresh seeds")
     c.add_argument("--params", default="params.yaml")
     c.add_argument("--out", default="results/calibration")
     args = ap.parse_args(argv)
     try:
+        if args.command == "join":
+            n = join(args.params, args.storage, args.workers, calibration.Budget(trials=args.trials), args.machine,
+                     args.wait)
+            print(f"forceest calibrate join: {n} trial(s) completed here; the machine of `run` writes the record")
+            return 0
         if args.command == "run":
-            Path(args.storage).parent.mkdir(parents=True, exist_ok=True)
+            if "://" not in args.storage:  # a journal file's folder (a database URL is no path)
+                Path(args.storage).parent.mkdir(parents=True, exist_ok=True)
             rec = run(args.params, args.storage, args.workers, calibration.Budget(trials=args.trials))
             for variant in sorted(Path(args.params).resolve().parent.glob("params/*.yaml")):
                 write_params(str(variant), rec["after"])  # every committed variant runs the calibrated world
