@@ -72,6 +72,12 @@ def _storage(url: str):
 MACHINE_STRIDE = 1000
 
 
+def _study_name(digest: str) -> str:
+    """The Optuna study of a calibration: named by the hash of its inputs (``calibration.inputs_hash``), so that
+    ``run`` and every ``join`` on the same commit, params and budget meet in one study."""
+    return f"world-{digest}"
+
+
 def _evaluate(params: Params, budget: calibration.Budget, u: dict[str, float]) -> tuple[float, list[dict]]:
     trial_world = calibration.apply(params.world, _to_values(u))
     measured = [calibration.measure(params, trial_world, s, budget) for s in calibration.SEEDS]
@@ -132,8 +138,7 @@ def join(params_path: str, storage: str, workers: int, budget: calibration.Budge
 
     if machine < 1:
         raise ValueError(f"--machine: expected a whole number >= 1 (0 is the machine of `run`), got {machine}")
-    params = loop_params(load_params(params_path))
-    name = f"world-{calibration.inputs_hash(params, budget)}"
+    name = _study_name(calibration.inputs_hash(loop_params(load_params(params_path)), budget))
     deadline = time.monotonic() + wait_s
     while name not in {s.study_name for s in optuna.get_all_study_summaries(_storage(storage))}:
         if time.monotonic() >= deadline:
@@ -155,7 +160,8 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
     import optuna
 
     params = loop_params(load_params(params_path))
-    name = f"world-{calibration.inputs_hash(params, budget)}"
+    digest = calibration.inputs_hash(params, budget)
+    name = _study_name(digest)
     st = optuna.create_study(study_name=name, storage=_storage(storage), direction="minimize", load_if_exists=True)
     before = calibration.current(params.world)
     if not st.trials:
@@ -169,7 +175,7 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
     best = min(done, key=lambda t: t.value)
     after = {k: float(f"{v:.8g}") for k, v in _to_values(best.params).items()}  # as params.yaml will hold them
     record = {
-        "inputs_hash": calibration.inputs_hash(params, budget), "study": name, "optimiser": "optuna CmaEsSampler",
+        "inputs_hash": digest, "study": name, "optimiser": "optuna CmaEsSampler",
         "versions": {"optuna": optuna.__version__, "cmaes": cmaes.__version__},
         "budget": dataclasses.asdict(budget), "seeds": list(calibration.SEEDS),
         "space": {k: list(v) for k, v in calibration.SPACE.items()},
