@@ -20,6 +20,8 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 11. what a pool of worker processes costs before its first result (``--only workers``, benchmarks/workers.py):
    spawned against forked from the pinned forkserver, and a study's unit with its fit in a pool of its own against
    in its own process;
+12. a smoke study's units on a local Dask cluster (a scheduler, two ``forceest worker`` processes) against this
+   machine's forked workers, and what a map of trivial units costs on each (``--only cluster``, benchmarks/cluster.py);
 5. the cost of integrity: Parquet write/read with page checksums (verified) against without,
    loading a model folder with its manifest's sha256 checks against loading the same files unchecked, and a
    recording's plausibility checks against the schema's own.
@@ -39,6 +41,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.compute), as in every stage
 
 import numpy as np  # noqa: E402
+from cluster import bench_cluster  # noqa: E402
 from fixed import bench_fixed_cost, bench_run  # noqa: E402
 from stages import bench_stages  # noqa: E402
 from startup import bench_startup  # noqa: E402
@@ -429,7 +432,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
     ap.add_argument("--only", default=None,
                     choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup",
-                             "workers", "fixed", "run"])
+                             "workers", "fixed", "run", "cluster"])
     ap.add_argument("--root", default=None, help="the checkout whose finished run `fixed` and `run` read (default: "
                     "this one)")
     args = ap.parse_args()
@@ -437,7 +440,8 @@ def main() -> None:
     parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
              "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity,
              "stages": bench_stages, "startup": bench_startup, "workers": bench_workers,
-             "fixed": lambda q: bench_fixed_cost(q, **root), "run": lambda q: bench_run(q, **root)}
+             "fixed": lambda q: bench_fixed_cost(q, **root), "run": lambda q: bench_run(q, **root),
+             "cluster": bench_cluster}
     rows = []
     for key, fn in parts.items():
         if args.only in (None, key):

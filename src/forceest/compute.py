@@ -198,11 +198,15 @@ def in_pinned_process(workers: int, precision: str = "fp32") -> bool:
 def process_map(fn, *iterables, workers: int | None = None) -> list:
     """``list(map(fn, *iterables))`` over up to ``workers`` worker processes (default: one per CPU; forked, in the
     pinned environment: :func:`executor`), results in order; in this process when one job or one CPU leaves
-    nothing to share. For the simulator's and the calibration's numpy work, which seeds its own random numbers per
+    nothing to share; on a Dask cluster's workers when :data:`SCHEDULER_ENV` names one (:func:`cluster_map`).
+    For the simulator's and the calibration's numpy work, which seeds its own random numbers per
     job: the same numbers in any process, the stage's second core busy instead of idle. ``fn`` must be a
     module-level function (a worker imports it)."""
     jobs = list(zip(*iterables, strict=True))
     n = min(len(jobs), workers or os.cpu_count() or 1)
+    address = scheduler()
+    if address is not None and len(jobs) > 1:
+        return cluster_map(address, fn, jobs)
     if n <= 1:
         return [fn(*job) for job in jobs]
     with executor(n) as pool:
@@ -219,3 +223,119 @@ def split_cores(jobs: int, cores: int, gpu: bool = False) -> tuple[int, int]:
         return 1, max(1, cores)
     outer = min(jobs, cores)
     return outer, max(1, cores // outer)
+
+
+# --- a Dask cluster for the units ------------------------------------------------------------------
+
+#: the variable that sends every :func:`process_map` of two or more units to a Dask cluster: its scheduler's address
+#: (``tcp://host:8786``); unset, empty or ``local``: this machine's cores
+SCHEDULER_ENV = "FORCEEST_SCHEDULER"
+#: a Dask worker that may start processes of its own (a unit's LSTM pool, a unit's own units): not daemonic
+DASK_WORKER_ENV = {"DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+
+
+class ClusterError(RuntimeError):
+    """The cluster cannot give this checkout's numbers: no scheduler answers, or a worker is not started as one."""
+
+
+def scheduler() -> str | None:
+    """The Dask scheduler's address :data:`SCHEDULER_ENV` gives, or None (this machine's cores)."""
+    value = os.environ.get(SCHEDULER_ENV, "").strip()
+    return None if value in ("", "local") else value
+
+
+def worker_env() -> dict[str, str]:
+    """What a cluster's worker process must start with (``forceest worker`` starts it so): a local worker's pins
+    (:func:`pinned_env`) and the numeric libraries' (``LIBRARY_PINS``, ``BLAS_THREADS``), which cannot wait for
+    ``import forceest`` there — ``distributed`` loads numpy before any unit — and :data:`DASK_WORKER_ENV`."""
+    env = {**BLAS_THREADS, **pinned_env(), **DASK_WORKER_ENV}
+    if has_avx2():
+        env.update({k: v for k, v in LIBRARY_PINS.items() if not os.environ.get(CONFLICTS.get(k, ""))})
+    return env
+
+
+def package_digest() -> str:
+    """sha256 over the package's source files (``.py``, ``.json``): the code a unit runs."""
+    import hashlib
+
+    package = Path(__file__).parent
+    h = hashlib.sha256()
+    for f in sorted(package.rglob("*")):
+        if f.suffix in (".py", ".json") and "__pycache__" not in f.parts:
+            h.update(f.relative_to(package).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _start_env() -> dict[str, str]:
+    """The environment this process started with (Linux: /proc/self/environ; elsewhere its present one): what its
+    libraries read as they loaded."""
+    try:
+        raw = Path("/proc/self/environ").read_bytes().decode(errors="replace")
+    except OSError:
+        return dict(os.environ)
+    return dict(item.split("=", 1) for item in raw.split("\0") if "=" in item)
+
+
+def _refusals(where: dict, nthreads: int) -> list[str]:
+    """Why this worker process would not give the client's numbers (empty: it would)."""
+    start = _start_env()
+    wrong = [f"{k}={v}" for k, v in sorted(where["env"].items()) if start.get(k) != v]
+    problems = [f"it started without {', '.join(wrong)}"] if wrong else []
+    if has_avx2() != where["avx2"]:
+        problems.append("its CPU " + ("lacks" if where["avx2"] else "has") + " the AVX2 of the client's: other kernels")
+    if package_digest() != where["code"]:
+        problems.append("it runs other forceest code (another commit or checkout)")
+    if nthreads != 1:
+        problems.append(f"it runs {nthreads} units at once (one thread: --nthreads 1)")
+    if not Path(where["cwd"]).is_dir():
+        problems.append(f"it does not see the client's folder {where['cwd']} (a file system both share)")
+    return problems
+
+
+def _unit(payload: bytes, where: dict):
+    """One unit on a cluster's worker, in the client's folder, once :func:`_refusals` finds nothing. Its own units
+    stay on its worker's cores."""
+    import pickle
+
+    from distributed import get_worker
+
+    worker = get_worker()
+    problems = _refusals(where, worker.state.nthreads)
+    if problems:
+        raise ClusterError(f"Dask worker {worker.address}: {'; '.join(problems)} — start each worker in this "
+                           f"checkout with `forceest worker {where['scheduler']}`")
+    os.environ.pop(SCHEDULER_ENV, None)
+    fn, job = pickle.loads(payload)
+    here = os.getcwd()
+    os.chdir(where["cwd"])
+    try:
+        return fn(*job)
+    finally:
+        os.chdir(here)
+
+
+def cluster_map(address: str, fn, jobs: list[tuple], connect_s: float = 10.0, wait_s: float = 60.0) -> list:
+    """``[fn(*job) for job in jobs]`` on the workers of the Dask cluster at ``address``, results in order: the same
+    functions, each seeding its own random numbers, in processes started as a local worker is (checked by each
+    unit: :func:`_refusals`), so the same bytes as :func:`process_map` on this machine. A unit's error comes back
+    as itself. Each unit goes as one pickle (a module-level ``fn`` by name, its arguments by value)."""
+    import pickle
+
+    from distributed import Client
+
+    where = {"env": worker_env(), "avx2": has_avx2(), "code": package_digest(), "cwd": os.getcwd(),
+             "scheduler": address}
+    try:
+        client = Client(address, timeout=f"{connect_s:g}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ClusterError(f"{SCHEDULER_ENV}={address}: no Dask scheduler answered ({exc}); start one (`dask "
+                           f"scheduler`) and its workers (`forceest worker ADDRESS`), or unset {SCHEDULER_ENV} to "
+                           f"use this machine's cores") from None
+    with client:
+        try:
+            client.wait_for_workers(1, timeout=wait_s)
+        except TimeoutError:
+            raise ClusterError(f"{SCHEDULER_ENV}={address}: the scheduler has no worker after {wait_s:g} s; start "
+                               f"some with `forceest worker {address}`") from None
+        payloads = [pickle.dumps((fn, job)) for job in jobs]
+        return client.gather(client.map(_unit, payloads, where=where, pure=False))

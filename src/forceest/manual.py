@@ -22,6 +22,7 @@ EXAMPLES = {
     "train": "forceest train --robot classic --freespace fs.parquet --out models/lab --epochs 100",
     "estimate": "forceest estimate --model models/lab --recording ct.parquet --out est.parquet --torques",
     "evaluate": "forceest evaluate --estimates est.parquet --mode known --known-force 0,0,2.5",
+    "worker": "forceest worker tcp://node01:8786 --nworkers 16",
 }
 
 HEAD = """# Command line
@@ -42,10 +43,12 @@ def _cell(text: object) -> str:
 
 
 def _flags(action: argparse.Action) -> str:
-    names = action.option_strings or [action.dest]
+    if not action.option_strings:  # a positional argument: its name alone
+        return md_code(action.metavar or action.dest.upper())
+    names = action.option_strings
     if action.nargs == 0:
         return ", ".join(md_code(n) for n in names)
-    metavar = action.metavar or (action.dest.upper() if action.option_strings else action.dest)
+    metavar = action.metavar or action.dest.upper()
     many = " …" if action.nargs in ("+", "*") else ""
     return ", ".join(md_code(f"{n} {metavar}{many}") for n in names)
 

@@ -1,0 +1,80 @@
+"""A smoke study's units on a Dask cluster of this machine (a scheduler and two ``forceest worker`` processes on
+the loopback address) against this machine's forked workers (``python benchmarks/run.py --only cluster``)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _start(tmp: Path) -> tuple[list[subprocess.Popen], str]:
+    from distributed import Client
+
+    file = tmp / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard", "--scheduler-file", str(file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    while not file.is_file() or not file.read_text().strip():
+        time.sleep(0.2)
+    time.sleep(0.2)
+    address = json.loads(file.read_text())["address"]
+    procs.append(subprocess.Popen([sys.executable, "-m", "forceest.cli", "worker", address, "--nworkers", "2"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp))
+    with Client(address, timeout="60s", set_as_default=False) as client:
+        client.wait_for_workers(2, timeout=180)
+    return procs, address
+
+
+def _timed(fn, repeats: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def bench_cluster(quick: bool) -> list[tuple]:
+    from forceest import compute
+    from forceest.analysis import sensitivity
+    from forceest.config import load_params
+
+    params = load_params(ROOT / "params" / "smoke.yaml")
+    repeats = 1 if quick else 3
+
+    def study():
+        return sensitivity.run(params, "classic").to_csv(index=False)
+
+    def trivial():
+        return compute.process_map(math.sqrt, [float(i) for i in range(20)])
+
+    os.environ.pop(compute.SCHEDULER_ENV, None)
+    local, here = _timed(study, repeats)
+    local_trivial, _ = _timed(trivial, repeats)
+    with tempfile.TemporaryDirectory() as tmp:
+        procs, address = _start(Path(tmp))
+        try:
+            os.environ[compute.SCHEDULER_ENV] = address
+            remote, there = _timed(study, repeats)
+            remote_trivial, _ = _timed(trivial, repeats)
+        finally:
+            os.environ.pop(compute.SCHEDULER_ENV, None)
+            for p in procs[::-1]:
+                p.terminate()
+                p.wait(timeout=60)
+    same = "the same CSV bytes" if here == there else "OTHER BYTES"
+    return [("smoke sensitivity sweep (Classic), this machine's forked workers", f"{local:.1f} s",
+             f"median of {repeats}"),
+            ("smoke sensitivity sweep (Classic), local Dask cluster (2 workers)", f"{remote:.1f} s",
+             f"cluster / local = {remote / local:.2f}×; {same}"),
+            ("20 trivial units: forked workers / Dask cluster", f"{local_trivial:.2f} / {remote_trivial:.2f} s",
+             "what a map costs before any work (the cluster: connect, pickle, schedule)")]
