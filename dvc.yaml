@@ -61,6 +61,7 @@ stages:
     - src/forceest/robots
     - src/forceest/sim
     - src/forceest/study_params.py
+    - src/forceest/trials.py
     - src/forceest/world.py
     - src/forceest/yamlio.py
     params:

@@ -6,9 +6,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -77,6 +80,77 @@ def test_a_second_machine_joins_the_study_and_the_first_alone_writes_the_record(
     assert [n for n, _ in record["trace"]] == [0, 1, 2]  # the budget's trials, whichever machine ran each
     assert record["objective_after"] == min(v for _, v in record["trace"])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["calibration.json", "params.yaml", "study.db"]
+
+
+def test_a_calibration_killed_part_way_resumes_its_unfinished_trial_and_writes_the_same_record(tmp_path):
+    """Issue 43: one worker, two trials, killed (SIGKILL to its whole process group) while its second trial runs.
+    `run` again on the same journal marks the stopped worker's trial failed, asks it again with the same numbers
+    (the sampler's draws follow the trials complete, not the process), computes only that trial, and writes the
+    record and params.yaml an uninterrupted run writes, byte for byte."""
+    import optuna
+    from optuna.trial import TrialState
+
+    budget = dataclasses.replace(TINY, trials=2)  # trial 0 the world as it stands, trial 1 CMA-ES's first ask
+    runs = {}
+    for name in ("whole", "killed"):
+        (tmp_path / name).mkdir()
+        shutil.copy(REPO / "params.yaml", tmp_path / name / "params.yaml")
+        runs[name] = [str(tmp_path / name / f) for f in ("params.yaml", "journal.log", "calibration.json")]
+    calibrate.run(*runs["whole"][:2], 1, budget, result=Path(runs["whole"][2]))
+    params, journal, result = runs["killed"]
+    code = (f"from pathlib import Path; from forceest import calibrate; from forceest.analysis import calibration; "
+            f"calibrate.run({params!r}, {journal!r}, 1, calibration.{budget!r}, result=Path({result!r}))")
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    name = calibrate._study_name(calibration.inputs_hash(calibrate.loop_params(load_params(params)), budget))
+    try:
+        while True:  # until a trial is complete and the next one runs (its worker named)
+            assert proc.poll() is None, "the calibration ended before it could be killed"
+            if Path(journal).exists() and name in {s.study_name for s in optuna.get_all_study_summaries(
+                    calibrate.trials.storage(journal))}:
+                got = optuna.load_study(study_name=name, storage=calibrate.trials.storage(journal)).get_trials()
+                if [t.state for t in got].count(TrialState.COMPLETE) == 1 and any(
+                        t.state == TrialState.RUNNING and "process" in t.user_attrs for t in got):
+                    break
+            time.sleep(0.1)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert not Path(result).exists()
+    calibrate.run(params, journal, 1, budget, result=Path(result))
+    assert Path(result).read_bytes() == Path(runs["whole"][2]).read_bytes()
+    assert Path(params).read_bytes() == Path(runs["whole"][0]).read_bytes()
+    study = optuna.load_study(study_name=name, storage=calibrate.trials.storage(journal))
+    failed = [t for t in study.trials if t.state == TrialState.FAIL]
+    complete = [t for t in study.trials if t.state == TrialState.COMPLETE]
+    assert len(failed) == 1 and len(complete) == 2  # the stopped trial, and only it, computed again
+    assert failed[0].params == complete[-1].params and complete[-1].number > failed[0].number
+
+
+def test_a_stopped_workers_trials_are_failed_and_no_other(monkeypatch):
+    """Of the running trials: this machine's whose process is gone (or killed and not yet reaped), and one that
+    never named its process, are failed; a live process's and another machine's are left running."""
+    import socket
+
+    import optuna
+    from optuna.trial import TrialState
+
+    study = optuna.create_study()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    zombie = subprocess.Popen([sys.executable, "-c", "pass"])  # exited, not yet reaped: a killed worker's state
+    while Path(f"/proc/{zombie.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+        time.sleep(0.05)
+    here = socket.gethostname()
+    names = {"dead": f"{here}:{dead.stdout.strip()}", "zombie": f"{here}:{zombie.pid}", "live": f"{here}:{os.getpid()}",
+             "other machine": "elsewhere.example:1"}
+    made = {what: study.ask() for what in (*names, "unnamed")}
+    for what, process in names.items():
+        made[what].set_user_attr("process", process)
+    assert calibrate.trials.fail_orphans(study, grace_s=0.0) == 3
+    zombie.wait()
+    state = {what: study.trials[t.number].state for what, t in made.items()}
+    assert state == {"dead": TrialState.FAIL, "zombie": TrialState.FAIL, "live": TrialState.RUNNING,
+                     "other machine": TrialState.RUNNING, "unnamed": TrialState.FAIL}
 
 
 def test_joining_a_study_nobody_started_or_as_machine_0_is_one_line(tmp_path, capsys):

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import world
+from forceest import trials, world
 from forceest.analysis import calibration
 from forceest.config import Params, load_params
 from forceest.errors import OneLineParser, visible
@@ -58,16 +58,6 @@ def _to_unit(values: dict[str, float]) -> dict[str, float]:
     return out
 
 
-def _storage(url: str):
-    """Optuna storage for ``url``: a journal file on one machine, or a database URL for several."""
-    if "://" in url:
-        return url  # an RDB URL: workers on several machines
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
-
-    return JournalStorage(JournalFileBackend(url))
-
-
 #: a joining machine's workers are numbered from ``machine`` × this (the samplers' seeds differ from every other's)
 MACHINE_STRIDE = 1000
 
@@ -85,8 +75,10 @@ def _evaluate(params: Params, budget: calibration.Budget, u: dict[str, float]) -
 
 
 def _worker(params_path: str, storage: str, study: str, budget: calibration.Budget, index: int) -> int:
+    import os
+    import socket
+
     import optuna
-    from optuna.samplers import CmaEsSampler
     from optuna.study import MaxTrialsCallback
 
     from forceest.compute import THREAD_PINS, pin_process
@@ -94,19 +86,19 @@ def _worker(params_path: str, storage: str, study: str, budget: calibration.Budg
     pin_process(dict(THREAD_PINS))  # one thread per worker: the workers are the parallelism
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     params = loop_params(load_params(params_path))
-    x0 = _to_unit(calibration.current(params.world))
-    sampler = CmaEsSampler(x0=x0, sigma0=0.2, seed=budget.sampler_seed + index)
-    st = optuna.load_study(study_name=study, storage=_storage(storage), sampler=sampler)
+    sampler = trials.sampler(_to_unit(calibration.current(params.world)), budget.sampler_seed + index)
+    st = optuna.load_study(study_name=study, storage=trials.storage(storage), sampler=sampler)
 
     def fn(trial) -> float:
+        trial.set_user_attr("process", f"{socket.gethostname()}:{os.getpid()}")  # a stopped worker's is found by it
+        trial.set_user_attr("worker", index)
         u = {k: trial.suggest_float(k, 0.0, 1.0) for k in calibration.SPACE}
         value, measured = _evaluate(params, budget, u)
         trial.set_user_attr("measured", measured)
-        trial.set_user_attr("worker", index)
         return value
 
-    if len(st.get_trials(deepcopy=False)) < budget.trials:  # a machine joining late starts no trial past the budget
-        st.optimize(fn, callbacks=[MaxTrialsCallback(budget.trials, states=None)])
+    if trials.counted(st) < budget.trials:  # a machine joining late starts no trial past the budget
+        st.optimize(fn, callbacks=[MaxTrialsCallback(budget.trials, states=trials.counted_states())])
     return index
 
 
@@ -115,19 +107,6 @@ def _workers(params_path: str, storage: str, study: str, budget: calibration.Bud
     indices = list(indices)
     with ProcessPoolExecutor(len(indices), mp_context=ctx) as pool:
         list(pool.map(_worker, *zip(*[(params_path, storage, study, budget, i) for i in indices], strict=True)))
-
-
-def _settle(st, wait_s: float, poll_s: float = 1.0) -> int:
-    """Wait up to ``wait_s`` for the trials other machines still run (a budget counts them as they start); the
-    number still running then."""
-    from optuna.trial import TrialState
-
-    deadline = time.monotonic() + wait_s
-    while True:
-        running = len(st.get_trials(deepcopy=False, states=(TrialState.RUNNING,)))
-        if not running or time.monotonic() >= deadline:
-            return running
-        time.sleep(poll_s)
 
 
 def join(params_path: str, storage: str, workers: int, budget: calibration.Budget, machine: int,
@@ -140,14 +119,15 @@ def join(params_path: str, storage: str, workers: int, budget: calibration.Budge
         raise ValueError(f"--machine: expected a whole number >= 1 (0 is the machine of `run`), got {machine}")
     name = _study_name(calibration.inputs_hash(loop_params(load_params(params_path)), budget))
     deadline = time.monotonic() + wait_s
-    while name not in {s.study_name for s in optuna.get_all_study_summaries(_storage(storage))}:
+    while name not in {s.study_name for s in optuna.get_all_study_summaries(trials.storage(storage))}:
         if time.monotonic() >= deadline:
             raise ValueError(f"{storage}: no study {name} (these params, this code, --trials {budget.trials}) to "
                              f"join; start it with `python -m forceest.calibrate run` on the same commit and params")
         time.sleep(1.0)
     first = machine * MACHINE_STRIDE
+    trials.fail_orphans(optuna.load_study(study_name=name, storage=trials.storage(storage)))
     _workers(params_path, storage, name, budget, range(first, first + workers))
-    st = optuna.load_study(study_name=name, storage=_storage(storage))
+    st = optuna.load_study(study_name=name, storage=trials.storage(storage))
     return sum(1 for t in st.get_trials(deepcopy=False) if t.value is not None
                and first <= t.user_attrs.get("worker", -1) < first + MACHINE_STRIDE)
 
@@ -162,26 +142,31 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
     params = loop_params(load_params(params_path))
     digest = calibration.inputs_hash(params, budget)
     name = _study_name(digest)
-    st = optuna.create_study(study_name=name, storage=_storage(storage), direction="minimize", load_if_exists=True)
+    st = optuna.create_study(study_name=name, storage=trials.storage(storage), direction="minimize",
+                             load_if_exists=True)
     before = calibration.current(params.world)
     if not st.trials:
         st.enqueue_trial(_to_unit(before))  # trial 0: the world as it stands
+    elif trials.fail_orphans(st):
+        print("forceest calibrate run: resuming the stopped study: its unfinished trials are run again",
+              file=sys.stderr)
     _workers(params_path, storage, name, budget, range(workers))
-    left = _settle(st, wait_s)
+    left = trials.settle(st, wait_s)
     if left:
         print(f"forceest calibrate run: {left} trial(s) still running elsewhere after {wait_s:g} s: not in the "
               f"record", file=sys.stderr)
     done = sorted((t for t in st.get_trials() if t.value is not None), key=lambda t: t.number)[: budget.trials]
-    best = min(done, key=lambda t: t.value)
+    best_i = min(range(len(done)), key=lambda i: done[i].value)  # the budget's trials counted in order
+    best = done[best_i]
     after = {k: float(f"{v:.8g}") for k, v in _to_values(best.params).items()}  # as params.yaml will hold them
     record = {
         "inputs_hash": digest, "study": name, "optimiser": "optuna CmaEsSampler",
         "versions": {"optuna": optuna.__version__, "cmaes": cmaes.__version__},
         "budget": dataclasses.asdict(budget), "seeds": list(calibration.SEEDS),
         "space": {k: list(v) for k, v in calibration.SPACE.items()},
-        "before": before, "after": after, "best_trial": best.number,
+        "before": before, "after": after, "best_trial": best_i,
         "objective_before": done[0].value, "objective_after": best.value,
-        "trace": [[t.number, t.value] for t in done],
+        "trace": [[i, t.value] for i, t in enumerate(done)],  # a failed trial (a stopped worker's) takes no place
         "targets_before": calibration.residuals(done[0].user_attrs["measured"]),
         "targets_after": calibration.residuals(best.user_attrs["measured"]),
         "world_fixed": calibration.fixed_world(params.world),
