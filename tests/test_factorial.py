@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pandas as pd
@@ -316,6 +319,63 @@ def test_a_stopped_factorial_resumes_at_its_first_missing_corner_with_the_same_b
     for name in ("cells.csv", "design.json"):
         assert ((tmp_path / "resumed" / "results" / "factorial" / "si" / name).read_bytes()
                 == (tmp_path / "whole" / "results" / "factorial" / "si" / name).read_bytes())
+
+
+#: a factorial run in a process of its own whose corners are stand-ins that take a moment and log each call
+KILLABLE = """
+import dataclasses, sys, time
+from pathlib import Path
+from forceest.analysis import factorial
+from forceest.config import Params
+
+def corner(params, robot, c, r, timings=None):
+    time.sleep(0.05)
+    with open(sys.argv[2], "a") as log:
+        log.write(f"{r} {c}\\n")
+    return [{"corner": c, "replicate": r, "seed": 1000 * r, **dict(zip(factorial.FACTORS,
+             factorial.design()[c].tolist(), strict=True)), "quantity": "rmse", "column": "lstm", "axis": "Fx",
+             "value": 0.1 + c / 7 + r / 3}]
+
+factorial.run_corner = corner
+p = Params()
+p = dataclasses.replace(p, factorial=dataclasses.replace(p.factorial, replicates=2),
+                        lstm=dataclasses.replace(p.lstm, threads=1))
+factorial.write(p, "si", Path(sys.argv[1]))
+"""
+
+
+def test_a_factorial_killed_mid_way_recomputes_only_its_missing_corners(tmp_path):
+    """Issue 43, a study killed as a machine going down would kill it (SIGKILL, no clean-up): the corners it had
+    finished are kept whole, the next run computes only the others — the one it was killed in among them — and
+    writes the bytes of an uninterrupted run."""
+    script = tmp_path / "killable.py"
+    script.write_text(KILLABLE)
+    whole = subprocess.run([sys.executable, str(script), str(tmp_path / "whole"), str(tmp_path / "whole.log")],
+                           capture_output=True, text=True, timeout=600)
+    assert whole.returncode == 0, whole.stderr[-2000:]
+    kept = tmp_path / "killed" / factorial.CHECKPOINTS / "si"
+    proc = subprocess.Popen([sys.executable, str(script), str(tmp_path / "killed"), str(tmp_path / "first.log")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        while len(list(kept.glob("*.json"))) < 20:
+            assert proc.poll() is None, "the run ended before it could be killed"
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done = len(list(kept.glob("*.json")))
+    assert 20 <= done < 64 and not (tmp_path / "killed" / "results" / "factorial").exists()
+    again = subprocess.run([sys.executable, str(script), str(tmp_path / "killed"), str(tmp_path / "again.log")],
+                           capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert f"{done} of 64 corner runs kept from a stopped run" in again.stdout
+    first, second = ((tmp_path / f).read_text().split("\n")[:-1] for f in ("first.log", "again.log"))
+    assert len(second) == 64 - done  # only the corners with no checkpoint: the one it was killed in among them
+    assert len(set(first + second)) == 64
+    for name in ("cells.csv", "design.json"):
+        assert ((tmp_path / "killed" / "results" / "factorial" / "si" / name).read_bytes()
+                == (tmp_path / "whole" / "results" / "factorial" / "si" / name).read_bytes())
+    assert not (tmp_path / "killed" / ".cache").exists()
 
 
 def test_the_checkpoints_stay_until_the_outputs_are_written(tmp_path, monkeypatch):
