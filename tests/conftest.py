@@ -4,8 +4,15 @@ from __future__ import annotations
 
 import pytest
 
+from forceest.compute import SCHEDULER_ENV
 from forceest.robots import PSM
 from forceest.sim import simulate
+
+
+@pytest.fixture(autouse=True)
+def _no_cluster(monkeypatch):
+    """A developer's FORCEEST_SCHEDULER stays out of the tests: each that wants a cluster sets its own."""
+    monkeypatch.delenv(SCHEDULER_ENV, raising=False)
 
 
 @pytest.fixture(scope="session", params=["classic", "si"])

@@ -83,7 +83,7 @@ def test_a_smoke_study_on_a_local_cluster_gives_the_bytes_of_this_machines_cores
     before = _executed(local_cluster)
     monkeypatch.setenv(compute.SCHEDULER_ENV, local_cluster)
     there = sensitivity.run(params, "classic").to_csv(index=False)
-    assert _executed(local_cluster) - before >= 2  # every unit of the sweep went to the cluster
+    assert _executed(local_cluster) - before == 2  # both units of the sweep (the shared fit's levels, one level's own)
     assert there == here and len(here.splitlines()) > 10
 
 
@@ -109,7 +109,7 @@ def test_a_worker_not_started_as_forceest_worker_is_refused_by_name(tmp_path, mo
     finally:
         _stop(worker, scheduler)
     text = str(err.value)
-    assert text.startswith("Dask worker tcp://127.0.0.1:") and "it started without" in text
+    assert text.startswith("Dask worker tcp://127.0.0.1:") and "its environment at start lacks" in text
     assert "--nthreads 1" in text and f"forceest worker {address}" in text
     if compute.has_avx2():
         assert "ONEDNN_MAX_CPU_ISA=AVX2" in text and "NPY_DISABLE_CPU_FEATURES" in text
@@ -126,6 +126,17 @@ def test_a_scheduler_that_does_not_answer_is_one_error_naming_the_variable(monke
         compute.cluster_map(f"tcp://127.0.0.1:{port}", math.sqrt, [(1.0,), (4.0,)], connect_s=2)
     monkeypatch.setenv(compute.SCHEDULER_ENV, "local")
     assert compute.process_map(math.sqrt, [1.0, 4.0], workers=1) == [1.0, 2.0]  # "local": this machine's cores
+
+
+def test_units_asked_to_run_one_at_a_time_or_naming_a_folder_only_this_machine_sees_stay_here(tmp_path, monkeypatch):
+    """`workers=1` (one core, or one GPU the units share) and a path outside the working folder (a temporary folder
+    of this machine's) keep the units on this machine: no scheduler is asked (this one would not answer)."""
+    monkeypatch.setenv(compute.SCHEDULER_ENV, "tcp://127.0.0.1:9")
+    monkeypatch.chdir(tmp_path / "..")
+    assert compute.process_map(math.sqrt, [1.0, 4.0], workers=1) == [1.0, 2.0]
+    elsewhere = Path("/") if Path.cwd() != Path("/") else Path("/tmp")
+    assert compute.process_map(os.fspath, [tmp_path, elsewhere]) == [str(tmp_path), str(elsewhere)]
+    assert compute._outside([(elsewhere,)]) and not compute._outside([(tmp_path,), (Path("."),)])
 
 
 @pytest.mark.parametrize(("args", "expected"), [

@@ -198,14 +198,16 @@ def in_pinned_process(workers: int, precision: str = "fp32") -> bool:
 def process_map(fn, *iterables, workers: int | None = None) -> list:
     """``list(map(fn, *iterables))`` over up to ``workers`` worker processes (default: one per CPU; forked, in the
     pinned environment: :func:`executor`), results in order; in this process when one job or one CPU leaves
-    nothing to share; on a Dask cluster's workers when :data:`SCHEDULER_ENV` names one (:func:`cluster_map`).
+    nothing to share; on a Dask cluster's workers when :data:`SCHEDULER_ENV` names one (:func:`cluster_map`),
+    unless the caller asks for one process (``workers=1``: one core, or one GPU shared) or a job names a path
+    outside this folder (a temporary folder only this machine sees).
     For the simulator's and the calibration's numpy work, which seeds its own random numbers per
     job: the same numbers in any process, the stage's second core busy instead of idle. ``fn`` must be a
     module-level function (a worker imports it)."""
     jobs = list(zip(*iterables, strict=True))
     n = min(len(jobs), workers or os.cpu_count() or 1)
     address = scheduler()
-    if address is not None and len(jobs) > 1:
+    if address is not None and len(jobs) > 1 and workers != 1 and not _outside(jobs):
         return cluster_map(address, fn, jobs)
     if n <= 1:
         return [fn(*job) for job in jobs]
@@ -248,10 +250,36 @@ def worker_env() -> dict[str, str]:
     """What a cluster's worker process must start with (``forceest worker`` starts it so): a local worker's pins
     (:func:`pinned_env`) and the numeric libraries' (``LIBRARY_PINS``, ``BLAS_THREADS``), which cannot wait for
     ``import forceest`` there — ``distributed`` loads numpy before any unit — and :data:`DASK_WORKER_ENV`."""
-    env = {**BLAS_THREADS, **pinned_env(), **DASK_WORKER_ENV}
+    env = {k: os.environ.get(k, v) for k, v in BLAS_THREADS.items()}  # as this process's own workers inherit them
+    env.update({**pinned_env(), **DASK_WORKER_ENV})
     if has_avx2():
-        env.update({k: v for k, v in LIBRARY_PINS.items() if not os.environ.get(CONFLICTS.get(k, ""))})
+        env.update({k: os.environ.get(k, v) for k, v in LIBRARY_PINS.items()
+                    if not os.environ.get(CONFLICTS.get(k, ""))})
     return env
+
+
+def _outside(jobs: list[tuple]) -> bool:
+    """Whether an argument of a job is a path outside this folder (the folder a cluster's workers share)."""
+    here = Path.cwd().resolve()
+    for job in jobs:
+        for arg in job:
+            if isinstance(arg, os.PathLike):
+                path = (here / arg).resolve()  # an absolute path stays itself
+                if path != here and here not in path.parents:
+                    return True
+    return False
+
+
+def _machine() -> dict:
+    """What, besides the code and the pins, decides a unit's numbers on this machine: the architecture, AVX2, the
+    numeric libraries' versions, and whether torch sees a GPU (its fits then run there)."""
+    import platform
+    from importlib.metadata import version
+
+    import torch
+
+    return {"machine": platform.machine(), "avx2": has_avx2(), "gpu": torch.cuda.is_available(),
+            "versions": {m: version(m) for m in ("numpy", "scipy", "pandas", "torch", "pin", "faiss-cpu")}}
 
 
 def package_digest() -> str:
@@ -280,9 +308,10 @@ def _refusals(where: dict, nthreads: int) -> list[str]:
     """Why this worker process would not give the client's numbers (empty: it would)."""
     start = _start_env()
     wrong = [f"{k}={v}" for k, v in sorted(where["env"].items()) if start.get(k) != v]
-    problems = [f"it started without {', '.join(wrong)}"] if wrong else []
-    if has_avx2() != where["avx2"]:
-        problems.append("its CPU " + ("lacks" if where["avx2"] else "has") + " the AVX2 of the client's: other kernels")
+    problems = [f"its environment at start lacks {', '.join(wrong)}"] if wrong else []
+    ours = _machine()
+    problems += [f"its {key} {ours[key]} is not the client's {where['machine'][key]}" for key in ours
+                 if ours[key] != where["machine"][key]]
     if package_digest() != where["code"]:
         problems.append("it runs other forceest code (another commit or checkout)")
     if nthreads != 1:
@@ -323,7 +352,7 @@ def cluster_map(address: str, fn, jobs: list[tuple], connect_s: float = 10.0, wa
 
     from distributed import Client
 
-    where = {"env": worker_env(), "avx2": has_avx2(), "code": package_digest(), "cwd": os.getcwd(),
+    where = {"env": worker_env(), "machine": _machine(), "code": package_digest(), "cwd": os.getcwd(),
              "scheduler": address}
     try:
         client = Client(address, timeout=f"{connect_s:g}s", set_as_default=False)
@@ -337,5 +366,21 @@ def cluster_map(address: str, fn, jobs: list[tuple], connect_s: float = 10.0, wa
         except TimeoutError:
             raise ClusterError(f"{SCHEDULER_ENV}={address}: the scheduler has no worker after {wait_s:g} s; start "
                                f"some with `forceest worker {address}`") from None
-        payloads = [pickle.dumps((fn, job)) for job in jobs]
-        return client.gather(client.map(_unit, payloads, where=where, pure=False))
+        futures = client.map(_unit, [pickle.dumps((fn, job)) for job in jobs], where=where, pure=False)
+        _wait(client, futures, address)
+        return client.gather(futures)
+
+
+def _wait(client, futures, address: str, poll_s: float = 30.0) -> None:
+    """Until every unit is done; refused when the cluster has lost every worker (its units would wait for ever)."""
+    import time
+
+    checked = time.monotonic()
+    while not all(f.done() for f in futures):
+        time.sleep(0.05)
+        if time.monotonic() - checked >= poll_s:
+            if not client.scheduler_info().get("workers"):
+                raise ClusterError(f"{SCHEDULER_ENV}={address}: the cluster has no worker left and "
+                                   f"{sum(not f.done() for f in futures)} unit(s) to run; start workers with "
+                                   f"`forceest worker {address}`")
+            checked = time.monotonic()
