@@ -82,15 +82,44 @@ def test_a_second_machine_joins_the_study_and_the_first_alone_writes_the_record(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["calibration.json", "params.yaml", "study.db"]
 
 
-def test_a_calibration_killed_part_way_resumes_its_unfinished_trial_and_writes_the_same_record(tmp_path):
-    """Issue 43: one worker, two trials, killed (SIGKILL to its whole process group) while its second trial runs.
-    `run` again on the same journal marks the stopped worker's trial failed, asks it again with the same numbers
-    (the sampler's draws follow the trials complete, not the process), computes only that trial, and writes the
-    record and params.yaml an uninterrupted run writes, byte for byte."""
+def _kill_when_running(params: str, journal: str, result: str, budget, complete: int) -> None:
+    """`calibrate run` with one worker in a process group of its own, killed by SIGKILL (as a machine going down
+    would stop it) once ``complete`` trials are complete and the next one is being measured (its worker named,
+    its numbers drawn)."""
     import optuna
     from optuna.trial import TrialState
 
-    budget = dataclasses.replace(TINY, trials=2)  # trial 0 the world as it stands, trial 1 CMA-ES's first ask
+    code = (f"from pathlib import Path; from forceest import calibrate; from forceest.analysis import calibration; "
+            f"calibrate.run({params!r}, {journal!r}, 1, calibration.{budget!r}, result=Path({result!r}))")
+    proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    name = calibrate._study_name(calibration.inputs_hash(calibrate.loop_params(load_params(params)), budget))
+    try:
+        while True:
+            assert proc.poll() is None, "the calibration ended before it could be killed"
+            if Path(journal).exists() and name in {s.study_name for s in optuna.get_all_study_summaries(
+                    calibrate.trials.storage(journal))}:
+                got = optuna.load_study(study_name=name, storage=calibrate.trials.storage(journal)).get_trials()
+                if [t.state for t in got].count(TrialState.COMPLETE) == complete and any(
+                        t.state == TrialState.RUNNING and "process" in t.user_attrs and len(t.params) == len(
+                            calibration.SPACE) for t in got):
+                    return
+            time.sleep(0.1)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def test_a_calibration_killed_part_way_resumes_its_unfinished_trials_and_writes_the_same_record(tmp_path):
+    """Issue 43: one worker, two trials (the world as it stands, then CMA-ES's first ask), killed by SIGKILL in its
+    first trial, run again and killed in its second, run again to the end: each run marks the stopped worker's
+    trial failed and stopped, asks it again with the same numbers (the start enqueued again; CMA-ES's draws follow
+    the trial's place, not the process or its number), computes only what is missing, and the record and
+    params.yaml are the bytes an uninterrupted run writes."""
+    import optuna
+    from optuna.trial import TrialState
+
+    budget = dataclasses.replace(TINY, trials=2)
     runs = {}
     for name in ("whole", "killed"):
         (tmp_path / name).mkdir()
@@ -98,38 +127,25 @@ def test_a_calibration_killed_part_way_resumes_its_unfinished_trial_and_writes_t
         runs[name] = [str(tmp_path / name / f) for f in ("params.yaml", "journal.log", "calibration.json")]
     calibrate.run(*runs["whole"][:2], 1, budget, result=Path(runs["whole"][2]))
     params, journal, result = runs["killed"]
-    code = (f"from pathlib import Path; from forceest import calibrate; from forceest.analysis import calibration; "
-            f"calibrate.run({params!r}, {journal!r}, 1, calibration.{budget!r}, result=Path({result!r}))")
-    proc = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    name = calibrate._study_name(calibration.inputs_hash(calibrate.loop_params(load_params(params)), budget))
-    try:
-        while True:  # until a trial is complete and the next one runs (its worker named)
-            assert proc.poll() is None, "the calibration ended before it could be killed"
-            if Path(journal).exists() and name in {s.study_name for s in optuna.get_all_study_summaries(
-                    calibrate.trials.storage(journal))}:
-                got = optuna.load_study(study_name=name, storage=calibrate.trials.storage(journal)).get_trials()
-                if [t.state for t in got].count(TrialState.COMPLETE) == 1 and any(
-                        t.state == TrialState.RUNNING and "process" in t.user_attrs for t in got):
-                    break
-            time.sleep(0.1)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+    _kill_when_running(params, journal, result, budget, complete=0)
+    _kill_when_running(params, journal, result, budget, complete=1)
     assert not Path(result).exists()
     calibrate.run(params, journal, 1, budget, result=Path(result))
     assert Path(result).read_bytes() == Path(runs["whole"][2]).read_bytes()
     assert Path(params).read_bytes() == Path(runs["whole"][0]).read_bytes()
-    study = optuna.load_study(study_name=name, storage=calibrate.trials.storage(journal))
+    study = optuna.load_study(study_name=calibrate._study_name(json.loads(Path(result).read_text())["inputs_hash"]),
+                              storage=calibrate.trials.storage(journal))
     failed = [t for t in study.trials if t.state == TrialState.FAIL]
     complete = [t for t in study.trials if t.state == TrialState.COMPLETE]
-    assert len(failed) == 1 and len(complete) == 2  # the stopped trial, and only it, computed again
-    assert failed[0].params == complete[-1].params and complete[-1].number > failed[0].number
+    assert [t.number for t in failed] == [0, 2] and [t.number for t in complete] == [1, 3]  # each stopped one again
+    assert calibrate.trials.stopped(study) == {0, 2} and calibrate.trials.counted(study) == 2
+    assert [t.params for t in failed] == [t.params for t in complete]
 
 
 def test_a_stopped_workers_trials_are_failed_and_no_other(monkeypatch):
-    """Of the running trials: this machine's whose process is gone (or killed and not yet reaped), and one that
-    never named its process, are failed; a live process's and another machine's are left running."""
+    """Of the running trials: this machine's whose process is gone (or killed and not yet reaped, or whose id a
+    later process has), and one that never named its process, are failed and named stopped; a live process's and
+    another machine's are left running."""
     import socket
 
     import optuna
@@ -141,16 +157,29 @@ def test_a_stopped_workers_trials_are_failed_and_no_other(monkeypatch):
     while Path(f"/proc/{zombie.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
         time.sleep(0.05)
     here = socket.gethostname()
-    names = {"dead": f"{here}:{dead.stdout.strip()}", "zombie": f"{here}:{zombie.pid}", "live": f"{here}:{os.getpid()}",
-             "other machine": "elsewhere.example:1"}
+    names = {"dead": f"{here}:{dead.stdout.strip()}:1", "zombie": calibrate.trials.process_name(zombie.pid),
+             "live": calibrate.trials.process_name(), "reused id": f"{here}:{os.getpid()}:1",
+             "other machine": "elsewhere.example:1:1"}
     made = {what: study.ask() for what in (*names, "unnamed")}
     for what, process in names.items():
         made[what].set_user_attr("process", process)
-    assert calibrate.trials.fail_orphans(study, grace_s=0.0) == 3
+    assert calibrate.trials.fail_orphans(study, grace_s=0.0) == 4
     zombie.wait()
     state = {what: study.trials[t.number].state for what, t in made.items()}
     assert state == {"dead": TrialState.FAIL, "zombie": TrialState.FAIL, "live": TrialState.RUNNING,
-                     "other machine": TrialState.RUNNING, "unnamed": TrialState.FAIL}
+                     "reused id": TrialState.FAIL, "other machine": TrialState.RUNNING, "unnamed": TrialState.FAIL}
+    assert calibrate.trials.stopped(study) == {made[w].number for w in ("dead", "zombie", "reused id", "unnamed")}
+
+
+def test_a_failed_objective_counts_so_the_search_ends():
+    """A trial whose objective is not a number fails by itself (not a stopped worker's): it counts, so a search
+    whose every trial fails ends at its budget instead of asking the same trial again for ever."""
+    import optuna
+
+    study = optuna.create_study(sampler=calibrate.trials.sampler({"x": 0.5}, 0))
+    study.optimize(lambda t: float("nan") if t.suggest_float("x", 0, 1) >= 0 else 0.0,
+                   callbacks=[calibrate.trials.stop_at(4)])
+    assert len(study.trials) == 4 and calibrate.trials.counted(study) == 4
 
 
 def test_joining_a_study_nobody_started_or_as_machine_0_is_one_line(tmp_path, capsys):

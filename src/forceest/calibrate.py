@@ -75,11 +75,7 @@ def _evaluate(params: Params, budget: calibration.Budget, u: dict[str, float]) -
 
 
 def _worker(params_path: str, storage: str, study: str, budget: calibration.Budget, index: int) -> int:
-    import os
-    import socket
-
     import optuna
-    from optuna.study import MaxTrialsCallback
 
     from forceest.compute import THREAD_PINS, pin_process
 
@@ -90,7 +86,7 @@ def _worker(params_path: str, storage: str, study: str, budget: calibration.Budg
     st = optuna.load_study(study_name=study, storage=trials.storage(storage), sampler=sampler)
 
     def fn(trial) -> float:
-        trial.set_user_attr("process", f"{socket.gethostname()}:{os.getpid()}")  # a stopped worker's is found by it
+        trial.set_user_attr("process", trials.process_name())  # a stopped worker's trial is found by it
         trial.set_user_attr("worker", index)
         u = {k: trial.suggest_float(k, 0.0, 1.0) for k in calibration.SPACE}
         value, measured = _evaluate(params, budget, u)
@@ -98,7 +94,7 @@ def _worker(params_path: str, storage: str, study: str, budget: calibration.Budg
         return value
 
     if trials.counted(st) < budget.trials:  # a machine joining late starts no trial past the budget
-        st.optimize(fn, callbacks=[MaxTrialsCallback(budget.trials, states=trials.counted_states())])
+        st.optimize(fn, callbacks=[trials.stop_at(budget.trials)])
     return index
 
 
@@ -145,11 +141,11 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
     st = optuna.create_study(study_name=name, storage=trials.storage(storage), direction="minimize",
                              load_if_exists=True)
     before = calibration.current(params.world)
-    if not st.trials:
-        st.enqueue_trial(_to_unit(before))  # trial 0: the world as it stands
-    elif trials.fail_orphans(st):
+    if st.trials and trials.fail_orphans(st):
         print("forceest calibrate run: resuming the stopped study: its unfinished trials are run again",
               file=sys.stderr)
+    if not any(_is_start(t) for t in st.trials if t.number not in trials.stopped(st)):
+        st.enqueue_trial(_to_unit(before))  # the first trial: the world as it stands (again, if it was stopped)
     _workers(params_path, storage, name, budget, range(workers))
     left = trials.settle(st, wait_s)
     if left:
@@ -157,7 +153,7 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
               f"record", file=sys.stderr)
     done = sorted((t for t in st.get_trials() if t.value is not None), key=lambda t: t.number)[: budget.trials]
     best_i = min(range(len(done)), key=lambda i: done[i].value)  # the budget's trials counted in order
-    best = done[best_i]
+    best, start = done[best_i], next((t for t in done if _is_start(t)), done[0])
     after = {k: float(f"{v:.8g}") for k, v in _to_values(best.params).items()}  # as params.yaml will hold them
     record = {
         "inputs_hash": digest, "study": name, "optimiser": "optuna CmaEsSampler",
@@ -165,15 +161,20 @@ def run(params_path: str, storage: str, workers: int, budget: calibration.Budget
         "budget": dataclasses.asdict(budget), "seeds": list(calibration.SEEDS),
         "space": {k: list(v) for k, v in calibration.SPACE.items()},
         "before": before, "after": after, "best_trial": best_i,
-        "objective_before": done[0].value, "objective_after": best.value,
+        "objective_before": start.value, "objective_after": best.value,
         "trace": [[i, t.value] for i, t in enumerate(done)],  # a failed trial (a stopped worker's) takes no place
-        "targets_before": calibration.residuals(done[0].user_attrs["measured"]),
+        "targets_before": calibration.residuals(start.user_attrs["measured"]),
         "targets_after": calibration.residuals(best.user_attrs["measured"]),
         "world_fixed": calibration.fixed_world(params.world),
     }
     write_text(result, json.dumps(record, indent=1, sort_keys=True) + "\n")
     write_params(params_path, after)
     return record
+
+
+def _is_start(trial) -> bool:
+    """Whether ``trial`` is the search's start, the world as it stands (enqueued: its params fixed)."""
+    return "fixed_params" in trial.system_attrs
 
 
 def write_params(path: str, values: dict[str, float]) -> None:
