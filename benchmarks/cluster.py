@@ -23,7 +23,11 @@ def _start(tmp: Path) -> tuple[list[subprocess.Popen], str]:
     procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
                                "--port", "0", "--no-dashboard", "--scheduler-file", str(file)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    deadline = time.monotonic() + 120
     while not file.is_file() or not file.read_text().strip():
+        if procs[0].poll() is not None or time.monotonic() > deadline:
+            procs[0].kill()
+            raise RuntimeError("dask scheduler did not start")
         time.sleep(0.2)
     time.sleep(0.2)
     address = json.loads(file.read_text())["address"]
@@ -70,7 +74,10 @@ def bench_cluster(quick: bool) -> list[tuple]:
             os.environ.pop(compute.SCHEDULER_ENV, None)
             for p in procs[::-1]:
                 p.terminate()
-                p.wait(timeout=60)
+                try:
+                    p.wait(timeout=60)
+                except subprocess.TimeoutExpired:
+                    p.kill()
     same = "the same CSV bytes" if here == there else "OTHER BYTES"
     return [("smoke sensitivity sweep (Classic), this machine's forked workers", f"{local:.1f} s",
              f"median of {repeats}"),
