@@ -142,7 +142,9 @@ def test_a_forceest_process_runs_numpy_openblas_and_faiss_on_their_avx2_kernels(
     assert _probe({}) == f"Haswell AVX2 x86_v3 - {pins}"
     assert _probe({}, first="numpy").endswith(" pins:")  # the variables are forceest's, not this machine's
     # the probe sees the libraries' own choice, not forceest's variables: a setting of the user's is kept
-    lower = {"OPENBLAS_CORETYPE": "Sandybridge", "FAISS_SIMD_LEVEL": "NONE", "NPY_DISABLE_CPU_FEATURES": "X86_V3"}
+    # (numpy keeps X86_V4 and AVX512_ICL on an AVX-512 CPU when only X86_V3 is disabled: the user names them too)
+    lower = {"OPENBLAS_CORETYPE": "Sandybridge", "FAISS_SIMD_LEVEL": "NONE",
+             "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR"}
     assert _probe(lower) == f"Sandybridge NONE - - {pins}"
 
 

@@ -214,7 +214,7 @@ def test_cli_does_not_swallow_import_errors():
     from forceest.cli import build_parser
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")
-    assert set(sub.choices) == {"simulate", "ingest", "train", "estimate", "evaluate"}
+    assert set(sub.choices) == {"simulate", "ingest", "train", "estimate", "evaluate", "worker"}
 
 
 # --- a full disk ---------------------------------------------------------------------------------------
