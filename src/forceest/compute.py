@@ -349,6 +349,7 @@ def cluster_map(address: str, fn, jobs: list[tuple], connect_s: float = 10.0, wa
     unit: :func:`_refusals`), so the same bytes as :func:`process_map` on this machine. A unit's error comes back
     as itself. Each unit goes as one pickle (a module-level ``fn`` by name, its arguments by value)."""
     import pickle
+    import warnings
 
     from distributed import Client
 
@@ -366,7 +367,9 @@ def cluster_map(address: str, fn, jobs: list[tuple], connect_s: float = 10.0, wa
         except TimeoutError:
             raise ClusterError(f"{SCHEDULER_ENV}={address}: the scheduler has no worker after {wait_s:g} s; start "
                                f"some with `forceest worker {address}`") from None
-        futures = client.map(_unit, [pickle.dumps((fn, job)) for job in jobs], where=where, pure=False)
+        with warnings.catch_warnings():  # a stage's printed output must not tell where its units ran
+            warnings.filterwarnings("ignore", message="Sending large graph", category=UserWarning)
+            futures = client.map(_unit, [pickle.dumps((fn, job)) for job in jobs], where=where, pure=False)
         _wait(client, futures, address)
         return client.gather(futures)
 
