@@ -6,12 +6,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from stages import _median
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,15 +39,6 @@ def _start(tmp: Path) -> tuple[list[subprocess.Popen], str]:
     return procs, address
 
 
-def _timed(fn, repeats: int) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
-
-
 def bench_cluster(quick: bool) -> list[tuple]:
     from forceest import compute
     from forceest.analysis import sensitivity
@@ -62,14 +54,14 @@ def bench_cluster(quick: bool) -> list[tuple]:
         return compute.process_map(math.sqrt, [float(i) for i in range(20)])
 
     os.environ.pop(compute.SCHEDULER_ENV, None)
-    local, here = _timed(study, repeats)
-    local_trivial, _ = _timed(trivial, repeats)
+    local, here = _median(study, repeats)
+    local_trivial, _ = _median(trivial, repeats)
     with tempfile.TemporaryDirectory() as tmp:
         procs, address = _start(Path(tmp))
         try:
             os.environ[compute.SCHEDULER_ENV] = address
-            remote, there = _timed(study, repeats)
-            remote_trivial, _ = _timed(trivial, repeats)
+            remote, there = _median(study, repeats)
+            remote_trivial, _ = _median(trivial, repeats)
         finally:
             os.environ.pop(compute.SCHEDULER_ENV, None)
             for p in procs[::-1]:
