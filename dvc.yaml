@@ -340,10 +340,16 @@ stages:
       deps:
       - results/params.ok
       - notebooks/08_sensitivity.ipynb
+      - data/prepared/${item}
+      - models/${item}
+      - results/estimates/${item}.parquet
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
+      - src/forceest/analysis/ablation.py
+      - src/forceest/analysis/replicates.py
       - src/forceest/analysis/sensitivity.py
       - src/forceest/analysis/sensitivity_design.py
+      - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
       - src/forceest/calibration.json
       - src/forceest/compute.py
@@ -354,6 +360,7 @@ stages:
       - src/forceest/errors.py
       - src/forceest/estimation.py
       - src/forceest/estimators
+      - src/forceest/evaluation.py
       - src/forceest/filters.py
       - src/forceest/forces.py
       - src/forceest/io.py
@@ -373,6 +380,8 @@ stages:
       - seed
       - robots
       - sensitivity
+      - sim.freespace_s
+      - sim.contact_s
       - sim.episode_s
       - sim.gravity_feedforward
       - sim.pwm_ripple
@@ -463,9 +472,6 @@ stages:
     params:
     - seed
     - transfer
-    - sensitivity.contact_s
-    - sensitivity.epochs
-    - sensitivity.batch
     - sim.episode_s
     - sim.gravity_feedforward
     - sim.pwm_ripple

@@ -5,8 +5,8 @@ it ran before, in the same process, with a check that both give the same numbers
    of replicates fitted once (a draw of k replicates is one of k^k ordered tuples: 27 for three);
 2. one robot's four simulated recordings of the data stage: one after the other (before) against two processes;
 3. the calibration check's re-measure of every target on two seeds: in turn (before) against a process per seed;
-4. a study's independent units (the Classic's sensitivity sweep: the base fit's levels, then each level with a fit
-   of its own): one unit at a time with its fits on both cores (before) against a unit per core; the same for the
+4. a study's independent units (the Classic's sensitivity sweep, its main run made in memory: each arm level's
+   refit, then the main run's own levels): one unit at a time with its fits on both cores (before) against a unit per core; the same for the
    replicate stage's two seeds.
 """
 
@@ -135,7 +135,7 @@ def bench_study_units(quick: bool) -> list[tuple]:
     size = "smoke" if quick else "default"
     return [(f"sensitivity sweep, Classic ({size} sizes), one unit at a time, fits on {params.lstm.threads} cores "
              "(before)", f"{serial:.1f} s", "first implementation"),
-            ("sensitivity sweep, a unit per core (the base fit's levels one unit)", f"{parallel:.1f} s",
+            ("sensitivity sweep, a unit per core (the main run's levels one unit)", f"{parallel:.1f} s",
              f"{serial / parallel:.2f}× faster; the same rows: {'yes' if same else 'NO'}")]
 
 

@@ -52,23 +52,20 @@ forces:
   frame: sensor
 filter:
   k: 30
-sensitivity:              # one factor at a time, at smaller sizes than the main run (the book says so)
-  freespace_s: 60         # free space per level [s] (the base of the sweep)
-  contact_s: 30           # contact set per level [s]
-  epochs: 10              # LSTM epochs at the base level
-  batch: 1                # windows per batch in the sweep (same CPU cost per epoch, more steps)
-  si_friction: [0.25, 1.0, 2.0]        # x identified Si Coulomb friction, joints 1-3
-  sense_noise: [0.5, 1.0, 2.0]         # x current-sense noise
-  contact_speed: [0.25, 1.0, 4.0]      # x operator stroke rate in contact (0.25 ~ quasi-static)
-  ft_calibration_deg: [0.0, 0.25, 2.0] # sensor-to-base calibration error [deg]
-  freespace_min: [1.0, 5.0, 10.0]      # free-space data [min], same gradient steps (10 min = 1 epoch)
-  epochs_x: [0.5, 1.0, 4.0]            # x the sweep's epochs
+sensitivity:              # the main run with one factor changed at a time, at its sizes and seed (base: the main run's level)
+  si_friction: [1.0, 2.0]        # x identified Si Coulomb friction, joints 1-3
+  sense_noise: [1.0, 2.0]        # x current-sense noise
+  contact_speed: [0.25, 1.0]     # x operator stroke rate in contact (0.25 ~ quasi-static)
+  ft_calibration_deg: [0.25, 2.0] # sensor-to-base calibration error [deg]
 tradeoff:                 # beyond the paper: causal post-filters, accuracy against added latency
   k_max: 60
-transfer:                 # beyond the paper: two simulated units, masses and friction +-spread (sweep sizes)
+transfer:                 # beyond the paper: two simulated units, masses and friction +-spread (smaller sizes)
   robot: si
   spread: 0.1
   freespace_s: 60
+  contact_s: 30
+  epochs: 10
+  batch: 1                 # windows per batch (same CPU cost per epoch, more steps)
   finetune_s: [30, 120, 300]
   finetune_steps: 16       # gradient steps (windows, batch 1) of each fine-tuning, whatever its data
 curve:                    # the NN's learning curve (free-space minutes x epochs, replicates); params/curve.yaml: to 20 min

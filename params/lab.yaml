@@ -55,11 +55,9 @@ baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: fl
 model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 2}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
-sensitivity: {freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
-              contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0], freespace_min: [0.5],
-              epochs_x: [1.0]}
+sensitivity: {si_friction: [1.0, 2.0], sense_noise: [1.0], contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0]}
 tradeoff: {k_max: 30}
-transfer: {robot: si, spread: 0.1, freespace_s: 20, finetune_s: [5, 10], finetune_steps: 2}
+transfer: {robot: si, spread: 0.1, freespace_s: 20, contact_s: 10, epochs: 1, batch: 1, finetune_s: [5, 10], finetune_steps: 2}
 curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [5, 10, 20], epoch_minutes: 0.15, paper_minutes: 50,
         paper_epochs: 1000}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)

@@ -12,19 +12,10 @@ baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: fl
 model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 1000}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
-sensitivity:
-  freespace_s: 300
-  contact_s: 150
-  epochs: 60
-  batch: 1
-  si_friction: [0.25, 0.5, 1.0, 2.0]
-  sense_noise: [0.5, 1.0, 2.0]
-  contact_speed: [0.25, 1.0, 4.0]
-  ft_calibration_deg: [0.0, 0.25, 1.0, 2.0]
-  freespace_min: [5.0, 25.0, 50.0]
-  epochs_x: [0.5, 1.0, 2.0, 4.0]
+sensitivity: {si_friction: [1.0, 2.0], sense_noise: [1.0, 2.0], contact_speed: [0.25, 1.0],
+              ft_calibration_deg: [0.25, 2.0]}   # at the main run's sizes: each arm level is a main run again
 tradeoff: {k_max: 60}
-transfer: {robot: si, spread: 0.1, freespace_s: 300, finetune_s: [30, 120, 300], finetune_steps: 120}
+transfer: {robot: si, spread: 0.1, freespace_s: 300, contact_s: 150, epochs: 60, batch: 1, finetune_s: [30, 120, 300], finetune_steps: 120}
 curve: {minutes: [2.5, 10.0, 25.0], replicates: 2, epochs: [100, 300, 1000],
         epoch_minutes: 10.0, paper_minutes: 50, paper_epochs: 1000}
 # the calibrated world of params.yaml (`make calibrate` rewrites the calibrated values in every variant)

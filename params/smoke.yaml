@@ -12,11 +12,9 @@ baselines: {bias_velocity_threshold: 0.0, bias_noise_multiple: 3.0, vs_index: fl
 model_based: {coulomb_velocity: 0.01, accel_cutoff_hz: 20, hybrid_epochs: 2}
 forces: {damping: 0.0001, cond_threshold: 1000, frame: sensor}
 filter: {k: 30}
-sensitivity: {freespace_s: 8, contact_s: 4, epochs: 1, batch: 1, si_friction: [1.0, 2.0], sense_noise: [1.0],
-              contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0], freespace_min: [0.1],
-              epochs_x: [1.0]}
+sensitivity: {si_friction: [1.0, 2.0], sense_noise: [1.0, 2.0], contact_speed: [1.0], ft_calibration_deg: [0.25, 2.0]}
 tradeoff: {k_max: 30}
-transfer: {robot: si, spread: 0.1, freespace_s: 8, finetune_s: [2, 4], finetune_steps: 2}
+transfer: {robot: si, spread: 0.1, freespace_s: 8, contact_s: 4, epochs: 1, batch: 1, finetune_s: [2, 4], finetune_steps: 2}
 curve: {minutes: [0.1, 0.2], replicates: 2, epochs: [1, 2], epoch_minutes: 0.1, paper_minutes: 50,
         paper_epochs: 1000}
 replicates: {count: 1}

@@ -198,35 +198,45 @@ def test_bias_on_exactly_still_encoders():
     np.testing.assert_allclose(est.bias_, offset, atol=1e-9)
 
 
-def test_the_sweep_shares_the_base_fit_in_one_unit_and_gives_the_rows_of_one_level_at_a_time(monkeypatch):
-    """The sensitivity sweep's levels split into units (the base fit's levels together, every other level alone):
-    each level is run once, in the unit its fit says, and the rows are the serial loop's, in its order."""
+def test_the_sweep_runs_each_arm_level_alone_and_the_main_runs_levels_together_in_the_serial_order(monkeypatch):
+    """The sensitivity sweep's levels split into units: every arm level off the base (a refit of the main run) alone,
+    first; the base levels and the contact-set levels (the main run's estimators) in one last unit. Each level is
+    run once and the rows are the serial loop's, in its order."""
     import dataclasses
 
     from forceest.analysis import sensitivity
     from forceest.config import Params
 
     base = Params()
-    p = dataclasses.replace(base, lstm=dataclasses.replace(base.lstm, threads=1))  # one core: in this process
+    p = dataclasses.replace(base, lstm=dataclasses.replace(base.lstm, threads=1),  # one core: in this process
+                            sensitivity=dataclasses.replace(base.sensitivity, sense_noise=[0.5, 1.0, 2.0]))
     units = []
 
-    def fake_levels(params, robot, levels):
-        units.append(list(levels))
+    def fake_unit(params, robot, levels, main):
+        units.append((list(levels), main))
         return {fl: ([{"method": "lstm", "axis": "Ave", "rmse": fl[1], "contact_speed_rad_s": 0.1}], 0.0)
                 for fl in levels}
 
-    monkeypatch.setattr(sensitivity, "_levels", fake_levels)
-    rows = sensitivity.run(p, "si")
+    monkeypatch.setattr(sensitivity, "_unit", fake_unit)
+    rows = sensitivity.run(p, "si", main="here")
     serial = [(f, float(lv)) for f, (_, robots, _) in sensitivity.FACTORS.items() if "si" in robots
               for lv in getattr(p.sensitivity, f)]
     assert list(zip(rows["factor"], rows["level"], strict=True)) == serial
-    assert sorted(fl for u in units for fl in u) == sorted(serial)  # each level once
-    shared = units[0]
-    sp = p.sensitivity
-    assert ("contact_speed", 4.0) in shared and ("ft_calibration_deg", 2.0) in shared
-    assert ("freespace_min", sp.freespace_s / 60.0) in shared and ("epochs_x", 1.0) in shared
-    assert all(len(u) == 1 and not sensitivity._uses_base_fit(sp, *u[0]) for u in units[1:])
-    assert units[1] == [("epochs_x", 4.0)]  # the largest own fit starts first
+    assert sorted(fl for u, _ in units for fl in u) == sorted(serial)  # each level once
+    assert [u for u, _ in units[:-1]] == [[("si_friction", 2.0)], [("sense_noise", 0.5)], [("sense_noise", 2.0)]]
+    assert units[-1][0] == [("si_friction", 1.0), ("sense_noise", 1.0), ("contact_speed", 0.25),
+                            ("contact_speed", 1.0), ("ft_calibration_deg", 0.25), ("ft_calibration_deg", 2.0)]
+    assert {m for _, m in units} == {"here"}
+
+
+def test_a_sweep_without_the_main_runs_level_is_refused_naming_the_key():
+    import re
+
+    from forceest.config import ConfigError
+
+    with pytest.raises(ConfigError, match=re.escape("sensitivity.contact_speed: expected a list of positive levels "
+                                                    "holding the main run's level 1")):
+        params_from_dict({"sensitivity": {"contact_speed": [0.25, 4.0]}}, "p.yaml")
 
 
 def test_table2_protocol_filters_the_si_nn_and_vector_search_only_and_the_book_says_so(monkeypatch):

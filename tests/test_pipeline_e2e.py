@@ -351,9 +351,19 @@ def test_repro_makes_every_declared_output(smoke_repo):
     for name in DIAGNOSTICS:
         assert (res / "tables" / f"{name}.csv").read_bytes() == (res / "diagnostics" / f"{name}.csv").read_bytes()
     sens = pd.read_csv(res / "tables" / "sensitivity.csv")
-    assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min",
-            "epochs_x"} == set(sens["factor"])
+    assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg"} == set(sens["factor"])
     assert sens["rmse"].notna().all() and set(sens["robot"]) == {"classic", "si"}
+    # the sweep's base is the main run: every factor's base level has Table II's Ave cells
+    from forceest.analysis.sensitivity_design import FACTORS
+
+    t2 = t2.set_index("row")
+    for factor, (_, robots, base) in FACTORS.items():
+        for robot in robots:
+            cells = sens[(sens["factor"] == factor) & (sens["level"] == base) & (sens["robot"] == robot)
+                         & (sens["axis"] == "Ave")].set_index("method")["rmse"]
+            row = f"Ave {'Cls' if robot == 'classic' else 'Si'}"
+            for m in ("measured_only", "bias", "vector_search", "lstm"):
+                assert abs(cells[m] - t2.loc[row, m]) < 5e-3, (factor, robot, m)  # Table II rounds to 2 decimals
     for name in ("reference_run", "known_load", "stand_ins", "recorded_units"):  # a lab's tables: none in sim
         assert len(pd.read_csv(res / "tables" / f"{name}.csv")) == 0, name
     metrics = json.loads((res / "metrics.json").read_text())
@@ -651,6 +661,21 @@ def test_book_renders_in_headless_chromium(smoke_repo, tmp_path):
             loads = re.findall(r'<(?:script|img|link|iframe|source)[^>]+(?:src|href)="(https?://[^"]+)"', text)
             loads += re.findall(r"url\(['\"]?(https?://[^)'\"]+)", text)
             assert not loads, f"{f.relative_to(html)} loads {loads[:3]}"
+
+
+def test_the_sweeps_own_main_run_is_the_main_run_so_a_level_differs_from_it_by_its_factor_alone(smoke_repo):
+    """The sensitivity sweep redoes the main run for an arm's level (common random numbers): made in memory at the
+    base, it gives the main run's forces exactly, the paper's methods and the oracle."""
+    from forceest import io
+    from forceest.analysis import sensitivity
+    from forceest.config import load_params
+
+    params = load_params(smoke_repo / "params.yaml")
+    _, _, (frame, _) = sensitivity._main(params, "si", None)
+    main, _ = io.read_frame(smoke_repo / "results" / "estimates" / "si.parquet")
+    cols = [c for c in frame.columns if not c.startswith(("model_based", "hybrid", "vector_search_scaled"))]
+    assert {"lstm_Fx", "oracle_Fx", "truth_Fx"} <= set(cols)
+    pd.testing.assert_frame_equal(frame[cols], main[cols], check_exact=True)
 
 
 def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_every_seed(smoke_repo):

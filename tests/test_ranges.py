@@ -203,7 +203,7 @@ def test_what_a_study_derives_from_its_keys_is_checked_by_the_same_rules():
     """Epoch budgets and replicate seeds a study computes pass the checker only if the stage can use them."""
     for raw, words in (({"curve": {"epochs": [10, 2_000_000]}}, "curve.epochs: expected epoch budgets of an integer "
                         "in 1 .. 1,000,000"),
-                       ({"sensitivity": {"epochs": 2_000_000}}, "sensitivity.epochs × sensitivity.epochs_x"),
+                       ({"transfer": {"epochs": 2_000_000}}, "transfer.epochs"),
                        ({"lstm": {"epochs": 900_000}, "factorial": {"epochs_x": [1.0, 4.0]}},
                         "lstm.epochs × factorial.epochs_x"),
                        ({"seed": 2**31 - 10}, "seed: expected a seed whose replicates' run seeds")):

@@ -189,7 +189,8 @@ def sensitivity_robot(params: Params, robot: str, root: Path = Path(".")) -> Pat
     if _run_by_another_unit(params, robot, "sensitivity sweep", out):
         return io.write_csv(out, pd.DataFrame(columns=list(sensitivity.COLUMNS)))
     timings: dict = {}
-    rows = sensitivity.run(params, arm_kind(robot), timings)  # simulated: a unit's sweep is its kind's
+    # its base is the main run: this folder's when the main run is simulated, else a simulated one made in the stage
+    rows = sensitivity.run(params, arm_kind(robot), timings, main=Path(root) if params.data.source == SIM else None)
     io.write_json(Path(root) / "results" / "timings" / f"sensitivity_levels_{robot}.json", timings)
     return io.write_csv(out, rows)
 

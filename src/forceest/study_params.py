@@ -11,18 +11,18 @@ from forceest.names import ROBOTS, SIM
 
 @dataclass
 class SensitivityParams:
-    """The sensitivity sweep (``results/sensitivity``): one factor at a time, smaller sizes."""
+    """The sensitivity sweep (``results/sensitivity``): the main run with one factor changed at a time, at the main
+    run's sizes and seed. Each list holds the factor's levels, its base (the main run's) among them."""
 
-    freespace_s: float = 60.0  #: the sweep's free-space data per level [s] (main pipeline: sim.freespace_s)
-    contact_s: float = 30.0  #: the sweep's contact set per level [s]
-    epochs: int = 10  #: the sweep's LSTM epochs at the base level
-    batch: int = 1  #: the sweep's windows per batch (same cost per epoch as larger batches on a CPU, more steps)
-    si_friction: list = field(default_factory=lambda: [0.25, 1.0, 2.0])  #: × Si Coulomb friction (joints 1–3)
-    sense_noise: list = field(default_factory=lambda: [0.5, 1.0, 2.0])  #: × current-sense noise
-    contact_speed: list = field(default_factory=lambda: [0.25, 1.0, 4.0])  #: × operator stroke rate in contact
-    ft_calibration_deg: list = field(default_factory=lambda: [0.0, 0.25, 2.0])  #: sensor-frame calibration error [deg]
-    freespace_min: list = field(default_factory=lambda: [1.0, 5.0, 10.0])  #: free-space data [min], equal steps
-    epochs_x: list = field(default_factory=lambda: [0.5, 1.0, 4.0])  #: × the sweep's LSTM epochs
+    si_friction: list = field(default_factory=lambda: [1.0, 2.0])  #: × Si Coulomb friction (joints 1–3); base 1
+    sense_noise: list = field(default_factory=lambda: [1.0, 2.0])  #: × current-sense noise; base 1
+    contact_speed: list = field(default_factory=lambda: [0.25, 1.0])  #: × operator stroke rate in contact; base 1
+    ft_calibration_deg: list = field(default_factory=lambda: [0.25, 2.0])  #: sensor-to-base calibration error [deg]
+
+
+#: the sweep's factors and their base levels: the main run's (``forceest.analysis.sensitivity_design`` says what each
+#: scales)
+SENSITIVITY_BASE = {"si_friction": 1.0, "sense_noise": 1.0, "contact_speed": 1.0, "ft_calibration_deg": 0.25}
 
 
 @dataclass
@@ -34,11 +34,14 @@ class TradeoffParams:
 
 @dataclass
 class TransferParams:
-    """Beyond the paper: unit-to-unit transfer (``results/transfer``), at the sensitivity sweep's sizes."""
+    """Beyond the paper: unit-to-unit transfer (``results/transfer``), at smaller sizes than the main run."""
 
     robot: str = "si"  #: the robot whose two simulated units are compared
     spread: float = 0.1  #: unit B's link masses and friction differ from unit A's by ± this fraction
     freespace_s: float = 60.0  #: free space each unit's estimators are fitted on [s]
+    contact_s: float = 30.0  #: each unit's contact set [s]
+    epochs: int = 10  #: LSTM epochs of each unit's fit
+    batch: int = 1  #: windows per batch of each unit's fit (same cost per epoch as larger batches on a CPU, more steps)
     finetune_s: list = field(default_factory=lambda: [30.0, 120.0, 300.0])  #: new-unit free space to fine-tune on [s]
     finetune_steps: int = 16  #: gradient steps (windows, batch 1) of each fine-tuning, whatever its data
 
@@ -93,8 +96,7 @@ def validate_budgets(p, bad) -> None:
     from forceest.ranges import RULES
 
     epochs, seed = RULES["lstm.epochs"], RULES["seed"]
-    derived = {"sensitivity.epochs × sensitivity.epochs_x": [p.sensitivity.epochs * x for x in p.sensitivity.epochs_x
-                                                              if isinstance(x, int | float)],
+    derived = {"transfer.epochs": [p.transfer.epochs] if isinstance(p.transfer.epochs, int | float) else [None],
                "curve.epochs": list(p.curve.epochs),
                "lstm.epochs × factorial.epochs_x": [p.lstm.epochs * x for x in p.factorial.epochs_x
                                                      if isinstance(x, int | float)]}
@@ -154,12 +156,12 @@ def positive_levels(levels, upper: float = float("inf")) -> bool:
 def validate_studies(p, bad) -> None:
     """sensitivity.*, tradeoff.*, transfer.*"""
     sp = p.sensitivity
-    if not (sp.freespace_s > 0 and sp.contact_s > 0 and sp.epochs >= 1 and sp.batch >= 1):
-        bad("sensitivity.freespace_s / contact_s / epochs / batch", "positive sizes",
-            (sp.freespace_s, sp.contact_s, sp.epochs, sp.batch))
-    for key in ("si_friction", "sense_noise", "contact_speed", "ft_calibration_deg", "freespace_min", "epochs_x"):
-        if not positive_levels(getattr(sp, key)):
-            bad(f"sensitivity.{key}", "a non-empty list of non-negative numbers", getattr(sp, key))
+    for key, base in SENSITIVITY_BASE.items():
+        levels = getattr(sp, key)
+        if not positive_levels(levels) or base not in levels or (key != "ft_calibration_deg" and min(levels) <= 0):
+            kind = "non-negative" if key == "ft_calibration_deg" else "positive"
+            bad(f"sensitivity.{key}", f"a list of {kind} levels holding the main run's level {base:g} (the sweep's "
+                "base is the main run)", levels)
     if not 30 <= p.tradeoff.k_max <= 200:
         bad("tradeoff.k_max", "an SMA length in [30, 200] (the paper's k = 30 is the reference; the latency "
             "search stops at 200 samples)", p.tradeoff.k_max)
@@ -168,8 +170,9 @@ def validate_studies(p, bad) -> None:
         bad("transfer.robot", f"one of {ROBOTS}", tp.robot)
     if not 0 < tp.spread < 1:
         bad("transfer.spread", "a fraction in (0, 1)", tp.spread)
-    if not (tp.freespace_s > 0 and tp.finetune_steps >= 1):
-        bad("transfer.freespace_s / finetune_steps", "positive sizes", (tp.freespace_s, tp.finetune_steps))
+    if not (tp.freespace_s > 0 and tp.contact_s > 0 and tp.finetune_steps >= 1 and tp.batch >= 1):
+        bad("transfer.freespace_s / contact_s / finetune_steps / batch", "positive sizes",
+            (tp.freespace_s, tp.contact_s, tp.finetune_steps, tp.batch))
     if not positive_levels(tp.finetune_s, 1e5) or min(tp.finetune_s) <= 0:
         bad("transfer.finetune_s", "a non-empty list of durations in (0, 1e5) s", tp.finetune_s)
     window_s = p.data.window / p.data.rate_hz  # checked before anything is simulated or fitted

@@ -1,153 +1,148 @@
-"""Why our Table II differs from the paper's: vary one inferred quantity or protocol choice at a time.
+"""Why our Table II differs from the paper's: the main run with one inferred quantity or protocol choice changed.
 
-For one robot, every factor of :data:`FACTORS` is swept over its levels (``params.sensitivity``)
-with everything else at the sweep's base: a smaller free-space set and training budget than
-the main pipeline (``sensitivity.freespace_s``, ``contact_s``, ``epochs``), so the sweep fits in
-minutes. Each level simulates what it changes, fits the paper's four methods (and the oracle
-noise floor), and scores them on its contact set exactly as Table II does. One row per
-(factor, level, method, axis) of ``results/sensitivity/{robot}.csv``.
+Every factor of :data:`FACTORS` is swept over its levels (``params.sensitivity``) around the main run. A factor's
+base level *is* the main run: its contact set's forces (``results/estimates/{robot}.parquet``) after the filter
+stage's SMA, so the sweep's base rows are Table II's numbers. Every other level is the main run again, at its sizes
+and under its seed, with that one thing changed:
+
+- ``si_friction`` and ``sense_noise`` change the arm: the data, prepare and train stages' functions again (the
+  paper's four methods), the same recordings' random streams, so a level differs from the main run by its
+  factor alone (common random numbers);
+- ``contact_speed`` and ``ft_calibration_deg`` change the contact set only: one recorded at that level under the
+  main run's contact seed, estimated by the main run's own fitted estimators.
+
+Where the main run is not simulated (a lab's recordings), the sweep's base is a simulated main run made in the
+stage by the same functions: the sweep is of the simulated world. The free-space minutes and the training budget
+are the learning curve's axes (``forceest.analysis.curve``), not this sweep's. One row per (factor, level, method,
+axis) of ``results/sensitivity/{robot}.csv``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from forceest.analysis.sensitivity_design import FACTORS, METHODS
+from forceest.analysis.sensitivity_design import ARM_FACTORS, FACTORS, METHODS
 from forceest.analysis.workers import over_cores
 from forceest.config import Params
-from forceest.data import preprocess, schema
-from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
+from forceest.data import schema
 from forceest.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
-from forceest.robots import PSM
-from forceest.sim import SimConfig, SimOptions, simulate
-from forceest.sim.experiments import SensorSpec
 
 
-def _robot(name: str, friction: float = 1.0, noise: float = 1.0, world=None) -> PSM:
-    spec = PSM.from_name(name, world).spec
+def _arm(params: Params, robot: str, factor: str, level: float):
+    """The arm of an arm factor's level: the Si's Coulomb friction (joints 1–3) or the current-sense noise scaled."""
+    from forceest.robots import PSM
+
+    spec = PSM.from_name(robot, params.world).spec
     coulomb = np.asarray(spec.coulomb, dtype=float)
-    coulomb[:3] *= friction
-    return PSM(dataclasses.replace(spec, coulomb=tuple(coulomb),
-                                   sense_noise=tuple(np.asarray(spec.sense_noise) * noise)))
+    noise = np.asarray(spec.sense_noise, dtype=float)
+    if factor == "si_friction":
+        coulomb[:3] *= level
+    else:
+        noise = noise * level
+    return PSM(dataclasses.replace(spec, coulomb=tuple(coulomb), sense_noise=tuple(noise)))
 
 
-class _Run:
-    """One robot's sweep: caches the base-level data and fitted estimators shared by factors."""
+def _contact(params: Params, robot: str, speed: float, calib_deg: float) -> schema.Recording:
+    """The main run's contact set (its seed, duration and episodes) at another stroke rate or sensor calibration
+    error, written and read back as the data stage does and resampled as the prepare stage does."""
+    from forceest.data import preprocess
+    from forceest.sim import SimConfig, SimOptions, simulate
+    from forceest.sim.experiments import SensorSpec
 
-    def __init__(self, params: Params, robot: str):
-        self.params, self.robot = params, robot
-        self.sp = params.sensitivity
-        self.seed = params.seed
-        self._base_fit = None
-        self._base_contact = None
-        self._base_fs = None
-        self.options = SimOptions.from_params(params.sim, params.world)
-
-    # --- data ---------------------------------------------------------------------------
-    def arm(self, **kw) -> PSM:
-        """This robot in the run's world, with the factors of ``kw`` (see :func:`_robot`)."""
-        return _robot(self.robot, world=self.params.world, **kw)
-
-    def freespace(self, psm: PSM, seconds: float) -> schema.Recording:
-        cfg = SimConfig(episode_s=min(self.params.sim.episode_s, seconds))
-        seed = stream_seed(self.seed, "sensitivity_freespace")
-        return preprocess.resample(simulate(psm, "freespace", seconds, seed=seed, options=self.options, config=cfg),
-                                   self.params.data.rate_hz)
-
-    def contact(self, psm: PSM, speed: float = 1.0, calib_deg: float = 0.25) -> schema.Recording:
-        cfg = SimConfig(stroke_speed=speed, sensor=SensorSpec(calibration_error_deg=calib_deg))
-        seed = stream_seed(self.seed, "sensitivity_contact")
-        recorded = simulate(psm, "contact", self.sp.contact_s, seed=seed, options=self.options, config=cfg)
-        return preprocess.resample(recorded, self.params.data.rate_hz)
-
-    # --- fit + score ----------------------------------------------------------------------
-    def fit(self, fs: schema.Recording, epochs: int) -> dict:
-        lstm = dataclasses.replace(self.params.lstm, epochs=max(1, epochs), batch=self.sp.batch)
-        p = dataclasses.replace(self.params, lstm=lstm)
-        parts = preprocess.split(fs, p.data.split_fractions, p.data.window)
-        return fit_in_memory(p, parts, PAPER_METHODS)  # + the oracle
-
-    def base_freespace(self) -> schema.Recording:
-        if self._base_fs is None:
-            self._base_fs = self.freespace(self.arm(), self.sp.freespace_s)
-        return self._base_fs
-
-    def base_fit(self) -> dict:
-        if self._base_fit is None:
-            self._base_fit = self.fit(self.base_freespace(), self.sp.epochs)
-        return self._base_fit
-
-    def score(self, ests: dict, ct: schema.Recording) -> list[dict]:
-        """Forces, SMA and RMSE exactly as the estimate → filter → report stages compute them."""
-        frame, meta = filter_frame(*estimate_forces(self.params, ct, ests), self.params.filter.k)
-        speed = float(np.median(np.abs(ct.array(schema.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
-        rows = []
-        for m in METHODS:
-            err = score(frame, self.robot, m)
-            for axis, v in zip((*AXES, "Ave"), (*err, float(np.mean(err))), strict=True):
-                rows.append({"method": m, "axis": axis, "rmse": float(v), "contact_speed_rad_s": speed})
-        return rows
-
-    # --- one level ------------------------------------------------------------------------
-    def level(self, factor: str, level: float) -> list[dict]:
-        sp, base = self.sp, FACTORS[factor][2]
-        if factor in ("si_friction", "sense_noise"):
-            kw = {"friction" if factor == "si_friction" else "noise": level}
-            psm = self.arm(**kw)
-            if level == base:
-                return self.score(self.base_fit(), self.base_contact())
-            return self.score(self.fit(self.freespace(psm, sp.freespace_s), sp.epochs), self.contact(psm))
-        if factor == "contact_speed":
-            ct = self.base_contact() if level == base else self.contact(self.arm(), speed=level)
-            return self.score(self.base_fit(), ct)
-        if factor == "ft_calibration_deg":
-            ct = self.base_contact() if level == base else self.contact(self.arm(), calib_deg=level)
-            return self.score(self.base_fit(), ct)
-        if factor == "freespace_min":
-            seconds = 60.0 * level
-            if abs(seconds - sp.freespace_s) < 1e-3:
-                return self.score(self.base_fit(), self.base_contact())
-            # the same number of gradient steps as the base (at least one epoch): fewer epochs, more data
-            epochs = max(1, int(round(sp.epochs * sp.freespace_s / seconds)))
-            return self.score(self.fit(self.freespace(self.arm(), seconds), epochs), self.base_contact())
-        if factor == "epochs_x":
-            if level == base:
-                return self.score(self.base_fit(), self.base_contact())
-            return self.score(self.fit(self.base_freespace(), int(round(sp.epochs * level))), self.base_contact())
-        raise ValueError(f"sensitivity: unknown factor {factor!r}; expected one of {list(FACTORS)}")
-
-    def base_contact(self) -> schema.Recording:
-        if self._base_contact is None:
-            self._base_contact = self.contact(self.arm())
-        return self._base_contact
+    cfg = SimConfig(episode_s=params.sim.episode_s, stroke_speed=speed,
+                    sensor=SensorSpec(calibration_error_deg=calib_deg))
+    rec = simulate(robot, "contact", params.sim.contact_s, seed=stream_seed(params.seed, "contact"),
+                   options=SimOptions.from_params(params.sim, params.world), config=cfg)
+    with tempfile.TemporaryDirectory(prefix=f"sensitivity_{robot}_") as d:
+        rec = schema.read_parquet(schema.write_parquet(rec, Path(d) / "contact.parquet"))
+    return preprocess.resample(rec, params.data.rate_hz)
 
 
-def _uses_base_fit(sp, factor: str, level: float) -> bool:
-    """Whether :meth:`_Run.level` scores this level with the base level's fit."""
-    if factor in ("contact_speed", "ft_calibration_deg"):
-        return True
-    if factor == "freespace_min":
-        return abs(60.0 * level - sp.freespace_s) < 1e-3
-    return level == FACTORS[factor][2]
+def _fitted(params: Params, robot: str, arm=None) -> tuple[dict, schema.Recording]:
+    """The main run's data, prepare and train stages in memory (``arm``: another arm; None: the data stage's):
+    the paper's four methods fitted on its free space, and its contact set."""
+    from forceest.analysis.replicates import _prepared, _simulated
+    from forceest.data import preprocess
+    from forceest.estimation import fit_in_memory
+
+    with tempfile.TemporaryDirectory(prefix=f"sensitivity_{robot}_") as d:
+        rec = _prepared(params, _simulated(params, robot, Path(d), arm, 1.0, ("freespace", "contact")), Path(d))
+    parts = preprocess.Splits(rec["train"], rec["val"], rec["test"])
+    return fit_in_memory(params, parts, PAPER_METHODS), rec["contact"]
 
 
-def _fit_size(sp, factor: str, level: float) -> float:
-    """A level's own fit's work, in windows × epochs of the base (for the order the units start in)."""
-    if factor == "freespace_min":
-        return 60.0 * level / sp.freespace_s * max(1, int(round(sp.epochs * sp.freespace_s / (60.0 * level))))
-    return level * sp.epochs if factor == "epochs_x" else sp.epochs
+def _estimated(params: Params, ct: schema.Recording, ests: dict) -> tuple[pd.DataFrame, dict]:
+    """The estimate stage on one contact set: the forces of every method, written and read back as it writes them."""
+    from forceest import io
+    from forceest.estimation import estimate_forces
+    from forceest.evaluation import with_rotation
+
+    frame, meta = estimate_forces(params, ct, dict(ests))
+    with tempfile.TemporaryDirectory(prefix="sensitivity_") as d:
+        return io.read_frame(io.write_frame(Path(d) / "estimates.parquet", frame, with_rotation(meta, ct)))
 
 
-def _levels(params: Params, robot: str, levels: list[tuple[str, float]]) -> dict:
-    """Some levels of one robot's sweep in a worker process: (factor, level) → (its rows, its wall time)."""
-    run_, out = _Run(params, robot), {}
+def _rows(params: Params, robot: str, frame: pd.DataFrame, meta: dict, ct: schema.Recording) -> list[dict]:
+    """Every method's RMSE per axis after the filter stage's SMA, scored as Table II is, and the stroke rate."""
+    from forceest.estimation import filter_frame, score
+
+    filtered, _ = filter_frame(frame, meta, params.filter.k)
+    speed = float(np.median(np.abs(ct.array(schema.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
+    rows = []
+    for m in METHODS:
+        err = score(filtered, robot, m)
+        for axis, v in zip((*AXES, "Ave"), (*err, float(np.mean(err))), strict=True):
+            rows.append({"method": m, "axis": axis, "rmse": float(v), "contact_speed_rad_s": speed})
+    return rows
+
+
+def _main(params: Params, robot: str, main: str | None) -> tuple[dict, schema.Recording, tuple]:
+    """(the main run's fitted estimators, its contact set, its forces and their metadata): read from the main run's
+    folder ``main``, or made here (None: a lab's recordings are not the simulated main run)."""
+    from forceest import io
+
+    if main is None:
+        ests, ct = _fitted(params, robot)
+        return ests, ct, _estimated(params, ct, ests)
+    from forceest.estimation import load_estimators
+    from forceest.pipeline import load_prepared
+
+    ct = load_prepared(Path(main), robot, "contact")
+    ests = load_estimators(Path(main) / "models" / robot, robot=ct.robot, rate_hz=ct.rate_hz,
+                           methods=list(PAPER_METHODS))
+    return ests, ct, io.read_frame(Path(main) / "results" / "estimates" / f"{robot}.parquet")
+
+
+def _unit(params: Params, robot: str, levels: list[tuple[str, float]], main: str | None) -> dict:
+    """Some levels of one robot's sweep in a worker process: (factor, level) → (its rows, its wall time). An arm
+    level is a unit alone; the main run's unit holds the base levels and the contact-set levels."""
+    out: dict = {}
+    t0 = time.perf_counter()
+    if len(levels) == 1 and levels[0][0] in ARM_FACTORS and levels[0][1] != FACTORS[levels[0][0]][2]:
+        (factor, level), = levels
+        ests, ct = _fitted(params, robot, _arm(params, robot, factor, level))
+        rows = _rows(params, robot, *_estimated(params, ct, ests), ct)
+        out[(factor, level)] = rows, round(time.perf_counter() - t0, 2)
+        print(f"{VOLATILE}sensitivity {robot} {factor}={level:g}: done ({out[(factor, level)][1]:.0f} s)")
+        return out
+    ests, ct, (frame, meta) = _main(params, robot, main)
+    base = _rows(params, robot, frame, meta, ct)
     for factor, level in levels:
-        t0 = time.perf_counter()
-        out[(factor, level)] = run_.level(factor, level), round(time.perf_counter() - t0, 2)
+        t1 = time.perf_counter()
+        if level == FACTORS[factor][2]:
+            rows = base
+        else:
+            speed, deg = (level, FACTORS["ft_calibration_deg"][2]) if factor == "contact_speed" \
+                else (FACTORS["contact_speed"][2], level)
+            ct_level = _contact(params, robot, speed, deg)
+            rows = _rows(params, robot, *_estimated(params, ct_level, ests), ct_level)
+        out[(factor, level)] = rows, round(time.perf_counter() - t1, 2)
         print(f"{VOLATILE}sensitivity {robot} {factor}={level:g}: done ({out[(factor, level)][1]:.0f} s)")
     return out
 
@@ -156,20 +151,23 @@ def _levels(params: Params, robot: str, levels: list[tuple[str, float]]) -> dict
 COLUMNS = ("factor", "level", "robot", "method", "axis", "rmse", "contact_speed_rad_s", "meaning")
 
 
-def run(params: Params, robot: str, timings: dict | None = None) -> pd.DataFrame:
-    """Every factor that applies to ``robot`` at every level: the sensitivity rows.
+def run(params: Params, robot: str, timings: dict | None = None, main: str | Path | None = None) -> pd.DataFrame:
+    """Every factor that applies to ``robot`` at every level: the sensitivity rows. ``main``: the folder of the
+    main run whose outputs are the base (its models, contact set and estimates); None: a simulated main run is
+    made here.
 
-    The wall time of each level goes into ``timings`` (not into the output, which must be the same
-    bytes on every run)."""
+    The wall time of each level goes into ``timings`` (not into the output, which must be the same bytes on every
+    run)."""
     levels = [(factor, float(level)) for factor, (_, robots, _) in FACTORS.items() if robot in robots
               for level in getattr(params.sensitivity, factor)]
-    # the levels scored with the base level's fit share it (one unit); every other level fits its own (a unit
-    # each, the largest first): a unit per core, each unit's fits on its own core
-    shared = [fl for fl in levels if _uses_base_fit(params.sensitivity, *fl)]
-    own = sorted((fl for fl in levels if fl not in shared), key=lambda fl: -_fit_size(params.sensitivity, *fl))
-    units = ([shared] if shared else []) + [[fl] for fl in own]
+    # an arm level refits the main run: a unit each (a core each); the base and the contact-set levels share the
+    # main run's fit: one unit, started last (it is the shortest)
+    own = [fl for fl in levels if fl[0] in ARM_FACTORS and fl[1] != FACTORS[fl[0]][2]]
+    shared = [fl for fl in levels if fl not in own]
+    units = [[fl] for fl in own] + ([shared] if shared else [])
     done: dict = {}
-    for out in over_cores(params, _levels, [(robot, u) for u in units]):
+    where = None if main is None else str(main)
+    for out in over_cores(params, _unit, [(robot, u, where) for u in units]):
         done.update(out)
     rows = []
     for factor, level in levels:

@@ -1,18 +1,22 @@
 """The sensitivity sweep's design (:mod:`forceest.analysis.sensitivity` runs it): each factor, what it scales, the
-robots it applies to and its base level. No simulator or estimator: the report reads the design from here."""
+robots it applies to and its base level — the main run's. No simulator or estimator: the report reads the design
+from here."""
 
 from __future__ import annotations
 
 from forceest.names import PAPER_METHODS
+from forceest.study_params import SENSITIVITY_BASE as _BASE
 
-#: factor → (what it scales, the robots it applies to, its base level)
+#: factor → (what it scales, the robots it applies to, its base level: the main run's)
 FACTORS = {
-    "si_friction": ("Coulomb friction of the Si joints 1–3, × the identified value", ("si",), 1.0),
-    "sense_noise": ("current-sense noise, × the inferred value", ("classic", "si"), 1.0),
-    "contact_speed": ("operator stroke rate in contact, × the default (0.25 ≈ quasi-static)", ("classic", "si"), 1.0),
-    "ft_calibration_deg": ("error of the sensor-to-base calibration [deg]", ("classic", "si"), 0.25),
-    "freespace_min": ("free-space training data [min], same number of gradient steps (at least one epoch)",
-                      ("classic", "si"), None),
-    "epochs_x": ("LSTM training budget, × the sweep's epochs", ("classic", "si"), 1.0),
+    "si_friction": ("Coulomb friction of the Si joints 1–3, × the identified value", ("si",), _BASE["si_friction"]),
+    "sense_noise": ("current-sense noise, × the inferred value", ("classic", "si"), _BASE["sense_noise"]),
+    "contact_speed": ("operator stroke rate in contact, × the default (0.25 ≈ quasi-static)", ("classic", "si"),
+                      _BASE["contact_speed"]),
+    "ft_calibration_deg": ("error of the sensor-to-base calibration [deg]", ("classic", "si"),
+                           _BASE["ft_calibration_deg"]),
 }
+#: the factors that change the arm (a level other than the base refits the main run); the others change the contact
+#: set only (the main run's estimators on a contact set recorded at the level)
+ARM_FACTORS = ("si_friction", "sense_noise")
 METHODS = (*PAPER_METHODS, "oracle")

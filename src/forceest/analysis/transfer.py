@@ -18,7 +18,7 @@ For every method (the paper's four, the model-based baseline and the hybrid):
   the model-based identification, which have no weights to start from, are re-fitted on that data.
 
 Scores are the contact-set RMSE against the F/T sensor, as Table II computes it, unfiltered and after
-the causal SMA (``filter.k``). The sizes are the sensitivity sweep's (smaller than the main run).
+the causal SMA (``filter.k``). The sizes are ``transfer:``'s own (smaller than the main run).
 """
 
 from __future__ import annotations
@@ -78,10 +78,10 @@ class Study:
     def __init__(self, params: Params, robot: str):
         self.params, self.robot, self.tp = params, robot, params.transfer
         self.options = SimOptions.from_params(params.sim, params.world)
-        sp = params.sensitivity
-        lstm = dataclasses.replace(params.lstm, epochs=sp.epochs, batch=sp.batch)
+        tp = params.transfer
+        lstm = dataclasses.replace(params.lstm, epochs=tp.epochs, batch=tp.batch)
         # the hybrid's residual LSTM keeps the main run's ratio to the LSTM: at most model_based.hybrid_epochs
-        mb = dataclasses.replace(params.model_based, hybrid_epochs=min(sp.epochs, params.model_based.hybrid_epochs))
+        mb = dataclasses.replace(params.model_based, hybrid_epochs=min(tp.epochs, params.model_based.hybrid_epochs))
         self.fit_params = dataclasses.replace(params, lstm=lstm, model_based=mb)
 
     def record(self, psm: PSM) -> tuple[schema.Recording, schema.Recording]:
@@ -93,7 +93,7 @@ class Study:
         seconds = max(self.tp.freespace_s, *self.tp.finetune_s)
         fs = simulate(psm, "freespace", seconds, seed=stream_seed(p.seed, "transfer_freespace"), options=self.options,
                       config=SimConfig(episode_s=min(p.sim.episode_s, seconds)))
-        ct = simulate(psm, "contact", self.params.sensitivity.contact_s, seed=stream_seed(p.seed, "transfer_contact"),
+        ct = simulate(psm, "contact", self.tp.contact_s, seed=stream_seed(p.seed, "transfer_contact"),
                       options=self.options)
         return preprocess.resample(fs, p.data.rate_hz), preprocess.resample(ct, p.data.rate_hz)
 

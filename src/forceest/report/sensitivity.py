@@ -72,9 +72,7 @@ def reading(df: pd.DataFrame) -> pd.DataFrame:
 AXIS = {"si_friction": ("Si Coulomb friction, joints 1–3 [× identified]", True),
         "sense_noise": ("current-sense noise [× inferred]", True),
         "contact_speed": ("contact stroke rate [× default]", True),
-        "ft_calibration_deg": ("F/T sensor-to-base calibration error [deg]", False),
-        "freespace_min": ("free-space training data [min]", True),
-        "epochs_x": ("LSTM training budget [× the sweep's epochs]", True)}
+        "ft_calibration_deg": ("F/T sensor-to-base calibration error [deg]", False)}
 
 
 def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
