@@ -6,8 +6,8 @@ it ran before, in the same process, with a check that both give the same numbers
 2. one robot's four simulated recordings of the data stage: one after the other (before) against two processes;
 3. the calibration check's re-measure of every target on two seeds: in turn (before) against a process per seed;
 4. a study's independent units (the Classic's sensitivity sweep, its main run made in memory: each arm level's
-   refit, then the main run's own levels): one unit at a time with its fits on both cores (before) against a unit per core; the same for the
-   replicate stage's two seeds.
+   refit, then the main run's own levels): one unit at a time with its fits on both cores (before) against a unit
+   per core; the same for the replicate stage's two seeds.
 """
 
 from __future__ import annotations

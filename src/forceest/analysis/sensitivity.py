@@ -111,9 +111,8 @@ def _main(params: Params, robot: str, main: str | None) -> tuple[dict, schema.Re
         ests, ct = _fitted(params, robot)
         return ests, ct, _estimated(params, ct, ests)
     from forceest.estimation import load_estimators
-    from forceest.pipeline import load_prepared
 
-    ct = load_prepared(Path(main), robot, "contact")
+    ct = schema.read_parquet(Path(main) / "data" / "prepared" / robot / "contact.parquet")  # the prepare stage's
     ests = load_estimators(Path(main) / "models" / robot, robot=ct.robot, rate_hz=ct.rate_hz,
                            methods=list(PAPER_METHODS))
     return ests, ct, io.read_frame(Path(main) / "results" / "estimates" / f"{robot}.parquet")
