@@ -55,7 +55,7 @@ filter:
 sensitivity:              # the main run with one factor changed at a time, at its sizes and seed (base: the main run's level)
   si_friction: [1.0, 2.0]        # x identified Si Coulomb friction, joints 1-3
   sense_noise: [1.0, 2.0]        # x current-sense noise
-  contact_speed: [0.25, 1.0]     # x operator stroke rate in contact (0.25 ~ quasi-static)
+  contact_speed: [0.25, 1.0]     # x operator stroke rate in contact (0.25: four times slower strokes)
   ft_calibration_deg: [0.25, 2.0] # sensor-to-base calibration error [deg]
 tradeoff:                 # beyond the paper: causal post-filters, accuracy against added latency
   k_max: 60

@@ -237,6 +237,10 @@ def test_a_sweep_without_the_main_runs_level_is_refused_naming_the_key():
     with pytest.raises(ConfigError, match=re.escape("sensitivity.contact_speed: expected a list of positive levels "
                                                     "holding the main run's level 1")):
         params_from_dict({"sensitivity": {"contact_speed": [0.25, 4.0]}}, "p.yaml")
+    # a params file of an earlier version is told where a retired key's setting went, not offered a near name
+    with pytest.raises(ConfigError, match=re.escape("sensitivity.contact_s: no longer a key: the sweep runs at the "
+                                                    "main run's sizes")):
+        params_from_dict({"sensitivity": {"contact_s": 30}}, "p.yaml")
 
 
 def test_table2_protocol_filters_the_si_nn_and_vector_search_only_and_the_book_says_so(monkeypatch):

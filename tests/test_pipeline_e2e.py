@@ -363,7 +363,7 @@ def test_repro_makes_every_declared_output(smoke_repo):
                          & (sens["axis"] == "Ave")].set_index("method")["rmse"]
             row = f"Ave {'Cls' if robot == 'classic' else 'Si'}"
             for m in ("measured_only", "bias", "vector_search", "lstm"):
-                assert abs(cells[m] - t2.loc[row, m]) < 5e-3, (factor, robot, m)  # Table II rounds to 2 decimals
+                assert abs(cells[m] - t2.loc[row, m]) < 1e-9, (factor, robot, m)
     for name in ("reference_run", "known_load", "stand_ins", "recorded_units"):  # a lab's tables: none in sim
         assert len(pd.read_csv(res / "tables" / f"{name}.csv")) == 0, name
     metrics = json.loads((res / "metrics.json").read_text())
@@ -663,19 +663,30 @@ def test_book_renders_in_headless_chromium(smoke_repo, tmp_path):
             assert not loads, f"{f.relative_to(html)} loads {loads[:3]}"
 
 
-def test_the_sweeps_own_main_run_is_the_main_run_so_a_level_differs_from_it_by_its_factor_alone(smoke_repo):
-    """The sensitivity sweep redoes the main run for an arm's level (common random numbers): made in memory at the
-    base, it gives the main run's forces exactly, the paper's methods and the oracle."""
-    from forceest import io
+def test_the_sweeps_levels_are_the_main_run_but_for_their_factor(smoke_repo):
+    """What the sweep's levels rest on, at the main run's level of each factor: an arm level's arm, recordings and
+    fits (built by the sweep's own functions) give the main run's forces exactly, on both arms; the contact set the
+    contact levels record is the main run's; and the main run's estimators read back re-estimate its forces."""
+    from forceest import compute, io
     from forceest.analysis import sensitivity
     from forceest.config import load_params
+    from forceest.data import schema
 
     params = load_params(smoke_repo / "params.yaml")
-    _, _, (frame, _) = sensitivity._main(params, "si", None)
-    main, _ = io.read_frame(smoke_repo / "results" / "estimates" / "si.parquet")
-    cols = [c for c in frame.columns if not c.startswith(("model_based", "hybrid", "vector_search_scaled"))]
-    assert {"lstm_Fx", "oracle_Fx", "truth_Fx"} <= set(cols)
-    pd.testing.assert_frame_equal(frame[cols], main[cols], check_exact=True)
+    # the contact set in a pinned worker, as the stage's units record it (and the data stage its recordings): this
+    # process has this CPU's own numpy kernels, whose last bits may differ
+    keep = ("truth", "measured_only", "bias", "vector_search_F", "lstm", "oracle")
+    for robot, factor in (("si", "si_friction"), ("classic", "sense_noise")):
+        main, _ = io.read_frame(smoke_repo / "results" / "estimates" / f"{robot}.parquet")
+        cols = [c for c in main.columns if c.startswith(keep)]
+        assert len(cols) == 18, cols
+        ests, ct = sensitivity._fitted(params, robot, sensitivity._arm(params, robot, factor, 1.0))
+        pd.testing.assert_frame_equal(sensitivity._estimated(params, ct, ests)[0][cols], main[cols], check_exact=True)
+        prepared = schema.read_parquet(smoke_repo / "data" / "prepared" / robot / "contact.parquet")
+        recorded = compute.process_map(sensitivity._contact, *[[v] * 2 for v in (params, robot, 1.0, 0.25)], workers=2)
+        pd.testing.assert_frame_equal(recorded[0].frame, prepared.frame, check_exact=True)
+        ests, ct, _ = sensitivity._main(params, robot, str(smoke_repo))
+        pd.testing.assert_frame_equal(sensitivity._estimated(params, ct, ests)[0][cols], main[cols], check_exact=True)
 
 
 def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_every_seed(smoke_repo):

@@ -156,6 +156,9 @@ def _build(cls, values: Any, where: str, path: str):
 
         bad = sorted(unknown)[0]
         key = f"{where}.{str(bad)[:80]}".lstrip(".")
+        retired = getattr(cls, "RETIRED", {})
+        if bad in retired:
+            raise ConfigError(f"{path}: {key}: {retired[bad]}")
         near = difflib.get_close_matches(str(bad), sorted(names), n=1)
         hint = f" (did you mean '{near[0]}'?)" if near else ""
         raise ConfigError(f"{path}: {key}: unknown key{hint}; expected one of {sorted(names)}")

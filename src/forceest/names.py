@@ -78,8 +78,6 @@ def source_label(sources: Iterable[str | None]) -> SourceLabel:
 SEED_STREAMS = {
     # the pipeline's four recordings per robot
     "freespace": 0, "contact": 1, "transient": 2, "pid_step": 3,
-    # the sensitivity sweep's own free space and contact set
-    "sensitivity_freespace": 100, "sensitivity_contact": 101,
     # the unit-to-unit study (both units get the same draws)
     "transfer_freespace": 200, "transfer_contact": 201,
     # the learning curve's free-space recordings, one per replicate

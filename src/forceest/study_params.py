@@ -5,6 +5,7 @@ Part of :mod:`forceest.config`, which holds them in :class:`~forceest.config.Par
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from forceest.names import ROBOTS, SIM
 
@@ -18,6 +19,14 @@ class SensitivityParams:
     sense_noise: list = field(default_factory=lambda: [1.0, 2.0])  #: × current-sense noise; base 1
     contact_speed: list = field(default_factory=lambda: [0.25, 1.0])  #: × operator stroke rate in contact; base 1
     ft_calibration_deg: list = field(default_factory=lambda: [0.25, 2.0])  #: sensor-to-base calibration error [deg]
+
+    #: keys of earlier versions and where what they set went: a params file that still has one is told so
+    RETIRED: ClassVar[dict[str, str]] = {
+        **{k: "no longer a key: the sweep runs at the main run's sizes (sim.freespace_s, sim.contact_s, lstm.*); "
+              "the unit-transfer study's own sizes are transfer.freespace_s / contact_s / epochs / batch"
+           for k in ("freespace_s", "contact_s", "epochs", "batch")},
+        **{k: "no longer a factor of the sweep: the learning curve (curve.minutes, curve.epochs) measures the "
+              "free-space minutes and the training budget" for k in ("freespace_min", "epochs_x")}}
 
 
 #: the sweep's factors and their base levels: the main run's (``forceest.analysis.sensitivity_design`` says what each

@@ -133,7 +133,7 @@ def _unit(params: Params, robot: str, levels: list[tuple[str, float]], main: str
     ests, ct, (frame, meta) = _main(params, robot, main)
     base = _rows(params, robot, frame, meta, ct)
     for factor, level in levels:
-        t1 = time.perf_counter()
+        t1 = t0 if factor == levels[0][0] and level == levels[0][1] else time.perf_counter()  # the first: + the main
         if level == FACTORS[factor][2]:
             rows = base
         else:

@@ -11,8 +11,8 @@ from forceest.study_params import SENSITIVITY_BASE as _BASE
 FACTORS = {
     "si_friction": ("Coulomb friction of the Si joints 1–3, × the identified value", ("si",), _BASE["si_friction"]),
     "sense_noise": ("current-sense noise, × the inferred value", ("classic", "si"), _BASE["sense_noise"]),
-    "contact_speed": ("operator stroke rate in contact, × the default (0.25 ≈ quasi-static)", ("classic", "si"),
-                      _BASE["contact_speed"]),
+    "contact_speed": ("operator stroke rate in contact, × the default (0.25: four times slower strokes)",
+                      ("classic", "si"), _BASE["contact_speed"]),
     "ft_calibration_deg": ("error of the sensor-to-base calibration [deg]", ("classic", "si"),
                            _BASE["ft_calibration_deg"]),
 }

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from forceest import paper
+from forceest.analysis.sensitivity_design import FACTORS
 from forceest.names import PAPER_METHODS
 
 
@@ -24,8 +25,6 @@ def _ave(df: pd.DataFrame) -> pd.DataFrame:
 
 def _base_rows(ave: pd.DataFrame, robot: str) -> pd.Series | None:
     """The robot's base-level row (the level shared by every factor: take the first factor's base)."""
-    from forceest.analysis.sensitivity_design import FACTORS
-
     for factor, (_, robots, base) in FACTORS.items():
         if robot in robots and base is not None:
             hit = ave[(ave["factor"] == factor) & (ave["level"] == base) & (ave["robot"] == robot)]
@@ -105,15 +104,21 @@ def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
                             label=METHOD_LABELS.get(m, m) if (i, j) == (0, 0) else None)
                 if m in paper_ave(robot):
                     ax.axhline(paper_ave(robot)[m], color=colors[m], ls=":", lw=1)
+            base = FACTORS[factor][2] if factor in FACTORS else None
+            if base is not None:  # the main run's level: its points are Table II's cells
+                ax.axvline(base, color="0.6", lw=3, alpha=0.35, zorder=0,
+                           label="main run (Table II)" if (i, j) == (0, 0) else None)
             ax.set_yscale("log")
             ax.yaxis.set_major_formatter(lambda v, _pos: f"{v:g}")  # 0.6, 2, 10: not 6×10⁻¹
-            ax.yaxis.set_minor_formatter(lambda v, _pos: f"{v:g}" if f"{v:g}"[0] in "25" else "")
+            # minor ticks labelled at leading digits 2 and 5 (0.2, 0.5, 2, 5, 20): a panel within one decade has labels
+            ax.yaxis.set_minor_formatter(lambda v, _pos: f"{v:g}" if f"{v:.0e}"[0] in "25" else "")
             label, multiplier = AXIS.get(factor, (factor.replace("_", " "), False))
             if multiplier:
                 ax.set_xscale("log", base=2)
                 ax.xaxis.set_major_locator(FixedLocator(sorted(sub["level"])))
                 ax.xaxis.set_minor_locator(NullLocator())
                 ax.xaxis.set_major_formatter(lambda v, _pos: f"{v:g}")
+            ax.margins(x=0.06)  # the main run's level sits at an end of most axes: keep its band inside the frame
             ax.set_xlabel(label, fontsize=8, labelpad=1)
             if j == 0:
                 ax.set_ylabel("Ave RMSE [N]", fontsize=8)
@@ -121,7 +126,7 @@ def fig_sensitivity(df: pd.DataFrame, source: str, stem: Path) -> list[Path]:
                 ax.set_title(ROBOT_LABELS[robot], fontsize=9)
             ax.tick_params(labelsize=7)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.legend(loc="upper center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, 0.975), frameon=False)
+    fig.legend(loc="upper center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, 0.975), frameon=False)
     fig.suptitle(f"Sensitivity of Table II (Ave rows) to one factor at a time — {source_words(source)}; "
                  "dotted: the paper", fontsize=9, y=0.995)
     return save(fig, stem, ave)
