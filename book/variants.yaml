@@ -6,12 +6,13 @@ variants:
   default:
     file: params.yaml
     what: the paper's pipeline on both arms, three run seeds, and every study beyond the paper
-    wall_s: 3285
-    cpu_s: 5576
-    how: "a fresh clone's make repro (its stages two at once), install included, rc 0, git status clean afterwards;
-      CPU-seconds of its 36 notebook stages (6048 with DVC's and every other process). One stage at a time, on
-      2026-12-22: 2889 s, 3498 CPU-s; not re-measured on this day"
-    day: "2026-12-24"
+    wall_s: 1702
+    cpu_s: 3033
+    how: "a fresh clone's make repro (its stages two at once), install included, rc 0, the lock refreshed by it and
+      committed (the sensitivity sweep's base had become the main run); CPU-seconds of every process its 40 stages
+      ran; a one-core experiment shared the 2 cores for about 5 minutes. 1808 s at 3d3846a on 2026-12-25, 3285 s on
+      2026-12-24, one stage at a time 2889 s on 2026-12-22"
+    day: "2026-12-25"
   smoke:
     file: params/smoke.yaml
     what: every stage at toy sizes; its numbers mean nothing (the end-to-end tests run it)
@@ -47,7 +48,8 @@ variants:
     wall_s: 691
     cpu_s: null
     how: "dvc repro in a fresh clone, install not included (77 s), with a default run sharing the 2 cores; 469 s
-      before the lab trained the paper's network (smoke-sized LSTM, 2026-12-17)"
+      before the lab trained the paper's network (smoke-sized LSTM, 2026-12-17). Measured before the sensitivity
+      sweep's base became a main run: a lab's sweep now simulates and fits one at the lab's sizes, not re-timed"
     day: "2026-12-23"
   paper:
     file: params/paper.yaml
