@@ -7,6 +7,7 @@ from __future__ import annotations
 import pandas as pd
 
 from forceest import paper
+from forceest.analysis.sensitivity_design import FACTORS
 from forceest.book.boxes import Boxes
 from forceest.book.fmt import _md, _short, label, num, words
 from forceest.book.lab_chapter import LabChapter
@@ -236,8 +237,9 @@ class PaperChapters(Chapter):
             lines.append(f"Errors within a factor 2 of the paper's on both robots (geometric mean over each robot's "
                          f"four Ave-row cells) at: {levels(both)}.")
         for factor, grp in s.groupby("factor", sort=False):
+            varied = FACTORS[factor][1] if factor in FACTORS else ("classic", "si")  # an arm not varied: its base
             parts = [f"{_arm(r)}: ours / paper {_span(grp[f'ratio_to_paper_{r}'])}"
-                     for r in ("classic", "si") if f"ratio_to_paper_{r}" in grp]
+                     for r in varied if f"ratio_to_paper_{r}" in grp]
             if "si_vs_over_nn" in grp:
                 parts.append(f"Si vector search / NN {_span(grp.si_vs_over_nn)}, "
                              f"bias / NN {_span(grp.si_bias_over_nn)}")
