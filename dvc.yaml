@@ -1377,6 +1377,7 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
+    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/book/__init__.py
     - src/forceest/book/anatomy_chapter.py
     - src/forceest/book/beyond_chapter.py
