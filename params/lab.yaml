@@ -84,13 +84,14 @@ world:                    # the simulated world's physics beyond the rigid body 
     position_period_rad: 0.6
     position_period_m: 0.02
     drift: true
-    drift_std: 0.53966839    # calibrated
+    drift_std_classic: 0.53966839    # calibrated
+    drift_std_si: 0.2    # calibrated
     drift_tau_s: 20.0
   drive:
     noise_in_loop: true
     sense_noise_scale: 5.4639294 # calibrated
-    encoder_scale: 0.75046167 # calibrated
-    pwm_hz: 20000.0
+    pwm_hz: 72000.0         # documented (dRAC firmware)
+    adc_locked: true        # documented: the ADC converts at a fixed tick of each PWM cycle
     clock_ppm: 30.0
     jitter_us: 1.0
   mass:                      # calibrated

@@ -214,9 +214,9 @@ def test_the_check_stops_when_an_input_of_the_calibration_changed(tiny_run):
 def test_the_default_variant_must_run_the_calibrated_values(tiny_run):
     d, record = tiny_run
     p = load_params(d / "params.yaml")
-    key = "friction.drift_std"
+    key = "friction.drift_std_si"
     other = dataclasses.replace(p, world=dataclasses.replace(
-        p.world, friction=dataclasses.replace(p.world.friction, drift_std=record["after"][key] / 2)))
+        p.world, friction=dataclasses.replace(p.world.friction, drift_std_si=record["after"][key] / 2)))
     assert any(f"world.{key}" in x for x in calibrate.verify(other, record))
     assert not [x for x in calibrate.verify(dataclasses.replace(other, variant="smoke"), record) if "world." in x]
 
@@ -269,3 +269,37 @@ def test_the_targets_table_shows_the_statistic_the_reached_test_compares(kind):
     reached = abs(np.log(vals).mean() - np.log(target)) <= tol
     assert not reached and reached == (abs(np.log(ours / target)) <= tol)
     assert abs(np.log(vals.mean() / target)) <= tol  # the plain mean would have read as inside
+
+
+@pytest.mark.parametrize("robot", ["classic", "si"])
+def test_each_table2_target_is_measured_as_the_report_scores_table2(robot):
+    """The calibration's Table II cells (its measured-only, bias and range targets) from one contact set's forces
+    equal the report's Table II cells from the same forces: one scoring, the paper's protocol per method."""
+    import numpy as np
+    import pandas as pd
+
+    from forceest import paper
+    from forceest.names import AXES
+    from forceest.report.tables import table2
+
+    rng = np.random.default_rng(3)
+    n = 600
+    cols = {f"truth_{a}": rng.normal(0, 8, n) for a in AXES}
+    for m in ("measured_only", "bias", "vector_search", "lstm"):
+        for suffix in ("", "_sma"):
+            cols.update({f"{m}{suffix}_{a}": cols[f"truth_{a}"] + rng.normal(0, 2, n) for a in AXES})
+    frame = pd.DataFrame(cols)
+    ours = calibration.table2_cells(frame, robot)
+    t2 = table2({robot: frame}).set_index("row")
+    tag = paper.robot_tag(robot)
+    names = [k for k in paper.CALIBRATION_TARGETS if k.startswith("table2_") and k.split("_")[-2] == robot]
+    assert sorted(ours) == sorted(names) and len(names) == 9
+    for key in names:
+        col, axis = key.removeprefix("table2_").removesuffix(f"_{robot}_{key[-2:]}"), key[-2:]
+        assert ours[key] == pytest.approx(t2.loc[f"{axis} {tag}", col], rel=1e-12), key
+
+
+def test_the_calibration_scores_a_contact_set_as_long_as_table2s():
+    """Ranges grow with a recording's length (20 s gave 1/1.46 and 1/1.74 of 150 s's): the calibration's contact
+    set is the pipeline's duration, the paper's 150 s."""
+    assert calibration.Budget().contact_s == Params().sim.contact_s == 150.0

@@ -148,9 +148,13 @@ def test_si_effort_is_noisier_than_classic_in_free_space():
 
 def test_ablation_switches_change_the_physics():
     base = simulate("si", "freespace", 2.0, seed=2)
-    no_ripple = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(pwm_ripple=False))
     gff = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
     # the ripple is in the reading only: the same arm motion, an effort reading off by the sampled triangle wave
+    # (sampled at a free-running phase: the documented dRAC's locked ADC reads it as an offset, test_world)
+    world = WorldParams()
+    free = dataclasses.replace(world, drive=dataclasses.replace(world.drive, adc_locked=False))
+    base = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(world=free))
+    no_ripple = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(pwm_ripple=False, world=free))
     np.testing.assert_array_equal(no_ripple.array(schema.Q), base.array(schema.Q))
     ripple = base.array(schema.TAU)[:, 0] - no_ripple.array(schema.TAU)[:, 0]
     amp = PSM.from_name("si").spec.ripple_amplitude[0]

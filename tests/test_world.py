@@ -128,10 +128,11 @@ def test_effort_noise_grows_with_the_pid_gains():
     assert noise(si) > 1.2 * noise(dataclasses.replace(si, kp=cl.kp, kd=cl.kd, ki=cl.ki))
 
 
-def test_pwm_ripple_beats_into_the_effort_reading_below_the_anti_alias_cut():
-    """A PWM clock off the servo clock by a crystal's tolerance: the sampled ripple beats at a few Hz, so it
-    survives the 200 Hz resampling (where an unrelated 469 Hz alias would not)."""
+def test_pwm_ripple_beats_into_the_effort_reading_when_the_adc_is_not_locked_to_the_pwm():
+    """The earlier hypothesis (``drive.adc_locked`` off): a PWM clock off the servo clock by a crystal's tolerance, the
+    sampled ripple beats at a few Hz, so it survives the 200 Hz resampling (where an unrelated alias would not)."""
     world = WorldParams()
+    world = dataclasses.replace(world, drive=dataclasses.replace(world.drive, adc_locked=False))
     on = _hold("si", 6.0, world)["tau"][0, :, 0]
     off = _hold("si", 6.0, world, pwm_ripple=False)["tau"][0, :, 0]
     diff = on - off
@@ -145,9 +146,21 @@ def test_pwm_ripple_beats_into_the_effort_reading_below_the_anti_alias_cut():
     assert abs(freqs[np.argmax(spectrum)] - beat) < 0.4
 
 
+def test_the_dracs_adc_samples_the_ripple_at_one_phase_so_it_reads_as_an_offset():
+    """The documented dRAC (``drive.adc_locked``, the default): each conversion at tick 511 of the PWM cycle, so
+    ripple on and off differ by one constant per joint (within an ADC count), not by a beat or noise."""
+    world = WorldParams()
+    on = _hold("si", 3.0, world)["tau"][0, :, :3]
+    off = _hold("si", 3.0, world, pwm_ripple=False)["tau"][0, :, :3]
+    lsb = 2 * np.asarray(PSM.from_name("si").spec.adc_full_scale[:3]) / 2**16
+    diff = on - off
+    assert np.all(np.abs(diff - np.median(diff, axis=0)) <= 1.01 * lsb)
+
+
 def test_friction_drift_makes_two_runs_of_one_trajectory_differ():
     def spread(drift: bool) -> float:
-        world = WorldParams(friction=FrictionParams(drift=drift, drift_std=0.5, drift_tau_s=2.0))
+        world = WorldParams(friction=FrictionParams(drift=drift, drift_std_classic=0.5, drift_std_si=0.5,
+                                                    drift_tau_s=2.0))
         psm = PSM.from_name("classic", world)
         sp = traj.freespace(8.0, RATE, np.random.default_rng(1), teleop=world.teleop)
         loop = ClosedLoop(psm, np.stack([sp.q[0]] * 2), [np.random.default_rng(i) for i in (2, 3)],

@@ -1,10 +1,11 @@
 """The physics of the simulated world beyond the rigid-body model (issue 17): each effect a switch in
 ``params.yaml`` (``world:``), each number with its source and the physical range it is held to.
 
-Provenance of a number: ``declared`` — what teleoperation looks like, set before any result and never
-fitted; ``inferred`` — a plausible engineering value with no public source; ``calibrated`` — unknown
-physically, fitted by ``forceest calibrate`` (Optuna's CMA-ES) to the calibration targets of the
-pre-registered split (``forceest.paper.CALIBRATION_TARGETS``) and never to the out-of-sample half.
+Provenance of a number: ``documented`` — the hardware's own files (firmware, io-config; the source beside it);
+``declared`` — what teleoperation looks like, set before any result and never fitted; ``inferred`` — a plausible
+engineering value with no public source; ``calibrated`` — unknown physically, fitted by ``forceest calibrate``
+(Optuna's CMA-ES) to the calibration targets of the pre-registered split (``forceest.paper.CALIBRATION_TARGETS``)
+and never to the out-of-sample half.
 The calibrated values in this file and in ``params.yaml`` are the ones ``params/calibration.json``
 records; ``forceest check-calibration`` (the ``params`` stage) fails when that record no longer matches
 the calibration's inputs.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 #: The committed calibration record (written by ``python -m forceest.calibrate run``).
 CALIBRATION_FILE = Path(__file__).with_name("calibration.json")
@@ -61,8 +63,16 @@ class FrictionParams:
     position_period_rad: float = 0.6  #: spatial period on revolute joints [rad] (inferred: capstan turn)
     position_period_m: float = 0.02  #: spatial period on the insertion [m] (inferred: pulley turn)
     drift: bool = True  #: switch: slow drift of the Coulomb level (lubricant, temperature, cable tension)
-    drift_std: float = _cal("friction.drift_std", 0.2)  #: drift std, fraction of the Coulomb level
+    #: drift std on the Classic, fraction of its Coulomb level (calibrated on Classic targets: its repeatability)
+    drift_std_classic: float = _cal("friction.drift_std_classic", _cal("friction.drift_std", 0.2))
+    #: drift std on the Si, fraction of its Coulomb level, 15–27× the Classic's (calibrated on Si targets: Table II's
+    #: Si measured-only and bias columns; until issue 39 one fraction drove both arms, a Classic fact on the Si)
+    drift_std_si: float = _cal("friction.drift_std_si", 0.2)
     drift_tau_s: float = 20.0  #: its correlation time [s] (inferred)
+
+    RETIRED: ClassVar[dict[str, str]] = {
+        "drift_std": "no longer a key: the drift's size is each arm's own (friction.drift_std_classic, "
+                     "friction.drift_std_si), calibrated on that arm's targets (issue 39)"}
 
 
 @dataclass
@@ -71,10 +81,19 @@ class DriveParams:
 
     noise_in_loop: bool = True  #: switch: the current loop regulates the *sensed* current (noise moves the arm)
     sense_noise_scale: float = _cal("drive.sense_noise_scale", 1.0)  #: × the current-sense noise, both arms
-    encoder_scale: float = _cal("drive.encoder_scale", 1.0)  #: × the 1e-5 rad / 1 µm encoder count
-    pwm_hz: float = 20000.0  #: nominal PWM frequency of the Si amplifiers [Hz] (inferred)
-    clock_ppm: float = 30.0  #: PWM clock offset from the servo clock [ppm] (inferred: a crystal's tolerance)
-    jitter_us: float = 1.0  #: sampling-time jitter of the effort reading [µs] (inferred)
+    #: PWM frequency of the Si's dRAC amplifiers [Hz] (documented: the firmware's 147.456 MHz PWM clock over a
+    #: 2048-tick cycle, mechatronics-firmware PwmAdcTiming.v / DRAC.v; notes/si_drive_sources.md)
+    pwm_hz: float = 72000.0
+    #: switch: the current ADC converts at a fixed tick of every PWM cycle (documented: PwmAdcTiming.v triggers
+    #: the conversion at counter 511 of 2048, and the host reads the latest sample), so the sampled ripple is a
+    #: fixed offset, not a beat; off: the servo samples the ripple at a free-running phase (the earlier hypothesis)
+    adc_locked: bool = True
+    clock_ppm: float = 30.0  #: PWM clock offset from the servo clock [ppm] (inferred; only with adc_locked off)
+    jitter_us: float = 1.0  #: sampling-time jitter of the effort reading [µs] (inferred; only with adc_locked off)
+
+    RETIRED: ClassVar[dict[str, str]] = {
+        "encoder_scale": "no longer a key: joints 1-3 of both arms count their encoders as the dVRK's io-config "
+                         "files say (forceest.robots.sources), so no scale is calibrated (issue 39)"}
 
 
 @dataclass
@@ -126,11 +145,11 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "friction.position_amplitude": (0.0, 0.5, "inferred"),
     "friction.position_period_rad": (0.05, 6.3, "inferred"),
     "friction.position_period_m": (0.002, 0.2, "inferred"),
-    "friction.drift_std": (0.0, 0.8, "calibrated"),
+    "friction.drift_std_classic": (0.0, 0.8, "calibrated"),
+    "friction.drift_std_si": (0.0, 0.8, "calibrated"),
     "friction.drift_tau_s": (1.0, 600.0, "inferred"),
     "drive.sense_noise_scale": (0.25, 8.0, "calibrated"),
-    "drive.encoder_scale": (0.25, 16.0, "calibrated"),
-    "drive.pwm_hz": (1000.0, 100000.0, "inferred"),
+    "drive.pwm_hz": (1000.0, 100000.0, "documented"),
     "drive.clock_ppm": (0.0, 200.0, "inferred"),
     "drive.jitter_us": (0.0, 50.0, "inferred"),
     "mass.si_pitch_com_m": (0.05, 0.35, "calibrated"),
@@ -144,7 +163,7 @@ DEPTH_RANGE = (0.001, 0.03)
 
 
 def get(world: WorldParams, key: str):
-    """The value of a dotted world key (``"friction.drift_std"``)."""
+    """The value of a dotted world key (``"friction.drift_std_si"``)."""
     obj = world
     for part in key.split("."):
         obj = getattr(obj, part)

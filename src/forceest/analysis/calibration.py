@@ -51,9 +51,10 @@ SEED_BASE = 1_000_000
 class Budget:
     """The fixed size of one calibration: trials and the loop's simulation lengths."""
 
-    trials: int = 48  #: candidates evaluated (all workers together)
+    trials: int = 220  #: candidates evaluated (all workers together): 20 CMA-ES generations of 11
     freespace_s: float = 40.0  #: free space per seed and robot [s]
-    contact_s: float = 20.0  #: contact set per seed and robot [s]
+    contact_s: float = 150.0  #: contact set per seed and robot [s]: Table II's (sim.contact_s), so its cells
+    #: and ranges are measured on the duration the paper's were (a range grows with the recording: 20 s gave 1/1.5)
     repeat_s: float = 20.0  #: length of the Classic repeatability pair [s]
     sampler_seed: int = 0  #: CMA-ES seed
 
@@ -106,6 +107,16 @@ def _repeatability(psm: PSM, options: SimOptions, seed: int, seconds: float) -> 
     return float(np.median(np.linalg.norm(forces, axis=1)))
 
 
+def table2_cells(frame, name: str) -> dict[str, float]:
+    """The calibration half of Table II for one arm from its contact-set forces, scored as the report scores Table II
+    (``estimation.score``: the paper's protocol per method; the sensor force's range); a test holds the two equal."""
+    out = {f"table2_{method}_{name}_{a}": float(v) for method in ("measured_only", "bias")
+           for a, v in zip(AXES, score(frame, name, method), strict=True)}
+    rng = force_range(frame[[f"truth_{a}" for a in AXES]].to_numpy())
+    out.update({f"table2_range_{name}_{a}": float(v) for a, v in zip(AXES, rng, strict=True)})
+    return out
+
+
 def _robot_targets(params: Params, psm: PSM, options: SimOptions, seed: int, budget: Budget) -> dict:
     name, rate = psm.name, params.data.rate_hz
     fs = P.resample(simulate(psm, "freespace", budget.freespace_s, seed=SEED_BASE + 10 * seed,
@@ -121,12 +132,7 @@ def _robot_targets(params: Params, psm: PSM, options: SimOptions, seed: int, bud
     else:
         out.update({f"effort_hf_classic_j{j + 1}": float(v) for j, v in enumerate(_hf_rms(tau, rate))})
         out["repeatability_classic"] = _repeatability(psm, options, seed, budget.repeat_s)
-    frame, _ = estimate_forces(params, ct, ests)
-    for method in ("measured_only", "bias"):
-        out.update({f"table2_{method}_{name}_{a}": float(v) for a, v in zip(AXES, score(frame, name, method),
-                                                                                  strict=True)})
-    rng = force_range(frame[[f"truth_{a}" for a in AXES]].to_numpy())
-    out.update({f"table2_range_{name}_{a}": float(v) for a, v in zip(AXES, rng, strict=True)})
+    out.update(table2_cells(estimate_forces(params, ct, ests)[0], name))
     tr = transient_response(simulate(psm, "transient", params.sim.transient_s, seed=SEED_BASE + 10 * seed + 2,
                                      options=options))
     out[f"transient_settle_{name}"], out[f"hold_{name}"] = tr.t95, tr.hold_torque
@@ -176,9 +182,9 @@ def objective(measured: list[dict[str, float]]) -> float:
 
 
 #: the modules whose code a measurement runs: editing one makes the committed calibration stale
-MEASURED_CODE = ("analysis/calibration.py", "analysis/transient.py", "sim/plant.py", "sim/friction.py",
-                 "sim/trajectories.py", "sim/experiments.py", "robots/params.py", "robots/psm.py", "world.py",
-                 "data/preprocess.py", "estimators/baselines.py", "forces.py", "estimation.py")
+MEASURED_CODE = ("analysis/calibration.py", "analysis/transient.py", "sim/plant.py", "sim/kernels.py",
+                 "sim/friction.py", "sim/trajectories.py", "sim/experiments.py", "robots/params.py", "robots/psm.py",
+                 "world.py", "data/preprocess.py", "estimators/baselines.py", "forces.py", "estimation.py")
 
 
 def fixed_world(world: W.WorldParams) -> dict:

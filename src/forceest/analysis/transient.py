@@ -21,7 +21,7 @@ class TransientResult:
     step: float  #: size of the commanded step [N·m]
     amplitude: float  #: fitted amplitude of the measured response [N·m] (≈ step if it is reached)
     time_constant: float  #: fitted first-order time constant [s]
-    t95: float  #: time from the step to 95 % of the fitted amplitude (3 T) [s]
+    t95: float  #: time from the step to 95 % of the fitted amplitude, read off the recording's samples [s]
     t95_samples: float  #: first sample at or past 95 % of the fitted amplitude (noisy) [s]
     noise_std: float  #: std of the trial-averaged effort before the step [N·m]
 
@@ -42,7 +42,11 @@ def transient_response(rec: Recording, joint: int = 1) -> TransientResult:
     """Average the trials, then fit τ(t) = τ0 + A·(1 − exp(−(t − t_s)/T)) to the measured effort after the step.
 
     Both A and T are fitted (A in closed form for each T on a grid), so the fit shows whether the
-    response reaches the commanded step rather than assuming it does.
+    response reaches the commanded step rather than assuming it does. The time to steady state (``t95``, what
+    claim 5, the calibration and the figure all read) is where the trial mean first crosses 95 % of A, linearly
+    interpolated between the recording's samples: at the paper's 100 Hz a response faster than one sample reads
+    ≈ 9.5 ms (the paper's "within ~10 ms" is that resolution), not the fit's 3 T, which samples cannot resolve
+    below their period (any T under a few ms fits them alike, so 3 T read 0.5 ms on one seed, 17 ms on others).
     """
     t, tau = mean_trial(rec, f"tau{joint}")
     t_step = float(rec.meta.get("step_time", 0.03))
@@ -62,7 +66,17 @@ def transient_response(rec: Recording, joint: int = 1) -> TransientResult:
     _, amp, T = best
     reached = np.flatnonzero(ya >= 0.95 * amp)
     first = float(ta[reached[0]]) if len(reached) else float("nan")
-    return TransientResult(tau0, step, amp, T, 3 * T, first, noise)
+    return TransientResult(tau0, step, amp, T, _crossing(ta, ya, 0.95 * amp, reached), first, noise)
+
+
+def _crossing(ta: np.ndarray, ya: np.ndarray, level: float, reached: np.ndarray) -> float:
+    """Time at which ``ya`` first reaches ``level``, linear between the sample before and the first at or past it."""
+    if not len(reached):
+        return float("nan")
+    k = int(reached[0])
+    if k == 0:
+        return float(ta[0])
+    return float(ta[k - 1] + (ta[k] - ta[k - 1]) * (level - ya[k - 1]) / (ya[k] - ya[k - 1]))
 
 
 @dataclass(frozen=True)

@@ -75,6 +75,9 @@ class PSMSpec:
     velocity_cutoff: float  #: first-order low-pass on the finite-difference velocity [Hz]
     base_pitch: float  #: mounting pitch of the arm base [rad]
     home: tuple[float, ...]  #: home configuration [rad | m]
+    #: joints whose velocity is sawRobotIO1394's count-event (software) estimate
+    software_velocity: tuple[bool, ...] = (False,) * 6
+    adc_full_scale: tuple[float, ...] | None = None  #: ± full scale of the current ADC as effort (None: effort_scale)
 
 
 # --- kinematics (dVRK kinematics) -------------------------------------------------------------------
@@ -136,8 +139,11 @@ def classic_spec() -> PSMSpec:
         ripple_frequency=0.0,
         sense_noise=(0.004, 0.004, 0.012, 4e-4, 3e-4, 2.5e-4),
         adc_bits=16,
-        encoder_resolution=(1e-5, 1e-5, 1e-6, 1e-4, 1e-4, 1e-4),
+        # dVRK io-config generator, Classic: 2π / (CPT · gear ratio), CPT 14400, ratios 56.5 / 56.5 / 336.6 (m⁻¹)
+        encoder_resolution=(7.7227e-6, 7.7227e-6, 1.2963e-6, 1e-4, 1e-4, 1e-4),
         velocity_cutoff=50.0,
+        # ±6.25 A (16 bit, 5242.88 counts/A, QLA) × gear ratio × torque constant 0.0438 N·m/A
+        adc_full_scale=(15.467, 15.467, 92.144, 0.33, 0.25, 0.20),
         base_pitch=-np.pi / 4,
         home=HOME,
     )
@@ -187,8 +193,13 @@ def si_spec() -> PSMSpec:
         ripple_frequency=19531.25,
         sense_noise=(0.0085, 0.0085, 0.02, 1.5e-4, 1.2e-4, 1e-4),
         adc_bits=16,
-        encoder_resolution=(1e-5, 1e-5, 1e-6, 1e-4, 1e-4, 1e-4),
+        # dVRK io-config generator, SiPSM: 2π / (CPT · gear ratio), CPT 81920 / 81920 / 50000,
+        # ratios 83.3333 / 85 / 965.91
+        encoder_resolution=(9.2039e-7, 9.0234e-7, 1.3010e-7, 1e-4, 1e-4, 1e-4),
         velocity_cutoff=50.0,
+        software_velocity=(True, True, True, False, False, False),  # velocity_source: SOFTWARE (joints 1-3)
+        # ±65536 / 4800 / 2 A (joints 1-2), ±2.048 A (joint 3) × gear ratio × torque constant (0.0603, 0.0385 N·m/A)
+        adc_full_scale=(34.304, 34.990, 76.162, 0.33, 0.25, 0.20),
         base_pitch=-np.pi / 4,
         home=HOME,
     )

@@ -39,8 +39,15 @@ SOURCES: dict[str, str] = {
     "ripple_frequency": "marks an arm with PWM amplifiers (> 0); the frequency the servo samples is "
     "world.drive.pwm_hz with its clock offset (inferred)",
     "sense_noise": "inferred (0.12 % / 0.05 % of ftmax, Classic / Si), × world.drive.sense_noise_scale (calibrated)",
-    "adc_bits": "inferred",
-    "encoder_resolution": "inferred, × world.drive.encoder_scale (calibrated)",
+    "adc_bits": "documented: 16-bit current ADCs (Classic QLA; Si dRAC AD4008)",
+    "adc_full_scale": "documented, joints 1–3: the current ADC's ± range (Classic QLA ±6.25 A; Si dRAC ±6.8267 A "
+    "joints 1–2, ±2.048 A joint 3: dvrk-io-config-generator.py, drac-util) × gear ratio × motor torque constant; "
+    "wrist: ftmax (inferred)",
+    "encoder_resolution": "documented, joints 1–3: 2π / (counts per motor turn × gear ratio) from the dVRK "
+    "io-config generator (Classic 14400 counts, ratios 56.5 / 56.5 / 336.6; Si 81920 / 81920 / 50000 counts, ratios "
+    "83.3333 / 85 / 965.91); wrist inferred",
+    "software_velocity": "documented: the Si's joints 1–3 report sawRobotIO1394's software velocity "
+    "(velocity_source SOFTWARE in the Si io-config; mtsRobot1394::ConvertState), the Classic's its firmware's",
     "velocity_cutoff": "inferred",
     "base_pitch": "dVRK kinematics (−45° mount)",
     "home": "inferred (mid insertion)",

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from forceest.robots.psm import PSM
+from forceest.sim import kernels
 from forceest.world import FrictionParams
 
 PHASES = np.arange(6) * 1.3  #: fixed phase of each joint's position ripple [rad] (a property of the arm)
@@ -46,11 +47,12 @@ class Friction:
         self.z = np.zeros((n_env, 6))
         self.drift = np.zeros((n_env, 6))
         self.decay = np.exp(-dt / params.drift_tau_s)
+        self.drift_std = params.drift_std_si if robot.name == "si" else params.drift_std_classic  # per arm
 
     def drift_step(self, xi: np.ndarray) -> None:
         """Advance the Coulomb drift one servo period with standard normals ``xi`` (E, 6)."""
-        if self.p.drift and self.p.drift_std > 0:
-            self.drift = self.decay * self.drift + np.sqrt(1 - self.decay**2) * self.p.drift_std * xi
+        if self.p.drift and self.drift_std > 0:
+            kernels.drift_step(self.drift, self.decay, self.drift_std, xi)
 
     def level(self, q: np.ndarray) -> np.ndarray:
         """Coulomb level (E, 6) at positions ``q``: identified × position ripple × drift."""
@@ -63,13 +65,9 @@ class Friction:
 
     def torque(self, q: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
         """Friction torque opposing the motion (E, 6) after a step of ``h`` s at velocity ``v``."""
-        fc = self.level(q)
-        if not self.p.lugre:
-            return fc * np.tanh(v / self.vs) + self.viscous * v
-        g = fc * (1.0 + (self.p.stiction_ratio - 1.0) * np.exp(-((v / self.vs) ** 2)))
-        live = (g > 0) & (self.sigma0 > 0)  # a joint without Coulomb friction has no bristles
-        z_ss = np.where(live, np.sign(v) * g / np.where(live, self.sigma0, 1.0), 0.0)
-        rate = np.where(live, self.sigma0 * np.abs(v) / np.where(live, g, 1.0), 0.0)
-        z_old = self.z
-        self.z = z_ss + (z_old - z_ss) * np.exp(-rate * h)
-        return self.sigma0 * self.z + self.sigma1 * (self.z - z_old) / h + self.viscous * v
+        out = np.empty_like(q)
+        amplitude = self.p.position_amplitude if self.p.position else 0.0
+        kernels.friction_torque(q, v, h, self.z, self.coulomb, self.viscous, self.vs, self.sigma0, self.sigma1,
+                                self.wavenumber, PHASES, self.drift, amplitude, self.p.drift, self.p.lugre,
+                                self.p.stiction_ratio, out)
+        return out

@@ -2,17 +2,20 @@
 
 One servo period, for every episode at once:
 
-1. **Sense** (what the drive reports at t_k): quantized encoder position, its finite difference
-   low-passed as the velocity estimate, the measured effort = current-loop state + PWM ripple
-   sampled at t_k + current-sense noise, quantized by the ADC.
+1. **Sense** (what the drive reports at t_k): quantized encoder position, the velocity estimate (a
+   low-passed finite difference, or on the Si's joints 1–3 sawRobotIO1394's software estimate), the
+   measured effort = current-loop state + PWM ripple as the ADC samples it + current-sense noise,
+   quantized by the ADC (``kernels.sense``).
 2. **Control**: PID on (setpoint − measured), optional gravity feed-forward, optional joints in
    torque mode, saturation. Table III gains.
 3. **Physics**: ``substeps`` semi-implicit Euler steps of Pinocchio's ABA with friction, the
    current loop as a first-order lag toward the command, and the contact force at the tip.
 
-PWM ripple is a current ripple at the switching frequency: the sampled current sees it, the
-mechanics averages it out over one period, so it enters the measurement only. High gains act
-on the quantized, differentiated encoder signal and do move the arm: that noise is physical.
+PWM ripple is a current ripple at the switching frequency: the mechanics averages it out over one period,
+so it could enter the measurement only. The dRAC converts its current ADC at a fixed tick of each PWM
+cycle (``world.drive.adc_locked``, documented), so the sampled ripple is a fixed offset; with the switch
+off it is sampled at a free-running phase and beats (the earlier hypothesis). High gains act on the
+quantized, differentiated encoder signal and do move the arm: that noise is physical.
 """
 
 from __future__ import annotations
@@ -23,8 +26,12 @@ import numpy as np
 import pinocchio as pin
 
 from forceest.robots.psm import PSM
+from forceest.sim import kernels
 from forceest.sim.friction import Friction
 from forceest.world import WorldParams
+
+#: the dRAC's current-ADC trigger: tick 511 of the 2048-tick PWM cycle (mechatronics-firmware PwmAdcTiming.v)
+ADC_TICK, PWM_TICKS = 511, 2048
 
 
 @dataclass(frozen=True)
@@ -60,12 +67,6 @@ class Contact:
         return -self.stiffness * (p - self.anchor) - self.damping * v
 
 
-def _triangle(phase: np.ndarray) -> np.ndarray:
-    """Unit triangle wave of a phase in cycles, in [−1, 1]."""
-    frac = phase - np.floor(phase)
-    return 4.0 * np.abs(frac - 0.5) - 1.0
-
-
 class ClosedLoop:
     """A batch of ``n_env`` independent arms of one robot under PID control.
 
@@ -96,21 +97,29 @@ class ClosedLoop:
         self.kp, self.kd, self.ki = (np.asarray(x) for x in (s.kp, s.kd, s.ki))
         self.limit = np.asarray(s.effort_limit)
         w = options.world
-        self.res = np.asarray(s.encoder_resolution) * w.drive.encoder_scale
-        self.adc_step = 2.0 * np.asarray(s.effort_scale) / 2**s.adc_bits
+        self.res = np.asarray(s.encoder_resolution)
+        full = s.effort_scale if s.adc_full_scale is None else s.adc_full_scale
+        self.adc_step = 2.0 * np.asarray(full) / 2**s.adc_bits
+        self.software = np.asarray(s.software_velocity, dtype=bool)
+        self.since_change = np.zeros((self.n_env, 6))  # time since the joint's count last changed [s]
+        self.slope = np.zeros((self.n_env, 6))  # the software velocity's decay toward zero [/s]
         self.alpha_v = 1.0 - np.exp(-2 * np.pi * s.velocity_cutoff * self.dt)
         self.beta_i = 1.0 - np.exp(-self.h / s.current_tau)
         ripple_on = options.pwm_ripple and s.ripple_frequency > 0
         self.ripple = np.asarray(s.ripple_amplitude) if ripple_on else np.zeros(6)
-        # PWM ripple as the servo samples it: the amplifiers' PWM clock is not locked to the servo
-        # clock, so the sampled ripple beats at |f_pwm − n·f_servo| (a few Hz with a crystal's offset)
-        self.f_ripple = w.drive.pwm_hz * (1.0 + 1e-6 * w.drive.clock_ppm)
-        self.jitter_cycles = self.f_ripple * 1e-6 * w.drive.jitter_us
         self.phase0 = np.array([r.uniform(0, 1, 6) for r in rngs])  # ripple phase at t = 0 [cycles]
+        if w.drive.adc_locked:
+            # the dRAC converts at a fixed tick of each PWM cycle and the host reads that sample: a fixed phase
+            self.f_ripple, self.jitter_cycles = 0.0, 0.0
+            self.phase0 = np.full_like(self.phase0, ADC_TICK / PWM_TICKS)
+        else:
+            # sampled at a free-running phase: the ripple beats at |f_pwm − n·f_servo| (a crystal's offset)
+            self.f_ripple = w.drive.pwm_hz * (1.0 + 1e-6 * w.drive.clock_ppm)
+            self.jitter_cycles = self.f_ripple * 1e-6 * w.drive.jitter_us
         self.noise_scale = np.asarray(s.sense_noise) * w.drive.sense_noise_scale
         self.friction = Friction(robot, w.friction, self.n_env, self.dt)
         if w.friction.drift:  # each arm's friction starts where its drift happens to be (stationary draw)
-            self.friction.drift = np.array([r.standard_normal(6) for r in rngs]) * w.friction.drift_std
+            self.friction.drift = np.array([r.standard_normal(6) for r in rngs]) * self.friction.drift_std
         play = w.backlash_rad if w.backlash else 0.0
         self.play = np.array([0.0, 0.0, 0.0, play, play, play]) / 2  # half-width of the wrist cables' play
         self.q = q_rest
@@ -120,6 +129,7 @@ class ClosedLoop:
         self.v_est = np.zeros((self.n_env, 6))
         self.current = np.stack([robot.gravity(q) for q in q_rest])
         self.integral = np.divide(self.current, ki, out=np.zeros((self.n_env, 6)), where=ki > 0)
+        self.no_ff = np.zeros((self.n_env, 6))
         self.t = 0.0
         self.datas = [robot.model.createData() for _ in range(self.n_env)]
 
@@ -192,14 +202,13 @@ class ClosedLoop:
         return qsp
 
     def _sense(self, noise: np.ndarray, jitter: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Encoders (quantized q, filtered velocity estimate) and the current sensor (ripple, noise, ADC)."""
-        self.q_motor = np.clip(self.q_motor, self.q - self.play, self.q + self.play)  # cable play
-        q_enc = self._quantize(self.q_motor)
-        self.v_est += self.alpha_v * ((q_enc - self.q_enc) / self.dt - self.v_est)
-        self.q_enc = q_enc
-        phase = self.phase0 + self.f_ripple * self.t + self.jitter_cycles * jitter
-        measured = self.current + self.ripple * _triangle(phase) + noise
-        return q_enc, np.round(measured / self.adc_step) * self.adc_step
+        """Encoders (quantized q, the velocity estimate) and the current sensor (ripple, noise, ADC): the drive's
+        reading of this period (``kernels.sense``; the encoder state is updated in place)."""
+        measured = np.empty_like(self.current)
+        kernels.sense(self.q, self.q_motor, self.play, self.res, self.q_enc, self.v_est, self.alpha_v, self.dt,
+                      self.software, self.since_change, self.slope, self.current, self.ripple, self.phase0,
+                      self.f_ripple, self.t, self.jitter_cycles, jitter, noise, self.adc_step, measured)
+        return self.q_enc, measured
 
     def _contact(self, contact: Contact) -> tuple[np.ndarray, np.ndarray]:
         """(force on the tip (E, 3) [N], its joint torque (E, 6)) at the current state."""
@@ -214,12 +223,11 @@ class ClosedLoop:
     def _control(self, err: np.ndarray, qdsp: np.ndarray, q_enc: np.ndarray, mode: np.ndarray,
                  tau_ff: np.ndarray) -> np.ndarray:
         """The PID (plus gravity feed-forward when switched on) on the sensed state, clipped to the drive."""
-        self.integral += err * self.dt
-        cmd = self.kp * err + self.kd * (qdsp - self.v_est) + self.ki * self.integral
-        if self.options.gravity_feedforward:
-            cmd += np.stack([self.robot.gravity(q) for q in q_enc])
-        cmd = np.where(mode, 0.0, cmd) + tau_ff
-        return np.clip(cmd, -self.limit, self.limit)
+        ff = np.stack([self.robot.gravity(q) for q in q_enc]) if self.options.gravity_feedforward else self.no_ff
+        cmd = np.empty_like(err)
+        kernels.pid(err, qdsp, self.v_est, self.integral, self.kp, self.kd, self.ki, self.dt, ff, mode, tau_ff,
+                    self.limit, cmd)
+        return cmd
 
     def _physics(self, cmd: np.ndarray, contact: Contact | None, tau_env: np.ndarray,
                  noise: np.ndarray) -> None:
