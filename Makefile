@@ -52,7 +52,7 @@ lint: setup
 bench: setup
 	$(PY) benchmarks/run.py
 
-## Re-run the simulator's calibration (Optuna CMA-ES, two workers, ~30 min on two cores): rewrites
+## Re-run the simulator's calibration (Optuna CMA-ES, two workers, ~2 h on two cores): rewrites
 ## src/forceest/calibration.json and the calibrated values of params.yaml; `make repro` then re-checks it.
 calibrate: setup
 	rm -f params/calibration.journal

@@ -631,6 +631,10 @@ stages:
     - robots
     - filter.k
     - forces
+    - seed
+    - sim
+    - world
+    - data
     outs:
     - results/diagnostics
     - results/notebooks/16_diagnostics.ipynb

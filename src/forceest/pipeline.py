@@ -258,14 +258,15 @@ def units_stage(params: Params, root: Path = Path(".")) -> pd.DataFrame:
 def diagnostics_stage(params: Params, root: Path = Path(".")) -> dict[str, pd.DataFrame]:
     """Where each method's error lives (the anatomy) and what the model-based baseline identified →
     results/diagnostics/*.csv (:data:`DIAGNOSTICS`); the report stage copies them and computes none of them."""
-    from forceest.analysis import anatomy, identified
+    from forceest.analysis import anatomy, identified, learnable
 
     root = Path(root)
     src = {r: io.read_meta(root / "results" / "filtered" / f"{r}.parquet").get("source") for r in params.robots}
     ident = identified.identified_parameters(root / "models", params.robots, src)
     out = {**anatomy.tables(params, root), "identified_parameters": ident,
            "identified_summary": identified.parameter_summary(ident),
-           "model_based_at_rest": identified.rest_split(root, params.robots)}
+           "model_based_at_rest": identified.rest_split(root, params.robots),
+           "learnable": learnable.table(params, root, src)}
     assert tuple(out) == DIAGNOSTICS, tuple(out)
     for name, df in out.items():
         io.write_csv(root / "results" / "diagnostics" / f"{name}.csv", df)
@@ -274,7 +275,7 @@ def diagnostics_stage(params: Params, root: Path = Path(".")) -> dict[str, pd.Da
 
 #: the diagnostics stage's tables, in results/diagnostics and (copied by the report stage) results/tables
 DIAGNOSTICS = ("anatomy", "sma_split", "quasi_static", "joints", "identified_parameters", "identified_summary",
-               "model_based_at_rest")
+               "model_based_at_rest", "learnable")
 
 
 # --- report -----------------------------------------------------------------------------------

@@ -46,6 +46,28 @@ class BeyondChapter(Chapter):
             *_DIAGNOSTICS, ["tables/identified_parameters.csv", "tables/identified_summary.csv"],
             ".4g")
 
+    def learnable_md(self) -> str:
+        df = self.r.tab("learnable")
+        return self.boxes.beyond_table(
+            df.drop(columns=["source"]), "learnable",
+            "What an estimator of (q, q̇) can learn of the held-out free-space torque, per joint [N·m; joint 3 N]: "
+            "its RMS (`total`, what measured-only leaves), the floor the hidden processes set (`floor`: RMS of the "
+            "recording against its twin with drift, sensing noise and ripple off), the LSTM's test RMSE, the share "
+            "of the learnable power it learnt, and the floor's share of the power",
+            *_DIAGNOSTICS, ["tables/learnable.csv"], ".3g", simulated=True)
+
+    def learnable_text(self) -> str:
+        """Joints 1–3 of each arm: the floor's share of the torque power and the share of the rest the LSTM learnt."""
+        df = self.r.tab("learnable")
+        parts = []
+        for robot, g in df[df["joint"] <= 3].groupby("robot", sort=False):
+            if g["floor"].isna().all():
+                continue
+            parts.append(f"{arm_label(robot)} joints 1–3: the hidden processes carry "
+                         + " / ".join(f"{100 * x:.0f} %" for x in g["floor_share"]) + " of the torque's power; of "
+                         "the rest the LSTM learnt " + " / ".join(f"{100 * x:.0f} %" for x in g["learnt"]))
+        return "; ".join(parts) + "." if parts else "no simulated arm in this build (a lab's recordings have no twin)."
+
     def identified_summary_md(self) -> str:
         return _md(self.r.tab("identified_summary").rename(columns={
             "identifiable_alone": "identifiable alone", "median_abs_rel_error_alone": "median abs. rel. error",

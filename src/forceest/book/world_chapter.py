@@ -148,6 +148,30 @@ class WorldChapter(Chapter):
                 f"**{SIM_LABEL} data.** The calibration's trace: the objective of every trial (trial 0 is the world "
                 "before calibration) and the best so far. Data: `results/calibration/fig_calibration.csv`.\n```\n")
 
+    def search_md(self) -> str:
+        """How far the search went, from the record's trace: CMA-ES generations (its population for this many
+        parameters, cmaes' default 4 + ⌊3 ln n⌋), the best objective per generation, and whether the last
+        generations still improved it."""
+        import math
+
+        rec = self.world_record()
+        trace = [v for _, v in rec.get("trace", [])]
+        n = len(rec.get("space", {}))
+        if not trace or not n:
+            return "no calibration recorded"
+        pop = 4 + math.floor(3 * math.log(n))
+        bests, best = [], math.inf
+        for g in range(0, len(trace), pop):
+            best = min(best, *trace[g:g + pop])
+            bests.append(best)
+        gain = 1 - bests[-1] / bests[-3] if len(bests) >= 3 else math.nan
+        still = ("still improving: its last two generations lowered the best by "
+                 f"{100 * gain:.0f} %" if gain > 0.01 else "levelled off: its last two generations lowered the best "
+                 f"by {100 * max(gain, 0.0):.1f} %") if math.isfinite(gain) else "too short to tell"
+        per = ", ".join(f"{b:.3g}" for b in bests)
+        return (f"{len(bests)} CMA-ES generations of {pop} trials for {n} parameters; the best objective after each: "
+                f"{per} — {still}")
+
     def world_record(self) -> dict:
         """The committed calibration record, read once per book (the chapter asks for it seven times)."""
         if not hasattr(self, "_world_record"):
@@ -161,6 +185,6 @@ class WorldChapter(Chapter):
         flags = {"teleop.rest": w.teleop.rest, "teleop.contact_hold": w.teleop.contact_hold,
                  "friction.lugre": w.friction.lugre, "friction.position": w.friction.position,
                  "friction.drift": w.friction.drift, "drive.noise_in_loop": w.drive.noise_in_loop,
-                 "backlash": w.backlash}
+                 "drive.adc_locked": w.drive.adc_locked, "backlash": w.backlash}
         return ", ".join(f"`world.{k}: {str(v).lower()}`" for k, v in flags.items())
 

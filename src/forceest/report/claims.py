@@ -224,7 +224,7 @@ def experiment_claims(analysis: dict) -> list[Claim]:
             out.append(_claim(f"5a_{r}", "5a",
                               f"transient: the {ARM[r]} reaches steady state in ~{fixed(1e3 * target, 0)} ms",
                               CALIBRATION, f"~{fixed(1e3 * target, 0)} ms", v,
-                              f"{fixed(1e3 * v, 1)} ms (95 % of the fitted "
+                              f"{fixed(1e3 * v, 1)} ms (where the 100 Hz trial mean crosses 95 % of the fitted "
                               f"amplitude {fixed(tr[r]['amplitude'], 3)} N·m)", target=target))
     for r, target in (("si", paper.TRANSIENT["si_hold_nm"]), ("classic", paper.TRANSIENT["classic_hold_nm"])):
         if r in tr:

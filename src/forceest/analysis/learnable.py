@@ -1,0 +1,80 @@
+"""What an estimator of (q, q̇) can learn of the free-space torque, per joint (the diagnostics stage's
+``learnable.csv``, issue 39 item 7).
+
+The simulated world adds processes that no estimator reading the joints' positions and velocities can follow: the
+drift of each joint's friction level (a hidden random process per episode) and the drive's sensing (current-sense
+noise, the PWM ripple as the ADC samples it). Their part of the held-out free-space torque is measured on a *twin*:
+the same recording — the same seed, so the same setpoints — simulated with those processes off. The PID follows
+the same setpoints in both, so the arm's motion barely moves and the twin's torque differs from the recording's by
+what the hidden processes add (and by the PID's answer to them, which is as hidden).
+
+Per joint, on the test split (the last tenth of free space, which no estimator trained on):
+
+- ``total``: RMS of the measured torque, what the measured-only baseline leaves (it predicts no free-space torque);
+- ``floor``: RMS of (recording − twin), the error no estimator of (q, q̇) can go below;
+- ``lstm``: the LSTM's test RMSE (the train stage's, from the model folder's manifest);
+- ``learnt``: the share of the learnable power the LSTM learnt, 1 − (lstm² − floor²) / (total² − floor²).
+
+A lab's recordings have no twin: the table says so (``source`` is theirs, the numbers empty).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from forceest.config import Params
+from forceest.names import SIM, kind
+
+#: the table's columns
+COLUMNS = ("robot", "joint", "source", "total", "floor", "lstm", "learnt", "floor_share")
+
+
+def twin_world(world):
+    """``world`` with its hidden processes off: no friction drift, no current-sense noise (the PWM ripple goes off
+    through the simulator's switch)."""
+    return dataclasses.replace(world, friction=dataclasses.replace(world.friction, drift=False),
+                               drive=dataclasses.replace(world.drive, sense_noise_scale=0.0))
+
+
+def twin_test_split(params: Params, robot: str):
+    """The main run's free-space test split simulated again with the hidden processes off (same seed and sizes)."""
+    from forceest.data import preprocess
+    from forceest.names import stream_seed
+    from forceest.sim import SimConfig, SimOptions, simulate
+
+    opts = dataclasses.replace(SimOptions.from_params(params.sim, twin_world(params.world)), pwm_ripple=False)
+    rec = simulate(kind(robot), "freespace", params.sim.freespace_s, seed=stream_seed(params.seed, "freespace"),
+                   options=opts, config=SimConfig(episode_s=params.sim.episode_s))
+    fs = preprocess.resample(rec, params.data.rate_hz)
+    return preprocess.split(fs, params.data.split_fractions, params.data.window).test
+
+
+def table(params: Params, root: Path, sources: dict[str, str | None]) -> pd.DataFrame:
+    """Per robot and joint: total, floor, the LSTM's test RMSE and the share of the learnable power it learnt."""
+    from forceest.data import schema
+
+    rows = []
+    for robot in params.robots:
+        manifest = json.loads((Path(root) / "models" / robot / "manifest.json").read_text())
+        lstm = manifest.get("summary", {}).get("lstm", {}).get("test_torque_rmse")
+        test = schema.read_parquet(Path(root) / "data" / "prepared" / robot / "test.parquet")
+        tau = test.array(schema.TAU)
+        twin = twin_test_split(params, robot).array(schema.TAU) if sources.get(robot) == SIM else None
+        if twin is not None and twin.shape != tau.shape:
+            raise ValueError(f"learnable: the {robot} twin's test split has {twin.shape[0]} rows, the recording's "
+                             f"{tau.shape[0]}: the twin is not the main run's recording")
+        for j in range(tau.shape[1]):
+            total = float(np.sqrt(np.mean(tau[:, j] ** 2)))
+            floor = None if twin is None else float(np.sqrt(np.mean((tau[:, j] - twin[:, j]) ** 2)))
+            nn = None if lstm is None else float(lstm[j])
+            learnt = None if floor is None or nn is None or total <= floor else \
+                1.0 - (nn**2 - floor**2) / (total**2 - floor**2)
+            rows.append({"robot": robot, "joint": j + 1, "source": sources.get(robot), "total": total,
+                         "floor": floor, "lstm": nn, "learnt": learnt,
+                         "floor_share": None if floor is None else floor**2 / total**2})
+    return pd.DataFrame(rows, columns=list(COLUMNS))
