@@ -266,7 +266,7 @@ def diagnostics_stage(params: Params, root: Path = Path(".")) -> dict[str, pd.Da
     out = {**anatomy.tables(params, root), "identified_parameters": ident,
            "identified_summary": identified.parameter_summary(ident),
            "model_based_at_rest": identified.rest_split(root, params.robots),
-           "learnable": learnable.table(params, root, src)}
+           "learnable": learnable.table(params, root, src), "effort_bands": learnable.effort_bands(params, root)}
     assert tuple(out) == DIAGNOSTICS, tuple(out)
     for name, df in out.items():
         io.write_csv(root / "results" / "diagnostics" / f"{name}.csv", df)
@@ -275,7 +275,7 @@ def diagnostics_stage(params: Params, root: Path = Path(".")) -> dict[str, pd.Da
 
 #: the diagnostics stage's tables, in results/diagnostics and (copied by the report stage) results/tables
 DIAGNOSTICS = ("anatomy", "sma_split", "quasi_static", "joints", "identified_parameters", "identified_summary",
-               "model_based_at_rest", "learnable")
+               "model_based_at_rest", "learnable", "effort_bands")
 
 
 # --- report -----------------------------------------------------------------------------------

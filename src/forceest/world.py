@@ -65,8 +65,8 @@ class FrictionParams:
     drift: bool = True  #: switch: slow drift of the Coulomb level (lubricant, temperature, cable tension)
     #: drift std on the Classic, fraction of its Coulomb level (calibrated on Classic targets: its repeatability)
     drift_std_classic: float = _cal("friction.drift_std_classic", _cal("friction.drift_std", 0.2))
-    #: drift std on the Si, fraction of its Coulomb level, 15–27× the Classic's (calibrated on Si targets: Table II's
-    #: Si measured-only and bias columns; until issue 39 one fraction drove both arms, a Classic fact on the Si)
+    #: drift std on the Si, fraction of the Si's Coulomb level (itself 15–27× the Classic's; calibrated on Si targets:
+    #: Table II's Si measured-only and bias columns; until issue 39 one fraction drove both arms, a Classic fact)
     drift_std_si: float = _cal("friction.drift_std_si", 0.2)
     drift_tau_s: float = 20.0  #: its correlation time [s] (inferred)
 

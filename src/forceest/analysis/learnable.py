@@ -78,3 +78,30 @@ def table(params: Params, root: Path, sources: dict[str, str | None]) -> pd.Data
                          "floor": floor, "lstm": nn, "learnt": learnt,
                          "floor_share": None if floor is None else floor**2 / total**2})
     return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+#: the bands of the effort's spectrum [Hz] (the paper's SMA over 30 samples at 200 Hz removes most above ~3 Hz)
+BANDS_HZ = ((0.0, 3.0), (3.0, 10.0), (10.0, 30.0), (30.0, 100.0))
+
+
+def effort_bands(params: Params, root: Path) -> pd.DataFrame:
+    """Per robot and joint: the held-out free-space effort's RMS in each band of :data:`BANDS_HZ` (Welch's PSD of
+    the test split, 10 s segments, integrated over the band) — where the effort's power lies, the fast part
+    above 3 Hz included."""
+    from scipy.signal import welch
+
+    from forceest.data import schema
+
+    rows = []
+    for robot in params.robots:
+        test = schema.read_parquet(Path(root) / "data" / "prepared" / robot / "test.parquet")
+        tau, rate = test.array(schema.TAU), test.rate_hz
+        freqs, psd = welch(tau, fs=rate, nperseg=min(len(tau), int(10 * rate)), axis=0, detrend="constant")
+        df = freqs[1] - freqs[0]
+        for j in range(tau.shape[1]):
+            row = {"robot": robot, "joint": j + 1}
+            for lo, hi in BANDS_HZ:
+                sel = (freqs >= lo) & (freqs < hi) if hi < rate / 2 else (freqs >= lo)
+                row[f"rms_{lo:g}_{hi:g}_hz"] = float(np.sqrt(np.sum(psd[sel, j]) * df))
+            rows.append(row)
+    return pd.DataFrame(rows)

@@ -148,6 +148,13 @@ class WorldChapter(Chapter):
                 f"**{SIM_LABEL} data.** The calibration's trace: the objective of every trial (trial 0 is the world "
                 "before calibration) and the best so far. Data: `results/calibration/fig_calibration.csv`.\n```\n")
 
+    def effort_bands_md(self) -> str:
+        """The held-out free-space effort's RMS per band and joint (the diagnostics stage's ``effort_bands.csv``)."""
+        df = self.r.tab("effort_bands")
+        df = df[df["joint"] <= 3].rename(columns=lambda c: c.removeprefix("rms_").replace("_hz", " Hz").replace(
+            "_", "–"))
+        return _md(df, floatfmt=".3g")
+
     def search_md(self) -> str:
         """How far the search went, from the record's trace: CMA-ES generations (its population for this many
         parameters, cmaes' default 4 + ⌊3 ln n⌋), the best objective per generation, and whether the last

@@ -199,7 +199,7 @@ def si_spec() -> PSMSpec:
         velocity_cutoff=50.0,
         software_velocity=(True, True, True, False, False, False),  # velocity_source: SOFTWARE (joints 1-3)
         # ±65536 / 4800 / 2 A (joints 1-2), ±2.048 A (joint 3) × gear ratio × torque constant (0.0603, 0.0385 N·m/A)
-        adc_full_scale=(34.304, 34.990, 76.162, 0.33, 0.25, 0.20),
+        adc_full_scale=(34.304, 34.990, 76.160, 0.33, 0.25, 0.20),
         base_pitch=-np.pi / 4,
         home=HOME,
     )

@@ -109,7 +109,10 @@ class ClosedLoop:
         self.ripple = np.asarray(s.ripple_amplitude) if ripple_on else np.zeros(6)
         self.phase0 = np.array([r.uniform(0, 1, 6) for r in rngs])  # ripple phase at t = 0 [cycles]
         if w.drive.adc_locked:
-            # the dRAC converts at a fixed tick of each PWM cycle and the host reads that sample: a fixed phase
+            # the dRAC converts at a fixed tick of each PWM cycle and the host reads that sample: a fixed phase. The
+            # model reads the triangle there, near its mean crossing, so the offset is ~0; on the real drive the
+            # ripple's phase at that tick moves with the duty cycle (an offset up to ± the ripple's amplitude, a
+            # smooth function of the command), not modelled
             self.f_ripple, self.jitter_cycles = 0.0, 0.0
             self.phase0 = np.full_like(self.phase0, ADC_TICK / PWM_TICKS)
         else:
