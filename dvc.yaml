@@ -600,6 +600,7 @@ stages:
     - src/forceest/analysis/anatomy.py
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/identified.py
+    - src/forceest/analysis/learnable.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py

@@ -147,7 +147,6 @@ def test_si_effort_is_noisier_than_classic_in_free_space():
 
 
 def test_ablation_switches_change_the_physics():
-    base = simulate("si", "freespace", 2.0, seed=2)
     gff = simulate("si", "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
     # the ripple is in the reading only: the same arm motion, an effort reading off by the sampled triangle wave
     # (sampled at a free-running phase: the documented dRAC's locked ADC reads it as an offset, test_world)
@@ -164,4 +163,4 @@ def test_ablation_switches_change_the_physics():
     base_pd = simulate(pd_only, "freespace", 2.0, seed=2)
     gff_pd = simulate(pd_only, "freespace", 2.0, seed=2, options=SimOptions(gravity_feedforward=True))
     assert err(gff_pd) < 0.5 * err(base_pd)  # gravity no longer held by the P-D error
-    assert base.meta["params_hash"] != gff.meta["params_hash"]
+    assert simulate("si", "freespace", 2.0, seed=2).meta["params_hash"] != gff.meta["params_hash"]

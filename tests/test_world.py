@@ -194,3 +194,15 @@ def test_calibrated_masses_move_the_gravity_they_should():
     # the Si's joint-1 holding torque at home stays the claim-5 value whatever the pitch COM
     near = dataclasses.replace(base, mass=dataclasses.replace(base.mass, si_pitch_com_m=0.1))
     assert PSM.from_name("si", near).gravity(q)[0] == pytest.approx(-1.47, abs=1e-6)
+
+
+def test_each_arm_drifts_by_its_own_parameter():
+    """The drift's size is each arm's own (issue 39: one fraction fitted on the Classic had driven the Si)."""
+    p = FrictionParams(drift_std_classic=0.1, drift_std_si=0.3)
+    assert Friction(PSM.from_name("classic"), p, n_env=1, dt=1e-3).drift_std == 0.1
+    assert Friction(PSM.from_name("si"), p, n_env=1, dt=1e-3).drift_std == 0.3
+    world = WorldParams(friction=p)
+    for arm, std in (("classic", 0.1), ("si", 0.3)):
+        loop = ClosedLoop(PSM.from_name(arm, world), PSM.from_name(arm).home,
+                          [np.random.default_rng([k, 9]) for k in range(400)], SimOptions(world=world))
+        assert abs(np.std(loop.friction.drift) / std - 1) < 0.1  # the stationary start at that arm's size

@@ -221,7 +221,11 @@ def verify(params: Params, record: dict | None) -> list[str]:
             " (targets, space, seeds, budget or the measured code changed)"
         problems.append(f"{RESULT}: the calibration's inputs changed since it ran{what}; re-run `make calibrate`")
     ours = calibration.current(params.world)
-    off = [k for k, v in record["after"].items() if not np.isclose(ours[k], v, rtol=1e-5, atol=1e-9)]
+    gone = [k for k in record["after"] if k not in ours]  # a record from before the search space changed
+    if gone and not problems:
+        problems.append(f"{RESULT}: the record calibrated {gone[0]}, which the search space no longer holds; re-run "
+                        f"`make calibrate`")
+    off = [k for k, v in record["after"].items() if k in ours and not np.isclose(ours[k], v, rtol=1e-5, atol=1e-9)]
     if off and params.variant == "default":
         problems.append(f"params.yaml: world.{off[0]}: expected the calibrated {record['after'][off[0]]:.6g} "
                         f"({RESULT.name}), got {ours[off[0]]:.6g}")

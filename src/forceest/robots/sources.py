@@ -36,8 +36,9 @@ SOURCES: dict[str, str] = {
     "current_tau": "calibrated (transient: Classic ~30 ms, Si ~10 ms, paper, claim 5)",
     "ripple_amplitude": "calibrated: 0.2 % of ftmax on the Si PWM amplifiers (0 on linear amps), "
     "the level at which the 0.1 N·m step of the transient figure stays legible at 100 Hz",
-    "ripple_frequency": "marks an arm with PWM amplifiers (> 0); the frequency the servo samples is "
-    "world.drive.pwm_hz with its clock offset (inferred)",
+    "ripple_frequency": "marks an arm with PWM amplifiers (> 0); the switching frequency itself is "
+    "world.drive.pwm_hz (documented, 72 kHz on the dRAC), and with world.drive.adc_locked (documented) the ADC "
+    "samples the ripple at one phase of each cycle",
     "sense_noise": "inferred (0.12 % / 0.05 % of ftmax, Classic / Si), × world.drive.sense_noise_scale (calibrated)",
     "adc_bits": "documented: 16-bit current ADCs (Classic QLA; Si dRAC AD4008)",
     "adc_full_scale": "documented, joints 1–3: the current ADC's ± range (Classic QLA ±6.25 A; Si dRAC ±6.8267 A "
