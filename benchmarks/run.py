@@ -2,7 +2,8 @@
 the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
 
 1. simulator speed: batched episodes vs one episode at a time, × real time on one core, and the cost of the
-   world's effects (bristle friction, drift, play, …) against the bare plant;
+   world's effects (bristle friction, drift, play, …) against the bare plant; its period arithmetic compiled
+   (numba) against the numpy it replaced, the recordings compared bit for bit (``--only kernels``);
 2. LSTM training per joint (default network) and the validation RMSE it reaches;
 3. streaming step latency for all six joints: the fast step vs the first implementation vs six torch calls;
 4. vector search: FAISS exact and IVF against NumPy brute force, 600k × 12 table, 30k queries;
@@ -43,6 +44,7 @@ importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.comp
 import numpy as np  # noqa: E402
 from cluster import bench_cluster  # noqa: E402
 from fixed import bench_fixed_cost, bench_run  # noqa: E402
+from kernels import bench_kernels  # noqa: E402
 from stages import bench_stages  # noqa: E402
 from startup import bench_startup  # noqa: E402
 from workers import bench_workers  # noqa: E402
@@ -431,13 +433,14 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes, one repeat")
     ap.add_argument("--only", default=None,
-                    choices=["sim", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages", "startup",
-                             "workers", "fixed", "run", "cluster"])
+                    choices=["sim", "kernels", "train", "fit", "bf16", "proj", "stream", "vs", "io", "stages",
+                             "startup", "workers", "fixed", "run", "cluster"])
     ap.add_argument("--root", default=None, help="the checkout whose finished run `fixed` and `run` read (default: "
                     "this one)")
     args = ap.parse_args()
     root = {} if args.root is None else {"root": args.root}
-    parts = {"sim": bench_simulator, "train": bench_training, "fit": bench_fit, "bf16": bench_precision,
+    parts = {"sim": bench_simulator, "kernels": bench_kernels, "train": bench_training, "fit": bench_fit,
+             "bf16": bench_precision,
              "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity,
              "stages": bench_stages, "startup": bench_startup, "workers": bench_workers,
              "fixed": lambda q: bench_fixed_cost(q, **root), "run": lambda q: bench_run(q, **root),
