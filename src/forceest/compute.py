@@ -279,7 +279,7 @@ def _machine() -> dict:
     import torch
 
     return {"machine": platform.machine(), "avx2": has_avx2(), "gpu": torch.cuda.is_available(),
-            "versions": {m: version(m) for m in ("numpy", "scipy", "pandas", "torch", "pin", "faiss-cpu")}}
+            "versions": {m: version(m) for m in ("numpy", "numba", "scipy", "pandas", "torch", "pin", "faiss-cpu")}}
 
 
 def package_digest() -> str:
