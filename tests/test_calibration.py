@@ -303,3 +303,18 @@ def test_the_calibration_scores_a_contact_set_as_long_as_table2s():
     """Ranges grow with a recording's length (20 s gave 1/1.46 and 1/1.74 of 150 s's): the calibration's contact
     set is the pipeline's duration, the paper's 150 s."""
     assert calibration.Budget().contact_s == Params().sim.contact_s == 150.0
+
+
+def test_a_measured_module_moved_to_another_subpackage_keeps_the_calibration(tmp_path):
+    """The measured code is hashed by module name and without the package paths of its imports: the same module
+    elsewhere in the package is the same code; an edit of what runs is not."""
+    src = calibration.measured_files()["friction"]
+    here, moved, edited = tmp_path / "a.py", tmp_path / "b.py", tmp_path / "c.py"
+    text = src.read_text()
+    here.write_text(text)
+    moved.write_text(text.replace("from forceest.robots.psm import PSM", "from forceest.core.robots.psm import PSM")
+                     .replace("from forceest.sim import kernels", "from forceest.core.sim import kernels"))
+    edited.write_text(text.replace("0.05", "0.06"))
+    assert moved.read_text() != text and edited.read_text() != text
+    assert calibration._code_only(here) == calibration._code_only(moved) != calibration._code_only(edited)
+    assert sorted(calibration.measured_files()) == sorted(calibration.MEASURED_CODE)

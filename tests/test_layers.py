@@ -76,12 +76,13 @@ def _own_code(roots=("src/forceest", "tests", "benchmarks")):
     """(relative path, tree) of every Python file of the package, the tests and the benchmarks, but the modules a
     calibration measured (their code is hashed into the committed calibration: renaming there makes it stale, so they
     change with the next recalibration, issue 39)."""
-    from forceest.analysis.calibration import MEASURED_CODE
+    from forceest.analysis.calibration import measured_files
 
+    measured = set(measured_files().values())
     for root in roots:
         for path in sorted((REPO / root).rglob("*.py")):
             rel = path.relative_to(REPO).as_posix()
-            if rel.removeprefix("src/forceest/") not in MEASURED_CODE and "__pycache__" not in rel:
+            if path.resolve() not in measured and "__pycache__" not in rel:
                 yield rel, ast.parse(path.read_text())
 
 

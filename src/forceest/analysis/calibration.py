@@ -181,10 +181,24 @@ def objective(measured: list[dict[str, float]]) -> float:
     return float(np.mean([np.mean(v) for v in groups.values()]))
 
 
-#: the modules whose code a measurement runs: editing one makes the committed calibration stale
-MEASURED_CODE = ("analysis/calibration.py", "analysis/transient.py", "sim/plant.py", "sim/kernels.py",
-                 "sim/friction.py", "sim/trajectories.py", "sim/experiments.py", "robots/params.py", "robots/psm.py",
-                 "world.py", "data/preprocess.py", "estimators/baselines.py", "forces.py", "estimation.py")
+#: the modules whose code a measurement runs, by name (each found wherever it sits in the package, so moving one to
+#: another subpackage keeps the calibration): editing one's code makes the committed calibration stale
+MEASURED_CODE = ("calibration", "transient", "plant", "kernels", "friction", "trajectories", "experiments", "params",
+                 "psm", "world", "preprocess", "baselines", "forces", "estimation")
+
+
+def measured_files() -> dict:
+    """Module name of :data:`MEASURED_CODE` → its file in the package (each name must be one file's)."""
+    from pathlib import Path
+
+    package = Path(__file__).resolve().parents[1]
+    out = {}
+    for name in MEASURED_CODE:
+        found = sorted(p for p in package.rglob(f"{name}.py") if "__pycache__" not in p.parts)
+        if len(found) != 1:
+            raise RuntimeError(f"the measured module {name!r} must be one file of the package, found {found}")
+        out[name] = found[0]
+    return out
 
 
 def fixed_world(world: W.WorldParams) -> dict:
@@ -196,10 +210,7 @@ def fixed_world(world: W.WorldParams) -> dict:
 def inputs_hash(params: Params, budget: Budget) -> str:
     """sha256 of everything a calibration result depends on but its own output: the targets, the space,
     the seeds, the budget, the world's fixed parameters, the loop's settings and the measured code."""
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    code = {m: hashlib.sha256(_code_only(root / m).encode()).hexdigest() for m in MEASURED_CODE}
+    code = {m: hashlib.sha256(_code_only(path).encode()).hexdigest() for m, path in measured_files().items()}
     blob = {"targets": {k: dataclasses.asdict(v) for k, v in paper.CALIBRATION_TARGETS.items()},
             "space": SPACE, "seeds": SEEDS, "budget": dataclasses.asdict(budget),
             "world_fixed": fixed_world(params.world),
@@ -213,11 +224,19 @@ def inputs_hash(params: Params, budget: Budget) -> str:
 
 def _code_only(path) -> str:
     """The code of a module without its comments and docstrings (``ast.dump``): editing a document does not make
-    the calibration stale, editing what runs does."""
+    the calibration stale, editing what runs does. An import of the package's own names is read without its
+    subpackage path (``from forceest.sim.plant import ClosedLoop`` as ``from forceest import ClosedLoop``): a module
+    moved to another subpackage runs the same code, and every measured module's code is hashed itself."""
     import ast
 
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "forceest":
+            node.module = "forceest"
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == "forceest":
+                    alias.name = "forceest"
         body = getattr(node, "body", None)
         if isinstance(body, list) and body and isinstance(body[0], ast.Expr) \
                 and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
