@@ -27,8 +27,7 @@ WHY = {
     "Table II range column": "the contact depths raise the force range and the baselines' errors together, and on "
     "the Classic our measured-only and bias errors are a smaller share of the range than the paper's at any depth, "
     "so no depth reaches both (something that scales the Classic's error but not its force is still missing: the "
-    "identification's constant friction offsets, left out because the Classic holds ~0 at home, are a candidate); "
-    "the loop's 20 s contact sets hold few strokes, so their ranges scatter widely between seeds",
+    "identification's constant friction offsets, left out because the Classic holds ~0 at home, are a candidate)",
     "Table II measured_only column": "see the range column: on the Classic the error the real arm shows at rest "
     "is missing; on the Si the measured-only error is the gravity of the pitch and insertion, shared with the bias "
     "vectors",
