@@ -49,7 +49,8 @@ SOURCES: dict[str, str] = {
     "83.3333 / 85 / 965.91); wrist inferred",
     "software_velocity": "documented: the Si's joints 1–3 report sawRobotIO1394's software velocity "
     "(velocity_source SOFTWARE in the Si io-config; mtsRobot1394::ConvertState), the Classic's its firmware's",
-    "velocity_cutoff": "inferred",
+    "velocity_cutoff": "inferred: the first-order low-pass of the finite-difference velocity on the Classic and the "
+    "Si's wrist (the Si's joints 1–3 report the software estimate, software_velocity)",
     "base_pitch": "dVRK kinematics (−45° mount)",
     "home": "inferred (mid insertion)",
 }
