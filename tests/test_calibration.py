@@ -312,8 +312,9 @@ def test_a_measured_module_moved_to_another_subpackage_keeps_the_calibration(tmp
     here, moved, edited = tmp_path / "a.py", tmp_path / "b.py", tmp_path / "c.py"
     text = src.read_text()
     here.write_text(text)
-    moved.write_text(text.replace("from forceest.robots.psm import PSM", "from forceest.core.robots.psm import PSM")
-                     .replace("from forceest.sim import kernels", "from forceest.core.sim import kernels"))
+    # moved: the imports' subpackage paths change and the sorting that follows reorders them
+    moved.write_text(text.replace("from forceest.robots.psm import PSM\nfrom forceest.sim import kernels\n",
+                                  "from forceest.core.sim import kernels\nfrom forceest.zz.robots.psm import PSM\n"))
     edited.write_text(text.replace("0.05", "0.06"))
     assert moved.read_text() != text and edited.read_text() != text
     assert calibration._code_only(here) == calibration._code_only(moved) != calibration._code_only(edited)

@@ -224,24 +224,42 @@ def inputs_hash(params: Params, budget: Budget) -> str:
 
 def _code_only(path) -> str:
     """The code of a module without its comments and docstrings (``ast.dump``): editing a document does not make
-    the calibration stale, editing what runs does. An import of the package's own names is read without its
-    subpackage path (``from forceest.sim.plant import ClosedLoop`` as ``from forceest import ClosedLoop``): a module
-    moved to another subpackage runs the same code, and every measured module's code is hashed itself."""
+    the calibration stale, editing what runs does. Imports are read as what they bind: one name per statement, the
+    package's own without their subpackage path (``from forceest.sim.plant import ClosedLoop`` as ``from forceest
+    import ClosedLoop``), each run of consecutive imports in a sorted order — so moving a module to another
+    subpackage, and the import sorting that follows, leave the calibration valid (every measured module's code is
+    hashed itself)."""
     import ast
 
     tree = ast.parse(path.read_text())
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "forceest":
-            node.module = "forceest"
-        elif isinstance(node, ast.Import):
-            for alias in node.names:
-                if alias.name.split(".")[0] == "forceest":
-                    alias.name = "forceest"
         body = getattr(node, "body", None)
-        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) \
-                and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
-            node.body = body[1:] or [ast.Pass()]
+        if not isinstance(body, list):
+            continue
+        if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                and isinstance(body[0].value.value, str):
+            body = body[1:] or [ast.Pass()]
+        node.body = _imports_normalised(body)
     return ast.dump(tree)
+
+
+def _imports_normalised(body: list) -> list:
+    """``body`` with each run of consecutive import statements as one import per bound name, sorted."""
+    import ast
+
+    def own(name):
+        return "forceest" if name and name.split(".")[0] == "forceest" else name
+
+    out, run = [], []
+    for stmt in body:
+        if isinstance(stmt, ast.ImportFrom):
+            run += [ast.ImportFrom(module=own(stmt.module), names=[a], level=stmt.level) for a in stmt.names]
+        elif isinstance(stmt, ast.Import):
+            run += [ast.Import(names=[ast.alias(name=own(a.name), asname=a.asname)]) for a in stmt.names]
+        else:
+            out += sorted(run, key=ast.dump) + [stmt]
+            run = []
+    return out + sorted(run, key=ast.dump)
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
