@@ -597,10 +597,14 @@ stages:
     - notebooks/16_diagnostics.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
     - src/forceest/analysis/anatomy.py
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/identified.py
     - src/forceest/analysis/learnable.py
+    - src/forceest/analysis/replicates.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/calibration.json
     - src/forceest/compute.py
     - src/forceest/config.py
@@ -610,6 +614,7 @@ stages:
     - src/forceest/errors.py
     - src/forceest/estimation.py
     - src/forceest/estimators
+    - src/forceest/evaluation.py
     - src/forceest/filters.py
     - src/forceest/forces.py
     - src/forceest/io.py
