@@ -27,11 +27,11 @@ $(STAMP): environment/requirements.lock environment/bootstrap.lock pyproject.tom
 
 ## Fresh clone → every result and the book (dvc repro on the committed defaults).
 ## As many stages at once as cores (JOBS=n to choose; `dvc repro` alone gives the same outputs and dvc.lock, one
-## stage at a time): src/forceest/repro.py starts each with `dvc repro --single-item` once what it needs is done.
+## stage at a time): src/forceest/app/repro.py starts each with `dvc repro --single-item` once what it needs is done.
 JOBS ?=
 repro: setup
 	test -d .dvc || $(VENV)/bin/dvc init -q --no-scm
-	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m forceest.repro $(if $(JOBS),-j $(JOBS),)
+	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m forceest.app.repro $(if $(JOBS),-j $(JOBS),)
 	@# DVC tracks the book's manifest, not its HTML (which names the commit): rebuild a deleted HTML
 	test -f book/_build/html/index.html || PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/dvc repro --force --single-item book
 
@@ -53,10 +53,10 @@ bench: setup
 	$(PY) benchmarks/run.py
 
 ## Re-run the simulator's calibration (Optuna CMA-ES, two workers, ~2 h on two cores): rewrites
-## src/forceest/calibration.json and the calibrated values of params.yaml; `make repro` then re-checks it.
+## src/forceest/base/calibration.json and the calibrated values of params.yaml; `make repro` then re-checks it.
 calibrate: setup
 	rm -f params/calibration.journal
-	$(PY) -m forceest.calibrate run --workers 2 --storage params/calibration.journal
+	$(PY) -m forceest.app.calibrate run --workers 2 --storage params/calibration.journal
 
 clean:
 	rm -rf data models results book/_build book/generated

@@ -1,5 +1,5 @@
 # forceest pipeline: params → data → prepare → train → estimate → filter (per robot) → analysis, sensitivity
-# → report → one stage per figure → book. Every stage runs a thin notebook through `python -m forceest.runner`
+# → report → one stage per figure → book. Every stage runs a thin notebook through `python -m forceest.app.runner`
 # (papermill, written atomically and stripped of run-to-run metadata); the values come from params.yaml.
 # Each stage declares every forceest source file it runs: tests/test_stage_deps.py checks this list
 # against the code's own imports (exactly: none missing, none extra; `python tests/stage_deps.py` prints
@@ -8,62 +8,66 @@ stages:
   params:
     # always runs: the whole params.yaml is validated (an unknown or misspelt key stops here, named),
     # not only the keys of the stages that happen to run. The stamp never changes, so it re-runs nothing.
-    cmd: python -m forceest.config check params.yaml --stamp results/params.ok --pipeline results/pipeline.yaml
+    cmd: python -m forceest.base.config check params.yaml --stamp results/params.ok --pipeline results/pipeline.yaml
     always_changed: true
     deps:
     - src/forceest/__init__.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/names.py
-    - src/forceest/ranges.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
     outs:  # cached like every output, so that `dvc pull` restores them with the rest
     - results/params.ok
     - results/pipeline.yaml  # a copy of dvc.yaml, for the book's reproduce boxes
 
   calibration:
     # never re-runs the search (`make calibrate` does, ~25 min): stops when the committed record
-    # (src/forceest/calibration.json) no longer matches its inputs, else re-measures every calibration
+    # (src/forceest/base/calibration.json) no longer matches its inputs, else re-measures every calibration
     # target of the pre-registered split on fresh seeds (sim.calibration_seeds) and draws the trace
-    cmd: python -m forceest.calibrate check --params params.yaml --out results/calibration
+    cmd: python -m forceest.app.calibrate check --params params.yaml --out results/calibration
     deps:
     - results/params.ok
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/calibration.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibrate.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/calibrate.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/trials.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/estimation.py
+    - src/forceest/core/filters.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/estimation.py
     - src/forceest/estimators
-    - src/forceest/filters.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/robots
     - src/forceest/sim
-    - src/forceest/study_params.py
-    - src/forceest/trials.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     params:
     - variant
     - world
@@ -75,7 +79,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage data@${item} notebooks/01_data.ipynb results/notebooks/01_data_${item}.ipynb
+        python -m forceest.app.runner --stage data@${item} notebooks/01_data.ipynb results/notebooks/01_data_${item}.ipynb
         -p robot ${item} -p source ${data.source} -p seed ${seed}
         -p freespace_s ${sim.freespace_s} -p contact_s ${sim.contact_s} -p episode_s ${sim.episode_s}
         -p transient_s ${sim.transient_s} -p pid_step_s ${sim.pid_step_s}
@@ -84,9 +88,21 @@ stages:
       - results/params.ok
       - notebooks/01_data.ipynb
       - src/forceest/__init__.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
       - src/forceest/data/__init__.py
       - src/forceest/data/bags.py
       - src/forceest/data/csvscan.py
@@ -94,18 +110,8 @@ stages:
       - src/forceest/data/plausible.py
       - src/forceest/data/readers.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/names.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
       - src/forceest/sim
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       params:
       - seed
       - data.source
@@ -130,27 +136,29 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage prepare@${item} notebooks/02_prepare.ipynb results/notebooks/02_prepare_${item}.ipynb
+        python -m forceest.app.runner --stage prepare@${item} notebooks/02_prepare.ipynb results/notebooks/02_prepare_${item}.ipynb
         -p robot ${item} -p rate_hz ${data.rate_hz} -p val_frac ${data.val_frac} -p test_frac ${data.test_frac}
         -p window ${data.window}
       deps:
       - notebooks/02_prepare.ipynb
       - src/forceest/__init__.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
       - src/forceest/data
-      - src/forceest/errors.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/names.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       - data/raw/${item}_freespace.parquet
       - data/raw/${item}_contact.parquet
       params:  # the whole section: a lab's params may leave data.reference or data.known_force out
@@ -163,7 +171,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage train@${item} notebooks/03_train.ipynb results/notebooks/03_train_${item}.ipynb
+        python -m forceest.app.runner --stage train@${item} notebooks/03_train.ipynb results/notebooks/03_train_${item}.ipynb
         -p robot ${item} -p seed ${seed} -p window ${data.window}
         -p hidden ${lstm.hidden} -p head ${lstm.head} -p epochs ${lstm.epochs} -p batch ${lstm.batch}
         -p lr ${lstm.lr} -p val_every ${lstm.val_every} -p patience ${lstm.patience}
@@ -175,29 +183,32 @@ stages:
       deps:
       - notebooks/03_train.ipynb
       - src/forceest/__init__.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       - data/prepared/${item}
       params:
       - seed
@@ -213,36 +224,39 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage estimate@${item} notebooks/04_estimate.ipynb results/notebooks/04_estimate_${item}.ipynb
+        python -m forceest.app.runner --stage estimate@${item} notebooks/04_estimate.ipynb results/notebooks/04_estimate_${item}.ipynb
         -p robot ${item} -p damping ${forces.damping} -p cond_threshold ${forces.cond_threshold}
         -p frame ${forces.frame}
       deps:
       - notebooks/04_estimate.ipynb
       - src/forceest/__init__.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/evaluation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/evaluation.py
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       - data/prepared/${item}
       - models/${item}
       params:
@@ -255,35 +269,38 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage filter@${item} notebooks/05_filter.ipynb results/notebooks/05_filter_${item}.ipynb
+        python -m forceest.app.runner --stage filter@${item} notebooks/05_filter.ipynb results/notebooks/05_filter_${item}.ipynb
         -p robot ${item} -p k ${filter.k}
       deps:
       - notebooks/05_filter.ipynb
       - src/forceest/__init__.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/evaluation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/evaluation.py
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       - results/estimates/${item}.parquet
       params:
       - filter.k
@@ -293,7 +310,7 @@ stages:
 
   analysis:
     cmd: >-
-      python -m forceest.runner --stage analysis notebooks/06_analysis.ipynb results/notebooks/06_analysis.ipynb
+      python -m forceest.app.runner --stage analysis notebooks/06_analysis.ipynb results/notebooks/06_analysis.ipynb
       -p seed ${seed} -p ablation_s ${sim.ablation_s}
     deps:
     - notebooks/06_analysis.ipynb
@@ -301,26 +318,29 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/ablation.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/robots
-    - src/forceest/runner.py
     - src/forceest/sim
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - data/raw
     params:
     - robots
@@ -335,7 +355,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage sensitivity@${item} notebooks/08_sensitivity.ipynb results/notebooks/08_sensitivity_${item}.ipynb
+        python -m forceest.app.runner --stage sensitivity@${item} notebooks/08_sensitivity.ipynb results/notebooks/08_sensitivity_${item}.ipynb
         -p robot ${item}
       deps:
       - results/params.ok
@@ -351,31 +371,34 @@ stages:
       - src/forceest/analysis/sensitivity_design.py
       - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/evaluation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/evaluation.py
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
       - src/forceest/sim
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       params:
       - seed
       - robots
@@ -400,7 +423,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage tradeoff@${item} notebooks/10_tradeoff.ipynb results/notebooks/10_tradeoff_${item}.ipynb
+        python -m forceest.app.runner --stage tradeoff@${item} notebooks/10_tradeoff.ipynb results/notebooks/10_tradeoff_${item}.ipynb
         -p robot ${item} -p k_max ${tradeoff.k_max}
       deps:
       - notebooks/10_tradeoff.ipynb
@@ -408,26 +431,29 @@ stages:
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/anatomy_design.py
       - src/forceest/analysis/tradeoff.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/filters.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/report/__init__.py
       - src/forceest/report/readings.py
       - src/forceest/robots
-      - src/forceest/runner.py
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       - results/estimates/${item}.parquet
       params:
       - tradeoff
@@ -438,37 +464,40 @@ stages:
   transfer:
     # beyond the paper: two simulated units of one arm, matched, transferred and fine-tuned
     cmd: >-
-      python -m forceest.runner --stage transfer notebooks/11_transfer.ipynb results/notebooks/11_transfer.ipynb
+      python -m forceest.app.runner --stage transfer notebooks/11_transfer.ipynb results/notebooks/11_transfer.ipynb
     deps:
     - results/params.ok
     - notebooks/11_transfer.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transfer.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/estimation.py
+    - src/forceest/core/filters.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/estimation.py
     - src/forceest/estimators
-    - src/forceest/filters.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/robots
-    - src/forceest/runner.py
     - src/forceest/sim
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     params:
     - seed
     - transfer
@@ -491,7 +520,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage curve@${item} notebooks/12_curve.ipynb results/notebooks/12_curve_${item}.ipynb
+        python -m forceest.app.runner --stage curve@${item} notebooks/12_curve.ipynb results/notebooks/12_curve_${item}.ipynb
         -p robot ${item}
       deps:
       - results/params.ok
@@ -501,30 +530,33 @@ stages:
       - src/forceest/analysis/curve.py
       - src/forceest/analysis/transfer.py
       - src/forceest/analysis/workers.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/pipeline.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/pipeline.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
       - src/forceest/sim
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       - data/prepared/${item}/contact.parquet
       params:
       - seed
@@ -547,37 +579,40 @@ stages:
   units:
     # a lab's units of one kind (robots: [si_a, si_b] with files): each one's estimators on the others
     cmd: >-
-      python -m forceest.runner --stage units notebooks/13_units.ipynb results/notebooks/13_units.ipynb
+      python -m forceest.app.runner --stage units notebooks/13_units.ipynb results/notebooks/13_units.ipynb
     deps:
     - results/params.ok
     - notebooks/13_units.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/units.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/estimation.py
+    - src/forceest/core/evaluation.py
+    - src/forceest/core/filters.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/estimation.py
     - src/forceest/estimators
-    - src/forceest/evaluation.py
-    - src/forceest/filters.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - models
     - data/prepared
     params:
@@ -591,7 +626,7 @@ stages:
     # where each method's error lives (the anatomy) and what the model-based baseline identified: tables the
     # report stage copies (it computes none of them)
     cmd: >-
-      python -m forceest.runner --stage diagnostics notebooks/16_diagnostics.ipynb results/notebooks/16_diagnostics.ipynb
+      python -m forceest.app.runner --stage diagnostics notebooks/16_diagnostics.ipynb results/notebooks/16_diagnostics.ipynb
     deps:
     - results/params.ok
     - notebooks/16_diagnostics.ipynb
@@ -601,30 +636,33 @@ stages:
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/identified.py
     - src/forceest/analysis/learnable.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/estimation.py
+    - src/forceest/core/filters.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/estimation.py
     - src/forceest/estimators
-    - src/forceest/filters.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/robots
-    - src/forceest/runner.py
     - src/forceest/sim
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/filtered
     - models
     - data/prepared
@@ -645,7 +683,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage replicate@${item} notebooks/14_replicate.ipynb results/notebooks/14_replicate_${item}.ipynb
+        python -m forceest.app.runner --stage replicate@${item} notebooks/14_replicate.ipynb results/notebooks/14_replicate_${item}.ipynb
         -p robot ${item}
       deps:
       - results/params.ok
@@ -656,30 +694,33 @@ stages:
       - src/forceest/analysis/replicates.py
       - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/evaluation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/evaluation.py
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
       - src/forceest/sim
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       params:
       - seed
       - replicates
@@ -699,7 +740,7 @@ stages:
     foreach: ${robots}
     do:
       cmd: >-
-        python -m forceest.runner --stage factorial@${item} notebooks/15_factorial.ipynb results/notebooks/15_factorial_${item}.ipynb
+        python -m forceest.app.runner --stage factorial@${item} notebooks/15_factorial.ipynb results/notebooks/15_factorial_${item}.ipynb
         -p robot ${item}
       deps:
       - results/params.ok
@@ -712,30 +753,33 @@ stages:
       - src/forceest/analysis/replicates.py
       - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
-      - src/forceest/calibration.json
-      - src/forceest/compute.py
-      - src/forceest/config.py
+      - src/forceest/app/__init__.py
+      - src/forceest/app/runner.py
+      - src/forceest/base/__init__.py
+      - src/forceest/base/calibration.json
+      - src/forceest/base/compute.py
+      - src/forceest/base/config.py
+      - src/forceest/base/errors.py
+      - src/forceest/base/io.py
+      - src/forceest/base/jsonio.py
+      - src/forceest/base/names.py
+      - src/forceest/base/paper.py
+      - src/forceest/base/ranges.py
+      - src/forceest/base/study_params.py
+      - src/forceest/base/world.py
+      - src/forceest/base/yamlio.py
+      - src/forceest/core/__init__.py
+      - src/forceest/core/estimation.py
+      - src/forceest/core/evaluation.py
+      - src/forceest/core/filters.py
+      - src/forceest/core/forces.py
+      - src/forceest/core/metrics.py
       - src/forceest/data/__init__.py
       - src/forceest/data/preprocess.py
       - src/forceest/data/schema.py
-      - src/forceest/errors.py
-      - src/forceest/estimation.py
       - src/forceest/estimators
-      - src/forceest/evaluation.py
-      - src/forceest/filters.py
-      - src/forceest/forces.py
-      - src/forceest/io.py
-      - src/forceest/jsonio.py
-      - src/forceest/metrics.py
-      - src/forceest/names.py
-      - src/forceest/paper.py
-      - src/forceest/ranges.py
       - src/forceest/robots
-      - src/forceest/runner.py
       - src/forceest/sim
-      - src/forceest/study_params.py
-      - src/forceest/world.py
-      - src/forceest/yamlio.py
       params:
       - seed
       - factorial
@@ -753,7 +797,7 @@ stages:
 
   report:
     cmd: >-
-      python -m forceest.runner --stage report notebooks/07_report.ipynb results/notebooks/07_report.ipynb
+      python -m forceest.app.runner --stage report notebooks/07_report.ipynb results/notebooks/07_report.ipynb
       -p k ${filter.k} -p seed ${seed}
     deps:
     - notebooks/07_report.ipynb
@@ -766,26 +810,33 @@ stages:
     - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/analysis/workers.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/numbers.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/estimation.py
+    - src/forceest/core/evaluation.py
+    - src/forceest/core/filters.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/preprocess.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/estimation.py
     - src/forceest/estimators
-    - src/forceest/evaluation.py
-    - src/forceest/filters.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/numbers.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
@@ -797,11 +848,7 @@ stages:
     - src/forceest/report/studies.py
     - src/forceest/report/tables.py
     - src/forceest/robots
-    - src/forceest/runner.py
     - src/forceest/sim
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/filtered
     - results/analysis.json
     - results/sensitivity
@@ -835,35 +882,38 @@ stages:
 
   fig1_setup:
     cmd: >-
-      python -m forceest.runner --stage fig1_setup notebooks/09_figure.ipynb results/notebooks/09_figure_fig1_setup.ipynb
+      python -m forceest.app.runner --stage fig1_setup notebooks/09_figure.ipynb results/notebooks/09_figure_fig1_setup.ipynb
       -p name fig1_setup
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - data/raw
     params:
     - robots
@@ -875,35 +925,38 @@ stages:
     - results/figures/fig1_setup.csv
   fig2_lstm:
     cmd: >-
-      python -m forceest.runner --stage fig2_lstm notebooks/09_figure.ipynb results/notebooks/09_figure_fig2_lstm.ipynb
+      python -m forceest.app.runner --stage fig2_lstm notebooks/09_figure.ipynb results/notebooks/09_figure_fig2_lstm.ipynb
       -p name fig2_lstm
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - models
     - data/raw
     params:
@@ -918,35 +971,38 @@ stages:
         y: val_rmse_over_first
   fig3_filter:
     cmd: >-
-      python -m forceest.runner --stage fig3_filter notebooks/09_figure.ipynb results/notebooks/09_figure_fig3_filter.ipynb
+      python -m forceest.app.runner --stage fig3_filter notebooks/09_figure.ipynb results/notebooks/09_figure_fig3_filter.ipynb
       -p name fig3_filter
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/filtered
     params:
     - robots
@@ -960,35 +1016,38 @@ stages:
         y: lstm_Fx
   fig4_methods:
     cmd: >-
-      python -m forceest.runner --stage fig4_methods notebooks/09_figure.ipynb results/notebooks/09_figure_fig4_methods.ipynb
+      python -m forceest.app.runner --stage fig4_methods notebooks/09_figure.ipynb results/notebooks/09_figure_fig4_methods.ipynb
       -p name fig4_methods
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/filtered
     params:
     - robots
@@ -1002,35 +1061,38 @@ stages:
         y: truth_Fx
   fig5_transient:
     cmd: >-
-      python -m forceest.runner --stage fig5_transient notebooks/09_figure.ipynb results/notebooks/09_figure_fig5_transient.ipynb
+      python -m forceest.app.runner --stage fig5_transient notebooks/09_figure.ipynb results/notebooks/09_figure_fig5_transient.ipynb
       -p name fig5_transient
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - data/raw
     - results/analysis.json
     params:
@@ -1045,35 +1107,38 @@ stages:
         y: tau1
   fig6_pid_position:
     cmd: >-
-      python -m forceest.runner --stage fig6_pid_position notebooks/09_figure.ipynb results/notebooks/09_figure_fig6_pid_position.ipynb
+      python -m forceest.app.runner --stage fig6_pid_position notebooks/09_figure.ipynb results/notebooks/09_figure_fig6_pid_position.ipynb
       -p name fig6_pid_position
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - data/raw
     - results/analysis.json
     params:
@@ -1088,29 +1153,36 @@ stages:
         y: tau1
   fig7_pid_structure:
     cmd: >-
-      python -m forceest.runner --stage fig7_pid_structure notebooks/09_figure.ipynb results/notebooks/09_figure_fig7_pid_structure.ipynb
+      python -m forceest.app.runner --stage fig7_pid_structure notebooks/09_figure.ipynb results/notebooks/09_figure_fig7_pid_structure.ipynb
       -p name fig7_pid_structure
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/numbers.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/evaluation.py
+    - src/forceest/core/forces.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/evaluation.py
-    - src/forceest/forces.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/numbers.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/claims.py
     - src/forceest/report/figures.py
@@ -1118,10 +1190,6 @@ stages:
     - src/forceest/report/registry.py
     - src/forceest/report/tables.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/analysis.json
     params:
     - robots
@@ -1133,7 +1201,7 @@ stages:
     - results/figures/fig7_pid_structure.csv
   fig8_sensitivity:
     cmd: >-
-      python -m forceest.runner --stage fig8_sensitivity notebooks/09_figure.ipynb results/notebooks/09_figure_fig8_sensitivity.ipynb
+      python -m forceest.app.runner --stage fig8_sensitivity notebooks/09_figure.ipynb results/notebooks/09_figure_fig8_sensitivity.ipynb
       -p name fig8_sensitivity
     deps:
     - notebooks/09_figure.ipynb
@@ -1143,20 +1211,27 @@ stages:
     - src/forceest/analysis/factorial_design.py
     - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/numbers.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/numbers.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
@@ -1168,10 +1243,6 @@ stages:
     - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/sensitivity
     params:
     - robots
@@ -1183,7 +1254,7 @@ stages:
     - results/figures/fig8_sensitivity.csv
   fig9_filters:
     cmd: >-
-      python -m forceest.runner --stage fig9_filters notebooks/09_figure.ipynb results/notebooks/09_figure_fig9_filters.ipynb
+      python -m forceest.app.runner --stage fig9_filters notebooks/09_figure.ipynb results/notebooks/09_figure_fig9_filters.ipynb
       -p name fig9_filters
     deps:
     - notebooks/09_figure.ipynb
@@ -1193,20 +1264,27 @@ stages:
     - src/forceest/analysis/factorial_design.py
     - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/numbers.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/numbers.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
@@ -1219,10 +1297,6 @@ stages:
     - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/tradeoff
     - results/estimates  # only the data source, for the title
     params:
@@ -1235,36 +1309,39 @@ stages:
     - results/figures/fig9_filters.csv
   fig10_transfer:
     cmd: >-
-      python -m forceest.runner --stage fig10_transfer notebooks/09_figure.ipynb results/notebooks/09_figure_fig10_transfer.ipynb
+      python -m forceest.app.runner --stage fig10_transfer notebooks/09_figure.ipynb results/notebooks/09_figure_fig10_transfer.ipynb
       -p name fig10_transfer
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/beyond.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/transfer
     params:
     - robots
@@ -1276,36 +1353,39 @@ stages:
     - results/figures/fig10_transfer.csv
   fig11_curve:
     cmd: >-
-      python -m forceest.runner --stage fig11_curve notebooks/09_figure.ipynb results/notebooks/09_figure_fig11_curve.ipynb
+      python -m forceest.app.runner --stage fig11_curve notebooks/09_figure.ipynb results/notebooks/09_figure_fig11_curve.ipynb
       -p name fig11_curve
     deps:
     - notebooks/09_figure.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/curve.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/tables/curve_points.csv
     - results/tables/curve_fit.csv
     params:
@@ -1318,7 +1398,7 @@ stages:
     - results/figures/fig11_curve.csv
   fig12_anatomy:
     cmd: >-
-      python -m forceest.runner --stage fig12_anatomy notebooks/09_figure.ipynb results/notebooks/09_figure_fig12_anatomy.ipynb
+      python -m forceest.app.runner --stage fig12_anatomy notebooks/09_figure.ipynb results/notebooks/09_figure_fig12_anatomy.ipynb
       -p name fig12_anatomy
     deps:
     - notebooks/09_figure.ipynb
@@ -1326,29 +1406,32 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/transient.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
+    - src/forceest/app/__init__.py
+    - src/forceest/app/pipeline.py
+    - src/forceest/app/runner.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
+    - src/forceest/core/__init__.py
+    - src/forceest/core/metrics.py
     - src/forceest/data/__init__.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/metrics.py
-    - src/forceest/names.py
-    - src/forceest/paper.py
-    - src/forceest/pipeline.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/anatomy.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/runner.py
-    - src/forceest/study_params.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/tables/anatomy.csv
     - results/tables/sma_split.csv
     params:
@@ -1383,6 +1466,21 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/sensitivity_design.py
+    - src/forceest/base/__init__.py
+    - src/forceest/base/calibration.json
+    - src/forceest/base/compute.py
+    - src/forceest/base/config.py
+    - src/forceest/base/errors.py
+    - src/forceest/base/io.py
+    - src/forceest/base/jsonio.py
+    - src/forceest/base/names.py
+    - src/forceest/base/numbers.py
+    - src/forceest/base/paper.py
+    - src/forceest/base/ranges.py
+    - src/forceest/base/study_params.py
+    - src/forceest/base/text.py
+    - src/forceest/base/world.py
+    - src/forceest/base/yamlio.py
     - src/forceest/book/__init__.py
     - src/forceest/book/anatomy_chapter.py
     - src/forceest/book/beyond_chapter.py
@@ -1402,30 +1500,16 @@ stages:
     - src/forceest/book/seeds_chapter.py
     - src/forceest/book/sphinx_ext.py
     - src/forceest/book/world_chapter.py
-    - src/forceest/calibration.json
-    - src/forceest/compute.py
-    - src/forceest/config.py
     - src/forceest/data/__init__.py
     - src/forceest/data/bags.py
     - src/forceest/data/csvscan.py
     - src/forceest/data/plausible.py
     - src/forceest/data/readers.py
     - src/forceest/data/schema.py
-    - src/forceest/errors.py
-    - src/forceest/io.py
-    - src/forceest/jsonio.py
-    - src/forceest/names.py
-    - src/forceest/numbers.py
-    - src/forceest/paper.py
-    - src/forceest/ranges.py
     - src/forceest/report/__init__.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/robots
-    - src/forceest/study_params.py
-    - src/forceest/text.py
-    - src/forceest/world.py
-    - src/forceest/yamlio.py
     - results/pipeline.yaml
     - results/calibration
     - results/tables

@@ -1,4 +1,4 @@
-# forceest — every knob of `dvc repro`. Each key is documented in src/forceest/config.py (studies: study_params.py; world: world.py).
+# forceest — every knob of `dvc repro`. Each key is documented in src/forceest/base/config.py (studies: study_params.py; world: world.py).
 # Default variant: its measured fresh-clone time is in README.md, Variants (one figure, one place) (less
 # data and fewer epochs than the paper; the book says so). Variants: params/smoke.yaml, params/paper.yaml.
 variant: default
@@ -85,7 +85,7 @@ factorial:                # the sensitivity design: 2^(6-1) fractional factorial
   contact_speed: [1.0, 0.25] # x operator stroke rate in contact
   mass_scale: [1.0, 1.2]     # x every link's mass and inertia
   epochs_x: [1.0, 0.25]      # x lstm.epochs (early stopping keeps the best epoch, often far below 60)
-world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
+world:                    # the simulated world's physics beyond the rigid body (src/forceest/base/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true
     rest_fraction: 0.3

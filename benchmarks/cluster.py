@@ -32,7 +32,7 @@ def _start(tmp: Path) -> tuple[list[subprocess.Popen], str]:
         time.sleep(0.2)
     time.sleep(0.2)
     address = json.loads(file.read_text())["address"]
-    procs.append(subprocess.Popen([sys.executable, "-m", "forceest.cli", "worker", address, "--nworkers", "2"],
+    procs.append(subprocess.Popen([sys.executable, "-m", "forceest.app.cli", "worker", address, "--nworkers", "2"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp))
     with Client(address, timeout="60s", set_as_default=False) as client:
         client.wait_for_workers(2, timeout=180)
@@ -40,9 +40,9 @@ def _start(tmp: Path) -> tuple[list[subprocess.Popen], str]:
 
 
 def bench_cluster(quick: bool) -> list[tuple]:
-    from forceest import compute
     from forceest.analysis import sensitivity
-    from forceest.config import load_params
+    from forceest.base import compute
+    from forceest.base.config import load_params
 
     params = load_params(ROOT / "params" / "smoke.yaml")
     repeats = 1 if quick else 3

@@ -24,14 +24,15 @@ import sys
 import time
 from pathlib import Path
 
-from forceest import repro
+from forceest.app import repro
 
 ROOT = Path(__file__).resolve().parents[1]
 TRIVIAL = "fig7_pid_structure"
 #: what the runner imports before it starts the kernel, and what the figure notebook's kernel imports
-RUNNER_IMPORTS = "import forceest.runner, papermill, nbformat, yaml"
-KERNEL_IMPORTS = ("import ipykernel.kernelapp; from forceest import pipeline; from forceest.config import from_flat;"
-                  " from forceest.report.makers import MAKERS; import matplotlib.pyplot")
+RUNNER_IMPORTS = "import forceest.app.runner, papermill, nbformat, yaml"
+KERNEL_IMPORTS = ("import ipykernel.kernelapp; from forceest.app import pipeline; "
+                  "from forceest.base.config import from_flat; from forceest.report.makers import MAKERS; "
+                  "import matplotlib.pyplot")
 
 
 def _env() -> dict:
@@ -103,7 +104,7 @@ def projected_wall(recs: list[dict], cores: int, measured_on: int = 2) -> float:
 def lanes_projection(recs: list[dict], cores: int, per_stage: int = 2) -> float:
     """A lower bound on a lanes run's stage time on ``cores`` cores: the larger of the CPU-seconds spread over
     every core and the heaviest chain of dependent stages, each at ``per_stage`` cores (a stage's own parallelism:
-    ``lstm.threads``), from the graph of ``dvc.yaml`` (``forceest.repro``)."""
+    ``lstm.threads``), from the graph of ``dvc.yaml`` (``forceest.app.repro``)."""
     upstream, _, _ = repro.graph(ROOT)
     cpu = {r["stage"]: r["cpu_seconds"] for r in recs}
     chain = repro.remaining(upstream, {n: cpu.get(n, 0.0) / min(per_stage, cores) for n in upstream})
@@ -117,7 +118,7 @@ def bench_run(quick: bool, root: Path = ROOT) -> list[tuple]:
     rows = [(f"a run's {t['stages']} notebook stages: wall", f"{t['seconds']:.0f} s",
              f"CPU {t['cpu_seconds']:.0f} s, cores busy {t['cores_busy']:.2f} on average ({root})")]
     whole = Path(root) / "results" / "timings" / "run.json"
-    if whole.is_file():  # written by `make repro` (forceest.repro): the whole run, DVC and every process in it
+    if whole.is_file():  # written by `make repro` (forceest.app.repro): the whole run, DVC and every process in it
         w = json.loads(whole.read_text())
         rows.append((f"  the whole `make repro` ({w['jobs']} stages at once, {w['stages_run']} stages started)",
                      f"{w['seconds']:.0f} s", f"CPU {w['cpu_seconds']:.0f} s of every process it waited for, cores "

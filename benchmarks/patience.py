@@ -43,9 +43,9 @@ def _stop(curve: list, patience: int) -> tuple[int, float]:
 
 
 def main() -> None:
-    from forceest.config import load_params
+    from forceest.app.pipeline import load_prepared
+    from forceest.base.config import load_params
     from forceest.estimators.factory import from_params
-    from forceest.pipeline import load_prepared
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("root", type=Path)

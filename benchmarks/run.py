@@ -16,7 +16,7 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
    the bytecode the install compiled against compiled from source;
 10. one trivial stage forced, split into DVC, the runner and the kernel (``--only fixed``), and a finished run's
    CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout), with
-   the whole ``make repro``'s wall time and cores busy (``results/timings/run.json``, from ``forceest.repro``) and
+   the whole ``make repro``'s wall time and cores busy (``results/timings/run.json``, from ``forceest.app.repro``) and
    a lower bound of its stages' wall on 2, 4 and 8 cores;
 11. what a pool of worker processes costs before its first result (``--only workers``, benchmarks/workers.py):
    spawned against forked from the pinned forkserver, and a study's unit with its fit in a pool of its own against
@@ -39,7 +39,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the issue asks
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.compute), as in every stage
+importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.base.compute), as in every stage
 
 import numpy as np  # noqa: E402
 from cluster import bench_cluster  # noqa: E402
@@ -81,11 +81,11 @@ def bench_simulator(quick: bool) -> list[tuple]:
 
 
 def _bare_world():
-    """Simulator options with every effect of ``forceest.world`` switched off."""
+    """Simulator options with every effect of ``forceest.base.world`` switched off."""
     import dataclasses
 
+    from forceest.base.world import WorldParams
     from forceest.sim import SimOptions
-    from forceest.world import WorldParams
 
     w = WorldParams()
     w = dataclasses.replace(w, teleop=dataclasses.replace(w.teleop, rest=False, contact_hold=False),
@@ -97,7 +97,7 @@ def _bare_world():
 def bench_training(quick: bool) -> list[tuple]:
     import torch
 
-    from forceest.config import Params
+    from forceest.base.config import Params
     from forceest.data import schema
     from forceest.data.preprocess import max_torque, resample, split, windows
     from forceest.estimators.lstm import LSTMEstimator
@@ -126,9 +126,9 @@ def bench_training(quick: bool) -> list[tuple]:
 def bench_streaming(quick: bool) -> list[tuple]:
     import torch
 
+    from forceest.core.streaming import ForceEstimator, ReferenceForceEstimator
     from forceest.estimators.lstm import JointLSTM, LSTMEstimator
     from forceest.robots import PSM
-    from forceest.streaming import ForceEstimator, ReferenceForceEstimator
 
     torch.set_num_threads(1)
     si = PSM.from_name("si")
@@ -231,12 +231,12 @@ def bench_precision(quick: bool) -> list[tuple]:
     """fp32 vs bf16-autocast LSTM training: throughput and the validation RMSE each reaches, same epochs."""
     import torch
 
-    from forceest.compute import bf16_env
+    from forceest.base.compute import bf16_env
     try:  # this benchmark trains on the CPU: the same refusal as a bf16 fit's
         bf16_env()
     except ValueError as exc:
         return [("LSTM training bf16 autocast", "not run", str(exc))]
-    from forceest.config import Params
+    from forceest.base.config import Params
     from forceest.data import schema
     from forceest.data.preprocess import max_torque, resample, split, windows
     from forceest.estimators.lstm import JointLSTM, LSTMEstimator
@@ -295,10 +295,10 @@ def bench_integrity(quick: bool) -> list[tuple]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from forceest import io
-    from forceest.config import params_from_dict
+    from forceest.base import io
+    from forceest.base.config import params_from_dict
+    from forceest.core.estimation import fit_estimators, load_estimators
     from forceest.data import preprocess
-    from forceest.estimation import fit_estimators, load_estimators
     from forceest.sim import simulate
 
     rec = simulate("si", "freespace", 60.0 if quick else 300.0, 0)
@@ -352,7 +352,7 @@ def bench_fit(quick: bool) -> list[tuple]:
     cores kept busy by two other processes."""
     import torch
 
-    from forceest.config import Params
+    from forceest.base.config import Params
     from forceest.data.preprocess import max_torque, resample, split, windows
     from forceest.estimators.lstm import LSTMEstimator
     from forceest.sim import simulate
@@ -402,7 +402,7 @@ def bench_fit(quick: bool) -> list[tuple]:
 def bench_projection(quick: bool) -> list[tuple]:
     """The train stage's CPU projection (one step timed, scaled linearly) against the fit it projects, and what
     it projects for the paper variant (50 min, 1000 epochs, full batch) against a timed full-batch step."""
-    from forceest.config import Params
+    from forceest.base.config import Params
     from forceest.data.preprocess import resample, split, windows
     from forceest.estimators.lstm import LSTMEstimator
     from forceest.sim import simulate

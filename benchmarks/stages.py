@@ -72,8 +72,8 @@ def _md5s(paths) -> list[str]:
 
 
 def bench_data_stage(quick: bool) -> list[tuple]:
-    from forceest import pipeline
-    from forceest.config import load_params
+    from forceest.app import pipeline
+    from forceest.base.config import load_params
 
     params = load_params("params/smoke.yaml" if quick else "params.yaml")
     n = 1 if quick else 3
@@ -91,10 +91,10 @@ def bench_data_stage(quick: bool) -> list[tuple]:
 
 
 def bench_calibration_check(quick: bool) -> list[tuple]:
-    from forceest import world
     from forceest.analysis import calibration
-    from forceest.calibrate import loop_params, remeasure
-    from forceest.config import load_params
+    from forceest.app.calibrate import loop_params, remeasure
+    from forceest.base import world
+    from forceest.base.config import load_params
 
     params = load_params("params.yaml")
     record = world.calibration_record()
@@ -113,7 +113,7 @@ def bench_calibration_check(quick: bool) -> list[tuple]:
 @contextlib.contextmanager
 def _one_unit_at_a_time():
     """The first implementation of a study's units: one after the other, each unit's fits on every core."""
-    from forceest import compute
+    from forceest.base import compute
 
     real = compute.split_cores
     compute.split_cores = lambda jobs, cores, gpu=False: (1, cores)
@@ -125,7 +125,7 @@ def _one_unit_at_a_time():
 
 def bench_study_units(quick: bool) -> list[tuple]:
     from forceest.analysis import sensitivity
-    from forceest.config import load_params
+    from forceest.base.config import load_params
 
     params = load_params("params/smoke.yaml" if quick else "params.yaml")
     with _one_unit_at_a_time():
@@ -141,7 +141,7 @@ def bench_study_units(quick: bool) -> list[tuple]:
 
 def bench_replicate_units(quick: bool) -> list[tuple]:
     from forceest.analysis import replicates
-    from forceest.config import load_params
+    from forceest.base.config import load_params
 
     params = load_params("params/smoke.yaml" if quick else "params.yaml")
     params = dataclasses.replace(params, replicates=dataclasses.replace(params.replicates, count=2))

@@ -27,10 +27,10 @@ from pathlib import Path
 
 #: (row, the code a fresh interpreter runs): what each kind of process of a run imports first
 PROCESSES = (
-    ("a stage's kernel: import forceest.pipeline", "import forceest.pipeline"),
+    ("a stage's kernel: import forceest.app.pipeline", "import forceest.app.pipeline"),
     ("the runner: import papermill", "import papermill"),
     ("a unit's worker: torch and the LSTM estimator", "import forceest.estimators.lstm"),
-    ("a figure stage's imports: pipeline and pyplot", "import forceest.pipeline, matplotlib.pyplot"),
+    ("a figure stage's imports: pipeline and pyplot", "import forceest.app.pipeline, matplotlib.pyplot"),
 )
 
 

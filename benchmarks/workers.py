@@ -8,10 +8,11 @@ Here, each in a fresh interpreter (a forkserver is per process), two workers are
 results and counted in CPU seconds of every process involved:
 
 - spawned in the pinned environment (the previous code: ``multiprocessing.get_context("spawn")``);
-- forked from the pinned forkserver (``forceest.compute.executor``): the first pool of a process (the server starts
-  and imports :data:`forceest.compute.PRELOAD` once) and a second pool of the same process (a fork only);
+- forked from the pinned forkserver (``forceest.base.compute.executor``): the first pool of a process (the server starts
+  and imports :data:`forceest.base.compute.PRELOAD` once) and a second pool of the same process (a fork only);
 - a study's unit with one fit before: a spawned unit worker that starts a one-worker LSTM pool of its own, against
-  now: a unit forked from the server, whose fit runs in its own process (:func:`forceest.compute.in_pinned_process`).
+  now: a unit forked from the server, whose fit runs in its own process
+  (:func:`forceest.base.compute.in_pinned_process`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ SCRIPT = textwrap.dedent("""
     import json, resource, sys, time
     from concurrent.futures import ProcessPoolExecutor
     import multiprocessing
-    from forceest import compute
+    from forceest.base import compute
     from forceest.estimators import lstm  # the caller has it loaded in every case (the kernel of a stage)
 
     def cpu():
@@ -65,14 +66,14 @@ UNITS = textwrap.dedent("""
     def _unit_before():  # a spawned unit: its own spawned one-worker pool (what a fit on one core did)
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
-        from forceest import compute
+        from forceest.base import compute
         from forceest.estimators import lstm
         with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=compute.pin_process,
                                  initargs=(compute.pinned_env(),)) as pool:
             return pool.submit(lstm.device, "cpu").result()
 
     def _unit_now():  # a forked unit: the fit runs here
-        from forceest import compute
+        from forceest.base import compute
         from forceest.estimators import lstm
         assert compute.in_pinned_process(1)
         return lstm.device("cpu")

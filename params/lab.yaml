@@ -64,7 +64,7 @@ curve: {minutes: [0.15, 0.3], replicates: 2, epochs: [5, 10, 20], epoch_minutes:
 replicates: {count: 0}    # a lab's own recordings are one replicate (a replicate re-simulates)
 factorial: {replicates: 0, friction: [1.0, 2.0], effort_noise: [1.0, 2.0], rests: [true, false], contact_speed: [1.0, 0.25],
             mass_scale: [1.0, 1.2], epochs_x: [1.0, 0.25]}
-world:                    # the simulated world's physics beyond the rigid body (src/forceest/world.py: sources, ranges)
+world:                    # the simulated world's physics beyond the rigid body (src/forceest/base/world.py: sources, ranges)
   teleop:                 # declared from what teleoperation looks like, never fitted
     rest: true
     rest_fraction: 0.3

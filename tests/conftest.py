@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from forceest.compute import SCHEDULER_ENV
+from forceest.base.compute import SCHEDULER_ENV
 from forceest.robots import PSM
 from forceest.sim import simulate
 

@@ -1,7 +1,7 @@
 """Which ``forceest`` source files each DVC stage runs, found from the code itself.
 
 A stage's entry point is its notebook (or the module its command runs). From there the import
-graph is followed: inside ``forceest.pipeline`` at the granularity of functions (a stage calls a
+graph is followed: inside ``forceest.app.pipeline`` at the granularity of functions (a stage calls a
 few of its functions, which import lazily what they use), everywhere else whole modules with
 every import they make, at the top or inside a function. A package's ``__init__`` counts, since
 Python runs it on import. A figure stage (``notebooks/09_figure.ipynb -p name X``) runs one maker of
@@ -19,7 +19,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "src"
-FUNCTION_GRANULAR = {"forceest.pipeline", "forceest.report.makers"}
+FUNCTION_GRANULAR = {"forceest.app.pipeline", "forceest.report.makers"}
 MAKERS = "forceest.report.makers"
 FIGURE_NOTEBOOK = "notebooks/09_figure.ipynb"
 #: the names of a function-granular module a stage reaches it by, where the stage says which (a figure stage:
@@ -83,7 +83,7 @@ def _uses(tree: ast.AST, bindings: dict[str, str]) -> tuple[set[str], dict[str, 
             plain.add(mod)
             continue
         defs = _defs(mod)
-        if alias in defs:  # from forceest.pipeline import train_robot
+        if alias in defs:  # from forceest.app.pipeline import train_robot
             granular.setdefault(mod, set()).add(alias)
             continue
         head = alias.removeprefix("__import__").split(".")[0]
@@ -95,9 +95,9 @@ def _uses(tree: ast.AST, bindings: dict[str, str]) -> tuple[set[str], dict[str, 
                     chain.append(base.attr)
                     base = base.value
                 if isinstance(base, ast.Name) and base.id == head:
-                    path = list(reversed(chain))  # pipeline.f → [f]; forceest.pipeline.f → [pipeline, f]
+                    path = list(reversed(chain))  # pipeline.f → [f]; forceest.app.pipeline.f → [pipeline, f]
                     dotted = alias.startswith("__import__") or (alias == mod.split(".")[0] and "." in mod)
-                    depth = len(mod.split(".")) - 1 if dotted else 0  # `import forceest.pipeline` form
+                    depth = len(mod.split(".")) - 1 if dotted else 0  # `import forceest.app.pipeline` form
                     if len(path) > depth:
                         attrs.add(path[depth])
             elif isinstance(node, ast.Name) and node.id == head and not alias.startswith("__import__"):
@@ -244,7 +244,7 @@ def stage_entry_modules(cmd: str) -> frozenset[str]:
 
 
 #: data files a module reads at import (its defaults): a stage running the module depends on them too
-MODULE_DATA = {"forceest.world": "src/forceest/calibration.json"}
+MODULE_DATA = {"forceest.base.world": "src/forceest/base/calibration.json"}
 
 
 def files(modules) -> set[str]:

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from forceest.analysis import anatomy
-from forceest.filters import sma
+from forceest.core.filters import sma
 from forceest.report import readings
 
 
@@ -26,7 +26,7 @@ def test_the_bands_add_up_to_the_mean_square_and_put_each_tone_in_its_band():
 
 
 def _frame(n=3000, rate=200.0, seed=0):
-    from forceest.estimation import filter_frame
+    from forceest.core.estimation import filter_frame
 
     rng = np.random.default_rng(seed)
     t = np.arange(n) / rate
@@ -70,8 +70,8 @@ def test_the_band_table_and_its_readings():
 
 
 def test_each_joint_column_is_the_force_of_a_unit_torque_error_and_they_sum_to_the_whole():
+    from forceest.core.forces import jacobians, wrench_from_residual
     from forceest.data import schema
-    from forceest.forces import jacobians, wrench_from_residual
     from forceest.robots import PSM
 
     rng = np.random.default_rng(3)

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from forceest import runner
-from forceest.config import main as config_main
+from forceest.app import runner
+from forceest.base.config import main as config_main
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -113,14 +113,14 @@ def test_the_kernel_started_ahead_runs_the_notebook_counts_its_cpu_and_never_out
 
 def test_a_stage_record_counts_its_worker_processes_cpu(tmp_path, monkeypatch):
     """Workers forked from the stage's forkserver are the server's children, and Jupyter ends a kernel without
-    Python's exit handlers: the runner's last cell closes them and waits (forceest.compute.release), so the two
+    Python's exit handlers: the runner's last cell closes them and waits (forceest.base.compute.release), so the two
     workers' 2 × 1.5 CPU-s are in the record (before, about 1.5 CPU-s of the kernel alone were), and no server
     outlives the stage."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "burner.py").write_text("import time\n\ndef burn(s):\n    t = time.process_time() + s\n"
                                         "    while time.process_time() < t:\n        pass\n    return s\n")
     code = (f"import sys\nsys.path.insert(0, {str(tmp_path)!r})\nfrom burner import burn\n"
-            "from forceest.compute import process_map\nprint(process_map(burn, [1.5, 1.5], workers=2))")
+            "from forceest.base.compute import process_map\nprint(process_map(burn, [1.5, 1.5], workers=2))")
     runner.run(_write_nb(tmp_path / "in.ipynb", code), tmp_path / "out.ipynb", {"x": 1}, "demo", timings=tmp_path / "t")
     assert json.loads((tmp_path / "t" / "out.json").read_text())["cpu_seconds"] >= 3.0
 
@@ -130,7 +130,7 @@ def test_the_workers_of_a_study_are_forked_pinned_and_train_in_their_own_process
     so a unit's LSTM fit on one core runs in the unit's process (no pool of its own) on the workers' code path."""
     import os
 
-    from forceest import compute
+    from forceest.base import compute
 
     keys = sorted(compute.pinned_env())
     assert compute.process_map(os.getenv, keys, workers=2) == [compute.pinned_env()[k] for k in keys]
@@ -147,7 +147,7 @@ def test_a_kernel_that_dies_mid_cell_fails_the_stage_at_once(tmp_path):
 
     nb = _write_nb(tmp_path / "in.ipynb", "import os, signal\nos.kill(os.getpid(), signal.SIGKILL)")
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "forceest.runner", str(nb), str(tmp_path / "out.ipynb"), "--stage",
+    r = subprocess.run([sys.executable, "-m", "forceest.app.runner", str(nb), str(tmp_path / "out.ipynb"), "--stage",
                         "demo"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 1 and "DeadKernelError" in r.stderr, r.stderr[-2000:]
     assert time.perf_counter() - t0 < 60 and not (tmp_path / "out.ipynb").exists()

@@ -10,15 +10,15 @@ from pathlib import Path
 
 import pytest
 
-from forceest import io
-from forceest.errors import RecordingError
+from forceest.base import io
+from forceest.base.errors import RecordingError
 
 #: a child process that replaces ``target`` with a folder holding ``new.txt``, and dies (os._exit) at the
 #: n-th call of one of the primitives the replacement uses
 CHILD = textwrap.dedent("""
     import os, shutil, sys
     from pathlib import Path
-    from forceest import io
+    from forceest.base import io
     target, step, use_exchange = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "1"
     calls = [0]
     def die_at(fn):

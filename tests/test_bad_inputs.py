@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from forceest import io
-from forceest.cli import main
+from forceest.app.cli import main
+from forceest.base import io
 from forceest.data import schema
 from forceest.estimators.store import MANIFEST
 
@@ -1064,7 +1064,7 @@ def test_a_refusal_after_a_warning_is_still_one_line(ctx, capsys, monkeypatch):
     refusal's one line alone on stderr, and nothing behind."""
     import errno
 
-    from forceest import io as fio
+    from forceest.base import io as fio
 
     _rewrite(ctx / "si_fs.parquet", lambda f, _m: f.__setitem__(schema.TAU, f[schema.TAU] / 1000.0))  # a named warning
     assert main(_est(ctx, rec="si_fs.parquet")) == 0 and "warning: " in capsys.readouterr().err

@@ -10,9 +10,9 @@ import pinocchio as pin
 import pytest
 
 from forceest.analysis import tradeoff, transfer
-from forceest.config import ConfigError, params_from_dict
+from forceest.base.config import ConfigError, params_from_dict
+from forceest.base.errors import ModelError
 from forceest.data import preprocess, schema
-from forceest.errors import ModelError
 from forceest.estimators.model_based import Hybrid, ModelBased, causal_acceleration, parameter_names, true_parameters
 from forceest.robots import PSM
 from forceest.sim import SimConfig, simulate
@@ -26,11 +26,11 @@ def si_freespace():
 
 def _bare_world():
     """The plant of the identification's own model class and an operator who never rests: every effect of
-    forceest.world off."""
+    forceest.base.world off."""
     import dataclasses
 
+    from forceest.base.world import WorldParams
     from forceest.sim import SimOptions
-    from forceest.world import WorldParams
 
     w = WorldParams()
     return SimOptions(world=dataclasses.replace(
@@ -77,7 +77,7 @@ def test_identification_beats_the_bias_and_recovers_the_wrist_friction(si_freesp
     """In the plant of its own model class the identification recovers the wrist's viscous friction; in the
     world (bristles, position ripple, drift) it still beats the bias, but the friction it finds is not the
     simulator's level any more: the effects it cannot model are why learning is used."""
-    from forceest.estimation import held_out_torque_rmse as torque_rmse
+    from forceest.core.estimation import held_out_torque_rmse as torque_rmse
     from forceest.estimators.baselines import BiasCompensation
 
     world = ModelBased().fit(preprocess.split(si_freespace, (0.8, 0.1, 0.1), 200).train)
@@ -232,7 +232,7 @@ def test_fine_tuning_on_a_long_recording_uses_the_budget_of_windows(monkeypatch,
 
 
 def test_transfer_study_runs_matched_transfer_and_fine_tuning_on_the_same_trajectories():
-    from forceest.config import load_params
+    from forceest.base.config import load_params
 
     params = load_params("params/smoke.yaml")
     study = transfer.Study(params, "si")

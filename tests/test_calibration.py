@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from forceest import calibrate
 from forceest.analysis import calibration
-from forceest.config import Params, load_params
+from forceest.app import calibrate
+from forceest.base.config import Params, load_params
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = calibration.Budget(trials=2, freespace_s=4.0, contact_s=2.0, repeat_s=2.0)  # one trial per worker, at once
@@ -61,7 +61,7 @@ def test_a_second_machine_joins_the_study_and_the_first_alone_writes_the_record(
     url = f"sqlite:///{tmp_path / 'study.db'}"
     # `calibrate join --machine 1`, at the test's short budget (the command line sets only the trials: its other
     # lengths are the defaults, which name another study)
-    code = ("import sys; from forceest import calibrate; from forceest.analysis import calibration; "
+    code = ("import sys; from forceest.app import calibrate; from forceest.analysis import calibration; "
             f"n = calibrate.join({str(params)!r}, {url!r}, 1, calibration.{budget!r}, 1, wait_s=300); "
             "print(f'{n} trial(s) completed here')")
     joiner = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, stdout=subprocess.PIPE,
@@ -89,7 +89,7 @@ def _kill_when_running(params: str, journal: str, result: str, budget, complete:
     import optuna
     from optuna.trial import TrialState
 
-    code = (f"from pathlib import Path; from forceest import calibrate; from forceest.analysis import calibration; "
+    code = (f"from pathlib import Path; from forceest.app import calibrate; from forceest.analysis import calibration; "
             f"calibrate.run({params!r}, {journal!r}, 1, calibration.{budget!r}, result=Path({result!r}))")
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
@@ -236,10 +236,10 @@ def test_unit_cube_round_trip_and_bounds():
 
 def test_the_committed_record_matches_this_checkout():
     """The calibration the repository ships is the one its code and params.yaml would check against."""
-    from forceest import world
+    from forceest.base import world
 
     record = world.calibration_record()
-    assert record is not None, "src/forceest/calibration.json missing: run `make calibrate`"
+    assert record is not None, "src/forceest/base/calibration.json missing: run `make calibrate`"
     assert calibrate.verify(load_params(REPO / "params.yaml"), record) == []
     for variant in ("smoke", "curve", "paper", "lab"):  # every committed variant runs the calibrated world
         p = load_params(REPO / "params" / f"{variant}.yaml")
@@ -255,8 +255,8 @@ def test_the_targets_table_shows_the_statistic_the_reached_test_compares(kind):
     9.31, outside, as the test found)."""
     import numpy as np
 
-    from forceest import paper
-    from forceest.calibrate import seeds_summary
+    from forceest.app.calibrate import seeds_summary
+    from forceest.base import paper
 
     vals, target = np.array([7.953, 10.896]), 11.2
     ours, low, high = seeds_summary(vals, kind)
@@ -278,8 +278,8 @@ def test_each_table2_target_is_measured_as_the_report_scores_table2(robot):
     import numpy as np
     import pandas as pd
 
-    from forceest import paper
-    from forceest.names import AXES
+    from forceest.base import paper
+    from forceest.base.names import AXES
     from forceest.report.tables import table2
 
     rng = np.random.default_rng(3)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from forceest import paper
+from forceest.base import paper
 
 
 def test_no_out_of_sample_number_is_a_calibration_target():
@@ -44,19 +44,20 @@ def _fake_measurement(scale: float = 1.0) -> dict[str, float]:
 
 
 def test_the_objective_module_names_no_out_of_sample_number():
-    """Statically: the calibration code takes nothing from forceest.paper but the split's door and its tolerance."""
+    """Statically: the calibration code takes nothing from forceest.base.paper but the split's door and its
+    tolerance."""
     import ast
     from pathlib import Path
 
     from forceest.analysis import calibration
 
-    for path in (Path(calibration.__file__), Path(calibration.__file__).parents[1] / "calibrate.py"):
+    for path in (Path(calibration.__file__), Path(calibration.__file__).parents[1] / "app" / "calibrate.py"):
         tree = ast.parse(path.read_text())
         used = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
                 and isinstance(n.value, ast.Name) and n.value.id == "paper"}
         assert used <= {"CALIBRATION_TARGETS", "calibration_target", "REACH"}, (path.name, used)
-        imported = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module == "forceest.paper"
-                    for a in n.names}
+        imported = {a.name for n in ast.walk(tree)
+                    if isinstance(n, ast.ImportFrom) and n.module == "forceest.base.paper" for a in n.names}
         assert not imported, (path.name, imported)
 
 

@@ -12,7 +12,7 @@ from forceest.data.schema import read_parquet
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "forceest.cli", *args],
+    return subprocess.run([sys.executable, "-m", "forceest.app.cli", *args],
                           capture_output=True, text=True, timeout=120)
 
 

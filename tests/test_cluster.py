@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from forceest import cluster, compute
-from forceest.config import load_params
+from forceest.app import cluster
+from forceest.base import compute
+from forceest.base.config import load_params
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -63,7 +64,7 @@ def local_cluster(tmp_path_factory):
     """A scheduler and two worker processes, started as the book tells a lab: `forceest worker ADDRESS`."""
     tmp = tmp_path_factory.mktemp("cluster")
     scheduler, address = _scheduler(tmp)
-    worker = subprocess.Popen([sys.executable, "-m", "forceest.cli", "worker", address, "--nworkers", "2"],
+    worker = subprocess.Popen([sys.executable, "-m", "forceest.app.cli", "worker", address, "--nworkers", "2"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp)
     try:
         _workers(address, 2)
@@ -144,7 +145,7 @@ def test_units_asked_to_run_one_at_a_time_or_naming_a_folder_only_this_machine_s
     (["tcp://127.0.0.1:8786", "--nworkers", "0"], "--nworkers: expected a whole number >= 1, got 0"),
 ])
 def test_a_bad_worker_command_is_one_line(args, expected, capsys):
-    from forceest import cli
+    from forceest.app import cli
 
     assert cli.main(["worker", *args]) == 2
     err = capsys.readouterr().err.strip()

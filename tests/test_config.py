@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from forceest.config import ConfigError, Params, field_docs, from_flat, load_params
-from forceest.yamlio import MAX_YAML_DEPTH
+from forceest.base.config import ConfigError, Params, field_docs, from_flat, load_params
+from forceest.base.yamlio import MAX_YAML_DEPTH
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -66,7 +66,7 @@ def test_bad_values_name_the_key(tmp_path, text, key):
 
 
 def test_every_key_is_documented():
-    from forceest import config, world
+    from forceest.base import config, world
 
     for cls in (config.SimParams, config.DataParams, config.LSTMParams, config.BaselineParams,
                 config.ForceParams, config.FilterParams, world.WorldParams, world.TeleopParams,
@@ -125,14 +125,14 @@ def test_yaml_aliases_are_refused_before_anything_expands_them(tmp_path):
 
 @pytest.mark.parametrize("reader", ["params", "mapping"])
 def test_one_yaml_reader_refuses_duplicates_depth_aliases_and_pipes(tmp_path, reader):
-    """Issue 40: params.yaml and a --mapping go through one reader (forceest.yamlio.read_yaml). A key given twice (the
-    last would silently win), nesting 10 000 deep (a RecursionError), an alias bomb and a FIFO (a read that never
-    returns) are each one line naming the file, the line and what was seen."""
+    """Issue 40: params.yaml and a --mapping go through one reader (forceest.base.yamlio.read_yaml). A key given
+    twice (the last would silently win), nesting 10 000 deep (a RecursionError), an alias bomb and a FIFO (a read that
+    never returns) are each one line naming the file, the line and what was seen."""
     import os
     import threading
 
-    from forceest.cliargs import mapping
-    from forceest.errors import RecordingError
+    from forceest.app.cliargs import mapping
+    from forceest.base.errors import RecordingError
 
     read = load_params if reader == "params" else mapping
     refused = (ConfigError, RecordingError)
@@ -168,7 +168,7 @@ def test_a_huge_value_is_echoed_short(tmp_path):
 
 def test_bf16_on_a_cpu_without_avx512_and_no_gpu_stops_the_params_check(tmp_path, monkeypatch, capsys):
     """oneDNN has no bf16 LSTM below AVX-512: the first stage says so in one line, before anything trains."""
-    from forceest import compute, config
+    from forceest.base import compute, config
 
     monkeypatch.setattr(compute, "has_avx512_core", lambda: False)
     monkeypatch.setattr(config, "_has_cuda", lambda: False)
@@ -239,7 +239,7 @@ def test_config_check_that_cannot_write_its_stamp_says_so_in_one_line(tmp_path, 
     import errno
     import os
 
-    from forceest import config, io
+    from forceest.base import config, io
 
     os.mkfifo(tmp_path / "pipe")
     assert config.main(["check", "params.yaml", "--stamp", str(tmp_path / "pipe")]) == 2
@@ -258,7 +258,7 @@ def test_config_check_that_cannot_write_its_stamp_says_so_in_one_line(tmp_path, 
 
 def test_config_checks_bad_arguments_are_one_inert_line(capsys):
     """The params check's own arguments get the CLI's treatment: one line, no usage block, no raw ESC."""
-    from forceest import config
+    from forceest.base import config
 
     for argv, words in ((["chek"], "argument action: invalid choice: 'chek'"),
                         (["check", "params.yaml", "\x1b[2J\x1b]0;pwn\x07"], "unrecognized arguments: \\x1b[2J")):
@@ -271,7 +271,7 @@ def test_config_checks_bad_arguments_are_one_inert_line(capsys):
 def test_config_check_refuses_to_write_over_its_own_inputs(tmp_path, capsys, monkeypatch):
     """``--stamp params.yaml`` replaced the params file with the stamp's one line (and ``--pipeline dvc.yaml`` the
     pipeline): an output that is an input is refused before anything is written."""
-    from forceest import config
+    from forceest.base import config
 
     params = tmp_path / "p.yaml"
     params.write_text("seed: 3\n")

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import torch
 
-from forceest.config import ConfigError, Params, validate
+from forceest.base.config import ConfigError, Params, validate
 from forceest.data import preprocess
 from forceest.estimators import LSTMEstimator
 from forceest.report import curve as report_curve
@@ -141,8 +141,8 @@ def test_bad_curve_params_name_the_key(change, field):
 
 
 def test_the_runner_keeps_volatile_lines_out_of_the_notebook():
-    from forceest.names import VOLATILE
-    from forceest.runner import _drop_volatile
+    from forceest.app.runner import _drop_volatile
+    from forceest.base.names import VOLATILE
 
     outs = [{"output_type": "stream", "name": "stderr", "text": f"{VOLATILE}about 3.2 min\nkept\n"},
             {"output_type": "stream", "name": "stderr", "text": f"{VOLATILE}only this\n"},

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forceest import compute
+from forceest.base import compute
 from forceest.data import preprocess, schema
 from forceest.sim import simulate
 
@@ -25,10 +25,10 @@ REPO = Path(__file__).resolve().parents[1]
 FIT = textwrap.dedent("""
     import sys
     from pathlib import Path
-    from forceest.config import params_from_dict
+    from forceest.base.config import params_from_dict
     from forceest.data import preprocess
     from forceest.data.schema import read_parquet
-    from forceest.estimation import fit_estimators
+    from forceest.core.estimation import fit_estimators
     src, out, threads = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3])
     params = params_from_dict({"data": {"window": 100}, "model_based": {"hybrid_epochs": 1},
                                "lstm": {"hidden": 16, "head": 8, "epochs": 2, "threads": threads}})

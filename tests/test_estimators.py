@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forceest.compute import has_avx512_core
+from forceest.base.compute import has_avx512_core
+from forceest.base.errors import NotFittedError
 from forceest.data import schema
-from forceest.errors import NotFittedError
 from forceest.estimators import (
     ESTIMATORS,
     EXTRA_ESTIMATORS,
@@ -175,7 +175,7 @@ def test_an_unknown_precision_is_refused():
 
 
 def test_a_bf16_fit_on_a_cpu_without_avx512_is_refused_before_a_worker_starts(monkeypatch):
-    from forceest import compute
+    from forceest.base import compute
     from forceest.estimators import lstm
 
     monkeypatch.setattr(compute, "has_avx512_core", lambda: False)
@@ -190,7 +190,7 @@ def test_a_bf16_fit_on_a_cpu_without_avx512_is_refused_before_a_worker_starts(mo
 def test_a_bf16_model_predicts_on_a_cpu_without_avx512(monkeypatch):
     """Prediction runs no autocast: a model trained under bf16 (on a GPU or an AVX-512 CPU) predicts here, in
     the same float32 workers as any other."""
-    from forceest import compute
+    from forceest.base import compute
 
     rec = synthetic(200, seed=4)
     est = LSTMEstimator(hidden=4, head=2, epochs=1, window=50, progress=False, device="cpu", threads=1).fit(rec)
@@ -323,7 +323,7 @@ def _model_folder(tmp_path, fitted) -> Path:
 def _edit_name(folder: Path, method: str, name: str) -> None:
     import json
 
-    from forceest import io
+    from forceest.base import io
 
     path = folder / method / "config.json"
     path.write_text(json.dumps(dict(json.loads(path.read_text()), name=name)))
@@ -348,7 +348,7 @@ def test_the_store_loads_the_class_each_config_names(tmp_path, fitted):
     ("bias", "measured_only", "bias/config.json: field 'name': 'bias', the method the manifest lists"),
 ])
 def test_the_store_refuses_an_unknown_or_mismatched_saved_name(tmp_path, fitted, method, name, message):
-    from forceest.errors import ModelError
+    from forceest.base.errors import ModelError
     from forceest.estimators.store import load_model
 
     folder = _model_folder(tmp_path, fitted)
@@ -358,7 +358,7 @@ def test_the_store_refuses_an_unknown_or_mismatched_saved_name(tmp_path, fitted,
 
 
 def test_a_class_refuses_a_folder_of_another_estimator(tmp_path, fitted):
-    from forceest.errors import ModelError
+    from forceest.base.errors import ModelError
 
     fitted[ScaledVectorSearch].save(tmp_path / "s")
     with pytest.raises(ModelError, match=r"config.json: field 'name': 'vector_search' \(a VectorSearch\), got "):

@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from forceest.analysis import factorial
-from forceest.config import ConfigError, Params, load_params
+from forceest.base.config import ConfigError, Params, load_params
 from forceest.report import factorial as report_factorial
 
 
@@ -219,7 +219,7 @@ def test_every_factor_of_a_corner_reaches_the_simulation_and_the_fit(monkeypatch
 def test_the_units_of_a_study_share_the_cores_and_give_the_numbers_of_one_at_a_time():
     """Two jobs on two cores: a process each, every fit on one core; one job: the fits get both; a GPU: one at a
     time. And the jobs' results come back in order, whichever process finished first."""
-    from forceest.compute import process_map, split_cores
+    from forceest.base.compute import process_map, split_cores
 
     assert split_cores(2, 2) == (2, 1) and split_cores(6, 2) == (2, 1) and split_cores(1, 2) == (1, 2)
     assert split_cores(2, 4) == (2, 2) and split_cores(3, 1) == (1, 1) and split_cores(4, 2, gpu=True) == (1, 2)
@@ -269,7 +269,7 @@ def test_a_study_worker_with_an_lstm_pool_of_its_own_exits(tmp_path):
         "if __name__ == '__main__':\n"
         "    import sys\n"
         f"    sys.path.insert(0, {str(tmp_path)!r})\n"
-        "    from forceest.compute import process_map\n"
+        "    from forceest.base.compute import process_map\n"
         "    from units import job\n"
         "    print(process_map(job, [3, 4, 5], workers=2))\n")
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180)
@@ -326,7 +326,7 @@ KILLABLE = """
 import dataclasses, sys, time
 from pathlib import Path
 from forceest.analysis import factorial
-from forceest.config import Params
+from forceest.base.config import Params
 
 def corner(params, robot, c, r, timings=None):
     time.sleep(0.05)
@@ -416,7 +416,7 @@ def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monk
     import torch
 
     import forceest
-    from forceest import compute
+    from forceest.base import compute
     from forceest.estimators import lstm
 
     p = Params()
@@ -439,7 +439,7 @@ def test_a_checkpoint_key_moves_with_the_code_params_corner_and_environment(monk
         (lstm, "device", lambda name=None: torch.device("cuda")),
     ]
     real_read = Path.read_bytes
-    edited = Path(forceest.__file__).parent / "metrics.py"
+    edited = Path(forceest.__file__).parent / "core" / "metrics.py"
     changes.append((Path, "read_bytes", lambda f: real_read(f) + (b"# edited" if f == edited else b"")))
     for owner, name, fake in changes:
         with monkeypatch.context() as m:

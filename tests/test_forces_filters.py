@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from forceest.core.filters import StreamingSMA, sma, sma_delay
+from forceest.core.forces import to_sensor_frame, wrench_from_residual
+from forceest.core.metrics import block_starts, bootstrap_mean_square, force_range, pct_of_range, rmse
 from forceest.data import preprocess, schema
-from forceest.filters import StreamingSMA, sma, sma_delay
-from forceest.forces import to_sensor_frame, wrench_from_residual
-from forceest.metrics import block_starts, bootstrap_mean_square, force_range, pct_of_range, rmse
 from helpers import synthetic
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forceest import io
+from forceest.base import io
 from forceest.data import schema
 from helpers import synthetic
 
@@ -23,7 +23,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "forceest"
 
 def test_a_killed_writer_leaves_an_orphan_that_the_next_write_removes(tmp_path):
     target = tmp_path / "x.parquet"
-    code = ("import os, signal, sys; from forceest import io\n"
+    code = ("import os, signal, sys; from forceest.base import io\n"
             f"with io.atomic({str(target)!r}) as tmp:\n"
             "    open(tmp, 'wb').write(b'half a file')\n"
             "    os.kill(os.getpid(), signal.SIGKILL)\n")
@@ -78,8 +78,8 @@ def test_parquet_pages_carry_checksums_and_a_flipped_byte_is_refused(tmp_path):
 def test_train_that_fails_while_saving_leaves_the_old_model_whole(tmp_path, monkeypatch):
     """A failure after some estimators' files are written (inside the atomic folder) leaves the previous
     complete model byte for byte, and no temp folder beside it."""
-    from forceest.config import params_from_dict
-    from forceest.estimation import fit_estimators
+    from forceest.base.config import params_from_dict
+    from forceest.core.estimation import fit_estimators
     from forceest.estimators import lstm
 
     params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
@@ -104,8 +104,8 @@ def test_train_that_fails_while_saving_leaves_the_old_model_whole(tmp_path, monk
 
 
 def test_the_manifest_is_written_by_the_fitting_code_and_lists_every_file(tmp_path):
-    from forceest.config import params_from_dict
-    from forceest.estimation import fit_estimators
+    from forceest.base.config import params_from_dict
+    from forceest.core.estimation import fit_estimators
     from forceest.estimators.store import load_model
 
     params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
@@ -193,7 +193,7 @@ def test_rosbag_with_headers_on_every_stream_uses_them(tmp_path):
 def test_without_loopback_the_runner_says_so(monkeypatch, tmp_path, capsys):
     import socket
 
-    from forceest import runner
+    from forceest.app import runner
 
     def refuse(self, address):
         raise OSError(101, "Network is unreachable")
@@ -208,10 +208,10 @@ def test_without_loopback_the_runner_says_so(monkeypatch, tmp_path, capsys):
 # --- code health ----------------------------------------------------------------------------------------
 
 def test_cli_does_not_swallow_import_errors():
-    tree = ast.parse((SRC / "cli.py").read_text())
+    tree = ast.parse((SRC / "app" / "cli.py").read_text())
     caught = [ast.unparse(h.type) for h in ast.walk(tree) if isinstance(h, ast.ExceptHandler) and h.type]
     assert not any("ImportError" in c for c in caught)
-    from forceest.cli import build_parser
+    from forceest.app.cli import build_parser
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     assert set(sub.choices) == {"simulate", "ingest", "train", "estimate", "evaluate", "worker"}
@@ -224,7 +224,7 @@ def test_simulate_on_a_full_disk_stops_before_simulating_and_names_the_file(tmp_
     import shutil
     import time
 
-    from forceest import cli
+    from forceest.app import cli
 
     monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(10**9, 10**9 - 10**5, 10**5))
     out = tmp_path / "fs.parquet"
@@ -238,9 +238,9 @@ def test_simulate_on_a_full_disk_stops_before_simulating_and_names_the_file(tmp_
 def test_train_when_the_disk_fills_while_saving_names_the_folder_and_keeps_the_old_model(tmp_path, monkeypatch):
     """torch.save on a full device raises a RuntimeError from deep inside PyTorch: it becomes one ModelError
     naming the model folder, the old model stays byte for byte, no temp folder is left."""
-    from forceest.config import params_from_dict
-    from forceest.errors import ModelError
-    from forceest.estimation import fit_estimators
+    from forceest.base.config import params_from_dict
+    from forceest.base.errors import ModelError
+    from forceest.core.estimation import fit_estimators
     from forceest.estimators import lstm
 
     params = params_from_dict({"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1}})
@@ -300,14 +300,14 @@ def test_a_killed_train_leaves_no_worker_behind(tmp_path):
     workers are forked by `train`'s forkserver (its children, `train`'s grandchildren): the server goes too."""
     import time
 
-    from forceest.cli import main
+    from forceest.app.cli import main
 
     rec = tmp_path / "fs.parquet"
     assert main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "12", "--seed", "1",
                  "--out", str(rec)]) == 0
     (tmp_path / "p.yaml").write_text("data: {window: 100}\nlstm: {hidden: 8, head: 4, epochs: 100000, threads: 2}\n")
-    proc = subprocess.Popen([sys.executable, "-m", "forceest.cli", "train", "--robot", "si", "--freespace", str(rec),
-                             "--out", str(tmp_path / "m"), "--params", str(tmp_path / "p.yaml"), "--quiet"],
+    proc = subprocess.Popen([sys.executable, "-m", "forceest.app.cli", "train", "--robot", "si", "--freespace",
+                             str(rec), "--out", str(tmp_path / "m"), "--params", str(tmp_path / "p.yaml"), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline, kids = time.monotonic() + 120, {}
     while time.monotonic() < deadline and sum(1 for p in kids.values() if p != proc.pid) < 2:
@@ -325,7 +325,7 @@ def test_a_killed_train_leaves_no_worker_behind(tmp_path):
 def test_a_full_disk_while_writing_names_the_output(tmp_path, monkeypatch, capsys):
     """issue 40, family 7: an OSError without a file name ("[Errno 28] No space left on device") from a writer
     deep in pyarrow or the csv module becomes one line that names the output, whichever command writes."""
-    from forceest import cli
+    from forceest.app import cli
 
     rec = tmp_path / "fs.parquet"  # 12 s: in the first seconds the wrist rests (a warning each from ingest)
     assert cli.main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "12", "--out", str(rec)]) == 0
@@ -348,7 +348,7 @@ def test_a_joint_that_never_moves_in_free_space_is_a_named_warning(tmp_path, cap
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from forceest.cli import main
+    from forceest.app.cli import main
 
     rec = tmp_path / "fs.parquet"
     assert main(["simulate", "--robot", "si", "--kind", "freespace", "--duration", "12", "--seed", "1",
@@ -373,7 +373,7 @@ def test_an_ivf_index_whose_lists_claim_more_than_the_file_holds_is_refused_befo
     index as FAISS wrote it passes and reads back."""
     import faiss
 
-    from forceest.errors import ModelError
+    from forceest.base.errors import ModelError
     from forceest.estimators import store
 
     d, n = 12, 1000 if cells == 8 else 20

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
-from forceest import io
+from forceest.base import io
 from forceest.data import schema
 from helpers import LAB_MAPPING, lab_csv
 
@@ -23,7 +23,7 @@ DROP = 37  # the loaded run starts 37 samples later along the same trajectory
 
 def cli(*args: str, ok: bool = True) -> subprocess.CompletedProcess:
     """The console script in a process of its own (the end-to-end fixture uses nothing else)."""
-    r = subprocess.run([sys.executable, "-m", "forceest.cli", *map(str, args)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "forceest.app.cli", *map(str, args)], capture_output=True, text=True,
                        timeout=600)
     if ok:
         assert r.returncode == 0, r.stderr[-2000:]
@@ -35,7 +35,7 @@ def inproc(*args, ok: bool = True) -> subprocess.CompletedProcess:
     import contextlib
     import io as _io
 
-    from forceest.cli import main
+    from forceest.app.cli import main
 
     out, err = _io.StringIO(), _io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -102,7 +102,7 @@ def test_train_on_two_files_keeps_the_held_out_torque_rmse(lab):
 
 
 def test_estimate_torques_writes_tau_hat_and_the_residual(lab):
-    from forceest.estimation import load_estimators
+    from forceest.core.estimation import load_estimators
 
     frame, meta = io.read_frame(lab / "est_b.parquet")
     assert meta["torques"] and meta["frame"] == "base"

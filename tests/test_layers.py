@@ -31,13 +31,13 @@ def test_the_layer_contracts_hold():
 
 @pytest.mark.parametrize("module, planted, contract", [
     # the core reaching up into the pipeline, inside a function (the kind of import that hid the old cycle)
-    ("metrics.py", "def _planted():\n    from forceest import pipeline  # noqa\n", "floors"),
+    ("core/metrics.py", "def _planted():\n    from forceest.app import pipeline  # noqa\n", "floors"),
     # a study reading the report
     ("analysis/transient.py", "def _planted():\n    from forceest.report import claims  # noqa\n", "core, studies"),
     # an estimator drawing a plot
     ("estimators/base.py", "def _planted():\n    import matplotlib  # noqa\n", "methods: no simulator, no plots"),
     # the report predicting again (report.anatomy loaded the estimators until the diagnostics stage took it over)
-    ("report/anatomy.py", "def _planted():\n    from forceest.estimation import load_estimators  # noqa\n",
+    ("report/anatomy.py", "def _planted():\n    from forceest.core.estimation import load_estimators  # noqa\n",
      "report, book: format what the stages computed"),
     # the book reaching into the simulator through a study that runs it
     ("book/fmt.py", "def _planted():\n    from forceest.analysis import sensitivity  # noqa\n",
@@ -98,13 +98,13 @@ def test_no_short_alias_names_one_of_the_packages_own_modules():
 
 
 def test_a_closed_set_of_names_is_said_once_in_names():
-    """``data.source``, a recording's source, the arms and the methods are ``Literal`` types in forceest.names, and
+    """``data.source``, a recording's source, the arms and the methods are ``Literal`` types in forceest.base.names, and
     what reads them (the range table, the recording schema) takes their values from there."""
     from typing import get_args
 
-    from forceest import names
+    from forceest.base import names
+    from forceest.base.ranges import RULES
     from forceest.data import schema
-    from forceest.ranges import RULES
 
     assert RULES["data.source"].names == names.DATA_SOURCES == get_args(names.DataSource) == (names.SIM, names.FILES)
     assert schema.SOURCES == names.SOURCES == (names.SIM, names.REAL)

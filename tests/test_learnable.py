@@ -8,9 +8,9 @@ import dataclasses
 import numpy as np
 
 from forceest.analysis import learnable
-from forceest.config import params_from_dict
+from forceest.base.config import params_from_dict
+from forceest.base.names import stream_seed
 from forceest.data import preprocess, schema
-from forceest.names import stream_seed
 from forceest.sim import SimConfig, SimOptions, simulate
 
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from forceest import cli, manual
-from forceest.config import load_params
+from forceest.app import cli, manual
+from forceest.base.config import load_params
 
 REPO = Path(__file__).resolve().parents[1]
 COMMANDS = ["simulate", "ingest", "train", "estimate", "evaluate"]
@@ -16,7 +16,7 @@ COMMANDS = ["simulate", "ingest", "train", "estimate", "evaluate"]
 
 def test_the_committed_page_is_what_the_parser_says():
     committed = (REPO / "book" / "cli.md").read_text()
-    assert committed == manual.page(), "book/cli.md is stale: python -m forceest.manual > book/cli.md"
+    assert committed == manual.page(), "book/cli.md is stale: python -m forceest.app.manual > book/cli.md"
 
 
 @pytest.mark.parametrize("command", COMMANDS)

@@ -10,7 +10,7 @@ from helpers import synthetic
 
 
 def test_repeated_freespace_flags_accumulate_instead_of_keeping_the_last():
-    from forceest.cli import build_parser
+    from forceest.app.cli import build_parser
 
     args = build_parser().parse_args(["train", "--robot", "si", "--freespace", "a.parquet", "--freespace",
                                       "b.parquet", "c.parquet", "--out", "m", "--epochs", "5"])
@@ -20,8 +20,8 @@ def test_repeated_freespace_flags_accumulate_instead_of_keeping_the_last():
 
 
 def test_pipeline_ingests_a_list_of_freespace_files_as_episodes(tmp_path):
-    from forceest.config import params_from_dict
-    from forceest.pipeline import ingest_robot, raw_path
+    from forceest.app.pipeline import ingest_robot, raw_path
+    from forceest.base.config import params_from_dict
 
     a, b = synthetic(800, seed=1, episodes=2), synthetic(600, seed=2)
     schema.write_parquet(a, tmp_path / "a.parquet")
@@ -52,7 +52,7 @@ def test_torque_space_table_reads_the_manifests():
 
 
 def test_estimate_warns_on_extrapolation_and_far_queries():
-    from forceest.commands import estimate_warnings
+    from forceest.app.commands import estimate_warnings
     from forceest.estimators import VectorSearch
 
     train = synthetic(3000, seed=4)
@@ -78,7 +78,7 @@ def test_the_book_lists_the_canonical_names_with_units():
 
 def test_units_are_named_by_kind_and_paired_only_within_it():
     from forceest.analysis.units import pairs
-    from forceest.names import is_robot_name, kind
+    from forceest.base.names import is_robot_name, kind
 
     assert [kind(r) for r in ("si", "si_b", "classic_lab2")] == ["si", "si", "classic"]
     assert all(map(is_robot_name, ("classic", "si_a", "si_2"))) and not any(
@@ -88,9 +88,9 @@ def test_units_are_named_by_kind_and_paired_only_within_it():
 
 
 def test_a_unit_is_not_simulated(tmp_path):
-    from forceest import pipeline
-    from forceest.config import from_flat
-    from forceest.errors import RecordingError
+    from forceest.app import pipeline
+    from forceest.base.config import from_flat
+    from forceest.base.errors import RecordingError
 
     with pytest.raises(RecordingError, match="robots.*data.source: files"):
         pipeline.simulate_robot(from_flat({"robots": ["si_b"]}), "si_b", tmp_path)
@@ -102,9 +102,9 @@ def test_a_second_unit_of_a_kind_does_not_rerun_its_kinds_simulated_studies(tmp_
     unit's only), so its stages write the columns and no row and say whose file holds the study."""
     import pandas as pd
 
-    from forceest import pipeline
     from forceest.analysis import curve, sensitivity
-    from forceest.config import from_flat
+    from forceest.app import pipeline
+    from forceest.base.config import from_flat
     from forceest.report.studies import per_kind
 
     def never(*args, **kwargs):
@@ -126,8 +126,8 @@ def test_a_second_unit_of_a_kind_does_not_rerun_its_kinds_simulated_studies(tmp_
 def test_a_reference_run_in_another_sensor_frame_is_refused():
     import pandas as pd
 
-    from forceest.errors import RecordingError
-    from forceest.evaluation import stand_in_columns
+    from forceest.base.errors import RecordingError
+    from forceest.core.evaluation import stand_in_columns
 
     rec, ref = synthetic(n=400), synthetic(n=400)
     rec.meta["sensor_to_base"] = np.eye(4).tolist()  # the contact run's transform; the reference run has none

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from forceest.config import params_from_dict
+from forceest.base.config import params_from_dict
 from forceest.data import schema
 from forceest.estimators import BiasCompensation, Oracle, ScaledVectorSearch, VectorSearch
 from forceest.report import claims
@@ -69,8 +69,8 @@ def test_vector_search_is_raw_by_default_and_scaled_is_a_separate_method():
 
 
 def test_oracle_recovers_the_true_tip_force_pinning_signs_and_frames():
+    from forceest.core.estimation import estimate_forces
     from forceest.data.preprocess import resample
-    from forceest.estimation import estimate_forces
     from forceest.sim import simulate
 
     rec = resample(simulate("si", "contact", 4.0, seed=0), 200.0)
@@ -83,8 +83,8 @@ def test_oracle_recovers_the_true_tip_force_pinning_signs_and_frames():
 
 
 def test_contact_without_sensor_to_base_is_compared_in_base_axes():
+    from forceest.core.estimation import estimate_forces
     from forceest.data.preprocess import resample
-    from forceest.estimation import estimate_forces
     from forceest.estimators import MeasuredOnly
     from forceest.sim import simulate
 
@@ -173,7 +173,7 @@ def test_a_ci_spanning_the_band_is_not_robust():
 
 def test_the_papers_own_numbers_pass_the_claim_checks():
     """A tolerance the paper itself fails would make its claim unreproducible by construction."""
-    from forceest import paper
+    from forceest.base import paper
     from forceest.report.sensitivity import paper_ave, reading
 
     cls, si = paper_ave("classic"), paper_ave("si")
@@ -205,7 +205,7 @@ def test_the_sweep_runs_each_arm_level_alone_and_the_main_runs_levels_together_i
     import dataclasses
 
     from forceest.analysis import sensitivity
-    from forceest.config import Params
+    from forceest.base.config import Params
 
     base = Params()
     p = dataclasses.replace(base, lstm=dataclasses.replace(base.lstm, threads=1),  # one core: in this process
@@ -232,7 +232,7 @@ def test_the_sweep_runs_each_arm_level_alone_and_the_main_runs_levels_together_i
 def test_a_sweep_without_the_main_runs_level_is_refused_naming_the_key():
     import re
 
-    from forceest.config import ConfigError
+    from forceest.base.config import ConfigError
 
     with pytest.raises(ConfigError, match=re.escape("sensitivity.contact_speed: expected a list of positive levels "
                                                     "holding the main run's level 1")):
@@ -246,9 +246,9 @@ def test_a_sweep_without_the_main_runs_level_is_refused_naming_the_key():
 def test_table2_protocol_filters_the_si_nn_and_vector_search_only_and_the_book_says_so(monkeypatch):
     """The authors' Si vector-search cells are post-SMA (FACTS §2c: their vector_search.mlx and its saved figure);
     the Si NN row is Table I's post-filtered row; nothing else is filtered. The book's sentence reads the table."""
-    from forceest import paper
+    from forceest.base import paper
+    from forceest.base.names import BASELINES
     from forceest.book.seeds_chapter import SeedsChapter
-    from forceest.names import BASELINES
 
     cols = {(r, m): paper.protocol_column(r, m) for r in ("classic", "si", "si_b") for m in (*BASELINES, "lstm")}
     assert {k for k, v in cols.items() if v.endswith("_sma")} == {("si", "vector_search"), ("si", "lstm"),

@@ -86,7 +86,7 @@ def smoke_repo(tmp_path_factory) -> Path:
     """A committed copy of the working tree running the smoke variant. It is reproduced from nothing in two
     different folders (different absolute paths) at the same time, each loading the machine for the other, the
     first by `dvc repro` without Chromium on PATH (so its book has no PDF), the second by the lanes of `make
-    repro` (`forceest.repro`): both dvc.lock files must be the same bytes. The tests go on in the second copy."""
+    repro` (`forceest.app.repro`): both dvc.lock files must be the same bytes. The tests go on in the second copy."""
     from forceest.book import links
 
     first, second = tmp_path_factory.mktemp("repo_a"), tmp_path_factory.mktemp("repo_b")
@@ -94,11 +94,11 @@ def smoke_repo(tmp_path_factory) -> Path:
     for dest in (first, second):
         _copy_tree(dest)
     # both run at once, the first by one `dvc repro` (one stage at a time), the second as `make repro` runs it:
-    # `python -m forceest.repro`, two stages at once; each loads the machine for the other
+    # `python -m forceest.app.repro`, two stages at once; each loads the machine for the other
     runs = [(dest, subprocess.Popen(cmd, cwd=dest, env=_env(path), stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True))
             for dest, path, cmd in ((first, no_browser, ["dvc", "repro"]),
-                                    (second, None, [sys.executable, "-m", "forceest.repro", "-j", "2"]))]
+                                    (second, None, [sys.executable, "-m", "forceest.app.repro", "-j", "2"]))]
     for dest, proc in runs:  # a guard against a hang, not a timing: on CI's AVX2-only machine these took > 1800 s
         out, _ = proc.communicate(timeout=3600)
         (dest / "repro.log").write_text(out)
@@ -209,7 +209,7 @@ def test_no_built_page_shows_template_syntax_nan_or_calls_the_sensor_truth(smoke
 
 
 def test_the_readme_and_every_help_link_to_pages_and_anchors_of_the_built_book(smoke_repo):
-    from forceest import cli
+    from forceest.app import cli
     from test_readme import BOOK_HTML, _links
 
     for link in _links():
@@ -228,7 +228,7 @@ def test_the_intro_opens_with_the_headline_the_results_give(smoke_repo):
     claims.csv and table2_extended.csv (not from the report's own counts)."""
     import numpy as np
 
-    from forceest import paper
+    from forceest.base import paper
 
     intro = (smoke_repo / "book" / "_build" / "html" / "generated" / "intro.html").read_text()
     head = _text(intro[:intro.index("What is re-run")])
@@ -266,7 +266,7 @@ def test_each_stage_loaded_only_code_it_declares(smoke_repo):
         if not out:
             continue
         loaded = json.loads((smoke_repo / "results" / "timings" / f"{out.group(1)}.modules.json").read_text())
-        assert "forceest.pipeline" in loaded or "forceest.config" in loaded, (name, loaded)
+        assert "forceest.app.pipeline" in loaded or "forceest.base.config" in loaded, (name, loaded)
         missing = sorted(f for f in files(loaded) if not _covered(f, _deps(st)))
         assert not missing, f"stage {name} loaded {missing} without declaring them in dvc.yaml"
         checked += 1
@@ -280,7 +280,7 @@ def test_the_learning_curve_has_every_point_a_law_and_its_section_in_the_book(sm
     and the statement of what this build did not run."""
     import yaml
 
-    from forceest.names import TRANSFER_METHODS
+    from forceest.base.names import TRANSFER_METHODS
 
     raw = yaml.safe_load((smoke_repo / "params.yaml").read_text())
     cp = raw["curve"]
@@ -346,7 +346,9 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert {"lstm", "hybrid", "model_based", "bias", "vector_search"} <= set(transfer["method"])
     ident = pd.read_csv(res / "tables" / "identified_parameters.csv")
     assert len(ident) == 2 * 84 and ident["true"].notna().all()
-    from forceest.pipeline import DIAGNOSTICS  # computed by the diagnostics stage, copied (not recomputed) by report
+    from forceest.app.pipeline import (
+        DIAGNOSTICS,  # computed by the diagnostics stage, copied (not recomputed) by report
+    )
 
     for name in DIAGNOSTICS:
         assert (res / "tables" / f"{name}.csv").read_bytes() == (res / "diagnostics" / f"{name}.csv").read_bytes()
@@ -370,7 +372,7 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert "Ave_Si" in metrics["table2"] and metrics["claims"]
     assert (smoke_repo / "book" / "_build" / "html" / "index.html").is_file()
     # the calibration stage re-measured every calibration target on the smoke variant's fresh seeds
-    from forceest import paper
+    from forceest.base import paper
 
     targets = pd.read_csv(res / "tables" / "calibration_targets.csv")
     assert set(targets["target"]) == set(paper.CALIBRATION_TARGETS) and targets["ours"].notna().all()
@@ -385,7 +387,7 @@ def test_a_stale_calibration_stops_the_pipeline(smoke_repo, tmp_path):
     text = (repo / "params.yaml").read_text()
     assert "    rest_fraction: 0.3\n" in text
     (repo / "params.yaml").write_text(text.replace("    rest_fraction: 0.3\n", "    rest_fraction: 0.5\n"))
-    r = subprocess.run([sys.executable, "-m", "forceest.calibrate", "check", "--params", "params.yaml",
+    r = subprocess.run([sys.executable, "-m", "forceest.app.calibrate", "check", "--params", "params.yaml",
                         "--out", "cal"], cwd=repo, capture_output=True, text=True, env=_env())
     assert r.returncode == 2 and "teleop.rest_fraction" in r.stderr and "make calibrate" in r.stderr, r.stderr
     assert not (repo / "cal").exists()
@@ -421,7 +423,7 @@ def test_a_reviewer_pulls_the_outputs_instead_of_recomputing(smoke_repo, tmp_pat
     assert set(re.findall(r"Running stage '([^']+)'", out)) == {"params"}, out[-2000:]
 
 
-@pytest.mark.parametrize("module", ["src/forceest/metrics.py", "src/forceest/data/preprocess.py",
+@pytest.mark.parametrize("module", ["src/forceest/core/metrics.py", "src/forceest/data/preprocess.py",
                                     "src/forceest/sim/plant.py"])
 def test_editing_a_module_makes_dvc_status_list_exactly_the_stages_that_run_it(smoke_repo, module):
     from test_stage_deps import stages_running
@@ -477,7 +479,7 @@ def test_changing_filter_k_reruns_only_filter_and_what_follows(smoke_repo, tmp_p
     text = params.read_text()
     params.write_text(re.sub(r"filter: \{k: 30\}", "filter: {k: 10}", text))
     try:  # as `make repro` runs it: the stages DVC lists and what their changed outputs reach, two at once
-        out = _run([sys.executable, "-m", "forceest.repro", "-j", "2"], smoke_repo)
+        out = _run([sys.executable, "-m", "forceest.app.repro", "-j", "2"], smoke_repo)
     finally:
         params.write_text(text)
     try:
@@ -667,9 +669,9 @@ def test_the_sweeps_levels_are_the_main_run_but_for_their_factor(smoke_repo):
     """What the sweep's levels rest on, at the main run's level of each factor: an arm level's arm, recordings and
     fits (built by the sweep's own functions) give the main run's forces exactly, on both arms; the contact set the
     contact levels record is the main run's; and the main run's estimators read back re-estimate its forces."""
-    from forceest import compute, io
     from forceest.analysis import sensitivity
-    from forceest.config import load_params
+    from forceest.base import compute, io
+    from forceest.base.config import load_params
     from forceest.data import schema
 
     params = load_params(smoke_repo / "params.yaml")
@@ -694,10 +696,10 @@ def test_a_replicate_at_the_main_seed_is_the_main_run_and_the_claims_rest_on_eve
     exactly. The claims read the replicate as scored by the same functions (seed 1000 of the smoke run)."""
     import numpy as np
 
-    from forceest import io, paper
     from forceest.analysis import replicates
-    from forceest.config import load_params
-    from forceest.estimation import filter_frame
+    from forceest.base import io, paper
+    from forceest.base.config import load_params
+    from forceest.core.estimation import filter_frame
     from forceest.report import claims as report_claims
 
     params = load_params(smoke_repo / "params.yaml")
@@ -740,9 +742,9 @@ def test_the_factorial_base_corner_is_the_main_run_and_its_claims_are_rmse_claim
     """Corner 0 of replicate 0 (every factor at the main run's level, the run seed) gives the main run's Table II Ave
     cells, and the claims computed from its cells are those rmse_claims computes from the main run's contact sets.
     The smoke run has no factorial replicate: its stage wrote the design with no row, the report empty tables."""
-    from forceest import io
     from forceest.analysis import factorial
-    from forceest.config import load_params
+    from forceest.base import io
+    from forceest.base.config import load_params
     from forceest.report import claims as report_claims
     from forceest.report import factorial as report_factorial
 
@@ -777,9 +779,9 @@ def test_hostile_text_from_params_metadata_and_file_names_reaches_the_book_as_te
     from myst_parser.config.main import MdParserConfig
     from myst_parser.parsers.mdit import create_md_parser
 
+    from forceest.base.io import META_KEY
+    from forceest.base.text import visible
     from forceest.book.builder import render
-    from forceest.io import META_KEY
-    from forceest.text import visible
 
     root = tmp_path / "root"
     (root / "data" / "raw").mkdir(parents=True)

@@ -14,11 +14,11 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from forceest.cli import main
-from forceest.config import params_from_dict
+from forceest.app.cli import main
+from forceest.base.config import params_from_dict
+from forceest.base.errors import RecordingError
 from forceest.data import plausible, schema
 from forceest.data.ingest import read_entry
-from forceest.errors import RecordingError
 
 TINY = {"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1, "threads": 1}}
 

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forceest import ranges
-from forceest.cli import main
-from forceest.config import ConfigError, Params, params_from_dict
+from forceest.app.cli import main
+from forceest.base import ranges
+from forceest.base.config import ConfigError, Params, params_from_dict
+from forceest.base.ranges import RULES, Choice, Range
+from forceest.core.filters import StreamingSMA, sma
 from forceest.estimators.lstm import LSTMEstimator
-from forceest.filters import StreamingSMA, sma
-from forceest.ranges import RULES, Choice, Range
 
 SIM = ["simulate", "--robot", "si", "--kind", "freespace", "--duration", "1", "--out", "x.parquet"]
 SRC = Path(__file__).resolve().parents[1] / "src" / "forceest"
@@ -158,9 +158,9 @@ def test_a_size_the_curve_stage_cannot_split_is_refused_by_the_checker():
     """The checker and the curve stage agree (they disagreed: 6 windows passed the check and failed the stage)."""
     import pandas as pd
 
-    from forceest.config import validate
+    from forceest.base.config import validate
+    from forceest.base.study_params import curve_size_splits
     from forceest.data import preprocess, schema
-    from forceest.study_params import curve_size_splits
 
     p = Params()
     p.data.window = 100  # 0.5 s at 200 Hz
@@ -192,7 +192,7 @@ def test_an_integer_of_hundreds_of_digits_is_refused_in_one_line(tmp_path, capsy
                         (f"lstm: {{hidden: {huge}}}", "lstm.hidden: expected an integer in 1 .. 2,048")):
         (tmp_path / "p.yaml").write_text(text)
         with pytest.raises(ConfigError, match=re.escape(words)):
-            from forceest.config import load_params
+            from forceest.base.config import load_params
 
             load_params(tmp_path / "p.yaml")
     assert main([*SIM, "--seed", huge]) == 2
@@ -223,7 +223,7 @@ def test_a_known_load_and_a_recordings_rate_mean_the_same_wherever_given():
 
 def test_a_float_in_exponent_form_is_a_number(tmp_path):
     """YAML 1.2 (and DVC) read 1e-3 as a number; PyYAML read it as a string, which the checker refused."""
-    from forceest.config import load_params
+    from forceest.base.config import load_params
 
     (tmp_path / "p.yaml").write_text("lstm: {lr: 1e-3}\nforces: {damping: -0}\nvariant: 1e3x\n")
     p = load_params(tmp_path / "p.yaml")
@@ -235,7 +235,7 @@ def test_a_window_too_long_for_a_study_names_data_window(window):
     """A long ``data.window`` (within its own range) that a study's sizes cannot hold is refused naming the window
     beside the study's key, not only a key the user never wrote (the catalogue's B27d/e: ``transfer.freespace_s``,
     ``curve.minutes``)."""
-    from forceest.config import params_from_dict
+    from forceest.base.config import params_from_dict
 
     with pytest.raises(ConfigError, match=r"^[^:]*: [a-z_.]+ / data\.window: expected") as err:
         params_from_dict({"data": {"window": window}})

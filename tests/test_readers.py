@@ -85,7 +85,7 @@ def test_unknown_topic_is_named(tmp_path, contact):
 
 
 def _ingest(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "forceest.cli", "ingest", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "forceest.app.cli", "ingest", *args], capture_output=True,
                           text=True, timeout=120)
 
 

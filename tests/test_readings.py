@@ -286,7 +286,7 @@ def test_table1_filter_effect_names_the_sign_of_the_reduction_on_each_robot():
 
 
 def test_table2_headline_counts_cells_within_a_symmetric_factor_band_and_the_median_factor_per_role():
-    from forceest import paper
+    from forceest.base import paper
     from forceest.report.tables import FACTOR_BAND, table2_headline
 
     # every cell exactly the paper's, but Fx Cls: measured only 2× (out), NN 0.6× (out: below 1 / 1.5, where the
@@ -320,7 +320,7 @@ def test_the_band_is_symmetric_in_the_factor():
 
 
 def test_the_seed_mean_headline_reads_table2_seeds():
-    from forceest import paper
+    from forceest.base import paper
     from forceest.report.tables import table2_headline
 
     t2 = pd.DataFrame([{"row": k, **dict(zip(paper.TABLE2_COLUMNS, v, strict=True))} for k, v in paper.TABLE2.items()])
@@ -333,7 +333,7 @@ def test_the_seed_mean_headline_reads_table2_seeds():
 
 
 def test_one_number_formatter_never_prints_minus_zero_and_marks_a_missing_value():
-    from forceest.numbers import fixed, ratio
+    from forceest.base.numbers import fixed, ratio
 
     assert fixed(-0.0004, 3) == "0.000" and fixed(-0.0006, 3) == "-0.001" and fixed(float("nan")) == "—"
     assert ratio(None) == "—" and ratio(1.234) == "1.23×"
@@ -348,13 +348,13 @@ def context(tmp_path):
     build's)."""
     from types import SimpleNamespace
 
+    from forceest.base.config import Params
     from forceest.book.beyond_chapter import BeyondChapter
     from forceest.book.boxes import Boxes
     from forceest.book.lab_chapter import LabChapter
     from forceest.book.paper_chapters import PaperChapters
     from forceest.book.results import Readings, Results
     from forceest.book.world_chapter import WorldChapter
-    from forceest.config import Params
 
     tab = tmp_path / "results" / "tables"
     tab.mkdir(parents=True)

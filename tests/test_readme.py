@@ -119,7 +119,7 @@ def test_each_measured_time_is_the_recorded_one():
 
 
 def test_the_sizes_it_quotes_are_the_params_files():
-    from forceest.config import load_params
+    from forceest.base.config import load_params
 
     rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `(params(?:/\w+)?\.yaml)` \| (.*) \|", README, re.M)}
     for file, row in rows.items():

@@ -1,4 +1,4 @@
-"""`make repro`'s lanes (forceest.repro): the order it starts stages in, and, on a four-stage DVC pipeline of its
+"""`make repro`'s lanes (forceest.app.repro): the order it starts stages in, and, on a four-stage DVC pipeline of its
 own, that two stages run at once, that it runs what `dvc repro` would run and leaves the same dvc.lock, and that a
 failed stage stops what depends on it with the stage named."""
 
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from forceest import repro
+from forceest.app import repro
 
 MAKER = '''import sys, time, pathlib
 name, *inputs = sys.argv[1:]
@@ -56,7 +56,7 @@ def tiny(tmp_path) -> Path:
 
 
 def _lanes(root: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "forceest.repro", "--root", str(root), *args], env=_env(),
+    return subprocess.run([sys.executable, "-m", "forceest.app.repro", "--root", str(root), *args], env=_env(),
                           capture_output=True, text=True, timeout=600)
 
 
@@ -177,7 +177,7 @@ def test_an_unknown_stage_or_a_dvc_yaml_dvc_cannot_read_is_one_message(tiny):
 
 @pytest.mark.parametrize("signum", ["SIGTERM", "SIGINT"])
 def test_a_signal_to_the_scheduler_reaches_the_command_each_stage_runs(tiny, signum):
-    """A SIGTERM (a time-out, a cancelled job) or Ctrl-C to ``forceest.repro`` ends every stage's command as well as
+    """A SIGTERM (a time-out, a cancelled job) or Ctrl-C to ``forceest.app.repro`` ends every stage's command as well as
     DVC: passed to DVC alone, it ended DVC and left the stage's runner and kernel running as orphans of init."""
     import signal
     import time
@@ -185,7 +185,7 @@ def test_a_signal_to_the_scheduler_reaches_the_command_each_stage_runs(tiny, sig
     (tiny / "mk.py").write_text("import os, pathlib, sys, time\n"
                                 "pathlib.Path(f'pid_{sys.argv[1]}').write_text(str(os.getpid()))\n"
                                 "time.sleep(300)\n")
-    proc = subprocess.Popen([sys.executable, "-m", "forceest.repro", "--root", str(tiny), "-j", "2"], env=_env(),
+    proc = subprocess.Popen([sys.executable, "-m", "forceest.app.repro", "--root", str(tiny), "-j", "2"], env=_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     pidfile = tiny / "pid_a"
     for _ in range(600):

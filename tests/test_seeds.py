@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from forceest.config import ConfigError, from_flat, load_params, params_from_dict, replicate_seeds
+from forceest.base.config import ConfigError, from_flat, load_params, params_from_dict, replicate_seeds
 from forceest.report import claims, seeds, tables
 
 
@@ -101,7 +101,7 @@ def test_the_unrotated_measured_only_force_is_the_rotated_one_put_back_into_the_
     assert theirs["Fx"] == pytest.approx(np.sqrt(np.mean((-truth[:, 1] - truth[:, 0]) ** 2)))
     assert theirs["Fy"] == pytest.approx(np.sqrt(np.mean((truth[:, 0] - truth[:, 1]) ** 2)))
     assert theirs["Fz"] == pytest.approx(0.0)
-    from forceest.forces import to_sensor_frame
+    from forceest.core.forces import to_sensor_frame
 
     back = to_sensor_frame(np.column_stack([-truth[:, 1], truth[:, 0], truth[:, 2]]), rot)  # base → sensor
     assert back == pytest.approx(truth)

@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 
 from forceest.analysis.transient import homing_response, transient_response
+from forceest.base.world import DriveParams, WorldParams
 from forceest.data import schema
 from forceest.robots import PSM
 from forceest.sim import ClosedLoop, SimOptions, simulate
-from forceest.world import DriveParams, WorldParams
 
 
 def _conservative(robot: PSM) -> PSM:

@@ -27,7 +27,7 @@ def _covered(path: str, deps: list[str]) -> bool:
 
 
 def stages_running(module: str, root: Path = REPO) -> set[str]:
-    """The stages whose code includes ``module`` (a path like src/forceest/metrics.py)."""
+    """The stages whose code includes ``module`` (a path like src/forceest/core/metrics.py)."""
     return {name for name, st in _stages(root).items() if module in files(stage_entry_modules(st["cmd"]))}
 
 
@@ -60,13 +60,13 @@ def test_the_analysis_follows_lazy_imports_and_pipeline_functions():
     prepare = files(notebook_closure(REPO / "notebooks" / "02_prepare.ipynb"))
     assert "src/forceest/data/preprocess.py" in prepare
     report = files(notebook_closure(REPO / "notebooks" / "07_report.ipynb"))
-    assert {"src/forceest/metrics.py", "src/forceest/report/claims.py", "src/forceest/io.py"} <= report
-    assert "src/forceest/runner.py" in files(stage_entry_modules("python -m forceest.runner --stage x"))
+    assert {"src/forceest/core/metrics.py", "src/forceest/report/claims.py", "src/forceest/base/io.py"} <= report
+    assert "src/forceest/app/runner.py" in files(stage_entry_modules("python -m forceest.app.runner --stage x"))
 
 
 def test_stages_running_a_module():
-    assert {"report", "estimate@si", "filter@classic"} <= stages_running("src/forceest/metrics.py")
-    assert "data@si" not in stages_running("src/forceest/metrics.py")
+    assert {"report", "estimate@si", "filter@classic"} <= stages_running("src/forceest/core/metrics.py")
+    assert "data@si" not in stages_running("src/forceest/core/metrics.py")
     assert stages_running("src/forceest/data/preprocess.py") >= {"prepare@si", "train@classic", "analysis"}
     assert "book" not in stages_running("src/forceest/sim/plant.py")
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from forceest.core.forces import tip_forces
+from forceest.core.streaming import ForceEstimator
 from forceest.data import schema
 from forceest.estimators import LSTMEstimator
-from forceest.forces import tip_forces
-from forceest.streaming import ForceEstimator
 from helpers import synthetic
 
 
@@ -36,8 +36,8 @@ def _nets(hidden=32):
 
 
 def test_an_unfitted_model_is_refused_with_not_fitted_error():
-    from forceest.errors import NotFittedError
-    from forceest.streaming import ReferenceForceEstimator
+    from forceest.base.errors import NotFittedError
+    from forceest.core.streaming import ReferenceForceEstimator
 
     for cls in (ForceEstimator, ReferenceForceEstimator):
         with pytest.raises(NotFittedError, match="lstm: this estimator is not fitted"):
@@ -48,7 +48,7 @@ def test_an_unfitted_model_is_refused_with_not_fitted_error():
 
 
 def test_the_fast_step_equals_the_first_implementation(si):
-    from forceest.streaming import ReferenceForceEstimator
+    from forceest.core.streaming import ReferenceForceEstimator
 
     est = _nets()
     fast, ref = ForceEstimator(est, robot=si, sma_k=5), ReferenceForceEstimator(est, robot=si, sma_k=5)

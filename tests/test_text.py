@@ -1,4 +1,4 @@
-"""One rule for outside text (forceest.text): rendered by the book's own Markdown parser (MyST, with the book's
+"""One rule for outside text (forceest.base.text): rendered by the book's own Markdown parser (MyST, with the book's
 extensions) it is the characters it holds, never a tag, a code span that closes early, a role or a link; on a
 terminal no control character reaches the screen."""
 
@@ -17,9 +17,9 @@ from markdown_it.renderer import RendererHTML
 from myst_parser.config.main import MdParserConfig
 from myst_parser.parsers.mdit import create_md_parser
 
+from forceest.base.errors import visible
+from forceest.base.text import md_code, md_text
 from forceest.book.fmt import _md
-from forceest.errors import visible
-from forceest.text import md_code, md_text
 
 REPO = Path(__file__).resolve().parents[1]
 #: what a hostile file name, metadata field, params value or manifest field may hold
@@ -76,7 +76,7 @@ def test_visible_shows_control_characters_and_keeps_what_it_is_told_to():
 
 def test_a_cli_error_naming_a_hostile_path_reaches_the_terminal_inert(tmp_path):
     name = tmp_path / "run\x1b]0;owned\x07\x1b[2J.csv"
-    r = subprocess.run([sys.executable, "-m", "forceest.cli", "ingest", "--format", "csv", "--robot", "classic",
+    r = subprocess.run([sys.executable, "-m", "forceest.app.cli", "ingest", "--format", "csv", "--robot", "classic",
                         "--kind", "freespace", "--in", str(name), "--out", str(tmp_path / "out.parquet")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr
@@ -107,7 +107,7 @@ def test_outputs_apart_from_inputs_pass_and_overlapping_ones_are_refused(tmp_pat
     """cliargs.check_outputs (issue 40, family 5): what destroys an input is refused, what only sits near one is
     not — a recording written into the folder it was read from (authors-csv, ROS 2 bags), a sibling, a link as the
     output (a write replaces the link, not its target), a loop of links (named elsewhere, not a traceback)."""
-    from forceest.cliargs import check_outputs
+    from forceest.app.cliargs import check_outputs
 
     (tmp_path / "run1").mkdir()
     (tmp_path / "run1" / "joints.csv").write_text("t\n")

@@ -1,4 +1,5 @@
-"""The simulated world's physics beyond the rigid body (forceest.world): each effect measured, each switch honoured."""
+"""The simulated world's physics beyond the rigid body (forceest.base.world): each effect measured, each switch
+honoured."""
 
 from __future__ import annotations
 
@@ -8,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.signal import butter, sosfiltfilt
 
+from forceest.base.world import FrictionParams, TeleopParams, WorldParams
 from forceest.robots import PSM
 from forceest.sim import trajectories as traj
 from forceest.sim.friction import Friction
 from forceest.sim.plant import ClosedLoop, SimOptions
-from forceest.world import FrictionParams, TeleopParams, WorldParams
 
 RATE = 1000.0
 

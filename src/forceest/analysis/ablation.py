@@ -14,13 +14,13 @@ import dataclasses
 
 import numpy as np
 
+from forceest.base.world import WorldParams
+from forceest.core.forces import jacobians, wrench_from_residual
+from forceest.core.metrics import block_starts, bootstrap_mean_square, interval
 from forceest.data import schema
 from forceest.data.preprocess import resample
-from forceest.forces import jacobians, wrench_from_residual
-from forceest.metrics import block_starts, bootstrap_mean_square, interval
 from forceest.robots import PSM
 from forceest.sim import SimOptions, simulate
-from forceest.world import WorldParams
 
 VARIANTS = ("si", "si_no_ripple", "si_gravity_ff", "si_classic_gains", "si_all", "classic")
 #: effect name → the variant that changes only that factor (``all``: the three together)

@@ -26,10 +26,10 @@ import numpy as np
 import pandas as pd
 
 from forceest.analysis.anatomy_design import EDGES_HZ, METHODS, PARTS
-from forceest.filters import sma
-from forceest.metrics import xyz
-from forceest.names import AXES, source_label
-from forceest.paper import protocol_column
+from forceest.base.names import AXES, source_label
+from forceest.base.paper import protocol_column
+from forceest.core.filters import sma
+from forceest.core.metrics import xyz
 
 
 def band_power(err: np.ndarray, episodes: np.ndarray, rate_hz: float, edges=EDGES_HZ) -> dict[str, np.ndarray]:
@@ -114,8 +114,8 @@ def quasi_static(train_qd: dict[str, np.ndarray], contact_qd: dict[str, np.ndarr
 
 def joint_maps(rec, damping: float, cond_threshold: float) -> np.ndarray:
     """(n, 3, 6): column j is the base-frame force a unit torque error on joint j gives (J⁻ᵀ, damped as the
-    estimates are: :func:`forceest.forces.wrench_from_residual`, linear in the residual)."""
-    from forceest.forces import jacobians, wrench_from_residual
+    estimates are: :func:`forceest.core.forces.wrench_from_residual`, linear in the residual)."""
+    from forceest.core.forces import jacobians, wrench_from_residual
 
     jac = jacobians(rec)
     unit = np.zeros((len(jac), 6))
@@ -129,8 +129,8 @@ def joint_maps(rec, damping: float, cond_threshold: float) -> np.ndarray:
 
 def joints(params, root, robots: list[str]) -> pd.DataFrame:
     """``joints.csv`` (see the module docstring): re-predicts every method's τ̂ on each simulated contact set."""
+    from forceest.core.estimation import load_estimators
     from forceest.data import schema
-    from forceest.estimation import load_estimators
 
     rows = []
     for robot in robots:
@@ -158,7 +158,7 @@ def tables(params, root) -> dict[str, pd.DataFrame]:
     import json
     from pathlib import Path
 
-    from forceest import io
+    from forceest.base import io
     from forceest.data import schema
 
     root = Path(root)

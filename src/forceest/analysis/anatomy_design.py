@@ -3,7 +3,7 @@ and the methods split. No estimator or filter: the report's figure and readings 
 
 from __future__ import annotations
 
-from forceest.names import BASELINES
+from forceest.base.names import BASELINES
 
 #: the frequency bands of the error [Hz]: below the first edge slow, between the edges the strokes, above fast
 EDGES_HZ = (1.0, 3.0)

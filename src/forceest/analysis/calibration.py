@@ -1,7 +1,7 @@
 """Calibration of the simulated world's unknown parameters on the calibration half of the paper's numbers.
 
 The search space is :data:`SPACE` (world parameters whose provenance is ``calibrated``, within their
-physical ranges); the targets are ``forceest.paper.CALIBRATION_TARGETS``, read only through
+physical ranges); the targets are ``forceest.base.paper.CALIBRATION_TARGETS``, read only through
 ``paper.calibration_target`` (``tests/test_calibration_split.py`` proves the objective reads nothing
 else). One candidate is measured on every seed of :data:`SEEDS` (the same seeds for every candidate,
 disjoint from the evaluation seeds' streams) with shorter simulations than the pipeline's
@@ -21,16 +21,16 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, sosfilt, sosfiltfilt
 
-from forceest import paper
-from forceest import world as W
 from forceest.analysis.transient import homing_response, transient_response
-from forceest.config import Params, params_from_dict
+from forceest.base import paper
+from forceest.base import world as W
+from forceest.base.config import Params, params_from_dict
+from forceest.base.names import AXES
+from forceest.core.estimation import estimate_forces, score
+from forceest.core.metrics import force_range
 from forceest.data import preprocess as P
 from forceest.data import schema as S
-from forceest.estimation import estimate_forces, score
 from forceest.estimators.factory import from_params
-from forceest.metrics import force_range
-from forceest.names import AXES
 from forceest.robots import PSM
 from forceest.sim import SimConfig, SimOptions, simulate
 from forceest.sim import trajectories as traj

@@ -30,10 +30,10 @@ import pandas as pd
 
 from forceest.analysis.transfer import first_seconds
 from forceest.analysis.workers import over_cores
-from forceest.config import Params
+from forceest.base.config import Params
+from forceest.base.names import AXES, SIM, TRANSFER_METHODS, VOLATILE, stream_seed
+from forceest.core.estimation import estimate_forces, filter_frame, fit_in_memory, score
 from forceest.data import preprocess, schema
-from forceest.estimation import estimate_forces, filter_frame, fit_in_memory, score
-from forceest.names import AXES, SIM, TRANSFER_METHODS, VOLATILE, stream_seed
 from forceest.sim import SimConfig, SimOptions, simulate
 
 #: the paper's four methods and the two that identify dynamics
@@ -134,7 +134,7 @@ def run(params: Params, robot: str, contact: schema.Recording, timings: dict | N
                             options=SimOptions.from_params(params.sim, params.world),
                             config=SimConfig(episode_s=params.sim.episode_s))
         contact = preprocess.resample(recorded, params.data.rate_hz)
-    from forceest.compute import process_map
+    from forceest.base.compute import process_map
 
     n = params.curve.replicates
     t0 = time.perf_counter()  # every replicate's free space at once, over the CPUs (each seeds its own numbers)

@@ -40,13 +40,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io
 from forceest.analysis.factorial_design import FACTORS, GENERATOR, MEANING, design
 from forceest.analysis.factorial_design import read as read  # the cells a run wrote (re-exported)
-from forceest.config import Params
-from forceest.names import AXES, SIM, VOLATILE
-from forceest.names import kind as arm_kind
-from forceest.study_params import REPLICATE_SEED_STRIDE
+from forceest.base import io
+from forceest.base.config import Params
+from forceest.base.names import AXES, SIM, VOLATILE
+from forceest.base.names import kind as arm_kind
+from forceest.base.study_params import REPLICATE_SEED_STRIDE
 
 CHECKPOINTS = Path(".cache") / "factorial"  # finished corners of a run not yet written (gitignored)
 
@@ -95,8 +95,8 @@ def cells(frame: pd.DataFrame, meta: dict, k: int) -> list[dict]:
     """What Table II and claims 1–4 read from one contact set: per method column (unfiltered and after the SMA of
     ``k`` samples, as the filter stage's) and axis its RMSE against the sensor, its largest |error| on x, and the
     sensor force's range per axis."""
-    from forceest.estimation import filter_frame
-    from forceest.metrics import column_rmse, force_range
+    from forceest.core.estimation import filter_frame
+    from forceest.core.metrics import column_rmse, force_range
 
     f, _ = filter_frame(frame, meta, k)
     truth = f[[f"truth_{a}" for a in AXES]].to_numpy()
@@ -165,7 +165,7 @@ def checkpoint_key(params: Params, robot: str, corner: int, replicate: int) -> s
     import torch
 
     import forceest
-    from forceest import compute
+    from forceest.base import compute
     from forceest.estimators.lstm import device
 
     h = hashlib.sha256()
@@ -207,7 +207,7 @@ def _run(params: Params, todo: list[tuple], runs: int) -> list:
     """The corner runs ``todo`` over the cores, laid out as all ``runs`` of the design would be (as
     :func:`forceest.analysis.workers.over_cores` lays them): a resumed run's last corners fit with the threads of
     an uninterrupted one's."""
-    from forceest.compute import process_map, split_cores
+    from forceest.base.compute import process_map, split_cores
     from forceest.estimators.lstm import device
 
     outer, inner = split_cores(runs, params.lstm.threads, gpu=device().type == "cuda")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.names import SIM, kind
+from forceest.base.names import SIM, kind
 
 
 def identified_parameters(models: Path, robots: list[str], sources: dict[str, str | None]) -> pd.DataFrame:

@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.config import Params
-from forceest.names import SIM, kind
+from forceest.base.config import Params
+from forceest.base.names import SIM, kind
 
 #: the table's columns
 COLUMNS = ("robot", "joint", "source", "total", "floor", "lstm", "learnt", "floor_share")
@@ -43,8 +43,8 @@ def twin_world(world):
 
 def twin_test_split(params: Params, robot: str):
     """The main run's free-space test split simulated again with the hidden processes off (same seed and sizes)."""
+    from forceest.base.names import stream_seed
     from forceest.data import preprocess
-    from forceest.names import stream_seed
     from forceest.sim import SimConfig, SimOptions, simulate
 
     opts = dataclasses.replace(SimOptions.from_params(params.sim, twin_world(params.world)), pwm_ripple=False)

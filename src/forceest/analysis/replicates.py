@@ -1,7 +1,7 @@
 """Independent replicates of the main run: the unit of inference of the claims.
 
 A replicate is the main pipeline of one robot under another run seed (``replicates.count`` of them: replicate r
-runs seed + 1000·r, :func:`forceest.config.replicate_seeds`): its own free-space and contact recordings (every
+runs seed + 1000·r, :func:`forceest.base.config.replicate_seeds`): its own free-space and contact recordings (every
 noise draw, the teleoperation, the contact strokes), its own splits, every estimator refitted (the LSTM initialised
 from that seed), the contact set estimated — the same functions in the same order as the data, prepare, train and
 estimate stages, each recording written and read back as they are — and, simulated beside them, the transient, the
@@ -23,12 +23,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import io
 from forceest.analysis.workers import over_cores
-from forceest.config import Params, replicate_seeds
+from forceest.base import io
+from forceest.base.config import Params, replicate_seeds
+from forceest.base.names import kind as arm_kind
+from forceest.base.names import stream_seed
 from forceest.data import preprocess, schema
-from forceest.names import kind as arm_kind
-from forceest.names import stream_seed
 
 #: the recordings of one replicate, as the data stage's
 KINDS = ("freespace", "contact", "transient", "pid_step")
@@ -39,7 +39,7 @@ def _simulated(params: Params, robot: str, tmp: Path, arm=None, contact_speed: f
     """The data stage's recordings under ``params.seed`` (``kinds``: all four), each written and read back as the
     stage does; ``arm`` (a :class:`~forceest.robots.PSM`) and ``contact_speed`` change the arm and the operator's
     stroke rate in contact (the factorial design's corners; None and 1: the data stage's)."""
-    from forceest.compute import process_map
+    from forceest.base.compute import process_map
 
     order = sorted(kinds, key=lambda k: k != "contact")  # the longest first: two processes finish together
     n = len(order)  # over the run's cores (one inside a replicate that has a core of its own: no process then)
@@ -89,8 +89,8 @@ def run_seed(params: Params, robot: str, seed: int, timings: dict | None = None,
     ``results/estimates/{robot}.parquet``; a summary: the analysis numbers and what the LSTM training did). The
     report applies the SMA (``filter.k``), as the filter stage does to the main run's. ``arm``, ``contact_speed``:
     see :func:`_simulated`; ``analysis=False``: free space and contact only, no transient, homing or ablation."""
-    from forceest.estimation import estimate_forces, fit_estimators, load_estimators
-    from forceest.evaluation import with_rotation
+    from forceest.core.estimation import estimate_forces, fit_estimators, load_estimators
+    from forceest.core.evaluation import with_rotation
 
     p = dataclasses.replace(params, seed=int(seed))
     timings = {} if timings is None else timings
@@ -159,7 +159,7 @@ def read_filtered(root: Path, robots: list[str], k: int) -> tuple[dict[int, dict
     """Every replicate in ``results/replicates``: seed → {robot: its contact forces after the SMA of ``k`` samples,
     as the filter stage's}, seed → the analysis numbers of claims 5–7 (transient and homing per kind, the Si
     ablation), merged over the robots."""
-    from forceest.estimation import filter_frame
+    from forceest.core.estimation import filter_frame
 
     frames: dict[int, dict] = {}
     analyses: dict[int, dict] = {}

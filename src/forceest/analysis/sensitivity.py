@@ -29,9 +29,9 @@ import pandas as pd
 
 from forceest.analysis.sensitivity_design import ARM_FACTORS, FACTORS, METHODS
 from forceest.analysis.workers import over_cores
-from forceest.config import Params
+from forceest.base.config import Params
+from forceest.base.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
 from forceest.data import schema
-from forceest.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
 
 
 def _arm(params: Params, robot: str, factor: str, level: float):
@@ -68,8 +68,8 @@ def _fitted(params: Params, robot: str, arm=None) -> tuple[dict, schema.Recordin
     """The main run's data, prepare and train stages in memory (``arm``: another arm; None: the data stage's):
     the paper's four methods fitted on its free space, and its contact set."""
     from forceest.analysis.replicates import _prepared, _simulated
+    from forceest.core.estimation import fit_in_memory
     from forceest.data import preprocess
-    from forceest.estimation import fit_in_memory
 
     with tempfile.TemporaryDirectory(prefix=f"sensitivity_{robot}_") as d:
         rec = _prepared(params, _simulated(params, robot, Path(d), arm, 1.0, ("freespace", "contact")), Path(d))
@@ -79,9 +79,9 @@ def _fitted(params: Params, robot: str, arm=None) -> tuple[dict, schema.Recordin
 
 def _estimated(params: Params, ct: schema.Recording, ests: dict) -> tuple[pd.DataFrame, dict]:
     """The estimate stage on one contact set: the forces of every method, written and read back as it writes them."""
-    from forceest import io
-    from forceest.estimation import estimate_forces
-    from forceest.evaluation import with_rotation
+    from forceest.base import io
+    from forceest.core.estimation import estimate_forces
+    from forceest.core.evaluation import with_rotation
 
     frame, meta = estimate_forces(params, ct, dict(ests))
     with tempfile.TemporaryDirectory(prefix="sensitivity_") as d:
@@ -90,7 +90,7 @@ def _estimated(params: Params, ct: schema.Recording, ests: dict) -> tuple[pd.Dat
 
 def _rows(params: Params, robot: str, frame: pd.DataFrame, meta: dict, ct: schema.Recording) -> list[dict]:
     """Every method's RMSE per axis after the filter stage's SMA, scored as Table II is, and the stroke rate."""
-    from forceest.estimation import filter_frame, score
+    from forceest.core.estimation import filter_frame, score
 
     filtered, _ = filter_frame(frame, meta, params.filter.k)
     speed = float(np.median(np.abs(ct.array(schema.QD[:2])), axis=0).max())  # joints 1–2 [rad/s]
@@ -105,12 +105,12 @@ def _rows(params: Params, robot: str, frame: pd.DataFrame, meta: dict, ct: schem
 def _main(params: Params, robot: str, main: str | None) -> tuple[dict, schema.Recording, tuple]:
     """(the main run's fitted estimators, its contact set, its forces and their metadata): read from the main run's
     folder ``main``, or made here (None: a lab's recordings are not the simulated main run)."""
-    from forceest import io
+    from forceest.base import io
 
     if main is None:
         ests, ct = _fitted(params, robot)
         return ests, ct, _estimated(params, ct, ests)
-    from forceest.estimation import load_estimators
+    from forceest.core.estimation import load_estimators
 
     ct = schema.read_parquet(Path(main) / "data" / "prepared" / robot / "contact.parquet")  # the prepare stage's
     ests = load_estimators(Path(main) / "models" / robot, robot=ct.robot, rate_hz=ct.rate_hz,

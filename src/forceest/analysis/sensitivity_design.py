@@ -4,8 +4,8 @@ from here."""
 
 from __future__ import annotations
 
-from forceest.names import PAPER_METHODS
-from forceest.study_params import SENSITIVITY_BASE as _BASE
+from forceest.base.names import PAPER_METHODS
+from forceest.base.study_params import SENSITIVITY_BASE as _BASE
 
 #: factor → (what it scales, the robots it applies to, its base level: the main run's)
 FACTORS = {

@@ -40,9 +40,9 @@ import numpy as np
 import pandas as pd
 from scipy.signal import lfilter
 
+from forceest.core.filters import sma
+from forceest.core.metrics import AXES, rmse
 from forceest.data.schema import episode_segments
-from forceest.filters import sma
-from forceest.metrics import AXES, rmse
 
 FAMILIES = ("sma", "ema", "one_euro", "kalman")
 MAX_LAG = 200  #: longest lag searched for the latency [samples] (1 s at 200 Hz)

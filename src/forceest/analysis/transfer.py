@@ -29,12 +29,12 @@ import time
 import numpy as np
 import pandas as pd
 
-from forceest.config import Params
+from forceest.base.config import Params
+from forceest.base.names import AXES, TRANSFER_METHODS, stream_seed
+from forceest.core.estimation import estimate_forces, filter_frame, fit_in_memory
+from forceest.core.metrics import column_rmse
 from forceest.data import preprocess, schema
-from forceest.estimation import estimate_forces, filter_frame, fit_in_memory
 from forceest.estimators.factory import from_params
-from forceest.metrics import column_rmse
-from forceest.names import AXES, TRANSFER_METHODS, stream_seed
 from forceest.robots import PSM
 from forceest.robots.params import Body
 from forceest.sim import SimConfig, SimOptions, simulate

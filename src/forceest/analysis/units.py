@@ -1,5 +1,5 @@
 """Unit-to-unit transfer on a lab's own recordings: two or more units of one kind in ``robots`` (``si_a``, ``si_b``,
-each with its files; see :func:`forceest.names.kind`).
+each with its files; see :func:`forceest.base.names.kind`).
 
 For every ordered pair of units (A, B) of one kind, the estimators fitted on A's free space (``models/A``, the
 train stage's) are used on B: **matched** when A = B, **transfer** otherwise. Two measures, neither needing an F/T
@@ -8,7 +8,7 @@ sensor unless one was recorded:
 - ``torque``: τ̂ against B's measured effort on B's held-out free-space split (the last ``data.test_frac``), the
   RMSE per joint and ``value`` = its mean over the rotary joints [N·m];
 - ``force``: the tip force on B's contact run against the best truth B has: its F/T sensor, else its reference run,
-  else its known load (``against``; :mod:`forceest.evaluation`), ``value`` = the mean of the three axes [N].
+  else its known load (``against``; :mod:`forceest.core.evaluation`), ``value`` = the mean of the three axes [N].
 
 ``ratio_to_matched`` is each value over the matched one on the same unit, method and measure (1: the unit's own
 estimators do no better). The simulated counterpart, with fine-tuning, is :mod:`forceest.analysis.transfer`.
@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.config import Params
+from forceest.base.config import Params
+from forceest.base.names import AXES, kind
+from forceest.core.estimation import estimate_forces, load_estimators
+from forceest.core.evaluation import STAND_INS, stand_in_columns, stand_in_rows
+from forceest.core.metrics import has_sensor, rmse
 from forceest.data import schema
-from forceest.estimation import estimate_forces, load_estimators
-from forceest.evaluation import STAND_INS, stand_in_columns, stand_in_rows
-from forceest.metrics import has_sensor, rmse
-from forceest.names import AXES, kind
 
 COLUMNS = ["kind", "train_unit", "test_unit", "scenario", "method", "measure", "against", "value",
            *(f"joint{j}" for j in schema.JOINTS), *AXES, "ratio_to_matched"]

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 
-from forceest.config import Params
+from forceest.base.config import Params
 
 
 def over_cores(params: Params, fn, jobs: list[tuple]) -> list:
     """``fn(params, *job)`` for every job, a job per process over the ``lstm.threads`` cores (its fits then on
-    one core: :func:`forceest.compute.split_cores`), results in order: the same numbers as one job at a time."""
-    from forceest.compute import process_map, split_cores
+    one core: :func:`forceest.base.compute.split_cores`), results in order: the same numbers as one job at a time."""
+    from forceest.base.compute import process_map, split_cores
     from forceest.estimators.lstm import device
 
     outer, inner = split_cores(len(jobs), params.lstm.threads, gpu=device().type == "cuda")

@@ -173,7 +173,7 @@ class BeyondChapter(Chapter):
 
     # --- unit-to-unit transfer ----------------------------------------------------------------------
     def transfer_md(self) -> str:
-        from forceest.names import TRANSFER_METHODS
+        from forceest.base.names import TRANSFER_METHODS
 
         df = self.r.tab("unit_transfer")
         df = df.assign(case=[f"{s} {a}→{b}" + (f" +{f:g} s" if f else "") for s, a, b, f in

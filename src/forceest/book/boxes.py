@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from forceest.base.names import AXES
+from forceest.base.text import md_code, md_text
 from forceest.book.fmt import SIM_LABEL, _md, _short
 from forceest.book.results import Chapter
-from forceest.names import AXES
 from forceest.report.registry import figure
-from forceest.text import md_code, md_text
 
 #: table → its number in the paper; every table is made by the ``report`` stage
 TABLES = {"table1_filter": "I", "table2_benchmark": "II", "table3_pid_gains": "III"}
@@ -27,7 +27,7 @@ def beside_paper(name: str, df: pd.DataFrame) -> pd.DataFrame:
     """Tables I and III with the paper's numbers in columns beside ours (Table II has its own table below it).
     Table I: the paper's Si rows (it shows the Si only); Table III: the paper's P and D gains of joints 1–3 (it has
     no I gain: ours are calibrated, and the table's ``source`` column says so)."""
-    from forceest import paper
+    from forceest.base import paper
 
     df = df.copy()
     if name == "table1_filter":

@@ -9,10 +9,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-from forceest import text
+from forceest.base import text
+from forceest.base.config import load_params
 from forceest.book import links, provenance, sphinx_ext  # noqa: F401 (sphinx_ext: loaded by _config.yml)
 from forceest.book.context import Context
-from forceest.config import load_params
 from forceest.report.registry import FIGURES
 
 PROVENANCE = "provenance.md"  #: the one generated page that differs between two builds of the same results
@@ -109,7 +109,7 @@ def build_pdf(book: Path, out: Path) -> Path | None:
         return None
     import tempfile
 
-    from forceest import io
+    from forceest.base import io
 
     _jupyter_book(book, "singlehtml")
     page = book / "_build" / "singlehtml" / "index.html"
@@ -155,7 +155,7 @@ def manifest(book: Path) -> dict:
 
 
 def build(root: Path = Path("."), params_file: Path = Path("params.yaml"), pdf: bool = True) -> Path:
-    from forceest import io
+    from forceest.base import io
 
     book = Path(root) / "book"
     built = book / "_build" / "manifest.json"

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import pandas as pd
 
+from forceest.base.names import SIM
 from forceest.book.fmt import _md, words
 from forceest.book.results import Chapter
-from forceest.names import SIM
 
 
 def _cell(response: str) -> str:

@@ -6,7 +6,7 @@ import dataclasses
 
 import pandas as pd
 
-from forceest.numbers import fixed, ratio, zero_if_rounds_to_zero  # noqa: F401 (ratio: used by chapters)
+from forceest.base.numbers import fixed, ratio, zero_if_rounds_to_zero  # noqa: F401 (ratio: used by chapters)
 
 SIM_LABEL = "SIMULATED (forceest PSM simulator, Pinocchio)"
 
@@ -79,7 +79,7 @@ def natural(text: str) -> list:
 
 def _short(v, text=str) -> str:
     """A parameter's value in a few characters (a float to 4 digits, a tiny one as 0); ``text`` formats each
-    string in it (:func:`forceest.text.md_text` for a value from ``params.yaml``: inert Markdown)."""
+    string in it (:func:`forceest.base.text.md_text` for a value from ``params.yaml``: inert Markdown)."""
     if isinstance(v, float):
         return "0" if abs(v) < 1e-12 else f"{v:.4g}"
     if isinstance(v, (tuple, list)):
@@ -93,4 +93,4 @@ def _short(v, text=str) -> str:
     return text(v) if isinstance(v, str) else str(v)
 
 
-num = fixed  #: the one number formatter (forceest.numbers), under the name the templates use
+num = fixed  #: the one number formatter (forceest.base.numbers), under the name the templates use

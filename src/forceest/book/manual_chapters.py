@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import yamlio
+from forceest.base import yamlio
+from forceest.base.config import load_params
+from forceest.base.text import md_text
 from forceest.book.fmt import _md
 from forceest.book.results import Chapter
-from forceest.config import load_params
-from forceest.text import md_text
 
 VARIANTS = Path("book") / "variants.yaml"  #: the measured cost of each variant (machine, day, how)
 

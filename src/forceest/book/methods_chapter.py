@@ -7,14 +7,14 @@ import dataclasses
 
 import pandas as pd
 
+from forceest.base.config import Params, field_docs
+from forceest.base.text import md_text
 from forceest.book.fmt import _md, _short
 from forceest.book.results import Chapter
-from forceest.config import Params, field_docs
-from forceest.text import md_text
 
 
 def param_sections() -> list[tuple[str, type]]:
-    """The sections of ``params.yaml`` in the order :class:`~forceest.config.Params` declares them ("": its
+    """The sections of ``params.yaml`` in the order :class:`~forceest.base.config.Params` declares them ("": its
     top-level keys; ``world``: the world chapter's own table)."""
     import typing
 
@@ -56,7 +56,7 @@ class MethodsChapter(Chapter):
         return _md(pd.DataFrame(rows), floatfmt=".4g")
 
     def config_docs(self) -> str:
-        from forceest.ranges import RULES
+        from forceest.base.ranges import RULES
 
         def value(prefix: str, key: str):
             return getattr(getattr(self.r.params, prefix) if prefix else self.r.params, key)

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from forceest import paper
 from forceest.analysis.sensitivity_design import FACTORS
+from forceest.base import paper
 from forceest.book.boxes import Boxes
 from forceest.book.fmt import _md, _short, label, num, words
 from forceest.book.lab_chapter import LabChapter
@@ -158,7 +158,7 @@ class PaperChapters(Chapter):
 
     @staticmethod
     def tolerance_md() -> str:
-        """The tolerance table of ``forceest.paper``, one row per rule, with its reason."""
+        """The tolerance table of ``forceest.base.paper``, one row per rule, with its reason."""
         return _md(pd.DataFrame([{"rule": k, "kind": kind, "value": _short(v) if not isinstance(v, float)
                                   else f"{v:.3g}", "reason": reason}
                                  for k, (kind, v, reason) in paper.TOLERANCE.items()]))
@@ -193,7 +193,7 @@ class PaperChapters(Chapter):
 
     def extended_md(self, filtered: bool) -> str:
         """One half of the extended Table II: every method unfiltered, or after the SMA (RMSE [N])."""
-        from forceest.names import EXTENDED_METHODS
+        from forceest.base.names import EXTENDED_METHODS
 
         df = self.r.t2x_long[self.r.t2x_long["filtered"] == filtered]
         wide = df.pivot(index="row", columns="method", values="rmse")

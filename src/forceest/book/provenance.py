@@ -86,7 +86,7 @@ def hardware() -> tuple[str, str]:
 
 
 def timings(root: Path) -> list[dict]:
-    """Each stage's wall time, as ``python -m forceest.runner`` last recorded it (``results/timings``)."""
+    """Each stage's wall time, as ``python -m forceest.app.runner`` last recorded it (``results/timings``)."""
     out = []
     for f in sorted((root / "results" / "timings").glob("*.json")):
         t = json.loads(f.read_text())
@@ -123,7 +123,7 @@ def page(root: Path, data_line: str = "") -> str:
         "## Package versions", "",
         _md(pd.DataFrame(versions(), columns=["package", "version"])), "",
         "## Wall time of each stage, as last run", "",
-        "Measured by `python -m forceest.runner` around each notebook (kept out of every cached output).", "",
+        "Measured by `python -m forceest.app.runner` around each notebook (kept out of every cached output).", "",
         _md(pd.DataFrame(times)) if times else "No stage timings were found (`results/timings/`).", "",
         (f"Sum: {total:.0f} s ({total / 60:.1f} min): this build's stages as last run, without the install and "
          "the time between stages, and more than the run's wall time where `make repro` ran stages side by side "

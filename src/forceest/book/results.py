@@ -12,10 +12,10 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.parquet as pq
 
+from forceest.base.names import REAL, SIM
 from forceest.book.fmt import SIM_LABEL
 from forceest.book.graph import StageGraph
 from forceest.data import schema
-from forceest.names import REAL, SIM
 from forceest.report import readings
 
 
@@ -55,7 +55,7 @@ class Results:
     """Everything the chapter templates can use from ``results/``, ``models/`` and the raw data's metadata."""
 
     def __init__(self, root: Path, params, params_file: Path = Path("params.yaml")):
-        from forceest import yamlio
+        from forceest.base import yamlio
 
         self.root, self.params = Path(root), params
         self._tables: dict[str, pd.DataFrame] = {}

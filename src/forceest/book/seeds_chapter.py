@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from forceest import paper
+from forceest.base import paper
 from forceest.book.fmt import _md, words
 from forceest.book.results import Chapter
 

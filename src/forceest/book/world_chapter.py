@@ -1,6 +1,6 @@
 """The chapter on the simulated world: its physics beyond the rigid body, the pre-registered split of the
 paper's numbers, and the calibration (its parameters, its trace, its targets re-measured on fresh seeds).
-Every value is read from ``forceest.world``, ``forceest.paper`` and the calibration stage's tables."""
+Every value is read from ``forceest.base.world``, ``forceest.base.paper`` and the calibration stage's tables."""
 
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ class WorldChapter(Chapter):
     @staticmethod
     def split_md() -> str:
         """Every calibration target of the pre-registered split, with its tolerance and source."""
-        from forceest import paper
+        from forceest.base import paper
 
         rows = [{"target": f"`{k}`", "paper": t.value, "reached within": "×/÷ 1.2 (log ratio)" if t.kind == "log"
                  else f"±max(20 %, {t.floor:g})", "source": t.source}
@@ -53,20 +53,20 @@ class WorldChapter(Chapter):
 
     @staticmethod
     def split_count() -> int:
-        from forceest import paper
+        from forceest.base import paper
 
         return len(paper.CALIBRATION_TARGETS)
 
     @staticmethod
     def out_of_sample_md() -> str:
-        from forceest import paper
+        from forceest.base import paper
 
         return "\n".join(f"- {words(x)}" for x in paper.OUT_OF_SAMPLE)
 
     def world_md(self) -> str:
         """The run's world: every switch and number with its physical range and provenance."""
-        from forceest import world
-        from forceest.config import field_docs
+        from forceest.base import world
+        from forceest.base.config import field_docs
 
         rows = []
         for section in ("teleop", "friction", "drive", "mass"):
@@ -181,7 +181,7 @@ class WorldChapter(Chapter):
     def world_record(self) -> dict:
         """The committed calibration record, read once per book (the chapter asks for it seven times)."""
         if not hasattr(self, "_world_record"):
-            from forceest import world
+            from forceest.base import world
 
             self._world_record = world.calibration_record() or {}
         return self._world_record

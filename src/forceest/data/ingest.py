@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import sys
 
-from forceest.config import Params
+from forceest.base.config import Params
+from forceest.base.errors import visible
+from forceest.base.names import kind as arm_kind
 from forceest.data import plausible, schema
-from forceest.errors import visible
-from forceest.names import kind as arm_kind
 
 #: the recordings a lab lists per robot: free space (required), contact (required), the unloaded reference run
 KINDS = ("freespace", "contact", "reference")

@@ -3,8 +3,8 @@ takes into the estimators: the CLI's ingest, train and estimate, and the pipelin
 (``data.source: files``). :func:`forceest.data.schema.validate` checks each value (types, limits, speeds, the rate);
 this module checks how the values hang together.
 
-Refused (a :class:`~forceest.errors.RecordingError` naming the file, field and row), because no estimate from such a
-file means what it says: a joint effort 0 in every row; a hole in time inside an episode (resampling would invent
+Refused (a :class:`~forceest.base.errors.RecordingError` naming the file, field and row), because no estimate from
+such a file means what it says: a joint effort 0 in every row; a hole in time inside an episode (resampling would invent
 the rows between); a rate that changes inside an episode (resampling takes one rate); joint velocities that do not
 integrate to the positions' change (another unit, another joint's, reversed in sign or time, or not recorded); a
 free-space recording whose simulated truth or F/T sensor says the tip touched something.
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from forceest.base.errors import RecordingError
 from forceest.data import schema
-from forceest.errors import RecordingError
 
 #: a step inside one episode this many times its median (and over 0.5 s) is a hole, not jitter or a dropped message
 GAP_STEPS = 10

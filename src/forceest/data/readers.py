@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io
+from forceest.base import io
+from forceest.base.names import REAL
+from forceest.base.ranges import RULES
 from forceest.data import schema
 from forceest.data.bags import DEFAULT_TOPICS, MSGTYPES, read_streams, write_rosbag
 from forceest.data.csvscan import read_options
-from forceest.names import REAL
-from forceest.ranges import RULES
 
 __all__ = ["CANONICAL", "DEFAULT_TOPICS", "FORMATS", "MSGTYPES", "assemble", "canonical_help", "concat_episodes",
            "mapping_template", "read_any", "read_authors_csv", "read_generic_csv", "read_rosbag", "write_rosbag"]

@@ -25,7 +25,7 @@ Metadata (``meta``): ``schema``, ``robot`` (classic|si), ``source`` (sim|real), 
 
 :func:`validate` (run on every read and write) also checks plausibility: joint positions within the
 robot's limits plus ``LIMIT_MARGIN`` of the range, efforts within ``EFFORT_MARGIN`` × the drive's
-command limit; the Parquet file itself carries page checksums, verified on read (:mod:`forceest.io`).
+command limit; the Parquet file itself carries page checksums, verified on read (:mod:`forceest.base.io`).
 """
 
 from __future__ import annotations
@@ -37,10 +37,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io, jsonio
-from forceest.errors import RecordingError
-from forceest.io import META_KEY
-from forceest.names import ROBOTS, SOURCES
+from forceest.base import io, jsonio
+from forceest.base.errors import RecordingError
+from forceest.base.io import META_KEY
+from forceest.base.names import ROBOTS, SOURCES
 
 SCHEMA = "forceest.recording/1"
 JOINTS = tuple(range(1, 7))

@@ -8,7 +8,7 @@ arguments only and check them, naming the ``params.yaml`` key each one comes fro
 
 Hyper-parameters keep their constructor names. What ``fit`` (or ``load``) learns is held in attributes
 whose names end in ``_``, and they do not exist before it: predicting with or saving an unfitted
-estimator raises :class:`~forceest.errors.NotFittedError`. ``save`` writes the hyper-parameters with
+estimator raises :class:`~forceest.base.errors.NotFittedError`. ``save`` writes the hyper-parameters with
 the fitted state, and ``load`` restores every one of them (``load(save(est)).get_params() ==
 est.get_params()``).
 """
@@ -24,14 +24,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from forceest import jsonio, ranges
+from forceest.base import jsonio, ranges
+from forceest.base.errors import ModelError, NotFittedError
+from forceest.base.ranges import RULES
 from forceest.data.schema import Recording
-from forceest.errors import ModelError, NotFittedError
-from forceest.ranges import RULES
 
 
 def check_int(key: str, value, low: int = 1) -> int:
-    """An integer that the one range table (:data:`forceest.ranges.RULES`) allows for its params key, or, for a
+    """An integer that the one range table (:data:`forceest.base.ranges.RULES`) allows for its params key, or, for a
     run-time argument the table does not hold, an integer ≥ ``low``; else ValueError naming the key."""
     if key in RULES:
         return ranges.check(key, value)

@@ -8,9 +8,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from forceest.base.errors import ModelError
 from forceest.data import schema as S
 from forceest.data.schema import Recording
-from forceest.errors import ModelError
 from forceest.estimators.base import TorqueEstimator, check_float, check_int
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from forceest.config import Params
+from forceest.base.config import Params
 from forceest.data.schema import Recording
 from forceest.estimators.base import TorqueEstimator
 from forceest.estimators.baselines import BiasCompensation, MeasuredOnly, ScaledVectorSearch, VectorSearch
@@ -50,8 +50,8 @@ def project_training(params: Params, train: Recording, robot: str) -> dict | Non
     runner keeps it out of the notebook); None on a GPU, where the fit is minutes."""
     import sys
 
+    from forceest.base.names import VOLATILE
     from forceest.data.preprocess import windows
-    from forceest.names import VOLATILE
 
     est = from_params(params, progress=False, methods=("lstm",))["lstm"]
     n = len(windows(train, params.data.window)[0])

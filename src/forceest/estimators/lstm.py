@@ -20,13 +20,13 @@ import numpy as np
 import torch
 from torch import nn
 
-from forceest import ranges
-from forceest.compute import in_pinned_process, on_release
+from forceest.base import ranges
+from forceest.base.compute import in_pinned_process, on_release
+from forceest.base.errors import ModelError
 from forceest.data import schema
 from forceest.data.preprocess import max_torque as torque_scale
 from forceest.data.preprocess import windows
 from forceest.data.schema import Recording
-from forceest.errors import ModelError
 from forceest.estimators.base import TorqueEstimator, check_float, check_int
 
 
@@ -72,11 +72,11 @@ _POOLS: dict[tuple[int, str], object] = {}
 
 def _pool(workers: int, precision: str = "fp32"):
     """A pool of ``workers`` processes (kept for the next fit) in the pinned environment: one thread, and for fp32
-    the AVX2 kernels, forked from the pinned server (:func:`forceest.compute.executor`); bf16's spawned in this
+    the AVX2 kernels, forked from the pinned server (:func:`forceest.base.compute.executor`); bf16's spawned in this
     CPU's own kernels (oneDNN has no bf16 LSTM below AVX-512)."""
     import multiprocessing.util
 
-    from forceest.compute import bf16_env, executor, pinned_env
+    from forceest.base.compute import bf16_env, executor, pinned_env
 
     key = (workers, precision)
     if not _POOLS:  # closed before multiprocessing joins its children at exit (and before the pools' queues close):
@@ -240,7 +240,7 @@ class LSTMEstimator(TorqueEstimator):
                     inits: list[JointLSTM] | None = None, budgets: list[int] | None = None
                     ) -> tuple[list[JointLSTM], list[TrainLog]]:
         """The six joints: on a GPU one after the other here; on a CPU in ``threads`` worker processes of one
-        thread each, pinned to one code path (:mod:`forceest.compute`), so the weights are the same bytes
+        thread each, pinned to one code path (:mod:`forceest.base.compute`), so the weights are the same bytes
         whatever the load, the thread count or the processor (see the module's note). With ``budgets``, each
         joint's best state at each budget goes to ``snapshots_`` (:meth:`fit_budgets`)."""
         jobs = [(j, X, Y[:, :, j], val, mean, std, None if inits is None else inits[j], budgets) for j in range(6)]

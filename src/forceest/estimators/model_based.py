@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from forceest.base.errors import ModelError
 from forceest.data import schema
 from forceest.data.schema import Recording
-from forceest.errors import ModelError
 from forceest.estimators.base import TorqueEstimator, check_float
 
 INERTIAL = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")  #: Pinocchio's order

@@ -17,8 +17,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from forceest import io, jsonio
-from forceest.errors import ModelError
+from forceest.base import io, jsonio
+from forceest.base.errors import ModelError
 
 MANIFEST = "manifest.json"
 MODEL_SCHEMA = "forceest.model/1"

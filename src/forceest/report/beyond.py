@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest.names import SIM, TRANSFER_METHODS
+from forceest.base.names import SIM, TRANSFER_METHODS
 
 FAMILY_STYLE = {"sma": ("C0", "o", "SMA (paper's filter)"), "ema": ("C1", "s", "exponential (EMA)"),
                 "one_euro": ("C2", "^", "one-euro"), "kalman": ("C3", "D", "Kalman (force + rate)")}

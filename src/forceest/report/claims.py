@@ -1,7 +1,7 @@
 """The paper's claims (Yang et al. 2024), one row per claim part, checked on our numbers by code.
 
 Every row carries its role (``calibration`` or ``out_of_sample``), the paper's value, ours, the
-tolerance from :data:`forceest.paper.TOLERANCE` with its reason, the verdict, and where
+tolerance from :data:`forceest.base.paper.TOLERANCE` with its reason, the verdict, and where
 ours is an RMSE comparison the 95 % moving-block bootstrap interval of ours (paired across
 methods of one recording) and whether the verdict is the same at both ends of that interval
 (``robust``: the difference the claim relies on is significant at that level).
@@ -14,12 +14,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from forceest import paper
-from forceest.metrics import block_starts, bootstrap_mean_square, column_rmse, force_range, interval
-from forceest.metrics import xyz as _xyz
-from forceest.names import AXES, BASELINES
-from forceest.numbers import fixed
-from forceest.paper import protocol_column
+from forceest.base import paper
+from forceest.base.names import AXES, BASELINES
+from forceest.base.numbers import fixed
+from forceest.base.paper import protocol_column
+from forceest.core.metrics import block_starts, bootstrap_mean_square, column_rmse, force_range, interval
+from forceest.core.metrics import xyz as _xyz
 
 CALIBRATION, OUT_OF_SAMPLE = "calibration", "out_of_sample"
 BLOCK = 200  #: bootstrap block [samples]: 1 s at 200 Hz keeps the error's autocorrelation
@@ -55,7 +55,7 @@ class Claim:
     #: whether the claim counts as evidence: a calibration target holds by construction (the simulator was
     #: fitted to it), so it does not
     counted: str = "yes"
-    rule: str = ""  #: the key of its tolerance in :data:`forceest.paper.TOLERANCE`
+    rule: str = ""  #: the key of its tolerance in :data:`forceest.base.paper.TOLERANCE`
     target: float | None = None  #: the paper's number the tolerance is relative to (None: not needed)
 
 
@@ -142,7 +142,7 @@ def _claim(cid: str, tol_key: str, text: str, role: str, paper_text: str, ours: 
 
 
 def holds(tol_key: str, ours: float, target: float | None = None) -> bool:
-    """The verdict of ``tol_key`` (a key of :data:`forceest.paper.TOLERANCE`) on ``ours``."""
+    """The verdict of ``tol_key`` (a key of :data:`forceest.base.paper.TOLERANCE`) on ``ours``."""
     kind, value, _ = paper.TOLERANCE[tol_key]
     return _check(kind, value, ours, target)
 

@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from forceest import paper
-from forceest.names import ROBOTS, TRANSFER_METHODS
+from forceest.base import paper
+from forceest.base.names import ROBOTS, TRANSFER_METHODS
 
 #: bootstrap resamples of the fitted law's interval
 BOOT = 400

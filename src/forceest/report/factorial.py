@@ -24,10 +24,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from forceest import paper
 from forceest.analysis.factorial_design import FACTORS
-from forceest.names import AXES, BASELINES
-from forceest.paper import protocol_column
+from forceest.base import paper
+from forceest.base.names import AXES, BASELINES
+from forceest.base.paper import protocol_column
 from forceest.report.claims import holds
 
 TERMS = [(f,) for f in FACTORS] + list(itertools.combinations(FACTORS, 2))

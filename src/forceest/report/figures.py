@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from forceest import io  # noqa: E402
-from forceest.metrics import AXES  # noqa: E402
-from forceest.names import MIXED, SIM, source_label  # noqa: E402
+from forceest.base import io  # noqa: E402
+from forceest.base.names import MIXED, SIM, source_label  # noqa: E402
+from forceest.core.metrics import AXES  # noqa: E402
 
 plt.rcParams.update({"svg.hashsalt": "forceest", "figure.dpi": 110, "font.size": 9,
                      "axes.grid": True, "grid.alpha": 0.3})
@@ -209,7 +209,7 @@ def fig_methods(frames: dict, stem: Path) -> list[Path]:
     per axis: on the Classic the estimates lie within a newton of a ±40 N force, so the force traces alone cannot
     tell the methods apart), and each method's error norm (bottom); each method as Table II scores it
     (``paper.protocol_column``)."""
-    from forceest.paper import protocol_column
+    from forceest.base.paper import protocol_column
 
     robots = list(frames)
     fig, axes = plt.subplots(5, len(robots), figsize=(3.7 * len(robots), 9.6), squeeze=False, sharex="col",

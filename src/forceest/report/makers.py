@@ -1,6 +1,7 @@
 """The figure stages' makers: each reads the inputs its registry entry (:mod:`forceest.report.registry`) declares
 and calls one plotting function with the figure's stem (``results/figures/{id}``); ``dvc.yaml`` declares the same
-inputs per stage. :func:`forceest.pipeline.figure_stage` runs one (a stage each, so a reviewer can remake one alone).
+inputs per stage. :func:`forceest.app.pipeline.figure_stage` runs one (a stage each, so a reviewer can remake one
+alone).
 """
 
 from __future__ import annotations
@@ -10,11 +11,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import io
-from forceest.config import Params
+from forceest.base import io
+from forceest.base.config import Params
+from forceest.base.names import SIM, raw_path, source_label
+from forceest.base.names import kind as arm_kind
 from forceest.data import schema
-from forceest.names import SIM, raw_path, source_label
-from forceest.names import kind as arm_kind
 
 
 def _frames(root: Path, robots: list[str], folder: str = "filtered") -> dict:
@@ -50,7 +51,7 @@ def _fig_lstm(params: Params, root: Path, stem: Path) -> list[Path]:
 
 
 def _fig_filter(params: Params, root: Path, stem: Path) -> list[Path]:
-    from forceest.metrics import has_sensor
+    from forceest.core.metrics import has_sensor
     from forceest.report import figures
 
     main = "si" if "si" in params.robots else params.robots[0]
@@ -61,7 +62,7 @@ def _fig_filter(params: Params, root: Path, stem: Path) -> list[Path]:
 
 
 def _fig_methods(params: Params, root: Path, stem: Path) -> list[Path]:
-    from forceest.metrics import has_sensor
+    from forceest.core.metrics import has_sensor
     from forceest.report import figures
 
     frames = _frames(root, params.robots)

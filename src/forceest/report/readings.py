@@ -22,7 +22,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from forceest.names import AXES, BASELINES
+from forceest.base.names import AXES, BASELINES
 
 COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 #: the tables of ``results/tables`` (without ``.csv``) that :func:`readings` reads

@@ -29,10 +29,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from forceest import paper
-from forceest.metrics import column_rmse, interval
-from forceest.names import AXES, BASELINES
-from forceest.paper import protocol_column
+from forceest.base import paper
+from forceest.base.names import AXES, BASELINES
+from forceest.base.paper import protocol_column
+from forceest.core.metrics import column_rmse, interval
 from forceest.report.claims import (
     Claim,
     Replicates,
@@ -131,7 +131,7 @@ def over_seeds(main: list[Claim], replicates: dict[int, list[Claim]], main_seed:
 
 def write_claims(params, root: Path, scored: dict, analysis: dict) -> list[Claim]:
     """``results/claims.csv`` over the main run and every replicate, and ``results/tables/table2_seeds.csv``."""
-    from forceest import io
+    from forceest.base import io
 
     root = Path(root)
     from forceest.analysis.replicates import read_filtered

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import paper
 from forceest.analysis.sensitivity_design import FACTORS
-from forceest.names import PAPER_METHODS
+from forceest.base import paper
+from forceest.base.names import PAPER_METHODS
 
 
 def paper_ave(robot: str) -> dict[str, float]:

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import io
-from forceest.config import Params
-from forceest.names import SIM, source_label, stands_for
+from forceest.base import io
+from forceest.base.config import Params
+from forceest.base.names import SIM, source_label, stands_for
 
 
 def concat_csv(root: Path, folder: str, robots: list[str]) -> pd.DataFrame:

@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io, paper
-from forceest.metrics import column_rmse, force_range, interval
-from forceest.metrics import xyz as _xyz
-from forceest.names import AXES, BASELINES, EXTENDED_METHODS
-from forceest.names import kind as arm_kind
-from forceest.paper import protocol_column
+from forceest.base import io, paper
+from forceest.base.names import AXES, BASELINES, EXTENDED_METHODS
+from forceest.base.names import kind as arm_kind
+from forceest.base.paper import protocol_column
+from forceest.core.metrics import column_rmse, force_range, interval
+from forceest.core.metrics import xyz as _xyz
 from forceest.report.claims import Replicates
 
 
@@ -120,10 +120,10 @@ STAND_IN_COLUMNS = ["robot", "method", "filtered", *AXES, "ave", "samples"]
 
 
 def stand_ins(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> dict[str, pd.DataFrame]:
-    """What a contact run without a sensor is scored against (``forceest.evaluation.stand_in_columns``): per
+    """What a contact run without a sensor is scored against (``forceest.core.evaluation.stand_in_columns``): per
     robot, every method unfiltered and after the SMA [N], as ``reference_run`` and ``known_load``, and
     ``stand_ins``: how each stand-in was made (the runs' alignment, the reference's mean against the load)."""
-    from forceest.evaluation import force, stand_in_rows
+    from forceest.core.evaluation import force, stand_in_rows
 
     out = {}
     for name, table in STAND_IN_TABLES.items():
@@ -166,7 +166,7 @@ def unrotated(frames: dict[str, pd.DataFrame], metas: dict[str, dict]) -> pd.Dat
         if arm_kind(robot) != "si" or rot is None or metas[robot].get("frame") != "sensor" or "truth_Fx" not in frame:
             continue
         ours = _xyz(frame, "measured_only")
-        base = ours @ np.asarray(rot)[:3, :3].T  # F_sensor = F_base · R (forceest.forces.to_sensor_frame)
+        base = ours @ np.asarray(rot)[:3, :3].T  # F_sensor = F_base · R (forceest.core.forces.to_sensor_frame)
         for axes, force in (("sensor (ours)", ours), ("base, unrotated (the authors')", base)):
             e = np.sqrt(np.mean((force - _xyz(frame, "truth")) ** 2, axis=0))
             rows.append({"robot": robot, "method": "measured_only", "axes": axes, **dict(zip(AXES, e, strict=True)),

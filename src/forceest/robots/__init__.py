@@ -1,6 +1,6 @@
 """PSM Classic and Si models: MDH → Pinocchio, Jacobians, gravity, friction, parameters."""
 
-from forceest.names import ROBOTS
+from forceest.base.names import ROBOTS
 from forceest.robots.params import PSMSpec, spec_for
 from forceest.robots.psm import PSM, calibrated_spec
 from forceest.robots.sources import SOURCES

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 import pinocchio as pin
 
+from forceest.base.world import MassParams, WorldParams
 from forceest.robots.params import SI_GRAVITY_TARGET_J1, TOOL_ROTATION, Body, PSMSpec, spec_for
-from forceest.world import MassParams, WorldParams
 
 GRAVITY = 9.81
 

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from forceest.base.world import FrictionParams
 from forceest.robots.psm import PSM
 from forceest.sim import kernels
-from forceest.world import FrictionParams
 
 PHASES = np.arange(6) * 1.3  #: fixed phase of each joint's position ripple [rad] (a property of the arm)
 

@@ -25,10 +25,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from forceest.base.world import WorldParams
 from forceest.robots.psm import PSM
 from forceest.sim import kernels
 from forceest.sim.friction import Friction
-from forceest.world import WorldParams
 
 #: the dRAC's current-ADC trigger: tick 511 of the 2048-tick PWM cycle (mechatronics-firmware PwmAdcTiming.v)
 ADC_TICK, PWM_TICKS = 511, 2048

@@ -1,6 +1,6 @@
 """``make repro`` in lanes: the pipeline's stages, each by ``dvc repro --single-item``, several at once.
 
-    python -m forceest.repro [-j N] [STAGE ...]
+    python -m forceest.app.repro [-j N] [STAGE ...]
 
 ``dvc repro`` runs one stage at a time, and most stages keep one core busy (a figure, the report, the book, a
 study's tail); the studies need only the params check, so they can run beside the paper's own chain. DVC releases
@@ -49,8 +49,8 @@ from dvc.repo.reproduce import collect_stages, get_active_graph, plan_repro
 from dvc.utils.serialize import modify_yaml
 from ruamel.yaml.comments import CommentedMap
 
-from forceest import io, yamlio
-from forceest.errors import OneLineParser
+from forceest.base import io, yamlio
+from forceest.base.errors import OneLineParser
 
 #: CPU-seconds of a stage family (the name before ``@``) in a default run, from the runner's records at 90be53b
 #: and 3007ec8 (CHANGELOG): only an order in which to start stages; a finished run's own records replace them
@@ -105,7 +105,7 @@ def graph(root: Path, targets: list[str] | None = None) -> tuple[dict[str, set[s
             upstream = {s.addressing: {d.addressing for d in active.successors(s)} & names for s in plan}
             return upstream, [s.addressing for s in plan], {s.addressing for s in plan if s.always_changed}
     except DvcException as exc:
-        raise SystemExit(f"forceest.repro: {exc} (in {root})") from None
+        raise SystemExit(f"forceest.app.repro: {exc} (in {root})") from None
 
 
 def order_lock(root: Path, kept: list[str], order: list[str]) -> bool:
@@ -129,7 +129,7 @@ def changed(root: Path) -> set[str]:
     """The stages ``dvc status`` lists as changed (deps, params, outputs missing or modified)."""
     r = subprocess.run([*_dvc(root), "status", "--json"], capture_output=True, text=True)
     if r.returncode != 0:
-        raise SystemExit(f"forceest.repro: dvc status failed in {root}:\n{(r.stdout + r.stderr)[-3000:]}")
+        raise SystemExit(f"forceest.app.repro: dvc status failed in {root}:\n{(r.stdout + r.stderr)[-3000:]}")
     return set(json.loads(r.stdout or "{}"))
 
 
@@ -280,7 +280,7 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
     kept = list(lock_outs(root))
     plan = Plan(upstream, listed & set(upstream), remaining(upstream, weights(root, upstream)),
                 needs(upstream, threads(root)), cores or 1 << 30)
-    say(f"forceest.repro: {len(plan.to_run - always)} of {len(upstream)} stages changed"
+    say(f"forceest.app.repro: {len(plan.to_run - always)} of {len(upstream)} stages changed"
         + (f" (and {', '.join(sorted(always))}, always run)" if always else "")
         + f", up to {jobs} at once" + (f" within {cores} cores" if cores else ""))
     with tempfile.TemporaryDirectory(prefix="forceest-repro-") as tmp:
@@ -292,9 +292,9 @@ def run(root: Path, jobs: int, targets: list[str], say: Callable[[str], None] = 
                "failed": failed, "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     if set(ran) - always:  # a run that only re-checked the params keeps the last run's record
         io.write_json(root / "results" / "timings" / "run.json", summary)
-        say("forceest.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
+        say("forceest.app.repro: dvc.lock is where DVC keeps what ran (`git status` shows whether it changed)")
     stages = f"{len(ran)} stage{'' if len(ran) == 1 else 's'}"
-    say(f"forceest.repro: {stages} started in {seconds:.0f} s, {cpu:.0f} CPU-s of the processes it waited for "
+    say(f"forceest.app.repro: {stages} started in {seconds:.0f} s, {cpu:.0f} CPU-s of the processes it waited for "
         f"({summary['cores_busy']} cores busy){'; failed: ' + ', '.join(failed) if failed else ''}")
     return 1 if failed else 0
 
@@ -325,7 +325,7 @@ def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str]
                 proc, log = _start(root, name, logs)
                 running[name] = (proc, log, time.perf_counter())
                 ran.append(name)
-                say(f"forceest.repro: started {name} ({len(running)} running)")
+                say(f"forceest.app.repro: started {name} ({len(running)} running)")
             if not running:
                 return failed, ran
             name, rc = _wait_any(running)
@@ -337,13 +337,13 @@ def _loop(root: Path, plan: Plan, jobs: int, logs: Path, say) -> tuple[list[str]
             say(shown) if shown else None
             if rc != 0:
                 failed.append(name)
-                say(f"forceest.repro: {name} FAILED (exit {rc}); no stage starts after it, "
+                say(f"forceest.app.repro: {name} FAILED (exit {rc}); no stage starts after it, "
                     f"{len(running)} still running finish")
                 continue
             after = lock_outs(root)
             plan.finished(name, after.get(name) != before.get(name))
             before[name] = after.get(name)
-            say(f"forceest.repro: {name} done in {time.perf_counter() - started:.0f} s")
+            say(f"forceest.app.repro: {name} done in {time.perf_counter() - started:.0f} s")
     finally:  # never an orphan: on a signal the stages got it too (_on_term); on any other way out they finish
         for proc, log, _t in running.values():
             proc.wait()
@@ -356,7 +356,7 @@ def _children_cpu() -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = OneLineParser(prog="python -m forceest.repro", description=(
+    ap = OneLineParser(prog="python -m forceest.app.repro", description=(
         "Reproduce the DVC pipeline with several stages at once: the same outputs and dvc.lock as `dvc repro`."))
     ap.add_argument("stages", nargs="*", help="stages to reproduce, with what they need (default: every stage)")
     ap.add_argument("-j", "--jobs", type=int, default=default_jobs(),

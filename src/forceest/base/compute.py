@@ -180,7 +180,7 @@ def on_release(close) -> None:
 def release() -> None:
     """Close the kept pools and stop the forkserver, waiting for each, so that every worker's CPU time is this
     process's children's. At a script's exit by itself; a stage's kernel, which Jupyter ends without Python's exit
-    handlers, calls it in the runner's last cell (:func:`forceest.runner.modules_cell`)."""
+    handlers, calls it in the runner's last cell (:func:`forceest.app.runner.modules_cell`)."""
     import multiprocessing.forkserver as fs
 
     while _CLOSERS:
@@ -286,7 +286,7 @@ def package_digest() -> str:
     """sha256 over the package's source files (``.py``, ``.json``): the code a unit runs."""
     import hashlib
 
-    package = Path(__file__).parent
+    package = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for f in sorted(package.rglob("*")):
         if f.suffix in (".py", ".json") and "__pycache__" not in f.parts:

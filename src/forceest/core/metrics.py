@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forceest.names import AXES
+from forceest.base.names import AXES
 
 
 def rmse(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
-"""Run one pipeline stage's notebook with papermill, byte-stably: ``python -m forceest.runner``.
+"""Run one pipeline stage's notebook with papermill, byte-stably: ``python -m forceest.app.runner``.
 
-    python -m forceest.runner --stage train@si notebooks/03_train.ipynb results/notebooks/03_train_si.ipynb \
+    python -m forceest.app.runner --stage train@si notebooks/03_train.ipynb results/notebooks/03_train_si.ipynb \
         -p robot si -p epochs 60
 
 What it adds to ``papermill``:
@@ -25,8 +25,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
-from forceest.errors import visible
-from forceest.names import VOLATILE
+from forceest.base.errors import visible
+from forceest.base.names import VOLATILE
 
 #: keys of papermill's notebook metadata that are the same on every run
 KEEP_PAPERMILL = ("parameters", "input_path", "output_path", "version", "default_parameters")
@@ -88,12 +88,12 @@ def _drop_volatile(outputs: list) -> list:
 
 def modules_cell(path: Path) -> dict:
     """A last cell that writes the sorted forceest modules loaded by the stage to ``path`` and closes the stage's
-    worker processes, waiting for them (:func:`forceest.compute.release`: Jupyter ends a kernel without Python's
+    worker processes, waiting for them (:func:`forceest.base.compute.release`: Jupyter ends a kernel without Python's
     exit handlers, and a worker's CPU time counts in the stage's record only once it is waited for); then dropped."""
     code = ("import json as _json, sys as _sys\n"
             f"open({str(path)!r}, 'w').write(_json.dumps(sorted(m for m in _sys.modules "
             "if m == 'forceest' or m.startswith('forceest.'))))\n"
-            "if 'forceest.compute' in _sys.modules:\n    _sys.modules['forceest.compute'].release()")
+            "if 'forceest.base.compute' in _sys.modules:\n    _sys.modules['forceest.base.compute'].release()")
     return {"cell_type": "code", "metadata": {"tags": [MODULES_TAG]}, "id": MODULES_TAG, "execution_count": None,
             "outputs": [], "source": code}
 
@@ -168,7 +168,7 @@ def check_loopback(timeout: float = 2.0) -> None:
 
 
 #: what the kernel imports as it starts, while this process imports papermill: what every stage's notebook imports
-#: first (the package before numpy: its CPU pins, ``forceest.compute``), so nothing a stage would not load
+#: first (the package before numpy: its CPU pins, ``forceest.base.compute``), so nothing a stage would not load
 KERNEL_PRELOAD = ("import forceest", "import pandas")
 
 
@@ -245,7 +245,7 @@ def _run(km, notebook: Path, output: Path, parameters: dict, stage: str, timings
     node = nbformat.from_dict(nb)
     partial.write_text(nbformat.writes(node) + "\n")
     os.replace(partial, output)
-    from forceest import io
+    from forceest.base import io
 
     io.write_json(timings / f"{output.stem}.json",
                   {"stage": stage, "notebook": str(notebook), "seconds": round(seconds, 2),
@@ -264,7 +264,7 @@ def _children_cpu() -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m forceest.runner", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m forceest.app.runner", description=__doc__.split("\n")[0])
     ap.add_argument("notebook", type=Path)
     ap.add_argument("output", type=Path)
     ap.add_argument("--stage", required=True, help="the DVC stage name, for the title and the timings")

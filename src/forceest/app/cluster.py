@@ -2,7 +2,7 @@
 
 A study's independent units — factorial corners, replicate seeds, curve points, sensitivity levels, the
 calibration check's seeds, a data stage's recordings — go to a Dask cluster when ``FORCEEST_SCHEDULER`` names its
-scheduler (:func:`forceest.compute.cluster_map`); unset, to this machine's cores. Each unit is the function the
+scheduler (:func:`forceest.base.compute.cluster_map`); unset, to this machine's cores. Each unit is the function the
 local path runs, so a worker gives the same bytes only if it starts as a local worker does: one thread, the
 kernels pinned before numpy loads, this checkout's code, the client's folder on a shared file system. This
 command starts Dask's own worker that way; each unit checks it, and names what differs.
@@ -24,8 +24,8 @@ ADDRESS = re.compile(r"^([a-z][a-z0-9+]*://)?[^\s:/]+(:\d+)$|^([a-z][a-z0-9+]*:/
 
 def worker_command(address: str, nworkers: int, extra: list[str] | None = None) -> tuple[list[str], dict[str, str]]:
     """(argv, environment) of Dask's worker command for ``address``: ``nworkers`` processes of one thread each,
-    started in :func:`forceest.compute.worker_env` (and never sending their own units to a cluster)."""
-    from forceest import compute
+    started in :func:`forceest.base.compute.worker_env` (and never sending their own units to a cluster)."""
+    from forceest.base import compute
 
     if not ADDRESS.match(address):
         raise ValueError(f"SCHEDULER: expected a Dask scheduler's address such as tcp://HOST:8786, got {address!r}")

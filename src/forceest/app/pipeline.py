@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import io
-from forceest.config import Params
+from forceest.base import io
+from forceest.base.config import Params
+from forceest.base.names import BASELINES, FILES, MIXED, REAL, SIM, raw_path, source_label, stands_for, stream_seed
+from forceest.base.names import kind as arm_kind
 from forceest.data import schema
-from forceest.names import BASELINES, FILES, MIXED, REAL, SIM, raw_path, source_label, stands_for, stream_seed
-from forceest.names import kind as arm_kind
 
 # The core (estimators with torch and FAISS, the filter, the force mapping) is imported inside the functions
 # that use it: importing this module loads only what every stage needs, so a stage's declared code in
@@ -51,7 +51,7 @@ def simulate_robot(params: Params, robot: str, root: Path = Path(".")) -> list[P
     if robot != arm_kind(robot):
         raise schema.RecordingError("params.yaml", "robots", f"an arm kind with data.source: sim, got the unit "
                                     f"{robot!r} (units of one kind are a lab's recordings: data.source: files)")
-    from forceest.compute import process_map
+    from forceest.base.compute import process_map
 
     kinds = sorted(KINDS_FOR_PIPELINE, key=_LONGEST_FIRST.index)  # the longest first: two processes finish together
     paths = dict(zip(kinds, process_map(_record, [params] * 4, [robot] * 4, kinds, [Path(root)] * 4,
@@ -116,7 +116,7 @@ def train_robot(params: Params, robot: str, root: Path = Path("."), progress: bo
     train = load_prepared(root, robot, "train")
     val = load_prepared(root, robot, "val")
     test = load_prepared(root, robot, "test")
-    from forceest.estimation import fit_estimators
+    from forceest.core.estimation import fit_estimators
     from forceest.estimators.factory import project_training
 
     projected = project_training(params, train, robot)
@@ -130,16 +130,16 @@ def train_robot(params: Params, robot: str, root: Path = Path("."), progress: bo
 
 
 def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
-    from forceest.estimation import estimate_forces, load_estimators
+    from forceest.core.estimation import estimate_forces, load_estimators
 
     rec = load_prepared(root, robot, "contact")
     ests = load_estimators(Path(root) / "models" / robot, robot=rec.robot, rate_hz=rec.rate_hz)
-    from forceest.evaluation import with_rotation
+    from forceest.core.evaluation import with_rotation
 
     frame, meta = estimate_forces(params, rec, ests)
     meta = with_rotation(meta, rec)
     if not rec.has("wrench"):  # a lab's run without an F/T sensor: its reference run and known load stand in
-        from forceest.evaluation import stand_in_columns
+        from forceest.core.evaluation import stand_in_columns
 
         ref_path = Path(root) / "data" / "prepared" / robot / "reference.parquet"
         ref = schema.read_parquet(ref_path) if ref_path.exists() else None
@@ -151,7 +151,7 @@ def estimate_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
 # --- filter -----------------------------------------------------------------------------------
 
 def filter_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
-    from forceest.estimation import filter_frame
+    from forceest.core.estimation import filter_frame
 
     frame, meta = io.read_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet")
     frame, meta = filter_frame(frame, meta, params.filter.k)
@@ -211,7 +211,7 @@ def _run_by_another_unit(params: Params, robot: str, study: str, out: Path) -> b
 def tradeoff_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     """Every causal filter of the study on one robot's unfiltered estimates → results/tradeoff/{robot}.csv."""
     from forceest.analysis import tradeoff
-    from forceest.metrics import has_sensor
+    from forceest.core.metrics import has_sensor
 
     frames = {robot: io.read_frame(Path(root) / "results" / "estimates" / f"{robot}.parquet")}
     frames = {r: f for r, f in frames.items() if has_sensor(f[0])}  # scored against the sensor: none, no rows
@@ -290,7 +290,7 @@ def report_stage(params: Params, root: Path = Path(".")) -> dict:
     for robot in params.robots:
         frames[robot], metas[robot] = io.read_frame(res / "filtered" / f"{robot}.parquet")
     analysis = json.loads((res / "analysis.json").read_text())
-    from forceest.metrics import has_sensor
+    from forceest.core.metrics import has_sensor
 
     # Tables I–II and claims 1–4 score against the F/T sensor: without one they are written empty (the book
     # says why) and the reference run and the known load stand in for it

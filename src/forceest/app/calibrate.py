@@ -1,10 +1,10 @@
-"""Calibrate the simulated world, and check the committed calibration (``python -m forceest.calibrate``).
+"""Calibrate the simulated world, and check the committed calibration (``python -m forceest.app.calibrate``).
 
 ``run`` (``make calibrate``, the one command that re-runs it): Optuna's CMA-ES over
 ``forceest.analysis.calibration.SPACE`` in the unit cube (log-scaled where the space says so), started
 at the current values (the first trial), a fixed budget of trials shared by ``--workers`` processes
-through an Optuna journal file (``--storage``). It writes the result to ``src/forceest/calibration.json``
-(the world's calibrated defaults are read from it, see ``forceest.world``) and the calibrated values into
+through an Optuna journal file (``--storage``). It writes the result to ``src/forceest/base/calibration.json``
+(the world's calibrated defaults are read from it, see ``forceest.base.world``) and the calibrated values into
 ``params.yaml``. Parallel workers make the trial order, hence the result, depend on timing: the committed
 record, not a re-run, is the calibration.
 
@@ -33,11 +33,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import trials, world
 from forceest.analysis import calibration
-from forceest.config import Params, load_params
-from forceest.errors import OneLineParser, visible
-from forceest.io import atomic_dir, write_csv, write_text
+from forceest.base import trials, world
+from forceest.base.config import Params, load_params
+from forceest.base.errors import OneLineParser, visible
+from forceest.base.io import atomic_dir, write_csv, write_text
 
 RESULT = world.CALIBRATION_FILE
 
@@ -77,7 +77,7 @@ def _evaluate(params: Params, budget: calibration.Budget, u: dict[str, float]) -
 def _worker(params_path: str, storage: str, study: str, budget: calibration.Budget, index: int) -> int:
     import optuna
 
-    from forceest.compute import THREAD_PINS, pin_process
+    from forceest.base.compute import THREAD_PINS, pin_process
 
     pin_process(dict(THREAD_PINS))  # one thread per worker: the workers are the parallelism
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -118,7 +118,8 @@ def join(params_path: str, storage: str, workers: int, budget: calibration.Budge
     while name not in {s.study_name for s in optuna.get_all_study_summaries(trials.storage(storage))}:
         if time.monotonic() >= deadline:
             raise ValueError(f"{storage}: no study {name} (these params, this code, --trials {budget.trials}) to "
-                             f"join; start it with `python -m forceest.calibrate run` on the same commit and params")
+                             f"join; start it with `python -m forceest.app.calibrate run` on the same commit and "
+                             f"params")
         time.sleep(1.0)
     first = machine * MACHINE_STRIDE
     trials.fail_orphans(optuna.load_study(study_name=name, storage=trials.storage(storage)))
@@ -235,8 +236,8 @@ def verify(params: Params, record: dict | None) -> list[str]:
 def remeasure(params: Params, record: dict, seeds) -> pd.DataFrame:
     """Every calibration target re-measured on fresh seeds: ours and its 95 % t-interval over the seeds
     (:func:`seeds_summary`), reached."""
-    from forceest import paper
-    from forceest.compute import process_map
+    from forceest.base import paper
+    from forceest.base.compute import process_map
 
     budget, seeds = calibration.Budget(**record["budget"]), list(seeds)
     n = len(seeds)  # a seed per process: each seed's numbers are its own, the same in any process
@@ -301,7 +302,7 @@ def check(params_path: str, out: Path) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = OneLineParser(prog="python -m forceest.calibrate", description=__doc__.split("\n\n")[0])
+    ap = OneLineParser(prog="python -m forceest.app.calibrate", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="search the calibrated parameters (minutes to an hour)")
     r.add_argument("--params", default="params.yaml")

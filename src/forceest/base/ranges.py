@@ -1,8 +1,8 @@
 """One rule per value: the range, type, unit and reason of every bounded parameter, in one table.
 
-The params checker (:mod:`forceest.config`), the command line (:mod:`forceest.cliargs`: ``--seed``, ``--k``,
+The params checker (:mod:`forceest.base.config`), the command line (:mod:`forceest.app.cliargs`: ``--seed``, ``--k``,
 ``--epochs``, ``--rate``, ``--max-lag``, ``--known-force``) and the constructors (the estimators' keyword checks in
-:mod:`forceest.estimators.base`, :func:`forceest.filters.sma`) all read :data:`RULES`, so a value means the same
+:mod:`forceest.estimators.base`, :func:`forceest.core.filters.sma`) all read :data:`RULES`, so a value means the same
 wherever it is given: ``filter.k: 0`` in ``params.yaml``, ``--k 0`` and ``sma(x, k=0)`` are refused with the same
 words. What a single value cannot say (a window that fits the recording, ``val_frac + test_frac``, a size list)
 stays with the check that sees the rest.
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forceest.names import DATA_SOURCES
+from forceest.base.names import DATA_SOURCES
 
 #: the largest integer any parameter takes (a C int: torch, FAISS and NumPy's seeds take one)
 MAX_INT = 2**31 - 1

@@ -2,7 +2,7 @@
 field of a model folder — on its way into the book (MyST Markdown, then HTML) or onto a terminal: it is shown as
 the characters it holds, never read as markup or as a control sequence.
 
-- :func:`forceest.errors.visible` (beside the errors, whose messages it shows on a terminal): every control or
+- :func:`forceest.base.errors.visible` (beside the errors, whose messages it shows on a terminal): every control or
   invisible formatting character (C0, DEL, C1, the bidirectional overrides, zero-width characters) written as its
   Python escape (``\\x1b``, ``\\u202e``), so a terminal prints it instead of obeying it and a reader sees it.
 - :func:`md_text`: :func:`visible`, then every ASCII punctuation character backslash-escaped (CommonMark's own
@@ -17,7 +17,7 @@ from __future__ import annotations
 import re
 import string
 
-from forceest.errors import visible
+from forceest.base.errors import visible
 
 _PUNCTUATION = frozenset(string.punctuation)
 

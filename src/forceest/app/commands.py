@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from forceest import cliargs
-from forceest.errors import RecordingError, visible
-from forceest.evaluation import estimate_warnings
+from forceest.app import cliargs
+from forceest.base.errors import RecordingError, visible
+from forceest.core.evaluation import estimate_warnings
 
 
 def cmd_simulate(args) -> int:
-    from forceest import io
+    from forceest.base import io
     from forceest.data.schema import write_parquet
     from forceest.robots import PSM
     from forceest.sim import SimConfig, SimOptions, simulate
@@ -51,7 +51,7 @@ KIND_CHOICES = ("freespace", "contact", "payload", "transient", "pid_step")
 
 def _check_ingest(args) -> Path:
     """The ingest arguments that go together, before anything is read; the output path."""
-    from forceest import io
+    from forceest.base import io
 
     missing = [flag for flag, v in (("--format", args.format), ("--robot", args.robot), ("--in", args.input),
                                     ("--out", args.out)) if not v]
@@ -113,7 +113,7 @@ def _rmse_table(summary: dict) -> str:
 
 def _check_model_out(out: Path, force: bool) -> None:
     """A model goes into a new or empty folder, or replaces a model (never other files) with --force."""
-    from forceest import io
+    from forceest.base import io
 
     if out.exists() and not out.is_dir():
         raise RecordingError(out, "out", "a folder for the model (this is a file)")
@@ -150,16 +150,16 @@ def _read_freespace(paths: list[str], robot: str, rate: float) -> list:
 
 
 def cmd_train(args) -> int:
+    from forceest.core.estimation import fit_estimators
     from forceest.data import preprocess
     from forceest.data.readers import concat_episodes
-    from forceest.estimation import fit_estimators
 
     params = cliargs.params(args.params)
     params.lstm = params.lstm if args.epochs is None else dataclasses.replace(params.lstm, epochs=args.epochs)
     out = Path(args.out)
     cliargs.check_outputs([("--out", out)], [*(("--freespace", f) for f in args.freespace), ("--params", args.params)])
     _check_model_out(out, args.force)
-    from forceest import io
+    from forceest.base import io
 
     io.check_space(out, 50e6)  # a default model folder is ~10 MB (the vector-search table and six networks)
     recs = _read_freespace(args.freespace, args.robot, params.data.rate_hz)
@@ -226,9 +226,9 @@ def _with_torques(frame, meta: dict, rec, ests: dict):
 
 def cmd_estimate(args) -> int:
 
-    from forceest import io
+    from forceest.base import io
+    from forceest.core.estimation import estimate_forces, filter_frame, load_estimators
     from forceest.data import schema
-    from forceest.estimation import estimate_forces, filter_frame, load_estimators
     from forceest.estimators.store import read_manifest
 
     params = cliargs.params(args.params)
@@ -261,8 +261,8 @@ def cmd_estimate(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from forceest import evaluation, io
-
+    from forceest.base import io
+    from forceest.core import evaluation
     for flag, path in (("--estimates", args.estimates), ("--reference", args.reference), ("--out", args.out)):
         if path:
             cliargs.check_input(path, flag)
@@ -367,7 +367,7 @@ def _add_estimate(sub) -> None:
 
 
 def _add_evaluate(sub) -> None:
-    from forceest.evaluation import MODES
+    from forceest.core.evaluation import MODES
 
     p = sub.add_parser("evaluate", help="RMSE of an estimate file: against its F/T sensor, the measured torque, "
                        "an unloaded reference run or a known load")

@@ -1,6 +1,6 @@
-"""The book's page "Command line" (``book/cli.md``), generated from the argparse definitions of :mod:`forceest.cli`.
+"""The book's page "Command line" (``book/cli.md``), generated from the argparse definitions of :mod:`forceest.app.cli`.
 
-    python -m forceest.manual > book/cli.md      # after changing a subcommand; a test fails while they differ
+    python -m forceest.app.manual > book/cli.md      # after changing a subcommand; a test fails while they differ
 
 The page is committed (the book's stage reads it as it reads its templates), so the book never imports the
 command line; ``tests/test_manual.py`` regenerates it and compares, so it cannot drift from ``forceest --help``.
@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from forceest.cli import build_parser
-from forceest.text import md_code, md_text
+from forceest.app.cli import build_parser
+from forceest.base.text import md_code, md_text
 
 #: one example per subcommand, as a lab would type it (every flag in it is checked against the parser by a test)
 EXAMPLES = {
@@ -31,7 +31,7 @@ The `forceest` console script (installed by `make setup` into `.venv/bin/`) runs
 files: a lab's recordings in, a model folder, estimates and scores out. Every error from bad input exits with
 status 2 and one line naming the argument, or the file and its field; outputs are written atomically, so a failed
 run leaves no file behind. This page is generated from the command line's own definitions (`python -m
-forceest.manual`), so it says what `forceest SUBCOMMAND --help` says. Walk-through: chapter
+forceest.app.manual`), so it says what `forceest SUBCOMMAND --help` says. Walk-through: chapter
 {doc}`generated/own_data`.
 """
 

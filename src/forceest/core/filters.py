@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from forceest import ranges
+from forceest.base import ranges
 from forceest.data.schema import episode_segments
 
 

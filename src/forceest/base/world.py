@@ -4,9 +4,9 @@
 Provenance of a number: ``documented`` — the hardware's own files (firmware, io-config; the source beside it);
 ``declared`` — what teleoperation looks like, set before any result and never fitted; ``inferred`` — a plausible
 engineering value with no public source; ``calibrated`` — unknown physically, fitted by ``forceest calibrate``
-(Optuna's CMA-ES) to the calibration targets of the pre-registered split (``forceest.paper.CALIBRATION_TARGETS``)
+(Optuna's CMA-ES) to the calibration targets of the pre-registered split (``forceest.base.paper.CALIBRATION_TARGETS``)
 and never to the out-of-sample half.
-The calibrated values in this file and in ``params.yaml`` are the ones ``params/calibration.json``
+The calibrated values in this file and in ``params.yaml`` are the ones ``base/calibration.json``
 records; ``forceest check-calibration`` (the ``params`` stage) fails when that record no longer matches
 the calibration's inputs.
 """
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
-#: The committed calibration record (written by ``python -m forceest.calibrate run``).
+#: The committed calibration record (written by ``python -m forceest.app.calibrate run``).
 CALIBRATION_FILE = Path(__file__).with_name("calibration.json")
 
 

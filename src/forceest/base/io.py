@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest import jsonio
-from forceest.errors import RecordingError
+from forceest.base import jsonio
+from forceest.base.errors import RecordingError
 
 
 def _umask() -> int:

@@ -1,13 +1,13 @@
 """The parameters of the studies beyond the main pipeline (``sensitivity:``, ``tradeoff:``, ``transfer:``,
 ``curve:``, ``replicates:``, ``factorial:`` of ``params.yaml``): their keys, documented once, and their range checks.
-Part of :mod:`forceest.config`, which holds them in :class:`~forceest.config.Params` and re-exports them."""
+Part of :mod:`forceest.base.config`, which holds them in :class:`~forceest.base.config.Params` and re-exports them."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from forceest.names import ROBOTS, SIM
+from forceest.base.names import ROBOTS, SIM
 
 
 @dataclass
@@ -102,7 +102,7 @@ FACTORIAL_BASE = {"friction": 1.0, "effort_noise": 1.0, "contact_speed": 1.0, "m
 def validate_budgets(p, bad) -> None:
     """The epochs and seeds a study derives from its keys are epochs and seeds by the one range table (an epoch
     budget of 2,000,000 passed the checker and failed in the stage, naming lstm.epochs)."""
-    from forceest.ranges import RULES
+    from forceest.base.ranges import RULES
 
     epochs, seed = RULES["lstm.epochs"], RULES["seed"]
     derived = {"transfer.epochs": [p.transfer.epochs] if isinstance(p.transfer.epochs, int | float) else [None],
@@ -139,7 +139,7 @@ def validate_factorial(p, bad) -> None:
 
 
 #: run seed of replicate r: seed + REPLICATE_SEED_STRIDE · r (distinct from the main run's and from each other, so
-#: no two recordings of one run share a noise draw: forceest.names.stream_seed)
+#: no two recordings of one run share a noise draw: forceest.base.names.stream_seed)
 REPLICATE_SEED_STRIDE = 1000
 
 

@@ -1,4 +1,4 @@
-"""Typed configuration: every key of ``params.yaml`` documented once, here or (``world:``) in forceest.world, and
+"""Typed configuration: every key of ``params.yaml`` documented once, here or (``world:``) in forceest.base.world, and
 validated. Load with :func:`load_params`; unknown keys and wrong types fail with the key's dotted name."""
 
 from __future__ import annotations
@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, get_type_hints
 
-from forceest import world as _world
-from forceest.errors import OneLineParser, RecordingError, visible
-from forceest.io import short
-from forceest.names import FILES, SIM, DataSource
-from forceest.ranges import MAX_INT, RULES
-from forceest.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
+from forceest.base import world as _world
+from forceest.base.errors import OneLineParser, RecordingError, visible
+from forceest.base.io import short
+from forceest.base.names import FILES, SIM, DataSource
+from forceest.base.ranges import MAX_INT, RULES
+from forceest.base.study_params import (  # noqa: F401 (re-exported: the studies' sections of Params)
     CurveParams,
     FactorialParams,
     ReplicateParams,
@@ -130,7 +130,8 @@ class Params:
     robots: list = field(default_factory=lambda: ["classic", "si"])  #: arms to process
     variant: str = "default"  #: name shown in the book (default, smoke, paper)
     sim: SimParams = field(default_factory=SimParams)
-    world: _world.WorldParams = field(default_factory=_world.WorldParams)  #: the simulated physics (forceest.world)
+    #: the simulated physics (forceest.base.world)
+    world: _world.WorldParams = field(default_factory=_world.WorldParams)
     data: DataParams = field(default_factory=DataParams)
     lstm: LSTMParams = field(default_factory=LSTMParams)
     baselines: BaselineParams = field(default_factory=BaselineParams)
@@ -225,7 +226,7 @@ def _dotted(p: Params, key: str):
 
 
 def _validate_ranges(p: Params, bad) -> None:
-    """Every key of the one range table (forceest.ranges.RULES) that params.yaml holds."""
+    """Every key of the one range table (forceest.base.ranges.RULES) that params.yaml holds."""
     for key, rule in RULES.items():
         value = _dotted(p, key)
         if value is not _ABSENT and not rule.holds(value):
@@ -234,7 +235,7 @@ def _validate_ranges(p: Params, bad) -> None:
 
 def _validate_run(p: Params, bad) -> None:
     """robots, data.* (what a single value's range cannot say)"""
-    from forceest.names import ROBOTS, is_robot_name
+    from forceest.base.names import ROBOTS, is_robot_name
 
     if not p.robots:
         bad("robots", f"at least one arm: {ROBOTS}", p.robots)
@@ -274,7 +275,7 @@ def validate(p: Params, path: str = "params.yaml") -> Params:
 def load_params(path: str | Path = "params.yaml") -> Params:
     """Read, type-check and range-check ``params.yaml``."""
     path = Path(path)
-    from forceest.yamlio import read_yaml
+    from forceest.base.yamlio import read_yaml
 
     raw = read_yaml(path, ConfigError, "a params.yaml file") or {}
     return validate(_build(Params, raw, "", str(path)), str(path))
@@ -328,7 +329,7 @@ def _has_cuda() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m forceest.config check params.yaml [--stamp FILE]``: validate the whole file.
+    """``python -m forceest.base.config check params.yaml [--stamp FILE]``: validate the whole file.
 
     The pipeline's first stage (``params``, always run) calls this, so an unknown or misspelt key
     anywhere in ``params.yaml`` stops ``dvc repro`` before anything runs — not only in the stages
@@ -336,7 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     import sys
 
-    ap = OneLineParser(prog="python -m forceest.config")
+    ap = OneLineParser(prog="python -m forceest.base.config")
     ap.add_argument("action", choices=["check"])
     ap.add_argument("path", nargs="?", default="params.yaml")
     ap.add_argument("--stamp", type=Path, help="write this file when the params are valid")
@@ -348,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(visible(f"params: {exc}"), file=sys.stderr)
         return 2
-    from forceest import compute, io
+    from forceest.base import compute, io
 
     if params.lstm.precision == "bf16" and not compute.has_avx512_core() and not _has_cuda():
         print(visible(f"params: {args.path}: {compute.BF16_REFUSED}"), file=sys.stderr)

@@ -12,7 +12,7 @@ import json
 import os
 from pathlib import Path
 
-from forceest.errors import RecordingError
+from forceest.base.errors import RecordingError
 
 MAX_BYTES = 64 * 2**20  #: a manifest, config or metadata block is kilobytes; a model's largest config ~1 MiB
 MAX_DEPTH = 64  #: forceest writes at most 5 levels

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from forceest.core.filters import StreamingSMA
+from forceest.core.forces import wrench_from_residual
 from forceest.estimators.lstm import LSTMEstimator
-from forceest.filters import StreamingSMA
-from forceest.forces import wrench_from_residual
 
 
 def _f64(t) -> np.ndarray:

@@ -14,16 +14,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import paper
-from forceest.config import Params
+from forceest.base import paper
+from forceest.base.config import Params
+from forceest.base.names import AXES
+from forceest.core.filters import sma, sma_delay
+from forceest.core.forces import tip_forces, to_sensor_frame
+from forceest.core.metrics import column_rmse, torque_rmse
 from forceest.data import schema as S
 from forceest.estimators import BiasCompensation, Oracle, VectorSearch
 from forceest.estimators.factory import from_params
 from forceest.estimators.store import load_model, save_model
-from forceest.filters import sma, sma_delay
-from forceest.forces import tip_forces, to_sensor_frame
-from forceest.metrics import column_rmse, torque_rmse
-from forceest.names import AXES
 
 # --- fit / load --------------------------------------------------------------------------------
 

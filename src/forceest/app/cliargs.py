@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from forceest import jsonio
-from forceest.errors import RecordingError
-from forceest.ranges import RULES
+from forceest.base import jsonio
+from forceest.base.errors import RecordingError
+from forceest.base.ranges import RULES
 
 #: the streams a rosbag ``--topic`` may rename
 TOPIC_KEYS = ("joints", "jacobian", "wrench")
@@ -25,7 +25,7 @@ TOPIC_KEYS = ("joints", "jacobian", "wrench")
 # --- argparse types ----------------------------------------------------------------------------
 
 def ranged(key: str):
-    """An argparse type for a value of the one range table (:data:`forceest.ranges.RULES`): the same bounds and
+    """An argparse type for a value of the one range table (:data:`forceest.base.ranges.RULES`): the same bounds and
     words as the params checker and the constructors give that key."""
     rule = RULES[key]
 
@@ -128,7 +128,7 @@ MIN_DURATION = {"freespace": 1.0, "contact": 1.0, "transient": 0.05, "pid_step":
 
 def params(path: str | None):
     """The parameters of ``--params`` (the defaults without one)."""
-    from forceest.config import Params, load_params
+    from forceest.base.config import Params, load_params
 
     if path:
         check_input(path, "--params")
@@ -236,8 +236,9 @@ def method_list(text: str | None) -> list[str] | None:
 
 
 def _load_yaml(mp: Path) -> dict:
-    """The file's YAML (:func:`forceest.yamlio.read_yaml`: the one reader of a user's YAML), which must be a mapping."""
-    from forceest.yamlio import read_yaml
+    """The file's YAML (:func:`forceest.base.yamlio.read_yaml`: the one reader of a user's YAML), which must be a
+    mapping."""
+    from forceest.base.yamlio import read_yaml
 
     def refuse(message: str) -> RecordingError:  # the reader's words, as what was expected of the field
         why = message.removeprefix(f"{mp}: ")
@@ -310,7 +311,7 @@ WARNINGS: list[str] = []
 
 
 def warn(line: str) -> None:
-    """A warning of the command running, shown (inert) after its outputs are written: :func:`forceest.cli.main`."""
+    """A warning of the command running, shown (inert) after its outputs are written: :func:`forceest.app.cli.main`."""
     WARNINGS.append(line)
 
 

@@ -8,7 +8,7 @@ import os
 import re
 from pathlib import Path
 
-from forceest.io import read_small, short
+from forceest.base.io import read_small, short
 
 MAX_YAML_BYTES = 1_000_000  #: a params or mapping file larger than this is refused unread
 MAX_YAML_DEPTH = 32  #: nesting deeper than this is refused (forceest's files nest four deep)

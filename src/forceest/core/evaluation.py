@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest import io
+from forceest.base import io
+from forceest.base.errors import RecordingError
+from forceest.base.names import AXES
+from forceest.core.forces import to_sensor_frame
+from forceest.core.metrics import force_range, has_sensor, rmse
 from forceest.data import schema
-from forceest.errors import RecordingError
-from forceest.forces import to_sensor_frame
-from forceest.metrics import force_range, has_sensor, rmse
-from forceest.names import AXES
 
 MODES = ("sensor", "torque", "reference", "known")
 #: the reference mode refuses two runs whose best alignment correlates less than this

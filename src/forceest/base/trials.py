@@ -1,4 +1,4 @@
-"""The Optuna study a calibration runs in (``python -m forceest.calibrate``): its storage, its sampler, the trials
+"""The Optuna study a calibration runs in (``python -m forceest.app.calibrate``): its storage, its sampler, the trials
 its budget counts, and the trials a stopped worker left running — so that a calibration stopped part-way (a killed
 process, a machine that went down) runs again from where it stood, recomputing only its unfinished trials.
 
