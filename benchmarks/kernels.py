@@ -8,10 +8,8 @@ contact, the trajectories, the recording — is the package's own in both.
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import numpy as np
+from stages import _median
 
 
 def _numpy_loop():
@@ -81,15 +79,6 @@ def _numpy_loop():
     return NumpyLoop
 
 
-def _timed(fn, repeats: int):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
-
-
 def bench_kernels(quick: bool) -> list[tuple]:
     from forceest.sim import SimConfig, experiments, simulate
 
@@ -101,11 +90,11 @@ def bench_kernels(quick: bool) -> list[tuple]:
     rows = []
     for label, robot, kind, dur, cfg in cases:
         run = lambda r=robot, k=kind, d=dur, c=cfg: simulate(r, k, d, 1, config=c)  # noqa: E731
-        new, rec_new = _timed(run, repeats)
+        new, rec_new = _median(run, repeats)
         original = experiments.ClosedLoop
         experiments.ClosedLoop = _numpy_loop()
         try:
-            old, rec_old = _timed(run, repeats)
+            old, rec_old = _median(run, repeats)
         finally:
             experiments.ClosedLoop = original
         same = rec_new.frame.equals(rec_old.frame)
