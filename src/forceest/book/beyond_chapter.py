@@ -53,7 +53,8 @@ class BeyondChapter(Chapter):
             "What an estimator of (q, q̇) can learn of the held-out free-space torque, per joint [N·m; joint 3 N]: "
             "its RMS (`total`, what measured-only leaves), the floor the hidden processes set (`floor`: RMS of the "
             "recording against its twin with drift, sensing noise and ripple off), the LSTM's test RMSE, the share "
-            "of the learnable power it learnt, and the floor's share of the power",
+            "of the learnable power it learnt (below 0: its error exceeds the torque itself), and the floor's share "
+            "of the power",
             *_DIAGNOSTICS, ["tables/learnable.csv"], ".3g", simulated=True)
 
     def learnable_text(self) -> str:
