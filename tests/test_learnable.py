@@ -46,3 +46,19 @@ def test_a_twin_of_a_world_without_hidden_processes_is_the_recording_itself():
     p = dataclasses.replace(p, world=quiet, sim=dataclasses.replace(p.sim, pwm_ripple=False))
     rec, twin = _recording_test_split(p, quiet), learnable.twin_test_split(p, "si")
     np.testing.assert_array_equal(rec.array(schema.TAU), twin.array(schema.TAU))
+
+
+def test_the_world_chapter_reads_the_searchs_generations_from_the_trace():
+    """The calibration's text counts CMA-ES generations (11 trials for 12 parameters) and says whether the last two
+    still lowered the best, from the record: no hard-coded "about four generations"."""
+    from forceest.book.world_chapter import WorldChapter
+
+    chapter = WorldChapter(None)
+    space = {f"p{i}": [0, 1, False] for i in range(12)}
+    values = [10.0] * 11 + [6.0] * 11 + [5.99] * 11 + [5.98] * 11
+    chapter._world_record = {"trace": [[i, v] for i, v in enumerate(values)], "space": space}
+    text = chapter.search_md()
+    assert text.startswith("4 CMA-ES generations of 11 trials for 12 parameters")
+    assert "10, 6, 5.99, 5.98" in text and "levelled off: its last two generations lowered the best by 0.3 %" in text
+    chapter._world_record = {"trace": [[i, v] for i, v in enumerate(values[:33])], "space": space}
+    assert "still improving: its last two generations lowered the best by 40 %" in chapter.search_md()
