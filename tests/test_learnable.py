@@ -62,3 +62,30 @@ def test_the_world_chapter_reads_the_searchs_generations_from_the_trace():
     assert "10, 6, 5.99, 5.98" in text and "levelled off: its last two generations lowered the best by 0.3 %" in text
     chapter._world_record = {"trace": [[i, v] for i, v in enumerate(values[:33])], "space": space}
     assert "still improving: its last two generations lowered the best by 40 %" in chapter.search_md()
+
+
+def test_the_reasons_for_missed_targets_are_shown_only_for_the_calibration_they_were_written_for():
+    """``WHY`` explains one calibration's misses; another record (a recalibration) shows them unexplained."""
+    import pandas as pd
+
+    from forceest.book import world_chapter
+
+    class Results:
+        def tab(self, name):
+            return pd.DataFrame({"target": ["hold_si"], "group": ["claims 5–6"], "reached": [False]})
+
+    chapter = world_chapter.WorldChapter(Results())
+    chapter._world_record = {"inputs_hash": world_chapter.WHY_FOR}
+    assert world_chapter.WHY["claims 5–6"] in chapter.calibration_missed()
+    chapter._world_record = {"inputs_hash": "another"}
+    text = chapter.calibration_missed()
+    assert "not yet explained for this calibration" in text and world_chapter.WHY["claims 5–6"] not in text
+
+
+def test_the_reasons_were_written_for_the_committed_calibration():
+    """After a recalibration, ``world_chapter.WHY`` is read against its results and rewritten, and ``WHY_FOR`` set to
+    the new record's inputs hash (a stale reason would otherwise explain another calibration's misses)."""
+    from forceest import world
+    from forceest.book import world_chapter
+
+    assert world_chapter.WHY_FOR == (world.calibration_record() or {}).get("inputs_hash")

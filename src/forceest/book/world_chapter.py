@@ -10,7 +10,10 @@ from forceest.book.fmt import SIM_LABEL, _md, _short, words
 from forceest.book.results import Chapter
 
 #: Why a group of calibration targets may stay out of reach, written after the calibration ran (an explanation,
-#: never a change of a target or its tolerance). The chapter prints the entry of every group it reports missed.
+#: never a change of a target or its tolerance). The chapter prints the entry of every group it reports missed —
+#: only while the committed record is the calibration they were written for (:data:`WHY_FOR`, its inputs hash):
+#: a new calibration shows its misses unexplained until someone has read its results and written them again.
+WHY_FOR = "bfe74788419055a9"
 WHY = {
     "bias vectors (authors' code)": "the Classic's pitch bias needs a counter-mass residual that also moves the "
     "Classic's Table II cells; the Si's pitch bias trades against its measured-only cells through the same pitch "
@@ -113,9 +116,11 @@ class WorldChapter(Chapter):
         missed = df[~df["reached"].astype(bool)]
         if missed.empty:
             return "none."
+        current = self.world_record().get("inputs_hash") == WHY_FOR
         lines = []
         for g, grp in missed.groupby("group", sort=False):
-            why = WHY.get(g) or "no explanation recorded"
+            why = (WHY.get(g) if current else None) or ("no explanation recorded" if current else
+                                                        "not yet explained for this calibration")
             lines.append(f"- **{words(g)}**: {', '.join(f'`{t}`' for t in grp['target'])} — {why}.")
         return "\n" + "\n".join(lines)
 
