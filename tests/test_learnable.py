@@ -85,7 +85,7 @@ def test_the_reasons_for_missed_targets_are_shown_only_for_the_calibration_they_
 def test_the_reasons_were_written_for_the_committed_calibration():
     """After a recalibration, ``world_chapter.WHY`` is read against its results and rewritten, and ``WHY_FOR`` set to
     the new record's inputs hash (a stale reason would otherwise explain another calibration's misses)."""
-    from forceest import world
+    from forceest.base import world
     from forceest.book import world_chapter
 
     assert world_chapter.WHY_FOR == (world.calibration_record() or {}).get("inputs_hash")
