@@ -47,7 +47,7 @@ def parameter_summary(df: pd.DataFrame) -> pd.DataFrame:
 
 def rest_split(root: Path, robots: list[str]) -> pd.DataFrame:
     """Where the model-based torque error lives: joints 1–3 at rest against moving. At rest: |q̇_j| below the
-    velocity one encoder count per servo period reads as (0.01 rad/s; 0.001 m/s for the insertion).
+    velocity one encoder count per servo period reads as (the arm's encoder count over 1 ms; ``rest_below``).
 
     On the held-out free space the error is τ̂ − the measured effort; on the contact set (sim only) it is
     τ̂ − the simulator's true free-space torque, so the contact force itself does not count as error."""

@@ -61,7 +61,7 @@ class DataParams:
     rate_hz: float = 200.0  #: rate after down-sampling [Hz]
     val_frac: float = 0.1  #: validation fraction of free space (train = 1 − val − test)
     test_frac: float = 0.1  #: held-out test fraction of free space
-    window: int = 1000  #: LSTM training window [samples] (5 s at 200 Hz)
+    window: int = 1000  #: LSTM training window [samples] (the default 1000: 5 s at 200 Hz)
 
     @property
     def split_fractions(self) -> tuple[float, float, float]:
@@ -71,7 +71,8 @@ class DataParams:
 
 @dataclass
 class LSTMParams:
-    """The per-joint LSTM (the network of the authors' dvrk_force_estimation code)."""
+    """The per-joint LSTM (the network of the authors' dvrk_force_estimation code; its Tanh output scale, max_torque,
+    comes from the training data)."""
 
     hidden: int = 128  #: LSTM hidden size
     head: int = 64  #: width of the linear head
@@ -81,7 +82,7 @@ class LSTMParams:
     val_every: int = 5  #: validate every N epochs
     patience: int = 4  #: early stop after N validations without improvement
     plateau_patience: int = 2  #: reduce-on-plateau patience, in validations
-    threads: int = 2  #: CPU threads for torch (the Tanh scale max_torque comes from the training data)
+    threads: int = 2  #: CPU cores for a fit's joints or a study's units (one torch thread each)
     precision: str = "fp32"  #: training arithmetic: "fp32", or "bf16" autocast (float32 master weights; see benchmarks)
 
 

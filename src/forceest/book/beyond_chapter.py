@@ -78,8 +78,8 @@ class BeyondChapter(Chapter):
         return self.boxes.beyond_table(
             self.r.tab("model_based_at_rest"), "model_based_at_rest",
             "Torque RMSE of the model-based baseline on joints 1–3 [N·m; joint 3 N], the samples "
-            "where that joint is at rest (|q̇| below one encoder count per servo period: "
-            "0.01 rad/s; 0.001 m/s for the insertion) against those where it moves, and the "
+            "where that joint is at rest (|q̇| below one encoder count per servo period: the "
+            "`rest_below` column, rad/s; m/s for the insertion) against those where it moves, and the "
             "share at rest", *_DIAGNOSTICS, ["tables/model_based_at_rest.csv"], ".3g")
 
     def at_rest_text(self) -> str:
@@ -100,15 +100,21 @@ class BeyondChapter(Chapter):
 
     @staticmethod
     def friction_scales() -> str:
-        """The simulator's Stribeck velocities and encoder counts of joints 1–3, from the robot specs."""
+        """The simulator's Stribeck velocities and the velocity one encoder count per servo period reads as, joints
+        1–3 of each arm, from the robot specs, and which of the two is the finer."""
         from forceest.robots import calibrated_spec
 
-        s = calibrated_spec("si")
-        v = ", ".join(f"{x * 1000:g}" for x in s.stribeck_velocity[:3])
         dt = 1.0 / 1000.0  # the servo period
-        c = ", ".join(f"{x / dt:g}" for x in s.encoder_resolution[:3])
-        return (f"its Stribeck peak decays over a Stribeck velocity of {v} mrad/s (joints 1, 2; mm/s for the "
-                f"insertion), while one encoder count per 1 ms servo period already reads as {c} rad/s (m/s)")
+        parts = []
+        for robot in ("si", "classic"):
+            s = calibrated_spec(robot)
+            stribeck, count = s.stribeck_velocity[:3], [x / dt for x in s.encoder_resolution[:3]]
+            finer = "finer" if all(c < v for c, v in zip(count, stribeck, strict=True)) else "not finer"
+            parts.append(f"on the {'Si' if robot == 'si' else 'Classic'} a Stribeck velocity of "
+                         + " / ".join(f"{1000 * x:.2g}" for x in stribeck) + " mrad/s against one encoder count per "
+                         "1 ms servo period, " + " / ".join(f"{1000 * x:.2g}" for x in count)
+                         + f" mrad/s ({finer} than the Stribeck velocity)")
+        return "its Stribeck peak decays over a few mrad/s (joints 1, 2; mm/s for the insertion): " + "; ".join(parts)
 
     def model_based_text(self) -> str:
         """The extended Table II's Ave rows for the LSTM, the model-based baseline and the hybrid, with the

@@ -34,11 +34,11 @@ SOURCES: dict[str, str] = {
     "effort_limit": "inferred (2 × ftmax)",
     "effort_scale": "dVRK arm configuration (ftmax); Si wrist: Classic values",
     "current_tau": "calibrated (transient: Classic ~30 ms, Si ~10 ms, paper, claim 5)",
-    "ripple_amplitude": "calibrated: 0.2 % of ftmax on the Si PWM amplifiers (0 on linear amps), "
-    "the level at which the 0.1 N·m step of the transient figure stays legible at 100 Hz",
-    "ripple_frequency": "marks an arm with PWM amplifiers (> 0); the switching frequency itself is "
-    "world.drive.pwm_hz (documented, 72 kHz on the dRAC), and with world.drive.adc_locked (documented) the ADC "
-    "samples the ripple at one phase of each cycle",
+    "ripple_amplitude": "inferred: 0.2 % of ftmax on the Si PWM amplifiers (0 on linear amps), set when the ripple "
+    "was sampled at a free-running phase; with world.drive.adc_locked (documented) the ADC reads it at one phase of "
+    "each PWM cycle, an offset (≈ 0 in the model)",
+    "ripple_frequency": "only marks an arm with PWM amplifiers (> 0; the value is not used): the switching "
+    "frequency is world.drive.pwm_hz (documented, 72 kHz on the dRAC)",
     "sense_noise": "inferred (0.12 % / 0.05 % of ftmax, Classic / Si), × world.drive.sense_noise_scale (calibrated)",
     "adc_bits": "documented: 16-bit current ADCs (Classic QLA; Si dRAC AD4008)",
     "adc_full_scale": "documented, joints 1–3: the current ADC's ± range (Classic QLA ±6.25 A; Si dRAC ±6.8267 A "
