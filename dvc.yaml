@@ -632,10 +632,14 @@ stages:
     - notebooks/16_diagnostics.ipynb
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
+    - src/forceest/analysis/ablation.py
     - src/forceest/analysis/anatomy.py
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/identified.py
     - src/forceest/analysis/learnable.py
+    - src/forceest/analysis/replicates.py
+    - src/forceest/analysis/transient.py
+    - src/forceest/analysis/workers.py
     - src/forceest/app/__init__.py
     - src/forceest/app/pipeline.py
     - src/forceest/app/runner.py
@@ -654,6 +658,7 @@ stages:
     - src/forceest/base/yamlio.py
     - src/forceest/core/__init__.py
     - src/forceest/core/estimation.py
+    - src/forceest/core/evaluation.py
     - src/forceest/core/filters.py
     - src/forceest/core/forces.py
     - src/forceest/core/metrics.py

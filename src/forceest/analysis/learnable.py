@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from forceest.base.config import Params
-from forceest.base.names import SIM, kind
+from forceest.base.names import SIM
 
 #: the table's columns
 COLUMNS = ("robot", "joint", "source", "total", "floor", "lstm", "learnt", "floor_share")
@@ -42,14 +42,18 @@ def twin_world(world):
 
 
 def twin_test_split(params: Params, robot: str):
-    """The main run's free-space test split simulated again with the hidden processes off (same seed and sizes)."""
-    from forceest.base.names import stream_seed
-    from forceest.data import preprocess
-    from forceest.sim import SimConfig, SimOptions, simulate
+    """The main run's free-space test split simulated again with the hidden processes off: the data stage's own
+    recording (``replicates._simulate_kind``: its seed stream, sizes and episodes) in the twin world, then split as
+    the prepare stage splits it."""
+    import tempfile
 
-    opts = dataclasses.replace(SimOptions.from_params(params.sim, twin_world(params.world)), pwm_ripple=False)
-    rec = simulate(kind(robot), "freespace", params.sim.freespace_s, seed=stream_seed(params.seed, "freespace"),
-                   options=opts, config=SimConfig(episode_s=params.sim.episode_s))
+    from forceest.analysis.replicates import _simulate_kind
+    from forceest.data import preprocess, schema
+
+    twin = dataclasses.replace(params, world=twin_world(params.world),
+                               sim=dataclasses.replace(params.sim, pwm_ripple=False))
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = schema.read_parquet(_simulate_kind(twin, robot, "freespace", Path(tmp), None, 1.0))
     fs = preprocess.resample(rec, params.data.rate_hz)
     return preprocess.split(fs, params.data.split_fractions, params.data.window).test
 
