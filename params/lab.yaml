@@ -75,7 +75,7 @@ world:                    # the simulated world's physics beyond the rigid body 
     contact_hold_max_s: 2.0
   friction:
     lugre: true
-    stiction_ratio: 1.0330642 # calibrated
+    stiction_ratio: 1.4896127 # calibrated
     bristle_rad: 0.001
     bristle_m: 0.0001
     bristle_damping: 1.0
@@ -84,23 +84,23 @@ world:                    # the simulated world's physics beyond the rigid body 
     position_period_rad: 0.6
     position_period_m: 0.02
     drift: true
-    drift_std_classic: 0.53966839    # calibrated
-    drift_std_si: 0.2    # calibrated
+    drift_std_classic: 0.4171007     # calibrated
+    drift_std_si: 0.27516306 # calibrated
     drift_tau_s: 20.0
   drive:
     noise_in_loop: true
-    sense_noise_scale: 5.4639294 # calibrated
+    sense_noise_scale: 7.2816738 # calibrated
     pwm_hz: 72000.0         # documented (dRAC firmware)
     adc_locked: true        # documented: the ADC converts at a fixed tick of each PWM cycle
     clock_ppm: 30.0
     jitter_us: 1.0
   mass:                      # calibrated
-    si_pitch_com_m: 0.10621456
-    si_insertion_kg: 1.0566116
-    classic_insertion_kg: 0.14200858
-    classic_counter_scale: 0.94394534
+    si_pitch_com_m: 0.18652723
+    si_insertion_kg: 1.3231386
+    classic_insertion_kg: 0.16150408
+    classic_counter_scale: 1.2745423
   contact:                   # calibrated: stroke depth (sides, top) [m]
-    classic: [0.020128972, 0.017807429]
-    si: [0.004982571, 0.012727728]
+    classic: [0.010647296, 0.0040541478]
+    si: [0.0021111892, 0.014054956]
   backlash: true
   backlash_rad: 0.001

@@ -319,3 +319,17 @@ def test_a_measured_module_moved_to_another_subpackage_keeps_the_calibration(tmp
     assert moved.read_text() != text and edited.read_text() != text
     assert calibration._code_only(here) == calibration._code_only(moved) != calibration._code_only(edited)
     assert sorted(calibration.measured_files()) == sorted(calibration.MEASURED_CODE)
+
+
+def test_writing_the_calibrated_values_changes_only_their_lines(tmp_path):
+    """A variant's flow-style maps keep their own line breaks (ruamel re-wraps them): the diff is the values."""
+    src = Path("params/lab.yaml")
+    dst = tmp_path / "lab.yaml"
+    shutil.copy(src, dst)
+    values = calibration.current(load_params(src).world)
+    calibrate.write_params(str(dst), {k: v * 1.5 for k, v in values.items()})
+    before, after = src.read_text().splitlines(), dst.read_text().splitlines()
+    assert len(before) == len(after)
+    changed = [(a, b) for a, b in zip(before, after, strict=True) if a != b]
+    assert 0 < len(changed) <= len(values)
+    assert all(a.split(":")[0] == b.split(":")[0] for a, b in changed)

@@ -195,7 +195,22 @@ def write_params(path: str, values: dict[str, float]) -> None:
         node[int(last) if last.isdigit() else last] = float(v)
     buf = StringIO()
     yaml.dump(doc, buf)
-    write_text(Path(path), buf.getvalue())
+    write_text(Path(path), _splice_world(Path(path).read_text(), buf.getvalue()))
+
+
+def _world_block(lines: list[str]) -> tuple[int, int]:
+    """(first, end) line indices of the top-level ``world:`` block."""
+    first = next(i for i, line in enumerate(lines) if line.startswith("world:"))
+    end = next((i for i in range(first + 1, len(lines)) if lines[i][:1] not in ("", " ", "#", "\n")), len(lines))
+    return first, end
+
+
+def _splice_world(original: str, dumped: str) -> str:
+    """``original`` with its ``world:`` block taken from ``dumped`` (the round trip): the rest of the file keeps its
+    own line breaks, which ruamel re-wraps in flow-style maps."""
+    old, new = original.splitlines(keepends=True), dumped.splitlines(keepends=True)
+    (a, b), (c, d) = _world_block(old), _world_block(new)
+    return "".join(old[:a] + new[c:d] + old[b:])
 
 
 # --- check -----------------------------------------------------------------------------------------
