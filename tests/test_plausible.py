@@ -27,7 +27,7 @@ TINY = {"data": {"window": 100}, "lstm": {"hidden": 8, "head": 4, "epochs": 1, "
 def base(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("plausible")
     (root / "tiny.yaml").write_text(yaml.safe_dump(TINY))
-    for kind, seconds in (("freespace", 12), ("contact", 4)):
+    for kind, seconds in (("freespace", 12), ("contact", 6)):
         assert main(["simulate", "--robot", "si", "--kind", kind, "--duration", str(seconds), "--seed", "3",
                      "--out", str(root / f"{kind}.parquet")]) == 0
     assert main(["train", "--robot", "si", "--freespace", str(root / "freespace.parquet"), "--out", str(root / "model"),
@@ -132,7 +132,7 @@ def test_what_no_arm_records_is_refused_on_every_route(work, capsys, route, edit
 
 @pytest.mark.parametrize("route", ["ingest", "train", "pipeline"])
 def test_a_contact_recording_given_as_free_space_is_refused(work, capsys, route):
-    """By its simulated tip force, and, without it, by its F/T sensor (4.5 N RMS about its median here, above
+    """By its simulated tip force, and, without it, by its F/T sensor (3.4 N RMS about its median here, above
     3 N)."""
     for drop, field in (((), "gt_Fx"), (schema.GT_F, "Fx")):
         _rewrite(work / "contact.parquet", lambda f, drop=drop: f.drop(columns=list(drop)))

@@ -219,10 +219,10 @@ def test_a_family_dominates_everywhere_only_if_it_does_in_every_robot_and_method
 def test_within_5pct_of_matched_names_the_sizes():
     out = _by_key(readings.finetuned_within(transfer_table()), "finetuned_within_5pct")
     res = out["result"]
-    assert res["train_unit=A; test_unit=B; method=lstm"] == "within 5 % at 30 s only"  # 1.02, 1.10
-    assert res["train_unit=A; test_unit=B; method=hybrid"] == "not within 5 % at any size"  # 1.2, 1.3
-    assert res["train_unit=B; test_unit=A; method=lstm"] == "within 5 % of matched at every size"  # 1.0, 1.05
-    assert res["train_unit=B; test_unit=A; method=hybrid"] == "within 5 % at 120 s only"  # 1.06, 1.01
+    assert res["train_unit=A; test_unit=B; method=lstm"] == "at most 5 % above matched at 30 s only"  # 1.02, 1.10
+    assert res["train_unit=A; test_unit=B; method=hybrid"] == "more than 5 % above matched at every size"  # 1.2, 1.3
+    assert res["train_unit=B; test_unit=A; method=lstm"] == "at most 5 % above matched at every size"  # 1.0, 1.05
+    assert res["train_unit=B; test_unit=A; method=hybrid"] == "at most 5 % above matched at 120 s only"  # 1.06, 1.01
     assert out.loc["train_unit=A; test_unit=B; method=lstm", "value"] == 1
 
 
@@ -231,7 +231,7 @@ def test_within_5pct_boundary_is_inclusive():
     tuned = (df["scenario"] == "fine-tuned") & (df["method"] == "lstm") & (df["test_unit"] == "B")
     df.loc[tuned, "ratio_to_matched"] = [1.0500001, 1.05]
     res = _by_key(readings.finetuned_within(df), "finetuned_within_5pct")["result"]
-    assert res["train_unit=A; test_unit=B; method=lstm"] == "within 5 % at 120 s only"
+    assert res["train_unit=A; test_unit=B; method=lstm"] == "at most 5 % above matched at 120 s only"
 
 
 def test_bias_refit_equals_matched_to_all_digits_only():
@@ -390,9 +390,10 @@ def test_the_book_prints_the_filter_readings(context):
 def test_the_book_prints_the_transfer_verdicts(context):
     text = context.beyond.transfer_text()
     assert ("A→B, fine-tuned from unit A's weights on 30 s / 120 s of unit B (RMSE / matched): lstm 1.02× / 1.10× "
-            "(within 5 % at 30 s only); hybrid 1.20× / 1.30× (not within 5 % at any size).") in text
-    assert ("lstm 1.00× / 1.05× (within 5 % of matched at every size); hybrid 1.06× / 1.01× (within 5 % at 120 s "
-            "only)") in text
+            "(at most 5 % above matched at 30 s only); hybrid 1.20× / 1.30× (more than 5 % above matched at every "
+            "size).") in text
+    assert ("lstm 1.00× / 1.05× (at most 5 % above matched at every size); hybrid 1.06× / 1.01× (at most 5 % above "
+            "matched at 120 s only)") in text
     assert "equals the matched fit on unit B to all digits" in text
 
 

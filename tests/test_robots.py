@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from forceest.robots import PSM
 from forceest.sim.trajectories import WORKSPACE_HIGH, WORKSPACE_LOW
+from forceest.world import MassParams, WorldParams
 
 
 def _random_q(robot: PSM, n: int, seed: int = 0) -> np.ndarray:
@@ -132,9 +135,16 @@ def test_si_holding_torque_is_what_the_loop_settles_to(si):
 
 
 def test_classic_is_counterbalanced_but_not_exactly(classic):
-    G = np.array([classic.gravity(q) for q in _random_q(classic, 400, seed=4)])
+    """At the documented counter-mass (scale 1) the residual is small and not identically 0; the calibrated scale
+    (searched in [0.7, 1.3]) leaves less than 1 N·m."""
+    nominal = PSM.from_name("classic", dataclasses.replace(WorldParams(), mass=dataclasses.replace(
+        MassParams(), classic_counter_scale=1.0)))
+    qs = _random_q(classic, 400, seed=4)
+    G = np.array([nominal.gravity(q) for q in qs])
     assert np.abs(G[:, :2]).max() < 0.3
     assert np.abs(G[:, :2]).max() > 0.02  # imbalance away from home: not identically zero
+    calibrated = np.array([classic.gravity(q) for q in qs])
+    assert np.abs(calibrated[:, :2]).max() < 1.0
 
 
 def test_si_carries_much_more_gravity_than_classic(classic, si):

@@ -42,11 +42,12 @@ def test_energy_is_conserved_without_friction_and_control(name):
     robot = _conservative(PSM.from_name(name))
     coarse, kinetic0 = _energy_drift(robot, substeps=2)
     fine, _ = _energy_drift(robot, substeps=20)
-    # the default 2 kHz physics, frictionless and uncontrolled from fast joint velocities: 1 % (Classic) and 9 %
-    # (the calibrated Si: heavier insertion, pitch COM nearer the RCM; 4 % with the masses before calibration)
-    assert coarse < 0.10 * kinetic0
+    # the default 2 kHz physics, frictionless and uncontrolled from fast joint velocities: 1 % (Classic) and 10 %
+    # (the calibrated Si, insertion 1.32 kg and pitch COM 0.19 m; 9 % at the calibration before, 4 % with the masses
+    # before any calibration), 10× smaller at 10× the substeps: the integrator's first order
+    assert coarse < 0.15 * kinetic0
     assert fine < coarse / 5
-    assert fine < 0.01 * kinetic0
+    assert fine < 0.015 * kinetic0
 
 
 def test_transient_classic_slow_si_fast():
@@ -118,7 +119,7 @@ def test_contact_sensor_reads_the_tip_force(contact_si):
     err = f_sensor - f_base @ pose[:3, :3]
     assert np.abs(err).std(axis=0).max() < 0.05  # ATI noise and resolution only
     ranges = f_base.max(0) - f_base.min(0)
-    assert ranges.max() > 15.0  # real pushes, tens of newtons
+    assert ranges.max() > 5.0  # real pushes (12.9 N on this 20 s at the calibrated stroke depths)
     calibrated = rec.sensor_to_base
     angle = np.arccos((np.trace(calibrated[:3, :3].T @ pose[:3, :3]) - 1) / 2)
     assert 0 < np.rad2deg(angle) < 0.5

@@ -109,11 +109,14 @@ class BeyondChapter(Chapter):
         for robot in ("si", "classic"):
             s = calibrated_spec(robot)
             stribeck, count = s.stribeck_velocity[:3], [x / dt for x in s.encoder_resolution[:3]]
-            finer = "finer" if all(c < v for c, v in zip(count, stribeck, strict=True)) else "not finer"
+            fine = [c < v for c, v in zip(count, stribeck, strict=True)]
+            where = "" if all(fine) or not any(fine) else \
+                " on joint" + ("s " if sum(fine) > 1 else " ") + ", ".join(str(j + 1) for j, f in enumerate(fine) if f)
+            finer = ("finer" if any(fine) else "not finer") + " than the Stribeck velocity" + where
             parts.append(f"on the {'Si' if robot == 'si' else 'Classic'} a Stribeck velocity of "
                          + " / ".join(f"{1000 * x:.2g}" for x in stribeck) + " mrad/s against one encoder count per "
                          "1 ms servo period, " + " / ".join(f"{1000 * x:.2g}" for x in count)
-                         + f" mrad/s ({finer} than the Stribeck velocity)")
+                         + f" mrad/s ({finer})")
         return "its Stribeck peak decays over a few mrad/s (joints 1, 2; mm/s for the insertion): " + "; ".join(parts)
 
     def model_based_text(self) -> str:

@@ -42,7 +42,7 @@ def beside_paper(name: str, df: pd.DataFrame) -> pd.DataFrame:
                 values = paper.TABLE3[arm][gain]
                 df[f"paper {gain[1].upper()} {label}"] = [values[j - 1] if j <= len(values) else np.nan
                                                          for j in df["joint"]]
-        df = df.rename(columns={"I Classic": "I Classic (calibrated)", "I Si": "I Si (calibrated)"})
+        df = df.rename(columns={"I Classic": "I Classic (none in Table III)", "I Si": "I Si (calibrated)"})
     return df
 
 
@@ -52,7 +52,7 @@ class Boxes(Chapter):
     def fig(self, name: str, caption: str) -> str:
         """A numbered figure (the SVG), its paper number once, and its reproduce-this box."""
         f = figure(name)
-        paper = "the paper's figure" if f.paper else "ours; the paper has no counterpart"
+        paper = "numbered as in the paper" if f.paper else "ours; the paper has no counterpart"
         label = SIM_LABEL if f.always_simulated else self.r.source_label
         return (f"```{{figure}} figures/{name}.svg\n:name: {name}\n:width: 100%\n:alt: {name}\n\n"
                 f"**Fig. {fig_number(name)}** ({paper}). **{label} data.** {caption}\n```\n\n"
@@ -63,7 +63,7 @@ class Boxes(Chapter):
         df = {"table1_filter": self.r.t1, "table2_benchmark": self.r.t2, "table3_pid_gains": self.r.t3}[name]
         df = beside_paper(name, df)
         data = "inputs of the simulator" if name == "table3_pid_gains" else f"{self.r.source_label} data"
-        return (f":::{{table}} Table {TABLES[name]} (the paper's table). {caption} — {data}\n:name: {name}\n\n"
+        return (f":::{{table}} Table {TABLES[name]} (numbered as in the paper). {caption} — {data}\n:name: {name}\n\n"
                 f"{_md(df, floatfmt)}\n:::\n\n"
                 + self.reproduce("report", [f"tables/{name}.{ext}" for ext in ("csv", "md", "tex")],
                                  "notebooks/07_report", what=name))

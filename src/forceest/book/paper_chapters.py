@@ -108,7 +108,8 @@ class PaperChapters(Chapter):
         if self.r.simulated:
             lines.append(
                 f"- **Calibrated**: {len(self.r.tab('calibration'))} physical parameters of the simulated world, by "
-                f"CMA-ES on the {self.world.split_count()} numbers of the paper's pre-registered calibration half "
+                f"CMA-ES on the {self.world.split_count()} pre-registered calibration targets (some of the paper's "
+                f"numbers, the authors' and the dVRK's published ones, chapter {{doc}}`world`) "
                 f"({self.world.calibration_count()} reached on fresh seeds). **Not calibrated, never tuned against**: "
                 "the vector-search and NN columns of Table II, Table I, the SMA gains, claims 1–4 and 7.")
         return "\n".join(lines)

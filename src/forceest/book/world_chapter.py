@@ -13,31 +13,40 @@ from forceest.book.results import Chapter
 #: never a change of a target or its tolerance). The chapter prints the entry of every group it reports missed —
 #: only while the committed record is the calibration they were written for (:data:`WHY_FOR`, its inputs hash):
 #: a new calibration shows its misses unexplained until someone has read its results and written them again.
-WHY_FOR = "bfe74788419055a9"
+WHY_FOR = "800a311925619880"
+#: Read from ``python benchmarks/calibration_tradeoffs.py`` (each target's range over the study's 220 trials and the
+#: parameters it moves with); "never" below means no trial of the study reached it on the calibration seeds.
 WHY = {
-    "bias vectors (authors' code)": "the Classic's pitch bias needs a counter-mass residual that also moves the "
-    "Classic's Table II cells; the Si's pitch bias trades against its measured-only cells through the same pitch "
-    "COM — one lumped pitch body cannot give the authors' bias and their Table II at once",
+    "bias vectors (authors' code)": "each bias joint follows one mass parameter (correlation ≥ 0.97 over the "
+    "trials) that other targets pull the other way: the Si's yaw bias and its pitch COM, which the Si's Table II "
+    "measured-only cells and free-space ranges also follow; its insertion bias and the insertion mass, whose "
+    "free-space range wants more mass where the bias wants less; the Classic's pitch bias and its counter-mass, "
+    "which the Classic's measured-only Fx and Fy cells (never above 1.2 and 3.0 N, paper 3.1 and 3.9) want larger",
     "Si free-space torque ranges": "the ranges were seen during the dVRK's identification runs, excitation "
-    "trajectories faster and wider than teleoperation; our operator is declared (workspace, speeds, rests) and "
-    "never fitted, so the ranges of the pitch and insertion stay below those of an excitation run (the yaw's, "
-    "which gravity drives through the calibrated pitch COM, need not)",
-    "Classic effort noise": "the real runs behind the target are excitation trajectories that never rest, while a "
-    "third of our free space is at rest, where stiction holds the encoder still and the PID adds no noise; the "
-    "sensing-noise scale stops at what the other targets tolerate",
-    "claims 5–6": "the homing settles faster than ~0.2 s: the calibrated Stribeck peak ended near its lower bound "
-    "(other targets prefer little stiction), and the settling time is what stiction sets",
-    "Table II range column": "the contact depths raise the force range and the baselines' errors together, and on "
-    "the Classic our measured-only and bias errors are a smaller share of the range than the paper's at any depth, "
-    "so no depth reaches both (something that scales the Classic's error but not its force is still missing: the "
-    "identification's constant friction offsets, left out because the Classic holds ~0 at home, are a candidate)",
-    "Table II measured_only column": "see the range column: on the Classic the error the real arm shows at rest "
-    "is missing; on the Si the measured-only error is the gravity of the pitch and insertion, shared with the bias "
-    "vectors",
-    "Table II bias column": "as the measured-only column on the Classic; on the Si the bias error along z is the "
-    "insertion's and the pitch's gravity at the contact pose, which one constant bias vector removes only where it "
-    "was measured — its size follows the calibrated masses, which the bias vectors and the measured-only cells pull "
-    "apart",
+    "trajectories faster and wider than teleoperation, while our operator is declared and never fitted; the yaw's "
+    "range and the pitch's both follow the pitch COM, and no trial put the yaw below 11 N·m (target 7.9) or the "
+    "pitch above 14.6 N·m (target 23.6): one COM cannot give both, and the insertion's range trades against its "
+    "bias (above)",
+    "Classic effort noise": "the yaw's and pitch's noise follow the sensing-noise scale (correlation 0.91), which "
+    "ended at 7.3 of its bound 8 and is shared with the Si, whose 0.1 N·m torque rise it slows (correlation 0.98); "
+    "no trial went above 0.011 N·m (target 0.015 and 0.0135): the real runs behind the target are excitation "
+    "trajectories that never rest, while a third of our free space is at rest, where the PID adds no noise",
+    "claims 5–6": "the Si's homing settles in 0.03–0.17 s over every trial (paper ~0.2 s), following the pitch COM "
+    "that the bias and Table II cells hold; the Si's 0.1 N·m torque rise follows the sensing-noise scale "
+    "(correlation 0.98), which the Classic's effort noise asks to be large: the 95 % crossing of the step's 100 Hz "
+    "trial mean then moves between seeds by one to three samples (10–14 ms on the calibration seeds, 25 ms on these "
+    "fresh ones; claim 5a reads the same statistic on the run's seeds)",
+    "Table II range column": "each arm's force range follows its stroke depths (Classic sides 0.93, Si top 0.90), "
+    "and it varies widely between seeds (the 95 % intervals); on the Si the side depth also raises "
+    "the bias error along z, which no trial brought below 9.1 N (paper 3.0), so the side ranges stay short",
+    "Table II measured_only column": "on the Classic no trial's measured-only error reached the paper's along x and "
+    "y (at most 1.2 and 3.0 N against 3.1 and 3.9): the error the real arm shows in contact is larger than any "
+    "gravity residual of the counter-mass range; on the Si the three axes follow the pitch COM together "
+    "(correlation ≥ 0.86), so z comes out high where y comes out low",
+    "Table II bias column": "on the Classic no trial reached the paper's bias errors (at most 0.73 / 1.01 / 0.83 N "
+    "against 1.42 / 1.57 / 1.52): whatever makes the real arm's error after a constant bias is missing from the "
+    "world (the identification's constant friction offsets are a candidate); on the Si the error along z is the "
+    "pitch's and insertion's gravity at the contact pose, which one bias vector removes only where it was measured",
 }
 
 
@@ -49,7 +58,7 @@ class WorldChapter(Chapter):
         """Every calibration target of the pre-registered split, with its tolerance and source."""
         from forceest.base import paper
 
-        rows = [{"target": f"`{k}`", "paper": t.value, "reached within": "×/÷ 1.2 (log ratio)" if t.kind == "log"
+        rows = [{"target": f"`{k}`", "target value": t.value, "reached within": "×/÷ 1.2 (log ratio)" if t.kind == "log"
                  else f"±max(20 %, {t.floor:g})", "source": t.source}
                 for k, t in paper.CALIBRATION_TARGETS.items()]
         return _md(pd.DataFrame(rows), floatfmt=".4g")
@@ -103,7 +112,8 @@ class WorldChapter(Chapter):
         df["reached"] = df["reached"].map({True: "yes", False: "**no**"})
         df["within"] = [f"±{t:.3g}" if k == "signed" else "×/÷ 1.2" for k, t in zip(df["kind"], df["tolerance"],
                                                                                       strict=True)]
-        return _md(df[["target", "paper", "ours", "95 % CI (seeds)", "within", "reached"]], floatfmt=".4g")
+        df = df.rename(columns={"paper": "target value"})
+        return _md(df[["target", "target value", "ours", "95 % CI (seeds)", "within", "reached"]], floatfmt=".4g")
 
     def calibration_count(self) -> str:
         """'N of M' calibration targets reached on the fresh seeds (the table's ``reached`` column)."""
@@ -141,7 +151,7 @@ class WorldChapter(Chapter):
                 if robot in self.r.params.robots:
                     main = float(self.r.model_config(robot, "bias")["bias"][int(joint[1:]) - 1])
             if main is not None:
-                rows.append({"target": f"`{name}`", "paper": r["paper"], "loop (fresh seeds)": r["ours"],
+                rows.append({"target": f"`{name}`", "target value": r["paper"], "loop (fresh seeds)": r["ours"],
                              "main run": main})
         return _md(pd.DataFrame(rows), floatfmt=".4g")
 

@@ -29,7 +29,7 @@ COLUMNS = ("reading", "reads", "key", "inputs", "rule", "value", "result")
 INPUTS = ("model_based_at_rest", "table2_extended", "filters", "filters_reading", "unit_transfer",
           "sensitivity_reading", "table1_filter", "curve_fit", "reference_run", "known_load", "stand_ins",
           "anatomy", "joints")
-#: "within 5 % of matched": a fine-tuned estimator's RMSE at most this times the matched one's
+#: "at most 5 % above matched": a fine-tuned estimator's RMSE at most this times the matched one's
 WITHIN_MATCHED = 1.05
 #: "within a factor 2 of the paper's": ratio_to_paper inside [1 / FACTOR, FACTOR] on both robots
 FACTOR = 2.0
@@ -172,14 +172,14 @@ def filter_families(full: pd.DataFrame) -> pd.DataFrame:
 
 def _within_words(sizes: pd.Series, ok: pd.Series) -> str:
     if ok.all():
-        return "within 5 % of matched at every size"
+        return "at most 5 % above matched at every size"
     if ok.any():
-        return f"within 5 % at {', '.join(f'{x:g} s' for x in sizes[ok])} only"
-    return "not within 5 % at any size"
+        return f"at most 5 % above matched at {', '.join(f'{x:g} s' for x in sizes[ok])} only"
+    return "more than 5 % above matched at every size"
 
 
 def finetuned_within(df: pd.DataFrame, methods: tuple[str, ...] = ("lstm", "hybrid")) -> pd.DataFrame:
-    """Per direction and fine-tuned method of ``unit_transfer``: at which sizes its RMSE is within 5 % of the
+    """Per direction and fine-tuned method of ``unit_transfer``: at which sizes its RMSE is at most 5 % above the
     matched one (ratio_to_matched ≤ 1.05); ``result`` is the verdict in words, ``value`` how many sizes."""
     rows = []
     for (a, b), g in df[df["scenario"] != "matched"].groupby(["train_unit", "test_unit"], sort=False):
