@@ -10,7 +10,7 @@ import pytest
 
 from forceest.robots import PSM
 from forceest.sim.trajectories import WORKSPACE_HIGH, WORKSPACE_LOW
-from forceest.world import MassParams, WorldParams
+from forceest.base.world import MassParams, WorldParams
 
 
 def _random_q(robot: PSM, n: int, seed: int = 0) -> np.ndarray:

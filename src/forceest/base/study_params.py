@@ -90,8 +90,8 @@ class FactorialParams:
     rests: list = field(default_factory=lambda: [True, False])  #: the operator's holds in free space and contact
     contact_speed: list = field(default_factory=lambda: [1.0, 0.25])  #: × operator stroke rate in contact
     mass_scale: list = field(default_factory=lambda: [1.0, 1.2])  #: × every link's mass and inertia (gravity load)
-    #: × lstm.epochs (the training budget; early stopping keeps the best epoch, in the default run 5–15 of 60 on
-    #: five of the Si's six joints, so a budget that binds is well below half)
+    #: × lstm.epochs (the training budget; early stopping keeps the best epoch, which the training notebooks show
+    #: per joint: a budget binds only below it)
     epochs_x: list = field(default_factory=lambda: [1.0, 0.25])
 
 
