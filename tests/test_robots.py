@@ -8,9 +8,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from forceest.base.world import MassParams, WorldParams
 from forceest.robots import PSM
 from forceest.sim.trajectories import WORKSPACE_HIGH, WORKSPACE_LOW
-from forceest.base.world import MassParams, WorldParams
 
 
 def _random_q(robot: PSM, n: int, seed: int = 0) -> np.ndarray:
