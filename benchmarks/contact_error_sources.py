@@ -23,8 +23,8 @@ def _rms(err: np.ndarray) -> str:
 
 def main() -> None:
     from forceest.analysis.replicates import _simulate_kind
-    from forceest.cli import main as cli
-    from forceest.config import load_params
+    from forceest.app.cli import main as cli
+    from forceest.base.config import load_params
     from forceest.robots import calibrated_spec
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
