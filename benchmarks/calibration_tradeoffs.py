@@ -19,7 +19,7 @@ def main() -> None:
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
-    from forceest.base import world
+    from forceest.base import paper, world
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--journal", default="params/calibration.journal")
@@ -36,8 +36,6 @@ def main() -> None:
     print("| target | paper | trials' min | trials' max | parameters with |corr| ≥ "
           f"{args.min_abs:g} |")
     print("|---|---|---|---|---|")
-    from forceest.base import paper
-
     for name in y.columns:
         corr = {p: float(np.corrcoef(x[p], y[name])[0, 1]) for p in x.columns}
         strong = ", ".join(f"{p} {c:+.2f}" for p, c in sorted(corr.items(), key=lambda kv: -abs(kv[1]))

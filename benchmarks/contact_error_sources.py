@@ -26,6 +26,7 @@ def main() -> None:
     from forceest.app.cli import main as cli
     from forceest.base.config import load_params
     from forceest.robots import calibrated_spec
+    from forceest.sim import SimOptions
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("root", type=Path)
@@ -33,7 +34,8 @@ def main() -> None:
     ap.add_argument("--methods", default="measured_only,bias,lstm")
     args = ap.parse_args()
     params = load_params(args.root / "params.yaml")
-    count = np.asarray(calibrated_spec(args.robot).encoder_resolution[:3]) / 1e-3
+    # one encoder count per servo period, the rest threshold of analysis.identified.rest_split
+    count = np.asarray(calibrated_spec(args.robot).encoder_resolution[:3]) * SimOptions().servo_rate
     print(f"| {args.robot} contact set | method | RMSE Fx / Fy / Fz [N] | any of joints 1-3 still | all moving |")
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
