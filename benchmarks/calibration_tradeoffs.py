@@ -19,7 +19,7 @@ def main() -> None:
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
-    from forceest import paper, world
+    from forceest.base import paper, world
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--journal", default="params/calibration.journal")

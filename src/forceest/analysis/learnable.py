@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.config import Params
-from forceest.names import SIM
+from forceest.base.config import Params
+from forceest.base.names import SIM
 
 #: the table's columns
 COLUMNS = ("robot", "joint", "source", "total", "floor", "lstm", "learnt", "floor_share")
