@@ -7,7 +7,10 @@ into the part the runner records in ``results/timings`` (from the kernel's start
 and the cells, and papermill's import where it overlaps the kernel's start) and the rest (DVC's start, its reads,
 hashes and lock rewrite, and the runner process's own start). Beside it, each of those pieces timed alone in fresh
 interpreters: the runner's imports, the kernel's imports, and ``dvc version`` (DVC's start). It re-runs that stage
-in the checkout it is given (the same bytes; ``dvc.lock`` rewritten as it was).
+in the checkout it is given (the same bytes; ``dvc.lock`` rewritten as it was). And what DVC pays on each stage for
+``dvc.lock`` itself: a read (safe parse) and a rewrite (a round-trip parse and a dump, pure Python: DVC's
+``modify_yaml``), timed with DVC's own functions on the checkout's lock and on the same lock with
+``src/forceest/base`` folded into one folder entry per stage (a lever measured before it is built).
 
 ``run``: a finished run's ``results/timings/*.json`` summed: its notebook stages' wall and CPU seconds, the cores
 they kept busy, and the stages that took the most.
@@ -15,6 +18,8 @@ they kept busy, and the stages that took the most.
 
 from __future__ import annotations
 
+import copy
+import io
 import json
 import os
 import shutil
@@ -76,6 +81,61 @@ def bench_fixed_cost(quick: bool, root: Path = ROOT) -> list[tuple]:
          f"fresh interpreter, median of {repeats}"),
         ("  its pieces alone: DVC's start (`dvc version`)", f"{dvc:.2f} s", f"median of {repeats}"),
     ]
+
+
+def _fold(lock: dict, folder: str) -> dict:
+    """``lock`` with each stage's file deps under ``folder`` replaced by one folder entry (as DVC writes a folder
+    dependency: its ``.dir`` hash, size and file count), the other entries as they are."""
+    out = copy.deepcopy(lock)
+    for stage in out["stages"].values():
+        deps, folded = [], False
+        for dep in stage.get("deps", []):
+            if not dep["path"].startswith(folder + "/"):
+                deps.append(dep)
+            elif not folded:
+                folded = True
+                deps.append({"path": folder, "hash": "md5", "md5": "0" * 32 + ".dir", "size": 10**6, "nfiles": 20})
+        stage["deps"] = deps
+    return out
+
+
+def _lock_costs(text: str, repeats: int) -> tuple[float, float]:
+    """(read, write) seconds of one lock text by DVC's own functions: a read parses it safe (C-accelerated where
+    ruamel's extension is installed); a stage's write parses it for update (round trip, pure Python) and dumps it."""
+    from dvc.utils.serialize._yaml import _dump, parse_yaml, parse_yaml_for_update
+
+    reads, writes = [], []
+    _dump(parse_yaml_for_update(text, "dvc.lock"), io.StringIO())  # untimed: ruamel's first call builds its tables
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        parse_yaml(text, "dvc.lock")
+        t1 = time.perf_counter()
+        _dump(parse_yaml_for_update(text, "dvc.lock"), io.StringIO())
+        reads.append(t1 - t0)
+        writes.append(time.perf_counter() - t1)
+    return statistics.median(reads), statistics.median(writes)
+
+
+def bench_lock(quick: bool, root: Path = ROOT) -> list[tuple]:
+    """What DVC pays for ``dvc.lock`` on each stage: its read and its rewrite, timed with DVC's own YAML functions
+    in this process on the checkout's lock, and on the same lock with ``src/forceest/base`` as one folder entry per
+    stage (a lever of issue 38, measured before building it)."""
+    from dvc.utils.serialize._yaml import dumps_yaml, parse_yaml
+
+    path = Path(root) / "dvc.lock"
+    if not path.is_file():
+        return [("dvc.lock read and rewrite", "—", f"not run: no dvc.lock in {root}")]
+    repeats = 3 if quick else 7
+    text = path.read_text()
+    lock = parse_yaml(text, str(path))
+    folded = dumps_yaml(_fold(lock, "src/forceest/base"))
+    rows = []
+    for name, body in (("as committed", text), ("src/forceest/base as one folder entry", folded)):
+        entries = sum(len(s.get("deps", [])) for s in parse_yaml(body, "dvc.lock")["stages"].values())
+        read, write = _lock_costs(body, repeats)
+        rows.append((f"dvc.lock {name}: a stage's rewrite (parse for update + dump)", f"{write:.2f} s",
+                     f"{len(body) / 1024:.0f} KiB, {entries} deps entries; a read {read:.2f} s; median of {repeats}"))
+    return rows
 
 
 def run_timings(root: Path = ROOT) -> dict:

@@ -14,7 +14,8 @@ the same process. `python benchmarks/run.py [--quick]` (or `make bench`).
    the data stage's four recordings and the calibration check's two seeds, each against its first implementation;
 9. what each process of a run pays before it works (``--only startup``, benchmarks/startup.py): imports read from
    the bytecode the install compiled against compiled from source;
-10. one trivial stage forced, split into DVC, the runner and the kernel (``--only fixed``), and a finished run's
+10. one trivial stage forced, split into DVC, the runner and the kernel, with what DVC pays to read and rewrite
+   ``dvc.lock`` on each stage (``--only fixed``), and a finished run's
    CPU-seconds per stage and cores busy (``--only run``; benchmarks/fixed.py; ``--root`` names the checkout), with
    the whole ``make repro``'s wall time and cores busy (``results/timings/run.json``, from ``forceest.app.repro``) and
    a lower bound of its stages' wall on 2, 4 and 8 cores;
@@ -43,7 +44,7 @@ importlib.import_module("forceest")  # before numpy: its CPU pins (forceest.base
 
 import numpy as np  # noqa: E402
 from cluster import bench_cluster  # noqa: E402
-from fixed import bench_fixed_cost, bench_run  # noqa: E402
+from fixed import bench_fixed_cost, bench_lock, bench_run  # noqa: E402
 from kernels import bench_kernels  # noqa: E402
 from stages import bench_stages  # noqa: E402
 from startup import bench_startup  # noqa: E402
@@ -443,7 +444,8 @@ def main() -> None:
              "bf16": bench_precision,
              "proj": bench_projection, "stream": bench_streaming, "vs": bench_vector_search, "io": bench_integrity,
              "stages": bench_stages, "startup": bench_startup, "workers": bench_workers,
-             "fixed": lambda q: bench_fixed_cost(q, **root), "run": lambda q: bench_run(q, **root),
+             "fixed": lambda q: bench_fixed_cost(q, **root) + bench_lock(q, **root),
+             "run": lambda q: bench_run(q, **root),
              "cluster": bench_cluster}
     rows = []
     for key, fn in parts.items():
