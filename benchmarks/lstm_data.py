@@ -47,6 +47,7 @@ def _job(args: tuple) -> tuple:
     rec = preprocess.resample(rec, params.data.rate_hz)
     parts = preprocess.split(rec, params.data.split_fractions, params.data.window)
     est = from_params(params, progress=False, methods=("lstm",))["lstm"]
+    # LSTMEstimator.fit's setup (windows, z-scoring, Tanh scale), then one joint's fit instead of all six
     X, Y = preprocess.windows(parts.train, est.window)
     x_all = parts.train.array(schema.Q + schema.QD)
     mean, std = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
