@@ -26,11 +26,11 @@ from pathlib import Path
 
 def _job(args: tuple) -> tuple:
     params, robot, minutes, replicate, joint, root, twin = args
-    import numpy as np
     import torch
 
     torch.set_num_threads(1)  # one core per job, as the train stage's workers
     from forceest.base.names import stream_seed
+    from forceest.core.metrics import torque_rmse
     from forceest.data import preprocess, schema
     from forceest.estimators.factory import from_params
     from forceest.sim import SimConfig, SimOptions, simulate
@@ -54,13 +54,11 @@ def _job(args: tuple) -> tuple:
     est.max_torque_ = preprocess.max_torque(parts.train)
     j = joint - 1
     net, log = est._fit_joint(j, X, Y[:, :, j], parts.val, mean, std)
-    own_test = est._predict_joint(net, parts.test)
-    own_test = float(np.sqrt(np.mean((own_test - parts.test.array([schema.TAU[j]])[:, 0]) ** 2)))
+    own_test = torque_rmse(est._predict_joint(net, parts.test), parts.test.array([schema.TAU[j]])[:, 0])
     main = []
     for split in ("val", "test"):
         held = schema.read_parquet(Path(root) / "data" / "prepared" / robot / f"{split}.parquet")
-        pred = est._predict_joint(net, held)
-        main.append(float(np.sqrt(np.mean((pred - held.array([schema.TAU[j]])[:, 0]) ** 2))))
+        main.append(torque_rmse(est._predict_joint(net, held), held.array([schema.TAU[j]])[:, 0]))
     return (minutes, joint, len(X), log.best_epoch, log.epochs_run, log.train_curve[-1][1], log.best_val_rmse,
             own_test, *main, log.seconds)
 

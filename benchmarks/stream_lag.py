@@ -20,17 +20,18 @@ METHODS = ("measured_only", "bias", "vector_search", "lstm")
 
 
 def rmse_at_lag(frame, method: str, lag: int):
-    """Per-axis RMSE of ``method`` against the sensor truth shifted ``lag`` samples later, episode by episode."""
+    """Per-axis RMSE of ``method`` against the F/T sensor (``truth_F…``, what Table II scores against) shifted
+    ``lag`` samples later, episode by episode (``forceest.core.metrics``'s columns and RMSE)."""
     import numpy as np
 
-    errs = []
+    from forceest.core import metrics
+
+    est, truth = [], []
     for _, g in frame.groupby("episode", sort=False):
-        est = g[[f"{method}_F{a}" for a in "xyz"]].to_numpy()
-        truth = g[[f"gt_F{a}" for a in "xyz"]].to_numpy()
-        if lag:
-            est, truth = est[lag:], truth[:-lag]
-        errs.append(est - truth)
-    return np.sqrt((np.vstack(errs) ** 2).mean(axis=0))
+        e, t = metrics.xyz(g, method), metrics.xyz(g, "truth")
+        est.append(e[lag:] if lag else e)
+        truth.append(t[:-lag] if lag else t)
+    return metrics.rmse(np.vstack(est), np.vstack(truth))
 
 
 def main() -> None:
