@@ -753,8 +753,6 @@ stages:
       - src/forceest/__init__.py
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/ablation.py
-      - src/forceest/analysis/factorial.py
-      - src/forceest/analysis/factorial_design.py
       - src/forceest/analysis/replicates.py
       - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
@@ -785,6 +783,10 @@ stages:
       - src/forceest/estimators
       - src/forceest/robots
       - src/forceest/sim
+      - src/forceest/studies/__init__.py
+      - src/forceest/studies/factorial/__init__.py
+      - src/forceest/studies/factorial/analysis.py
+      - src/forceest/studies/factorial/design.py
       params:
       - seed
       - factorial
@@ -810,7 +812,6 @@ stages:
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/ablation.py
     - src/forceest/analysis/anatomy_design.py
-    - src/forceest/analysis/factorial_design.py
     - src/forceest/analysis/replicates.py
     - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
@@ -845,7 +846,6 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
-    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/readings.py
     - src/forceest/report/seeds.py
@@ -854,6 +854,10 @@ stages:
     - src/forceest/report/tables.py
     - src/forceest/robots
     - src/forceest/sim
+    - src/forceest/studies/__init__.py
+    - src/forceest/studies/factorial/__init__.py
+    - src/forceest/studies/factorial/design.py
+    - src/forceest/studies/factorial/tables.py
     - results/filtered
     - results/analysis.json
     - results/sensitivity
@@ -1213,7 +1217,6 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
-    - src/forceest/analysis/factorial_design.py
     - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/app/__init__.py
@@ -1240,7 +1243,6 @@ stages:
     - src/forceest/report/__init__.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
-    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1248,6 +1250,10 @@ stages:
     - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/robots
+    - src/forceest/studies/__init__.py
+    - src/forceest/studies/factorial/__init__.py
+    - src/forceest/studies/factorial/design.py
+    - src/forceest/studies/factorial/tables.py
     - results/sensitivity
     params:
     - robots
@@ -1266,7 +1272,6 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
-    - src/forceest/analysis/factorial_design.py
     - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/app/__init__.py
@@ -1294,7 +1299,6 @@ stages:
     - src/forceest/report/beyond.py
     - src/forceest/report/claims.py
     - src/forceest/report/curve.py
-    - src/forceest/report/factorial.py
     - src/forceest/report/figures.py
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
@@ -1302,6 +1306,10 @@ stages:
     - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/robots
+    - src/forceest/studies/__init__.py
+    - src/forceest/studies/factorial/__init__.py
+    - src/forceest/studies/factorial/design.py
+    - src/forceest/studies/factorial/tables.py
     - results/tradeoff
     - results/estimates  # only the data source, for the title
     params:
@@ -1492,8 +1500,6 @@ stages:
     - src/forceest/book/boxes.py
     - src/forceest/book/builder.py
     - src/forceest/book/context.py
-    - src/forceest/book/factorial_chapter.py
-    - src/forceest/book/fmt.py
     - src/forceest/book/graph.py
     - src/forceest/book/lab_chapter.py
     - src/forceest/book/links.py
@@ -1512,9 +1518,14 @@ stages:
     - src/forceest/data/readers.py
     - src/forceest/data/schema.py
     - src/forceest/report/__init__.py
+    - src/forceest/report/fmt.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
     - src/forceest/robots
+    - src/forceest/studies/__init__.py
+    - src/forceest/studies/factorial/__init__.py
+    - src/forceest/studies/factorial/chapter.md
+    - src/forceest/studies/factorial/chapter.py
     - results/pipeline.yaml
     - results/calibration
     - results/tables

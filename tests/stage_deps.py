@@ -243,8 +243,10 @@ def stage_entry_modules(cmd: str) -> frozenset[str]:
     return frozenset(out)
 
 
-#: data files a module reads at import (its defaults): a stage running the module depends on them too
-MODULE_DATA = {"forceest.base.world": "src/forceest/base/calibration.json"}
+#: data files a module reads at import (its defaults) or names for the stage running it (a study's section template):
+#: a stage running the module depends on them too
+MODULE_DATA = {"forceest.base.world": "src/forceest/base/calibration.json",
+               "forceest.studies.factorial.chapter": "src/forceest/studies/factorial/chapter.md"}
 
 
 def files(modules) -> set[str]:

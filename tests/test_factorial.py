@@ -15,9 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from forceest.analysis import factorial
 from forceest.base.config import ConfigError, Params, load_params
-from forceest.report import factorial as report_factorial
+from forceest.studies.factorial import analysis as factorial
+from forceest.studies.factorial import tables as report_factorial
 
 
 def test_the_design_is_a_resolution_vi_half_fraction_whose_first_corner_is_the_main_run():
@@ -120,8 +120,9 @@ def test_too_few_runs_for_the_model_are_refused():
         report_factorial.effects(factorial.design()[:20], np.zeros(20))
 
 
-def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
-    """write → read → the report's tables, with each corner's cells from a known model (no simulation)."""
+def written_tables(tmp_path, monkeypatch) -> tuple[Params, dict[str, pd.DataFrame]]:
+    """write → read → the report's tables, two replicates of both arms, each corner's cells from a known model (no
+    simulation): friction × e^0.8 on every cell and a rests:epochs_x interaction (:func:`_synthetic`)."""
     p = dataclasses.replace(Params(), factorial=dataclasses.replace(Params().factorial, replicates=2),
                             lstm=dataclasses.replace(Params().lstm, threads=1))  # one core: no worker process
     d, y, _ = _synthetic(2)
@@ -148,7 +149,12 @@ def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
                                                                              values="rmse")
     main.index = ["Ave Cls" if r == "classic" else "Ave Si" for r in main.index]
     main.rename_axis("row").reset_index().to_csv(tmp_path / "results" / "tables" / "table2_benchmark.csv", index=False)
-    t = report_factorial.tables(["classic", "si"], tmp_path)
+    return p, report_factorial.tables(["classic", "si"], tmp_path)
+
+
+def test_the_written_design_is_read_back_and_analysed(tmp_path, monkeypatch):
+    """write → read → the report's tables, with each corner's cells from a known model (no simulation)."""
+    _, t = written_tables(tmp_path, monkeypatch)
     eff = t["factorial_effects"].set_index(["response", "term"])
     for resp in ("classic lstm", "si bias"):  # log RMSE: the same effects whatever the cell's scale
         assert eff.loc[(resp, "friction"), "ratio_low"] <= np.exp(0.8) <= eff.loc[(resp, "friction"), "ratio_high"]
@@ -325,7 +331,7 @@ def test_a_stopped_factorial_resumes_at_its_first_missing_corner_with_the_same_b
 KILLABLE = """
 import dataclasses, sys, time
 from pathlib import Path
-from forceest.analysis import factorial
+from forceest.studies.factorial import analysis as factorial
 from forceest.base.config import Params
 
 def corner(params, robot, c, r, timings=None):

@@ -39,8 +39,8 @@ def test_the_layer_contracts_hold():
     # the report predicting again (report.anatomy loaded the estimators until the diagnostics stage took it over)
     ("report/anatomy.py", "def _planted():\n    from forceest.core.estimation import load_estimators  # noqa\n",
      "report, book: format what the stages computed"),
-    # the book reaching into the simulator through a study that runs it
-    ("book/fmt.py", "def _planted():\n    from forceest.analysis import sensitivity  # noqa\n",
+    # the book's Markdown helpers reaching into the simulator through a study that runs it
+    ("report/fmt.py", "def _planted():\n    from forceest.analysis import sensitivity  # noqa\n",
      "report, book: format what the stages computed"),
 ])
 def test_a_planted_upward_import_breaks_a_contract(tmp_path, module, planted, contract):

@@ -742,11 +742,11 @@ def test_the_factorial_base_corner_is_the_main_run_and_its_claims_are_rmse_claim
     """Corner 0 of replicate 0 (every factor at the main run's level, the run seed) gives the main run's Table II Ave
     cells, and the claims computed from its cells are those rmse_claims computes from the main run's contact sets.
     The smoke run has no factorial replicate: its stage wrote the design with no row, the report empty tables."""
-    from forceest.analysis import factorial
     from forceest.base import io
     from forceest.base.config import load_params
     from forceest.report import claims as report_claims
-    from forceest.report import factorial as report_factorial
+    from forceest.studies.factorial import analysis as factorial
+    from forceest.studies.factorial import tables as report_factorial
 
     params = load_params(smoke_repo / "params.yaml")
     cells = {r: pd.DataFrame(factorial.run_corner(params, r, 0, 0)) for r in params.robots}

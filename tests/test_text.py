@@ -19,7 +19,7 @@ from myst_parser.parsers.mdit import create_md_parser
 
 from forceest.base.errors import visible
 from forceest.base.text import md_code, md_text
-from forceest.book.fmt import _md
+from forceest.report.fmt import _md
 
 REPO = Path(__file__).resolve().parents[1]
 #: what a hostile file name, metadata field, params value or manifest field may hold

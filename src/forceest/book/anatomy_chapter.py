@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from forceest.book.fmt import _md, words
 from forceest.book.results import Chapter
+from forceest.report.fmt import _md, words
 
 PART_WORDS = {"offset": "constant offset", "slow": "slow (< 1 Hz)", "stroke": "stroke band (1–3 Hz)",
               "fast": "fast (> 3 Hz)"}

@@ -4,8 +4,8 @@ Every ratio and verdict printed here is a row of ``readings.csv`` (:mod:`forcees
 from __future__ import annotations
 
 from forceest.book.boxes import Boxes
-from forceest.book.fmt import _md, arm_label, filter_words, label, ratio
 from forceest.book.results import Chapter, Results
+from forceest.report.fmt import _md, arm_label, filter_words, label, ratio
 
 _REPORT = ("report", "notebooks/07_report")
 #: the tables the diagnostics stage computes (the report stage copies them into tables/, which the book carries)

@@ -9,8 +9,8 @@ import pandas as pd
 
 from forceest.base.names import AXES
 from forceest.base.text import md_code, md_text
-from forceest.book.fmt import SIM_LABEL, _md, _short
 from forceest.book.results import Chapter
+from forceest.report.fmt import SIM_LABEL, _md, _short
 from forceest.report.registry import figure
 
 #: table → its number in the paper; every table is made by the ``report`` stage

@@ -14,7 +14,10 @@ from forceest.base.config import load_params
 from forceest.book import links, provenance, sphinx_ext  # noqa: F401 (sphinx_ext: loaded by _config.yml)
 from forceest.book.context import Context
 from forceest.report.registry import FIGURES
+from forceest.studies import __file__ as _studies_init
 
+#: the studies' folders: each holds its book section's template (``factorial/chapter.md``)
+STUDIES = Path(_studies_init).parent
 PROVENANCE = "provenance.md"  #: the one generated page that differs between two builds of the same results
 PDF_NAME = "forceest-book.pdf"
 #: the intro's PDF line (book/templates/intro.md): kept as a link where the PDF was printed, else replaced by why
@@ -48,10 +51,19 @@ def unrendered(env, source: str) -> list[str]:
             if isinstance(n.value, str) and UNRENDERED.search(n.value)]
 
 
-def render(root: Path, params_file: Path) -> Path:
-    """Copy results into book/generated and render the chapter templates and the provenance page."""
+def environment(book: Path):
+    """The chapters' Jinja environment: the pages' templates (``book/templates``), and each study's section in its
+    folder (``factorial/chapter.md``), included by the page that shows it; an undefined name is an error."""
     from jinja2 import Environment, FileSystemLoader, StrictUndefined
 
+    env = Environment(loader=FileSystemLoader([book / "templates", STUDIES]), undefined=StrictUndefined,
+                      keep_trailing_newline=True)
+    env.filters.update(md_text=text.md_text, md_code=text.md_code)  # a value from params or data: inert text
+    return env
+
+
+def render(root: Path, params_file: Path) -> Path:
+    """Copy results into book/generated and render the chapter templates and the provenance page."""
     root = Path(root)
     book = root / "book"
     gen = book / "generated"
@@ -62,13 +74,12 @@ def render(root: Path, params_file: Path) -> Path:
     ctx = Context(root, load_params(params_file), Path(params_file))
     for nb in ctx.results.graph.notebooks():
         shutil.copy(root / nb, gen / "notebooks" / Path(nb).name)
-    env = Environment(loader=FileSystemLoader(book / "templates"), undefined=StrictUndefined,
-                      keep_trailing_newline=True)
-    env.filters.update(md_text=text.md_text, md_code=text.md_code)  # a value from params or data: inert text
-    for tpl in sorted((book / "templates").glob("*.md")):
+    env = environment(book)
+    for tpl in [*sorted(STUDIES.glob("*/chapter.md")), *sorted((book / "templates").glob("*.md"))]:
         left = unrendered(env, tpl.read_text())
         if left:
             raise SystemExit(f"book: {tpl.name}: template syntax inside a string, printed as text: {left[:3]}")
+    for tpl in sorted((book / "templates").glob("*.md")):
         page = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name
         dest.write_text(page)

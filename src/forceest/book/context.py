@@ -8,7 +8,6 @@ from pathlib import Path
 from forceest.book.anatomy_chapter import AnatomyChapter
 from forceest.book.beyond_chapter import BeyondChapter
 from forceest.book.boxes import Boxes
-from forceest.book.factorial_chapter import FactorialChapter
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.manual_chapters import ManualChapters
 from forceest.book.methods_chapter import MethodsChapter
@@ -16,6 +15,7 @@ from forceest.book.paper_chapters import PaperChapters
 from forceest.book.results import Results
 from forceest.book.seeds_chapter import SeedsChapter
 from forceest.book.world_chapter import WorldChapter
+from forceest.studies.factorial.chapter import FactorialChapter
 
 
 class Context:

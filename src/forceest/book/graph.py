@@ -41,7 +41,7 @@ class StageGraph:
 
     def notebooks(self) -> list[str]:
         """Every executed notebook a stage declares as an output."""
-        from forceest.book.fmt import natural
+        from forceest.report.fmt import natural
 
         return sorted((o for st in self.stages.values() for o in self._outs(st) if o.endswith(".ipynb")), key=natural)
 

@@ -7,8 +7,8 @@ import pandas as pd
 
 from forceest.base.text import md_code
 from forceest.book.boxes import Boxes
-from forceest.book.fmt import _md, words
 from forceest.book.results import Chapter, Results
+from forceest.report.fmt import _md, words
 
 #: the outputs that score against the F/T sensor, as the book names them
 NEEDS_SENSOR = ("Table I and Fig. 3 (the filter's effect on the NN)", "Table II and Fig. 4 (the benchmark)",

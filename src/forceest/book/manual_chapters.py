@@ -10,8 +10,8 @@ import pandas as pd
 from forceest.base import yamlio
 from forceest.base.config import load_params
 from forceest.base.text import md_text
-from forceest.book.fmt import _md
 from forceest.book.results import Chapter
+from forceest.report.fmt import _md
 
 VARIANTS = Path("book") / "variants.yaml"  #: the measured cost of each variant (machine, day, how)
 

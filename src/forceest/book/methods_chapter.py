@@ -9,8 +9,8 @@ import pandas as pd
 
 from forceest.base.config import Params, field_docs
 from forceest.base.text import md_text
-from forceest.book.fmt import _md, _short
 from forceest.book.results import Chapter
+from forceest.report.fmt import _md, _short
 
 
 def param_sections() -> list[tuple[str, type]]:

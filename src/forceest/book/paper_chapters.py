@@ -9,10 +9,10 @@ import pandas as pd
 from forceest.analysis.sensitivity_design import FACTORS
 from forceest.base import paper
 from forceest.book.boxes import Boxes
-from forceest.book.fmt import _md, _short, label, num, words
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.results import Chapter, Results
 from forceest.book.world_chapter import WorldChapter
+from forceest.report.fmt import _md, _short, label, num, words
 
 #: the sweep's reading's columns as the book heads them
 SENSITIVITY_HEADERS = {"nn_best_classic": "NN best, Classic", "nn_best_si": "NN best, Si",

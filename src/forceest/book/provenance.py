@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from forceest.book.fmt import _md, natural
+from forceest.report.fmt import _md, natural
 
 #: the distributions whose versions the page lists
 DISTRIBUTIONS = ("forceest", "torch", "faiss-cpu", "pin", "numpy", "pandas", "dvc", "papermill", "jupyter-book",

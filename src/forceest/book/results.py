@@ -13,10 +13,10 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from forceest.base.names import REAL, SIM
-from forceest.book.fmt import SIM_LABEL
 from forceest.book.graph import StageGraph
 from forceest.data import schema
 from forceest.report import readings
+from forceest.report.fmt import SIM_LABEL
 
 
 class Readings:

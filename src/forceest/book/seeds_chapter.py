@@ -7,8 +7,8 @@ from __future__ import annotations
 import pandas as pd
 
 from forceest.base import paper
-from forceest.book.fmt import _md, words
 from forceest.book.results import Chapter
+from forceest.report.fmt import _md, words
 
 
 def _verb(n: int) -> str:

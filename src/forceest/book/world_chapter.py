@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from forceest.book.fmt import SIM_LABEL, _md, _short, words
 from forceest.book.results import Chapter
+from forceest.report.fmt import SIM_LABEL, _md, _short, words
 
 #: Why a group of calibration targets may stay out of reach, written after the calibration ran (an explanation,
 #: never a change of a target or its tolerance). The chapter prints the entry of every group it reports missed —

@@ -52,7 +52,7 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict, diagn
         io.write_csv(tab / f"{name}.csv", df)
     for name in diagnostics:  # the diagnostics stage's: the error's anatomy, the identified parameters
         io.copy_file(res / "diagnostics" / f"{name}.csv", tab / f"{name}.csv")
-    from forceest.report import factorial  # the factorial design's cells, effects, claims and conclusion
+    from forceest.studies.factorial import tables as factorial  # the design's cells, effects, claims, conclusion
 
     for name, df in factorial.tables(params.robots, root).items():
         io.write_csv(tab / f"{name}.csv", df)

@@ -1,6 +1,6 @@
-"""The factorial study's design (:mod:`forceest.analysis.factorial` runs it): its six factors, their meaning, the
-half fraction's corners, and the files a run writes, read back. No simulator, estimator or filter: the report and
-the book read the design from here."""
+"""The factorial study, step 1: its design (:mod:`~forceest.studies.factorial.analysis` runs it) — its six factors,
+their meaning, the half fraction's corners, and the files a run writes, read back. No simulator, estimator or
+filter: the report and the book read the design from here."""
 
 from __future__ import annotations
 
@@ -30,6 +30,6 @@ def design() -> np.ndarray:
 
 
 def read(root: Path, robot: str) -> tuple[pd.DataFrame, dict]:
-    """The cells and the design's description written by :func:`forceest.analysis.factorial.write`."""
+    """The cells and the design's description written by :func:`forceest.studies.factorial.analysis.write`."""
     folder = Path(root) / "results" / "factorial" / robot
     return pd.read_csv(folder / "cells.csv"), json.loads((folder / "design.json").read_text())

@@ -1,4 +1,5 @@
-"""Formatting helpers of the book: Markdown tables, short values, rounded numbers. No reading is made here."""
+"""Formatting helpers of the book and its chapters (a study's chapter included, below the book floor): Markdown
+tables, short values, rounded numbers. No reading is made here."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The factorial design's analysis: main effects and two-factor interactions with intervals, and what moves what.
+"""The factorial study, step 3 (the report stage): main effects and two-factor interactions with intervals, and
+what moves what.
 
 Per response — the log of a Table II Ave cell (robot × method, scored as Table II scores it), or a claim's value
 (claims 1–4, computed from the corner's cells exactly as :func:`forceest.report.claims.rmse_claims` computes them
@@ -24,11 +25,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from forceest.analysis.factorial_design import FACTORS
 from forceest.base import paper
 from forceest.base.names import AXES, BASELINES
 from forceest.base.paper import protocol_column
 from forceest.report.claims import holds
+from forceest.studies.factorial.design import FACTORS
 
 TERMS = [(f,) for f in FACTORS] + list(itertools.combinations(FACTORS, 2))
 CELL_METHODS = (*BASELINES, "lstm")
@@ -241,7 +242,7 @@ def tables(robots: list[str], root) -> dict[str, pd.DataFrame]:
     """The report's factorial tables (empty, with their columns, when the design was not run)."""
     from pathlib import Path
 
-    from forceest.analysis.factorial_design import read
+    from forceest.studies.factorial.design import read
 
     root = Path(root)
     cells = {r: read(root, r)[0] for r in robots}

@@ -1,4 +1,5 @@
-"""A sensitivity design that explains: a replicated two-level fractional factorial over six factors.
+"""The factorial study, step 2 (the ``factorial@{robot}`` stage): a replicated two-level fractional factorial over
+six factors, a sensitivity design that explains.
 
 The factors (``params.factorial``, each at two levels, the first the main run's):
 
@@ -27,7 +28,7 @@ slower stroke gives fewer strokes in the same contact set (and another force ran
 
 Each corner keeps, per method column (unfiltered and after the SMA of ``filter.k``) and axis, the RMSE against the
 F/T sensor, the contact set's force range and each column's largest |error| on x: what Table II and claims 1–4 are
-computed from (:mod:`forceest.report.factorial` fits the effects). Simulated data only.
+computed from (:mod:`forceest.studies.factorial.tables` fits the effects). Simulated data only.
 """
 
 from __future__ import annotations
@@ -40,13 +41,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.analysis.factorial_design import FACTORS, GENERATOR, MEANING, design
-from forceest.analysis.factorial_design import read as read  # the cells a run wrote (re-exported)
 from forceest.base import io
 from forceest.base.config import Params
 from forceest.base.names import AXES, SIM, VOLATILE
 from forceest.base.names import kind as arm_kind
 from forceest.base.study_params import REPLICATE_SEED_STRIDE
+from forceest.studies.factorial.design import FACTORS, GENERATOR, MEANING, design
+from forceest.studies.factorial.design import read as read  # the cells a run wrote (re-exported)
 
 CHECKPOINTS = Path(".cache") / "factorial"  # finished corners of a run not yet written (gitignored)
 
