@@ -217,9 +217,9 @@ def _run(params: Params, todo: list[tuple], runs: int) -> list:
 
 
 def write(params: Params, robot: str, root: Path = Path(".")) -> pd.DataFrame:
-    """Every corner of every replicate of ``robot`` into ``results/factorial/{robot}.csv`` (no row with
+    """Every corner of every replicate of ``robot`` into ``results/factorial/{robot}/cells.csv`` (no row with
     ``factorial.replicates: 0`` or a lab's own recordings), the design's description beside it
-    (``{robot}.json``); each corner's time to ``results/timings/factorial_{robot}.json``.
+    (``design.json``); each corner's time to ``results/timings/factorial_{robot}.json``.
 
     Each finished corner is kept at once under ``.cache/factorial/{robot}/`` (named by :func:`checkpoint_key`), so
     that a run stopped part-way (the variant's 64 corner runs take hours) resumes at its first missing corner with

@@ -20,6 +20,7 @@ adjusted p is below 0.05 (so the chance that any of a response's 21 null terms i
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -29,7 +30,7 @@ from forceest.base import paper
 from forceest.base.names import AXES, BASELINES
 from forceest.base.paper import protocol_column
 from forceest.report.claims import holds
-from forceest.studies.factorial.design import FACTORS
+from forceest.studies.factorial.design import FACTORS, read
 
 TERMS = [(f,) for f in FACTORS] + list(itertools.combinations(FACTORS, 2))
 CELL_METHODS = (*BASELINES, "lstm")
@@ -49,12 +50,21 @@ def model_matrix(codes: np.ndarray, block=None) -> np.ndarray:
         block = np.asarray(block)
         cols += [(block == b).astype(float) for b in np.unique(block)[1:]]
     return np.column_stack(cols).astype(float)
+def holm(p: np.ndarray) -> np.ndarray:
+    """Holm's step-down adjustment of the p values of one response's terms (family-wise error ≤ the level)."""
+    p = np.asarray(p, dtype=float)
+    order = np.argsort(p)
+    adj = np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order])
+    out = np.empty_like(p)
+    out[order] = np.minimum(adj, 1.0)
+    return out
 
 
 def effects(codes: np.ndarray, y: np.ndarray, block=None) -> pd.DataFrame:
     """Every term's effect (2·b) with its standard error, 95 % t interval and Holm-adjusted p value over the 21
     terms, from one OLS fit (see the module); ``moves``: the Holm-adjusted p is below 0.05. A response the factors
-    determine exactly (no residual) gets no interval: its terms move it when their effect is not zero."""
+    determine exactly (no residual) gets a zero-width interval (low = high = effect): its terms move it when their
+    effect is not zero."""
     x = model_matrix(np.asarray(codes, dtype=float), block)
     y = np.asarray(y, dtype=float)
     if not np.isfinite(y).all():
@@ -80,14 +90,6 @@ def effects(codes: np.ndarray, y: np.ndarray, block=None) -> pd.DataFrame:
     return out
 
 
-def holm(p: np.ndarray) -> np.ndarray:
-    """Holm's step-down adjustment of the p values of one response's terms (family-wise error ≤ the level)."""
-    p = np.asarray(p, dtype=float)
-    order = np.argsort(p)
-    adj = np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order])
-    out = np.empty_like(p)
-    out[order] = np.minimum(adj, 1.0)
-    return out
 
 
 def _ave(c: pd.DataFrame, col: str) -> float:
@@ -219,7 +221,7 @@ def _shown(row) -> str:
 
 
 def conclusion(eff: pd.DataFrame, claims: pd.DataFrame, top: int = 3) -> pd.DataFrame:
-    """Per response, the terms that move it (interval excluding 0), largest |effect| first (at most ``top``), and
+    """Per response, the terms that move it (Holm-adjusted p < 0.05), largest |effect| first (at most ``top``), and
     the share of the factor space it holds in: what the chapter's conclusion says."""
     rows = []
     for response, g in eff.groupby("response", sort=False):
@@ -236,28 +238,6 @@ def conclusion(eff: pd.DataFrame, claims: pd.DataFrame, top: int = 3) -> pd.Data
     cols = ["response", "kind", "moving_terms", "moving_interactions", "largest", "unit", "runs", "holds_runs",
             "holds_corners", "base_holds", "base_runs"]
     return pd.DataFrame(rows, columns=cols)
-
-
-def tables(robots: list[str], root) -> dict[str, pd.DataFrame]:
-    """The report's factorial tables (empty, with their columns, when the design was not run)."""
-    from pathlib import Path
-
-    from forceest.studies.factorial.design import read
-
-    root = Path(root)
-    cells = {r: read(root, r)[0] for r in robots}
-    cells = {r: c for r, c in cells.items() if len(c)}
-    t2 = table2_cells(cells) if cells else pd.DataFrame(columns=["robot", "corner", "replicate", "method", "rmse",
-                                                                  *FACTORS])
-    claims = claims_table(cells) if cells else pd.DataFrame(columns=["claim", "corner", "replicate", "value",
-                                                                      "holds", *FACTORS])
-    eff = effects_table(t2, claims)
-    table2 = pd.read_csv(root / "results" / "tables" / "table2_benchmark.csv")
-    return {"factorial_cells": t2, "factorial_claims": claims, "factorial_effects": eff,
-            "factorial_conclusion": conclusion(eff, claims), "factorial_terms": term_summary(eff, claims),
-            "factorial_base": base_check(t2, table2)}
-
-
 def term_summary(eff: pd.DataFrame, claims: pd.DataFrame) -> pd.DataFrame:
     """Per term, what it moves: how many Table II cells (and by what factor, the range over those cells), which
     claims' values, and — for a main effect — the claims whose verdict it changes (held in at least half the runs at
@@ -287,3 +267,20 @@ def term_summary(eff: pd.DataFrame, claims: pd.DataFrame) -> pd.DataFrame:
         row["verdicts_changed"] = "; ".join(flips)
         rows.append(row)
     return pd.DataFrame(rows, columns=cols)
+
+
+
+def tables(robots: list[str], root) -> dict[str, pd.DataFrame]:
+    """The report's factorial tables (empty, with their columns, when the design was not run)."""
+    root = Path(root)
+    cells = {r: read(root, r)[0] for r in robots}
+    cells = {r: c for r, c in cells.items() if len(c)}
+    t2 = table2_cells(cells) if cells else pd.DataFrame(columns=["robot", "corner", "replicate", "method", "rmse",
+                                                                  *FACTORS])
+    claims = claims_table(cells) if cells else pd.DataFrame(columns=["claim", "corner", "replicate", "value",
+                                                                      "holds", *FACTORS])
+    eff = effects_table(t2, claims)
+    table2 = pd.read_csv(root / "results" / "tables" / "table2_benchmark.csv")
+    return {"factorial_cells": t2, "factorial_claims": claims, "factorial_effects": eff,
+            "factorial_conclusion": conclusion(eff, claims), "factorial_terms": term_summary(eff, claims),
+            "factorial_base": base_check(t2, table2)}
