@@ -367,8 +367,6 @@ stages:
       - src/forceest/analysis/__init__.py
       - src/forceest/analysis/ablation.py
       - src/forceest/analysis/replicates.py
-      - src/forceest/analysis/sensitivity.py
-      - src/forceest/analysis/sensitivity_design.py
       - src/forceest/analysis/transient.py
       - src/forceest/analysis/workers.py
       - src/forceest/app/__init__.py
@@ -399,6 +397,10 @@ stages:
       - src/forceest/estimators
       - src/forceest/robots
       - src/forceest/sim
+      - src/forceest/studies/__init__.py
+      - src/forceest/studies/sensitivity/__init__.py
+      - src/forceest/studies/sensitivity/analysis.py
+      - src/forceest/studies/sensitivity/design.py
       params:
       - seed
       - robots
@@ -813,7 +815,6 @@ stages:
     - src/forceest/analysis/ablation.py
     - src/forceest/analysis/anatomy_design.py
     - src/forceest/analysis/replicates.py
-    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/analysis/workers.py
     - src/forceest/app/__init__.py
@@ -849,7 +850,6 @@ stages:
     - src/forceest/report/figures.py
     - src/forceest/report/readings.py
     - src/forceest/report/seeds.py
-    - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/report/tables.py
     - src/forceest/robots
@@ -858,6 +858,9 @@ stages:
     - src/forceest/studies/factorial/__init__.py
     - src/forceest/studies/factorial/design.py
     - src/forceest/studies/factorial/tables.py
+    - src/forceest/studies/sensitivity/__init__.py
+    - src/forceest/studies/sensitivity/design.py
+    - src/forceest/studies/sensitivity/tables.py
     - results/filtered
     - results/analysis.json
     - results/sensitivity
@@ -1217,7 +1220,6 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
-    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/app/__init__.py
     - src/forceest/app/pipeline.py
@@ -1247,13 +1249,15 @@ stages:
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/robots
     - src/forceest/studies/__init__.py
     - src/forceest/studies/factorial/__init__.py
     - src/forceest/studies/factorial/design.py
     - src/forceest/studies/factorial/tables.py
+    - src/forceest/studies/sensitivity/__init__.py
+    - src/forceest/studies/sensitivity/design.py
+    - src/forceest/studies/sensitivity/tables.py
     - results/sensitivity
     params:
     - robots
@@ -1272,7 +1276,6 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
-    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/analysis/transient.py
     - src/forceest/app/__init__.py
     - src/forceest/app/pipeline.py
@@ -1303,13 +1306,15 @@ stages:
     - src/forceest/report/makers.py
     - src/forceest/report/readings.py
     - src/forceest/report/registry.py
-    - src/forceest/report/sensitivity.py
     - src/forceest/report/studies.py
     - src/forceest/robots
     - src/forceest/studies/__init__.py
     - src/forceest/studies/factorial/__init__.py
     - src/forceest/studies/factorial/design.py
     - src/forceest/studies/factorial/tables.py
+    - src/forceest/studies/sensitivity/__init__.py
+    - src/forceest/studies/sensitivity/design.py
+    - src/forceest/studies/sensitivity/tables.py
     - results/tradeoff
     - results/estimates  # only the data source, for the title
     params:
@@ -1478,7 +1483,6 @@ stages:
     - src/forceest/__init__.py
     - src/forceest/analysis/__init__.py
     - src/forceest/analysis/anatomy_design.py
-    - src/forceest/analysis/sensitivity_design.py
     - src/forceest/base/__init__.py
     - src/forceest/base/calibration.json
     - src/forceest/base/compute.py
@@ -1526,6 +1530,10 @@ stages:
     - src/forceest/studies/factorial/__init__.py
     - src/forceest/studies/factorial/chapter.md
     - src/forceest/studies/factorial/chapter.py
+    - src/forceest/studies/sensitivity/__init__.py
+    - src/forceest/studies/sensitivity/chapter.md
+    - src/forceest/studies/sensitivity/chapter.py
+    - src/forceest/studies/sensitivity/design.py
     - results/pipeline.yaml
     - results/calibration
     - results/tables

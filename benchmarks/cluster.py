@@ -40,9 +40,9 @@ def _start(tmp: Path) -> tuple[list[subprocess.Popen], str]:
 
 
 def bench_cluster(quick: bool) -> list[tuple]:
-    from forceest.analysis import sensitivity
     from forceest.base import compute
     from forceest.base.config import load_params
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     params = load_params(ROOT / "params" / "smoke.yaml")
     repeats = 1 if quick else 3

@@ -124,8 +124,8 @@ def _one_unit_at_a_time():
 
 
 def bench_study_units(quick: bool) -> list[tuple]:
-    from forceest.analysis import sensitivity
     from forceest.base.config import load_params
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     params = load_params("params/smoke.yaml" if quick else "params.yaml")
     with _one_unit_at_a_time():

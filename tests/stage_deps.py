@@ -246,7 +246,8 @@ def stage_entry_modules(cmd: str) -> frozenset[str]:
 #: data files a module reads at import (its defaults) or names for the stage running it (a study's section template):
 #: a stage running the module depends on them too
 MODULE_DATA = {"forceest.base.world": "src/forceest/base/calibration.json",
-               "forceest.studies.factorial.chapter": "src/forceest/studies/factorial/chapter.md"}
+               "forceest.studies.factorial.chapter": "src/forceest/studies/factorial/chapter.md",
+               "forceest.studies.sensitivity.chapter": "src/forceest/studies/sensitivity/chapter.md"}
 
 
 def files(modules) -> set[str]:

@@ -76,7 +76,7 @@ def local_cluster(tmp_path_factory):
 def test_a_smoke_study_on_a_local_cluster_gives_the_bytes_of_this_machines_cores(local_cluster, monkeypatch):
     """The smoke variant's sensitivity sweep of the Classic (simulations and LSTM fits, several units): the same CSV
     bytes on the cluster's two workers as on this machine's forked workers, and the cluster did run the units."""
-    from forceest.analysis import sensitivity
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     params = load_params(REPO / "params" / "smoke.yaml")
     monkeypatch.delenv(compute.SCHEDULER_ENV, raising=False)

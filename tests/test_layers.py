@@ -40,7 +40,7 @@ def test_the_layer_contracts_hold():
     ("report/anatomy.py", "def _planted():\n    from forceest.core.estimation import load_estimators  # noqa\n",
      "report, book: format what the stages computed"),
     # the book's Markdown helpers reaching into the simulator through a study that runs it
-    ("report/fmt.py", "def _planted():\n    from forceest.analysis import sensitivity  # noqa\n",
+    ("report/fmt.py", "def _planted():\n    from forceest.studies.sensitivity import analysis as sensitivity  # noqa\n",
      "report, book: format what the stages computed"),
 ])
 def test_a_planted_upward_import_breaks_a_contract(tmp_path, module, planted, contract):

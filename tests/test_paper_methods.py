@@ -131,7 +131,7 @@ def test_claims_follow_the_table_and_flag_a_fragile_verdict():
 
 
 def test_sensitivity_reading_finds_the_level_that_reproduces_the_ordering():
-    from forceest.report.sensitivity import paper_ave, reading
+    from forceest.studies.sensitivity.tables import paper_ave, reading
 
     rows = []
     for level, nn_si in ((1.0, 9.0), (2.0, 2.5)):  # the NN is worst at level 1, 3.4× better at level 2
@@ -174,7 +174,7 @@ def test_a_ci_spanning_the_band_is_not_robust():
 def test_the_papers_own_numbers_pass_the_claim_checks():
     """A tolerance the paper itself fails would make its claim unreproducible by construction."""
     from forceest.base import paper
-    from forceest.report.sensitivity import paper_ave, reading
+    from forceest.studies.sensitivity.tables import paper_ave, reading
 
     cls, si = paper_ave("classic"), paper_ave("si")
     assert claims._check(*paper.TOLERANCE["2a"][:2], si["lstm"] / cls["lstm"], None)
@@ -204,8 +204,8 @@ def test_the_sweep_runs_each_arm_level_alone_and_the_main_runs_levels_together_i
     run once and the rows are the serial loop's, in its order."""
     import dataclasses
 
-    from forceest.analysis import sensitivity
     from forceest.base.config import Params
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     base = Params()
     p = dataclasses.replace(base, lstm=dataclasses.replace(base.lstm, threads=1),  # one core: in this process

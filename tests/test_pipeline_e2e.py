@@ -356,7 +356,7 @@ def test_repro_makes_every_declared_output(smoke_repo):
     assert {"si_friction", "sense_noise", "contact_speed", "ft_calibration_deg"} == set(sens["factor"])
     assert sens["rmse"].notna().all() and set(sens["robot"]) == {"classic", "si"}
     # the sweep's base is the main run: every factor's base level has Table II's Ave cells
-    from forceest.analysis.sensitivity_design import FACTORS
+    from forceest.studies.sensitivity.design import FACTORS
 
     t2 = t2.set_index("row")
     for factor, (_, robots, base) in FACTORS.items():
@@ -669,10 +669,10 @@ def test_the_sweeps_levels_are_the_main_run_but_for_their_factor(smoke_repo):
     """What the sweep's levels rest on, at the main run's level of each factor: an arm level's arm, recordings and
     fits (built by the sweep's own functions) give the main run's forces exactly, on both arms; the contact set the
     contact levels record is the main run's; and the main run's estimators read back re-estimate its forces."""
-    from forceest.analysis import sensitivity
     from forceest.base import compute, io
     from forceest.base.config import load_params
     from forceest.data import schema
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     params = load_params(smoke_repo / "params.yaml")
     # the contact set in a pinned worker, as the stage's units record it (and the data stage its recordings): this

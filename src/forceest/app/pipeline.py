@@ -183,7 +183,7 @@ def analysis_stage(params: Params, root: Path = Path(".")) -> dict:
 
 def sensitivity_robot(params: Params, robot: str, root: Path = Path(".")) -> Path:
     """The one-factor-at-a-time sweep of one robot → results/sensitivity/{robot}.csv."""
-    from forceest.analysis import sensitivity
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     out = Path(root) / "results" / "sensitivity" / f"{robot}.csv"
     if _run_by_another_unit(params, robot, "sensitivity sweep", out):

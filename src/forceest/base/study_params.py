@@ -29,7 +29,7 @@ class SensitivityParams:
               "free-space minutes and the training budget" for k in ("freespace_min", "epochs_x")}}
 
 
-#: the sweep's factors and their base levels: the main run's (``forceest.analysis.sensitivity_design`` says what each
+#: the sweep's factors and their base levels: the main run's (``forceest.studies.sensitivity.design`` says what each
 #: scales)
 SENSITIVITY_BASE = {"si_friction": 1.0, "sense_noise": 1.0, "contact_speed": 1.0, "ft_calibration_deg": 0.25}
 

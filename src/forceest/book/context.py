@@ -16,6 +16,7 @@ from forceest.book.results import Results
 from forceest.book.seeds_chapter import SeedsChapter
 from forceest.book.world_chapter import WorldChapter
 from forceest.studies.factorial.chapter import FactorialChapter
+from forceest.studies.sensitivity.chapter import SensitivityChapter
 
 
 class Context:
@@ -34,6 +35,7 @@ class Context:
         self.beyond = BeyondChapter(r, self.boxes)
         self.seeds = SeedsChapter(r)
         self.anatomy = AnatomyChapter(r)
+        self.sensitivity = SensitivityChapter(r)
         self.factorial = FactorialChapter(r)
         self.methods = MethodsChapter(r)
         self.manual = ManualChapters(r)

@@ -1,33 +1,18 @@
-"""The text of the chapters that follow the paper: its tables, the claims, the sensitivity sweep and the learning
-curve (the methods' parameters: :mod:`forceest.book.methods_chapter`). Every ratio and verdict printed here is read from
-the results, none is decided here."""
+"""The text of the chapters that follow the paper: its tables, the claims and the learning curve (the sensitivity
+sweep's section: :mod:`forceest.studies.sensitivity.chapter`; the methods' parameters:
+:mod:`forceest.book.methods_chapter`). Every ratio and verdict printed here is read from the results, none is decided
+here."""
 
 from __future__ import annotations
 
 import pandas as pd
 
-from forceest.analysis.sensitivity_design import FACTORS
 from forceest.base import paper
 from forceest.book.boxes import Boxes
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.results import Chapter, Results
 from forceest.book.world_chapter import WorldChapter
 from forceest.report.fmt import _md, _short, label, num, words
-
-#: the sweep's reading's columns as the book heads them
-SENSITIVITY_HEADERS = {"nn_best_classic": "NN best, Classic", "nn_best_si": "NN best, Si",
-                       "ratio_to_paper_classic": "ours / paper, Classic", "ratio_to_paper_si": "ours / paper, Si",
-                       "si_bias_over_nn": "Si bias / NN", "si_vs_over_nn": "Si vector search / NN",
-                       "ordering": "paper's ordering holds"}
-
-
-def _span(values: pd.Series) -> str:
-    """'0.47–0.53×', or '0.47× at every level' where the levels give one value."""
-    values = values.dropna()
-    if values.empty:
-        return "— (not measured)"
-    lo, hi = f"{values.min():.2f}", f"{values.max():.2f}"
-    return f"{lo}× at every level" if lo == hi else f"{lo}–{hi}×"
 
 
 def _arm(robot: str) -> str:
@@ -208,44 +193,6 @@ class PaperChapters(Chapter):
         df = df[df["row"].str.startswith("Ave") & (df["protocol"] == "paper")]
         return "; ".join(f"{r['row']} {label(r['method'])} {r['ratio_to_oracle']:.0f}×" for _, r in df.iterrows()
                          if pd.notna(r["ratio_to_oracle"]))
-
-    def sensitivity_md(self) -> str:
-        """The sweep's reading, headers in words, factors in code font, verdicts as yes / no."""
-        df = self.r.sens.copy()
-        df["factor"] = [f"`{f}`" for f in df["factor"]]
-        for col in df.columns:
-            if df[col].dtype == bool:
-                df[col] = df[col].map({True: "yes", False: "no"})
-        return _md(df.rename(columns=SENSITIVITY_HEADERS))
-
-    def sensitivity_text(self) -> str:
-        """The sweep's readings (``sensitivity_reading.csv``, ``readings.csv``): which factors reproduce the
-        paper's ordering and magnitude."""
-        s = self.r.sens
-
-        def levels(mask) -> str:
-            return ", ".join(f"`{r.factor}` = {r.level:g}" for r in s[mask].itertuples()) or "none of the levels"
-
-        lines = [f"The paper's whole ordering (NN best on both robots, the Si baselines 2–4× worse than the NN) "
-                 f"holds at: {levels(s['ordering'])}."]
-        for robot in ("classic", "si"):
-            if f"nn_best_{robot}" in s:
-                lines.append(f"The NN is *not* the best method on the {_arm(robot)} at: "
-                             f"{levels(~s[f'nn_best_{robot}'])}.")
-        if {"ratio_to_paper_classic", "ratio_to_paper_si"} <= set(s.columns):
-            both = pd.Series([self.r.readings.result("within_factor2_of_paper", factor=r.factor, level=r.level) == "yes"
-                              for r in s.itertuples()], index=s.index, dtype=bool)
-            lines.append(f"Errors within a factor 2 of the paper's on both robots (geometric mean over each robot's "
-                         f"four Ave-row cells) at: {levels(both)}.")
-        for factor, grp in s.groupby("factor", sort=False):
-            varied = FACTORS[factor][1] if factor in FACTORS else ("classic", "si")  # an arm not varied: its base
-            parts = [f"{_arm(r)}: ours / paper {_span(grp[f'ratio_to_paper_{r}'])}"
-                     for r in varied if f"ratio_to_paper_{r}" in grp]
-            if "si_vs_over_nn" in grp:
-                parts.append(f"Si vector search / NN {_span(grp.si_vs_over_nn)}, "
-                             f"bias / NN {_span(grp.si_bias_over_nn)}")
-            lines.append(f"`{factor}` over its levels: " + "; ".join(parts) + ".")
-        return "\n\n".join(f"- {x}" for x in lines)
 
     # --- the learning curve -------------------------------------------------------------------------
     def curve_md(self) -> str:

@@ -88,8 +88,8 @@ def _fig_pid_structure(params: Params, root: Path, stem: Path) -> list[Path]:
 
 
 def _fig_sensitivity(params: Params, root: Path, stem: Path) -> list[Path]:
-    from forceest.report import sensitivity as sens
     from forceest.report.studies import concat_csv, per_kind
+    from forceest.studies.sensitivity import tables as sens
 
     return sens.fig_sensitivity(concat_csv(root, "sensitivity", per_kind(params.robots)), SIM, stem)
 

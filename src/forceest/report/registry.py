@@ -1,7 +1,7 @@
 """One registry of the figures: id, the paper's number, what it shows, the files it reads, whether it is
 always simulated. The pipeline's figure stages, ``dvc.yaml`` (checked by a test), the book's captions
 and its reproduce boxes all read it; the plotting functions live in :mod:`forceest.report.figures`,
-:mod:`forceest.report.beyond` and :mod:`forceest.report.sensitivity`.
+:mod:`forceest.report.beyond` and :mod:`forceest.studies.sensitivity.tables`.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ def write_tables(params: Params, root: Path, ext: pd.DataFrame, src: dict, diagn
     learning curve, the diagnostics stage's tables (``diagnostics``: their names) and the calibration stage's."""
     res, tab = root / "results", root / "results" / "tables"
     # the sensitivity sweep: one table and its computed reading (Fig. 8 is its own stage)
-    from forceest.report import sensitivity as sens
+    from forceest.studies.sensitivity import tables as sens
 
     sweep = concat_csv(root, "sensitivity", per_kind(params.robots))
     io.write_csv(tab / "sensitivity.csv", sweep[["factor", "level", "robot", "method", "axis", "rmse",

@@ -4,5 +4,5 @@ values its book section prints) and ``chapter.md`` (that section's sentences, a 
 within a file its helpers come first and its entry point last (``write``, ``tables``).
 The shared machinery stays on the floors below (``forceest.analysis.replicates`` runs a main run again,
 ``forceest.report`` scores claims and formats); the layer contracts in ``pyproject.toml`` keep each file of a study
-on its floor. So far the factorial; the other studies (sensitivity, curve, transfer, replicates, anatomy) still
-spread over ``forceest.analysis``, ``forceest.report`` and ``forceest.book``."""
+on its floor. So far the factorial design and the sensitivity sweep; the other studies (curve, transfer, replicates,
+anatomy) still spread over ``forceest.analysis``, ``forceest.report`` and ``forceest.book``."""

@@ -1,6 +1,6 @@
-"""The sensitivity sweep's design (:mod:`forceest.analysis.sensitivity` runs it): each factor, what it scales, the
-robots it applies to and its base level — the main run's. No simulator or estimator: the report reads the design
-from here."""
+"""The sensitivity sweep, step 1: its design (:mod:`~forceest.studies.sensitivity.analysis` runs it) — each factor,
+what it scales, the robots it applies to and its base level, the main run's. No simulator or estimator: the report
+reads the design from here."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The sensitivity sweep's table, figure and computed reading (which factors reproduce the paper)."""
+"""The sensitivity sweep, step 3 (the report stage, and Fig. 8's): its table, figure and computed reading (which
+factors reproduce the paper)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.analysis.sensitivity_design import FACTORS
 from forceest.base import paper
 from forceest.base.names import PAPER_METHODS
+from forceest.studies.sensitivity.design import FACTORS
 
 
 def paper_ave(robot: str) -> dict[str, float]:

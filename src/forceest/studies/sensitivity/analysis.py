@@ -1,4 +1,5 @@
-"""Why our Table II differs from the paper's: the main run with one inferred quantity or protocol choice changed.
+"""The sensitivity sweep, step 2 (the ``sensitivity@{robot}`` stage): why our Table II differs from the paper's, the
+main run with one inferred quantity or protocol choice changed.
 
 Every factor of :data:`FACTORS` is swept over its levels (``params.sensitivity``) around the main run. A factor's
 base level *is* the main run: its contact set's forces (``results/estimates/{robot}.parquet``) after the filter
@@ -27,11 +28,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from forceest.analysis.sensitivity_design import ARM_FACTORS, FACTORS, METHODS
 from forceest.analysis.workers import over_cores
 from forceest.base.config import Params
 from forceest.base.names import AXES, PAPER_METHODS, VOLATILE, stream_seed
 from forceest.data import schema
+from forceest.studies.sensitivity.design import ARM_FACTORS, FACTORS, METHODS
 
 
 def _arm(params: Params, robot: str, factor: str, level: float):
