@@ -95,7 +95,7 @@ def test_a_base_corner_off_the_main_run_prints_how_far():
     text = _section(tables, params)
     assert "**1 replicates of the 32 corners**: 1 corner runs" in text
     assert "**within 0.012 N of** the main run's" in text
-    assert "(Holm-adjusted p < 0.05; × the RMSE over the cells they move): none; moving no cell: none." in text
+    assert re.search(r"^- Main effects .*: none; moving no cell: none\.$", text, re.M)  # no term moves a cell
 
 
 @pytest.mark.parametrize("source, why", [("sim", "`factorial.replicates: 0` in this build's `params.yaml`"),

@@ -102,10 +102,11 @@ def test_a_second_unit_of_a_kind_does_not_rerun_its_kinds_simulated_studies(tmp_
     unit's only), so its stages write the columns and no row and say whose file holds the study."""
     import pandas as pd
 
-    from forceest.analysis import curve, sensitivity
+    from forceest.analysis import curve
     from forceest.app import pipeline
     from forceest.base.config import from_flat
     from forceest.report.studies import per_kind
+    from forceest.studies.sensitivity import analysis as sensitivity
 
     def never(*args, **kwargs):
         raise AssertionError("the study ran for a second unit of its kind")

@@ -4,6 +4,7 @@ and the book's text made from them (it formats; it does not decide)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -355,6 +356,7 @@ def context(tmp_path):
     from forceest.book.paper_chapters import PaperChapters
     from forceest.book.results import Readings, Results
     from forceest.book.world_chapter import WorldChapter
+    from forceest.studies.sensitivity.chapter import SensitivityChapter
 
     tab = tmp_path / "results" / "tables"
     tab.mkdir(parents=True)
@@ -367,7 +369,9 @@ def context(tmp_path):
     r.t2x_long, r.sens, r.readings = r.tab("table2_extended"), r.tab("sensitivity_reading"), Readings(r.tab("readings"))
     boxes = Boxes(r)
     lab, world = LabChapter(r, boxes), WorldChapter(r)
-    return SimpleNamespace(beyond=BeyondChapter(r, boxes), paper=PaperChapters(r, boxes, lab, world))
+    return SimpleNamespace(beyond=BeyondChapter(r, boxes), paper=PaperChapters(r, boxes, lab, world),
+                           sensitivity=SensitivityChapter(r), params=r.params, results=SimpleNamespace(simulated=True),
+                           boxes=SimpleNamespace(fig=lambda name, caption: f"[{name}]"))  # the sweep: no graph
 
 
 def test_the_book_prints_the_at_rest_and_model_based_readings(context):
@@ -398,7 +402,10 @@ def test_the_book_prints_the_transfer_verdicts(context):
 
 
 def test_the_book_prints_the_sensitivity_readings(context):
-    text = context.paper.sensitivity_text()
+    from forceest.book.builder import environment
+
+    book = Path(__file__).resolve().parents[1] / "book"
+    text = environment(book).get_template("sensitivity/chapter.md").render(c=context, p=context.params)
     assert "Errors within a factor 2 of the paper's on both robots" in text
     assert "cells) at: `noise` = 1." in text
     assert "holds at: `noise` = 0.5, `speed` = 1." in text  # the ordering column of sensitivity_reading

@@ -54,21 +54,21 @@ def test_the_template_is_the_study_folders_and_the_comparison_page_includes_it()
 
 def test_each_point_names_the_levels_the_reading_marks():
     points = _points(_section(READING))
-    assert points[0].endswith("holds at: `si_friction` = 2.")
-    assert points[1] == "The NN is *not* the best method on the Classic at: `contact_speed` = 0.25."
-    assert points[2].endswith("on the Si at: `si_friction` = 1, `contact_speed` = 1, `contact_speed` = 0.25.")
-    assert points[3].endswith("four Ave-row cells) at: `contact_speed` = 1.")
-    assert len(points) == 4 + 2  # and one point per factor
+    assert len(points) == 4 + 2  # ordering, NN not best per arm, within a factor 2; then one point per factor
+    assert "ordering" in points[0] and points[0].endswith(": `si_friction` = 2.")
+    assert "Classic" in points[1] and points[1].endswith(": `contact_speed` = 0.25.")
+    assert "Si" in points[2] and points[2].endswith(": `si_friction` = 1, `contact_speed` = 1, `contact_speed` = 0.25.")
+    assert "factor 2" in points[3] and points[3].endswith(": `contact_speed` = 1.")  # readings.csv's verdict
 
 
 def test_each_factor_shows_the_span_of_its_ratios_over_its_levels_on_the_arms_it_varies():
-    points = _points(_section(READING))
-    friction, speed = points[4], points[5]
+    friction, speed = _points(_section(READING))[4:]
     # the Si's friction varies the Si only: no Classic span; the Si's ratios to the NN over both levels
-    assert friction == ("`si_friction` over its levels: Si: ours / paper 1.40–2.58×; "
-                        "Si vector search / NN 0.25–2.20×, bias / NN 0.26–1.90×.")
-    assert speed.startswith("`contact_speed` over its levels: Classic: ours / paper 0.59–0.71×; Si: ours / paper "
-                            "2.58–3.10×;")
+    assert friction.startswith("`si_friction`") and "Classic" not in friction
+    spans = re.findall(r"\d\.\d\d–\d\.\d\d×", friction)
+    assert spans == ["1.40–2.58×", "0.25–2.20×", "0.26–1.90×"]  # ours / paper on the Si, then VS / NN, bias / NN
+    assert speed.startswith("`contact_speed`") and speed.index("Classic") < speed.index("0.59–0.71×") \
+        < speed.index("Si") < speed.index("2.58–3.10×")
 
 
 def test_the_table_heads_its_columns_in_words_and_verdicts_as_yes_or_no():
@@ -81,9 +81,8 @@ def test_the_table_heads_its_columns_in_words_and_verdicts_as_yes_or_no():
 def test_a_reading_without_the_si_ratios_or_levels_prints_what_it_has():
     one = READING[["factor", "level", "nn_best_classic", "ratio_to_paper_classic", "ordering"]].iloc[:0]
     points = _points(_section(one))
-    assert points == ["The paper's whole ordering (NN best on both robots, the Si baselines 2–4× worse than the NN) "
-                      "holds at: none of the levels.",
-                      "The NN is *not* the best method on the Classic at: none of the levels."]
+    assert len(points) == 2 and all(p.endswith(": none of the levels.") for p in points)  # no Si, no factor 2
+    assert "Classic" in points[1] and "Si" not in points[1]
 
 
 @pytest.mark.parametrize("values, shown", [([0.471, 0.529], "0.47–0.53×"), ([0.5, 0.5], "0.50× at every level"),

@@ -94,3 +94,21 @@ def test_each_figure_stage_is_the_registry_entry():
         assert sorted(data_deps) == sorted(fig.inputs), fig.id
         outs = {next(iter(o)) if isinstance(o, dict) else o for o in st.get("outs", []) + st.get("plots", [])}
         assert {f"results/figures/{fig.id}.{ext}" for ext in ("png", "svg", "csv")} <= outs, fig.id
+
+
+def test_every_study_sections_template_is_declared_for_the_stage_that_runs_its_chapter():
+    """A study's ``chapter.md`` is read by the book, not imported: each chapter module names its template, the deps
+    generator maps the module to it, and the book stage in dvc.yaml lists it."""
+    import importlib
+
+    from stage_deps import MODULE_DATA
+
+    chapters = sorted((REPO / "src" / "forceest" / "studies").glob("*/chapter.py"))
+    assert len(chapters) >= 2
+    book = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]["book"]["deps"]
+    for path in chapters:
+        name = f"forceest.studies.{path.parent.name}.chapter"
+        template = importlib.import_module(name).TEMPLATE
+        declared = MODULE_DATA.get(name)
+        assert declared == template.relative_to(REPO).as_posix(), (name, declared)
+        assert declared in book or any(declared.startswith(d + "/") for d in book), declared

@@ -9,15 +9,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+from forceest import studies
 from forceest.base import text
 from forceest.base.config import load_params
 from forceest.book import links, provenance, sphinx_ext  # noqa: F401 (sphinx_ext: loaded by _config.yml)
 from forceest.book.context import Context
 from forceest.report.registry import FIGURES
-from forceest.studies import __file__ as _studies_init
 
 #: the studies' folders: each holds its book section's template (``factorial/chapter.md``)
-STUDIES = Path(_studies_init).parent
+STUDIES = Path(studies.__file__).parent
 PROVENANCE = "provenance.md"  #: the one generated page that differs between two builds of the same results
 PDF_NAME = "forceest-book.pdf"
 #: the intro's PDF line (book/templates/intro.md): kept as a link where the PDF was printed, else replaced by why
@@ -75,10 +75,11 @@ def render(root: Path, params_file: Path) -> Path:
     for nb in ctx.results.graph.notebooks():
         shutil.copy(root / nb, gen / "notebooks" / Path(nb).name)
     env = environment(book)
-    for tpl in [*sorted(STUDIES.glob("*/chapter.md")), *sorted((book / "templates").glob("*.md"))]:
+    for tpl in [*(ch.template for ch in ctx.studies), *sorted((book / "templates").glob("*.md"))]:
         left = unrendered(env, tpl.read_text())
         if left:
-            raise SystemExit(f"book: {tpl.name}: template syntax inside a string, printed as text: {left[:3]}")
+            name = tpl.relative_to(STUDIES) if tpl.is_relative_to(STUDIES) else tpl.name
+            raise SystemExit(f"book: {name}: template syntax inside a string, printed as text: {left[:3]}")
     for tpl in sorted((book / "templates").glob("*.md")):
         page = env.get_template(tpl.name).render(c=ctx, p=ctx.params)
         dest = gen / "notebooks" / "index.md" if tpl.name == "notebooks_index.md" else gen / tpl.name

@@ -37,5 +37,7 @@ class Context:
         self.anatomy = AnatomyChapter(r)
         self.sensitivity = SensitivityChapter(r)
         self.factorial = FactorialChapter(r)
+        #: the studies' chapters, each with its section's template in its folder
+        self.studies = (self.sensitivity, self.factorial)
         self.methods = MethodsChapter(r)
         self.manual = ManualChapters(r)

@@ -12,13 +12,7 @@ from forceest.book.boxes import Boxes
 from forceest.book.lab_chapter import LabChapter
 from forceest.book.results import Chapter, Results
 from forceest.book.world_chapter import WorldChapter
-from forceest.report.fmt import _md, _short, label, num, words
-
-
-def _arm(robot: str) -> str:
-    head, _, unit = robot.partition("_")
-    arm = {"classic": "Classic", "si": "Si"}.get(head)
-    return robot if arm is None else f"{arm} {unit}" if unit else arm
+from forceest.report.fmt import _md, _short, arm_label, label, num, words
 
 
 class PaperChapters(Chapter):
@@ -66,7 +60,7 @@ class PaperChapters(Chapter):
         (the report stage's counts), the recordings' metadata and the calibration stage's tables."""
         h, robots = self.r.headline, self.r.params.robots
         mins = {k: " / ".join(f"{self.r.minutes[(r, k)]:.1f}" for r in robots) for k in ("freespace", "contact")}
-        which = " / ".join(_arm(r) for r in robots)
+        which = " / ".join(arm_label(r) for r in robots)
         oos_fail = h["out_of_sample_total"] - h["out_of_sample_hold"] - h.get("out_of_sample_mixed", 0)
         fail_robust = h["out_of_sample_robust"] - h["out_of_sample_hold_robust"]
         lines = [
@@ -103,7 +97,8 @@ class PaperChapters(Chapter):
         """The numbers a reader looks for first: the NN's average error on each arm (the main run's Table II Ave
         rows) beside the paper's, and claim 2a (Si over Classic) with its verdict over the seeds."""
         t2 = self.r.t2.set_index("row")
-        arms = [(paper.robot_tag(r), _arm(r)) for r in self.r.params.robots if f"Ave {paper.robot_tag(r)}" in t2.index]
+        arms = [(paper.robot_tag(r), arm_label(r)) for r in self.r.params.robots
+                if f"Ave {paper.robot_tag(r)}" in t2.index]
         nn = "; ".join(f"{name} **{t2.loc[f'Ave {tag}', 'lstm']:.2f} N** (the paper: "
                        f"{paper.TABLE2[f'Ave {tag}'][paper.TABLE2_COLUMNS.index('lstm')]:.2f} N)" for tag, name in arms)
         line = f"- **The NN's average RMSE** against the F/T sensor (main run, Table II's Ave rows): {nn}."
@@ -174,7 +169,7 @@ class PaperChapters(Chapter):
             cfg = self.r.model_config(r, "bias")
             warn = f" (warning: {'; '.join(cfg['warnings'])})" if cfg["warnings"] else ""
             what = "samples at " if i == 0 else "at "
-            parts.append(f"{cfg['n_still']:,} {what}{cfg['n_poses']} poses on the {_arm(r)}{warn}")
+            parts.append(f"{cfg['n_still']:,} {what}{cfg['n_poses']} poses on the {arm_label(r)}{warn}")
         return " and ".join(parts)
 
     def extended_md(self, filtered: bool) -> str:
@@ -211,7 +206,7 @@ class PaperChapters(Chapter):
                         for m, src in zip(data["minutes"], data["source"], strict=True)]
         wide = data.pivot_table(index=["robot", "method"], columns="size", values="cell", aggfunc="first", sort=False)
         wide = wide[sorted(wide.columns, key=lambda c: (float(c.split()[0]), c))].reset_index()
-        wide["robot"] = wide["robot"].map(_arm)
+        wide["robot"] = wide["robot"].map(arm_label)
         return self.boxes.beyond_table(
             wide.fillna("—"), "curve", f"Ave RMSE [N] on the main contact set against the "
             f"free space fitted on (NN: {main_epochs} epochs, the main run's budget): mean ± SD "
@@ -224,7 +219,7 @@ class PaperChapters(Chapter):
         ep = df[(df["method"] == "lstm") & (df["minutes"] == cp.epoch_minutes) & (df["source"] == "curve")].copy()
         ep["NN Ave RMSE [N]"] = [f"{r.mean:.2f}" + ("" if r.n < 2 else f" ± {r.sd:.2f}") + f" (n={r.n})"
                                  for r in ep.itertuples()]
-        ep["robot"] = ep["robot"].map(_arm)
+        ep["robot"] = ep["robot"].map(arm_label)
         wide = ep.pivot_table(index="epochs", columns="robot", values="NN Ave RMSE [N]", aggfunc="first").reset_index()
         return _md(wide.rename(columns={"epochs": "epochs (budget)"}))
 
@@ -233,7 +228,7 @@ class PaperChapters(Chapter):
         if df.empty:
             return "*No law fitted: fewer than three sizes (or budgets) were measured.*"
         out = pd.DataFrame({
-            "robot": df["robot"].map(_arm), "method": df["method"], "along": df["axis"], "held": df["fixed"],
+            "robot": df["robot"].map(arm_label), "method": df["method"], "along": df["axis"], "held": df["fixed"],
             "measured": [f"{lo:g}–{hi:g} ({n} sizes, {k} points)" for lo, hi, n, k in
                          zip(df["x_min"], df["x_max"], df["sizes"], df["points"], strict=True)],
             "law a + b·x^(−c)": [f"{a:.2f} + {b:.2f}·x^(−{c:.2f})" for a, b, c in zip(df["a"], df["b"], df["c"],
@@ -267,13 +262,13 @@ class PaperChapters(Chapter):
             if axis == "minutes":
                 move = ("closes all of it and goes past the paper's value" if value > 1 else
                         f"closes {100 * value:.0f} % of it" if value >= 0 else "moves away from the paper's value")
-                lines.append(f"{_arm(robot)}, NN, {f['x_at']:g} min of free space at {lp.epochs} epochs: the law gives "
-                             f"{law} against the paper's {f['paper']:.2f} N (its {cp.paper_minutes:g} min, "
+                lines.append(f"{arm_label(robot)}, NN, {f['x_at']:g} min of free space at {lp.epochs} epochs: the law "
+                             f"gives {law} against the paper's {f['paper']:.2f} N (its {cp.paper_minutes:g} min, "
                              f"{cp.paper_epochs} epochs) — the paper's value lies {verdict}. Between our largest "
                              f"measured point ({f['largest_measured']:.2f} N at {f['x_max']:g} min) and the paper's "
                              f"cell, more data {move}.{form}")
             else:
-                lines.append(f"{_arm(robot)}, NN at {cp.epoch_minutes:g} min of free space, {f['x_at']:g} epochs "
+                lines.append(f"{arm_label(robot)}, NN at {cp.epoch_minutes:g} min of free space, {f['x_at']:g} epochs "
                              f"instead of {f['x_max']:g}: the law gives {law}, {100 * value:+.0f} % — {verdict}. "
                              f"Early stopping (after {lp.patience} validations without a gain, one every "
                              f"{lp.val_every} epochs) can end a fit before the largest budgets, which then read the "

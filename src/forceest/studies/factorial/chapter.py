@@ -34,6 +34,8 @@ class MostHeld:
 class FactorialChapter:
     """The factorial section's values, from the results it is given (``r.tab``, ``r.params``)."""
 
+    template = TEMPLATE  #: its sentences: the book checks them; the book stage declares the file (MODULE_DATA)
+
     def __init__(self, r):
         self.r = r
 

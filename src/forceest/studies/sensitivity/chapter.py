@@ -44,6 +44,8 @@ class FactorSpan:
 class SensitivityChapter:
     """The sweep's section's values, from the results it is given (``r.sens``: the reading, ``r.readings``)."""
 
+    template = TEMPLATE  #: its sentences: the book checks them; the book stage declares the file (MODULE_DATA)
+
     def __init__(self, r):
         self.r = r
 
